@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(booth VERSION 0.1.0 LANGUAGES CXX)
+
+# The booth: a push-button 3D scanning booth. Module layering (ARCHITECTURE.md) is enforced by the
+# link graph: a module sees another's headers only when its target links it.
+#   config   <- nothing
+#   core     <- config
+#   device   <- config, core (plain types)
+#   ui       <- config, core
+#   firmware <- everything
+#   tests    <- everything
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(BOOTH_WERROR "Treat warnings as errors" OFF)
+option(BOOTH_BUILD_TESTS "Build the tests" ON)
+option(BOOTH_BUILD_BENCH "Build the benchmarks (needs CGAL and meshoptimizer)" ON)
+
+# Warnings on for the project's own code (not for vendor headers, which come in as SYSTEM).
+add_library(booth_warnings INTERFACE)
+target_compile_options(booth_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+if(BOOTH_WERROR)
+  target_compile_options(booth_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMesh REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# OpenMesh's exported targets carry no include directory in Debian's package.
+foreach(t OpenMeshCore OpenMeshTools)
+  set_property(TARGET ${t} APPEND PROPERTY INTERFACE_COMPILE_DEFINITIONS _USE_MATH_DEFINES)
+endforeach()
+
+add_subdirectory(config)
+add_subdirectory(core)
+add_subdirectory(device)
+add_subdirectory(ui)
+add_subdirectory(firmware)
+
+if(BOOTH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

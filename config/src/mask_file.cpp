@@ -1,0 +1,1 @@
+#include "booth/config/mask_file.hpp"

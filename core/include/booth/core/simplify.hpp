@@ -1,0 +1,117 @@
+#pragma once
+// Feature-preserving edge-collapse simplification, the paper's section 2.2 and Algorithm 1.
+//
+// Cost of collapsing the halfedge u -> v (u removed, v kept), made scale-invariant:
+//
+//   E(u->v) = curvature_weight * Ec  +  Es / A0  +  Eb / A0
+//
+//   Ec = (l/h1 + l/h2)(1 - n1.n2)            equation 2; l = |v - u|, h_i the distance of the edge's
+//                                            opposite vertex i from the edge line, n_i the normals
+//                                            of the edge's two faces. Dimensionless already.
+//   Es = sum_t Q_t,  Q_t = l_t * theta_t       equations 3-4, over the faces t around u that
+//        l_t = (A_t + A_T)/2,                  survive the collapse: A_t the face's area before,
+//        theta_t = 1 - n_t.n_T                 A_T after u moves to v, n_t/n_T the normals.
+//   Eb = area of the triangle (w, u, v)        for a boundary collapse only (w is u's other boundary
+//                                            neighbour): the area the boundary outline loses. The
+//                                            paper has no boundary term; without one a flat
+//                                            border's corners would collapse for free.
+//   A0 = the mean face area of the input, so Es/A0 and Eb/A0 are dimensionless: the same mesh
+//        scaled by any factor gives the same costs and the same collapse sequence.
+//
+// Both directions of an edge are evaluated and the cheaper legal one is kept. Preserved regions
+// (Algorithm 1): an edge with an endpoint whose preserve weight a >= 0 costs (rand() + a) * Ebar,
+// where Ebar is the mean cost of the non-preserved edges at the start, a the larger of the two
+// endpoints' weights, and rand() in [0, 1) a hash of (seed, edge's vertex ids): the same seed gives
+// the same result byte for byte, whatever the order of evaluation.
+//
+// Order: a binary heap of edge costs with lazy invalidation (each vertex carries a version; an entry
+// whose endpoints changed since it was costed is re-costed when it reaches the top). After every
+// collapse the kept vertex's edges are re-costed at once.
+//
+// Legality of a collapse u -> v: the link condition (u and v share exactly the neighbours opposite
+// the edge), no tetrahedron collapse, no face normal turning by more than max_normal_change_deg, no
+// new degenerate face; a boundary vertex is removed only along a boundary edge, an interior edge
+// joining two boundary vertices is never collapsed (no new boundary or pinch), and a vertex flagged
+// as locked (a seam, such as the neck loop the fusion joins) is never removed, so a locked boundary
+// loop stays exactly as it is. So the output has no non-manifold edge, no duplicate face and no
+// boundary the input did not have.
+//
+// Fixed memory: the working set (halfedge arrays, per-vertex data, the heap) is sized from the input
+// and allocated before the first collapse; the collapse loop allocates nothing. The heap is bounded:
+// when it fills, stale entries are dropped in place. working_set_bytes() says how much it needs.
+//
+// Complexity: O(F log F) time, O(V + F) memory.
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <stdexcept>
+
+#include "booth/core/mesh.hpp"
+
+namespace booth::core {
+
+// The input would not fit the memory budget; what() says how much it needs and the budget.
+class MemoryBudgetError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Placement {
+  kHalfedge,  // the kept vertex stays where it is: the paper's method
+  kQuadric,   // after the paper's cost chose the edge, the kept vertex moves to the point that
+              // minimises the summed plane distances (Garland-Heckbert quadrics) of the faces
+              // around both endpoints, when that moves no face normal beyond the limit
+};
+
+struct SimplifyParams {
+  // Target: stop when the face count is at most target_faces. Exactly one of target_faces and rate
+  // must be set; rate in [0, 1) removes that share of the faces (the paper's simplification rate).
+  std::optional<std::size_t> target_faces;
+  std::optional<double> rate;
+
+  // Weight of Ec against Es/A0. The benchmark (tests/bench/bench_simplify) chose the default: the
+  // area term decides most of the quality; Ec at this weight guards curved detail and slivers.
+  double curvature_weight = 0.1;
+  double max_normal_change_deg = 60.0;  // (0, 180]
+  Placement placement = Placement::kHalfedge;
+
+  // Per-vertex Algorithm 1 constant a (see masks.hpp), empty for none; else one per vertex.
+  std::span<const float> preserve;
+  // Per-vertex lock flags (non-zero: never removed), empty for none; else one per vertex.
+  std::span<const std::uint8_t> locked;
+  std::uint64_t seed = 0x5eed;
+
+  // Refuse, before any work, an input whose working set exceeds this; 0 for no limit.
+  std::size_t memory_budget_bytes = 0;
+};
+
+struct SimplifyReport {
+  std::size_t input_faces = 0;
+  std::size_t output_faces = 0;
+  std::size_t input_vertices = 0;
+  std::size_t output_vertices = 0;
+  std::size_t target_faces = 0;
+  std::size_t collapses = 0;
+  bool stopped_early = false;   // no legal collapse was left before the target
+  double max_cost = 0.0;        // the largest cost collapsed (dimensionless, see above)
+  double mean_cost_start = 0.0; // Ebar: mean cost of the non-preserved edges at the start
+  std::size_t preserved_vertices_in = 0;   // vertices with a >= 0 in the input
+  std::size_t preserved_vertices_kept = 0; // of those, how many the output still has
+  std::size_t working_set_bytes = 0;
+  double simplify_ms = 0.0;     // the collapse loop alone (costing included)
+  double setup_ms = 0.0;        // building the working set
+};
+
+// Bytes the working set needs for a mesh of this size (the figure the budget is checked against).
+[[nodiscard]] std::size_t working_set_bytes(std::size_t vertices, std::size_t faces);
+
+// Simplifies `mesh` in place. The input must be a 2-manifold triangle mesh (possibly with boundary)
+// without duplicate or degenerate faces (core::repair makes one). Throws std::invalid_argument
+// naming the reason for a non-manifold input, a bad target or mismatched preserve/locked sizes, and
+// MemoryBudgetError when the working set exceeds the budget. Vertex order is kept (removed vertices
+// are dropped, the rest keep their relative order).
+SimplifyReport simplify(TriMesh& mesh, const SimplifyParams& params);
+
+}  // namespace booth::core

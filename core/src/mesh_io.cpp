@@ -1,0 +1,1 @@
+#include "booth/core/mesh_io.hpp"

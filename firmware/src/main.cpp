@@ -1,0 +1,32 @@
+// booth: the scanning booth's command-line tool. Each subcommand lives in cmd_<name>.cpp.
+
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"booth: the push-button 3D scanning booth's tool (clean, simplify, ...)", "booth"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "booth 0.1.0");
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "log debug detail to stderr");
+  app.parse_complete_callback([&] {
+    spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+  });
+  booth::firmware::add_clean_command(app);
+  booth::firmware::add_simplify_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit code, message already logged
+    return e.get_exit_code();
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? booth::firmware::kExitOk : booth::firmware::kExitUsage;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return booth::firmware::kExitInput;
+  }
+  return booth::firmware::kExitOk;
+}
