@@ -1,1 +1,751 @@
 #include "booth/core/simplify.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+// A lean halfedge collapse on flat arrays. Why not OpenMesh's own collapse: its property system,
+// status flags and garbage collection cost about 40x the budget the booth has for a scan (the team
+// measured ~35,000 faces/s for an OpenMesh decimater module with this cost). The mesh here is a
+// face array whose halfedge h = 3f + i runs from F[h] to F[next(h)], plus a twin array; it is the
+// same halfedge structure OpenMesh uses, without the generality. OpenMesh stays the booth's I/O and
+// the reference in the benchmark.
+
+namespace booth::core {
+namespace {
+
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+inline std::uint32_t next_he(std::uint32_t h) { return (h % 3 == 2) ? h - 2 : h + 1; }
+inline std::uint32_t prev_he(std::uint32_t h) { return (h % 3 == 0) ? h + 2 : h - 1; }
+
+// One heap item per live edge, named by its canonical halfedge (the smaller id of its pair).
+struct HeapItem {
+  float cost;
+  std::uint32_t edge;
+};
+
+// Min-heap order with a total tie-break, so equal costs pop in the same order on every run.
+inline bool before(const HeapItem& a, const HeapItem& b) {
+  return a.cost < b.cost || (a.cost == b.cost && a.edge < b.edge);
+}
+
+// splitmix64: Algorithm 1's rand(), as a pure function of (seed, edge), in [0, 1).
+inline double edge_rand(std::uint64_t seed, std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  std::uint64_t z = seed ^ ((static_cast<std::uint64_t>(a) << 32) | b);
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+// Symmetric 4x4 quadric (Garland-Heckbert), stored as its 10 distinct entries.
+struct Quadric {
+  double a[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // xx xy xz xw yy yz yw zz zw ww
+  void add_plane(const Vec3d& n, double d, double w) {
+    const double p[4] = {n.x(), n.y(), n.z(), d};
+    int k = 0;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = i; j < 4; ++j) a[k++] += w * p[i] * p[j];
+    }
+  }
+  void add(const Quadric& o) {
+    for (int i = 0; i < 10; ++i) a[i] += o.a[i];
+  }
+  [[nodiscard]] double eval(const Vec3d& p) const {
+    const double x = p.x(), y = p.y(), z = p.z();
+    return a[0] * x * x + 2 * a[1] * x * y + 2 * a[2] * x * z + 2 * a[3] * x + a[4] * y * y +
+           2 * a[5] * y * z + 2 * a[6] * y + a[7] * z * z + 2 * a[8] * z + a[9];
+  }
+  // The minimiser, when the 3x3 system is well conditioned relative to its scale.
+  [[nodiscard]] bool minimiser(Vec3d& out) const {
+    Eigen::Matrix3d m;
+    m << a[0], a[1], a[2], a[1], a[4], a[5], a[2], a[5], a[7];
+    const Vec3d b(-a[3], -a[6], -a[8]);
+    const double det = m.determinant();
+    const double scale = m.cwiseAbs().maxCoeff();
+    if (!(std::abs(det) > 1e-10 * scale * scale * scale)) return false;
+    out = m.inverse() * b;
+    return std::isfinite(out.x()) && std::isfinite(out.y()) && std::isfinite(out.z());
+  }
+};
+
+class Simplifier {
+ public:
+  Simplifier(TriMesh& mesh, const SimplifyParams& params) : mesh_(mesh), params_(params) {}
+
+  SimplifyReport run();
+
+ private:
+  // --- topology helpers -----------------------------------------------------------------------
+  [[nodiscard]] std::uint32_t origin(std::uint32_t h) const { return F_[h]; }
+  [[nodiscard]] std::uint32_t target(std::uint32_t h) const { return F_[next_he(h)]; }
+  [[nodiscard]] bool boundary_vertex(std::uint32_t v) const { return twin_[vout_[v]] == kNone; }
+  [[nodiscard]] std::uint32_t canonical(std::uint32_t h) const {
+    const std::uint32_t t = twin_[h];
+    return (t == kNone || h < t) ? h : t;
+  }
+  // An edge's cost is current when neither endpoint changed after it was costed.
+  [[nodiscard]] bool current(std::uint32_t e) const {
+    return edge_time_[e] >= changed_[origin(e)] && edge_time_[e] >= changed_[target(e)];
+  }
+
+  // Calls fn(h) for every outgoing halfedge of v, counter-clockwise, starting at vout_[v] (for a
+  // boundary vertex, the one with no twin, so the walk covers the whole fan).
+  template <class Fn>
+  void for_each_out(std::uint32_t v, Fn&& fn) const {
+    const std::uint32_t h0 = vout_[v];
+    std::uint32_t h = h0;
+    do {
+      fn(h);
+      h = twin_[prev_he(h)];
+    } while (h != kNone && h != h0);
+  }
+
+  // Calls fn(w) for every neighbour w of v.
+  template <class Fn>
+  void for_each_neighbour(std::uint32_t v, Fn&& fn) const {
+    const std::uint32_t h0 = vout_[v];
+    std::uint32_t h = h0;
+    while (true) {
+      fn(target(h));
+      const std::uint32_t p = prev_he(h);
+      const std::uint32_t t = twin_[p];
+      if (t == kNone) {  // boundary: the last neighbour is the far end of the incoming border edge
+        fn(origin(p));
+        return;
+      }
+      if (t == h0) return;
+      h = t;
+    }
+  }
+
+  // Calls fn(h) with one halfedge of every edge at v: the outgoing ones, and for a border vertex
+  // also the incoming border halfedge.
+  template <class Fn>
+  void for_each_edge(std::uint32_t v, Fn&& fn) const {
+    const std::uint32_t h0 = vout_[v];
+    std::uint32_t h = h0;
+    while (true) {
+      fn(h);
+      const std::uint32_t p = prev_he(h);
+      const std::uint32_t t = twin_[p];
+      if (t == kNone) {
+        fn(p);
+        return;
+      }
+      if (t == h0) return;
+      h = t;
+    }
+  }
+
+  [[nodiscard]] Vec3d cross_of_face(std::uint32_t f) const {
+    const Vec3d& a = P_[F_[3 * f]];
+    return (P_[F_[3 * f + 1]] - a).cross(P_[F_[3 * f + 2]] - a);
+  }
+  // Caches face f's unit normal and twice its area.
+  void refresh_face(std::uint32_t f) {
+    const Vec3d c = cross_of_face(f);
+    const double len = c.norm();
+    fa_[f] = len;
+    fn_[f] = len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
+  }
+
+  // --- costs ----------------------------------------------------------------------------------
+  // Geometric cost of u -> v (Ec + Es + Eb, see the header), or +inf when the collapse is illegal
+  // for reasons other than the link condition (checked when the edge is about to be collapsed).
+  [[nodiscard]] double direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
+                                      std::uint32_t hvu, double ec) const;
+  [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
+  // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
+  // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
+  // Algorithm 1's preserved-region rule.
+  double cost_edge(std::uint32_t h, double* geometric = nullptr);
+  [[nodiscard]] bool link_ok(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
+                             std::uint32_t hvu);
+
+  // The indexed binary heap over edges.
+  void heap_set(std::uint32_t e, double cost);  // insert or re-key; +inf removes
+  void heap_remove(std::uint32_t e);
+  void sift_up(std::size_t i);
+  void sift_down(std::size_t i);
+  void heap_place(std::size_t i, const HeapItem& item) {
+    heap_[i] = item;
+    heap_pos_[item.edge] = static_cast<std::uint32_t>(i);
+  }
+  void collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, std::uint32_t hvu);
+  void fix_vout(std::uint32_t w, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2);
+  void try_place(std::uint32_t v);
+
+  void build();
+
+  TriMesh& mesh_;
+  const SimplifyParams& params_;
+
+  std::vector<Vec3d> P_;
+  std::vector<std::uint32_t> F_;
+  std::vector<std::uint32_t> twin_;
+  std::vector<std::uint32_t> vout_;
+  std::vector<std::uint32_t> changed_;    // collapse count when the vertex's neighbourhood changed
+  std::vector<std::uint32_t> edge_time_;  // per canonical halfedge: collapse count when costed
+  std::vector<std::uint8_t> edge_flip_;   // per canonical halfedge: 1 = remove target, not origin
+  std::vector<std::uint32_t> heap_pos_;   // per canonical halfedge: index in heap_ or kNone
+  std::vector<std::uint32_t> stamp_;
+  std::vector<std::uint8_t> vertex_alive_;
+  std::vector<std::uint8_t> face_alive_;
+  std::vector<Quadric> Q_;
+  std::vector<Vec3d> fn_;   // per face: unit normal (zero for a degenerate face)
+  std::vector<double> fa_;  // per face: twice the area
+  std::vector<HeapItem> heap_;
+  std::uint32_t stamp_now_ = 0;
+  std::uint32_t clock_ = 0;
+  double inv_area0_ = 1.0;
+  double cos_max_ = 0.5;
+  double mean_cost_ = 0.0;
+  bool use_mask_ = false;
+  std::size_t alive_faces_ = 0;
+};
+
+
+}  // namespace
+
+std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
+  return vertices * (sizeof(Vec3d) + 4 * sizeof(std::uint32_t) + sizeof(std::uint8_t) +
+                     sizeof(Quadric)) +
+         faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
+         // per halfedge: edge time, direction, heap position; the heap holds at most one item per
+         // edge (3F/2 for a closed mesh, at most 3F)
+         faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
+         // setup only: the per-vertex outgoing-halfedge lists used to pair twins
+         (vertices + 1 + 3 * faces) * sizeof(std::uint32_t);
+}
+
+namespace {
+
+void Simplifier::build() {
+  const std::size_t nv = mesh_.positions.size();
+  const std::size_t nf = mesh_.faces.size();
+  P_.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) P_[i] = mesh_.positions[i].cast<double>();
+  F_.resize(3 * nf);
+  double area_sum = 0.0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Face& t = mesh_.faces[f];
+    for (int i = 0; i < 3; ++i) {
+      if (t[i] >= nv) {
+        throw std::invalid_argument("simplify: face " + std::to_string(f) + " references vertex " +
+                                    std::to_string(t[i]) + ", but the mesh has " +
+                                    std::to_string(nv) + " vertices");
+      }
+      F_[3 * f + i] = t[i];
+    }
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      throw std::invalid_argument("simplify: face " + std::to_string(f) +
+                                  " is degenerate (repeats a vertex); run core::repair first");
+    }
+    area_sum += 0.5 * cross_of_face(static_cast<std::uint32_t>(f)).norm();
+  }
+  const double area0 = area_sum / static_cast<double>(nf);
+  if (!(area0 > 0.0) || !std::isfinite(area0)) {
+    throw std::invalid_argument("simplify: the mesh has zero or non-finite surface area");
+  }
+  inv_area0_ = 1.0 / area0;
+
+  // Outgoing halfedges per vertex (counting sort), then twins by looking for y->x among y's list.
+  std::vector<std::uint32_t> start(nv + 1, 0), out(3 * nf);
+  for (std::size_t h = 0; h < 3 * nf; ++h) ++start[F_[h] + 1];
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t h = 0; h < 3 * nf; ++h) out[fill[F_[h]]++] = static_cast<std::uint32_t>(h);
+  }
+  twin_.assign(3 * nf, kNone);
+  for (std::uint32_t h = 0; h < 3 * nf; ++h) {
+    const std::uint32_t a = F_[h], b = F_[next_he(h)];
+    std::uint32_t same = 0, found = kNone;
+    for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (target(out[k]) == b);
+    for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
+      if (target(out[k]) == a) {
+        if (found != kNone) same = 2;
+        found = out[k];
+      }
+    }
+    if (same > 1) {
+      throw std::invalid_argument(
+          "simplify: edge (" + std::to_string(a) + ", " + std::to_string(b) +
+          ") has more than two faces or inconsistently oriented faces; run core::repair first");
+    }
+    twin_[h] = found;
+  }
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    const std::uint32_t t0 = twin_[3 * f], t1 = twin_[3 * f + 1];
+    if (t0 != kNone && t1 != kNone && t0 / 3 == t1 / 3) {
+      throw std::invalid_argument("simplify: face " + std::to_string(f) +
+                                  " has a duplicate (the same three vertices); run core::repair");
+    }
+  }
+
+  vout_.assign(nv, kNone);
+  vertex_alive_.assign(nv, 0);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (start[v] == start[v + 1]) continue;  // unreferenced: dropped from the output
+    vertex_alive_[v] = 1;
+    std::uint32_t chosen = out[start[v]], borders = 0;
+    for (std::uint32_t k = start[v]; k < start[v + 1]; ++k) {
+      if (twin_[out[k]] == kNone) {
+        chosen = out[k];
+        ++borders;
+      }
+    }
+    vout_[v] = chosen;
+    std::uint32_t walked = 0;
+    for_each_out(v, [&](std::uint32_t) { ++walked; });
+    if (borders > 1 || walked != start[v + 1] - start[v]) {
+      throw std::invalid_argument("simplify: vertex " + std::to_string(v) +
+                                  " is non-manifold (its faces form more than one fan); run "
+                                  "core::repair first");
+    }
+  }
+  changed_.assign(nv, 0);
+  edge_time_.assign(3 * nf, 0);
+  edge_flip_.assign(3 * nf, 0);
+  heap_pos_.assign(3 * nf, kNone);
+  stamp_.assign(nv, 0);
+  face_alive_.assign(nf, 1);
+  fn_.resize(nf);
+  fa_.resize(nf);
+  for (std::uint32_t f = 0; f < nf; ++f) refresh_face(f);
+  alive_faces_ = nf;
+
+  if (params_.placement == Placement::kQuadric) {
+    Q_.assign(nv, Quadric{});
+    for (std::uint32_t f = 0; f < nf; ++f) {
+      const Vec3d c = cross_of_face(f);
+      const double len = c.norm();
+      if (len <= 0.0) continue;
+      const Vec3d n = c / len;
+      const double d = -n.dot(P_[F_[3 * f]]);
+      for (int i = 0; i < 3; ++i) Q_[F_[3 * f + i]].add_plane(n, d, 0.5 * len);
+    }
+  }
+  heap_.reserve(3 * nf);
+}
+
+double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
+  // Equation 2: (l/h1 + l/h2)(1 - n1.n2), with l/h_i = l^2 / |c_i| (|c_i| = twice face i's area).
+  if (huv == kNone || hvu == kNone) return 0.0;  // a border edge has no dihedral angle
+  const std::uint32_t f1 = huv / 3, f2 = hvu / 3;
+  const double n1 = fa_[f1], n2 = fa_[f2];
+  if (n1 <= 0.0 || n2 <= 0.0) return 1e6;
+  const double l2 = (P_[origin(huv)] - P_[target(huv)]).squaredNorm();
+  const double beta = std::min(l2 / n1 + l2 / n2, 1e6);
+  return beta * std::max(0.0, 1.0 - fn_[f1].dot(fn_[f2]));
+}
+
+double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
+                                  std::uint32_t hvu, double ec) const {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (!params_.locked.empty() && params_.locked[u] != 0) return kInf;
+  const bool border_edge = (huv == kNone || hvu == kNone);
+  // A border vertex leaves only along the border: over an interior edge it would pull the border
+  // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
+  if (!border_edge && boundary_vertex(u)) return kInf;
+
+  const Vec3d pv = P_[v];
+  double es = 0.0;
+  const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
+  const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
+  const std::uint32_t h0 = vout_[u];
+  std::uint32_t h = h0;
+  do {
+    const std::uint32_t f = h / 3;
+    const std::uint32_t hp = prev_he(h);
+    if (f != fl && f != fr) {
+      // Face (u, p, q) becomes (v, p, q).
+      const Vec3d dp = P_[F_[next_he(h)]] - pv;
+      const Vec3d dq = P_[F_[hp]] - pv;
+      const Vec3d c_new = dp.cross(dq);
+      const double ln = c_new.norm();
+      if (!(ln > 1e-10 * (dp.squaredNorm() + dq.squaredNorm()))) return kInf;  // degenerate
+      const double lo = fa_[f];
+      const double cosang = lo > 0.0 ? fn_[f].dot(c_new) / ln : 1.0;
+      if (cosang < cos_max_) return kInf;  // the face would turn too far, or flip
+      // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
+      es += 0.25 * (lo + ln) * (1.0 - cosang);
+    }
+    h = twin_[hp];
+  } while (h != kNone && h != h0);
+  double eb = 0.0;
+  if (border_edge) {
+    // The area of the triangle (w, u, v) that the border outline loses (w: u's other border
+    // neighbour).
+    const std::uint32_t hb = vout_[u];  // u -> w1 (border halfedge)
+    std::uint32_t w = target(hb);
+    if (w == v) {
+      std::uint32_t hw = hb;
+      while (twin_[prev_he(hw)] != kNone) hw = twin_[prev_he(hw)];
+      w = origin(prev_he(hw));
+    }
+    eb = 0.5 * (P_[u] - P_[w]).cross(pv - P_[w]).norm();
+  }
+  return params_.curvature_weight * ec + (es + eb) * inv_area0_;
+}
+
+double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const std::uint32_t e = canonical(h);
+  const std::uint32_t x = origin(e), y = target(e);
+  const std::uint32_t hxy = e, hyx = twin_[e];
+  edge_time_[e] = clock_;
+  if (geometric != nullptr) *geometric = kInf;
+  if (hyx != kNone && boundary_vertex(x) && boundary_vertex(y)) return kInf;
+  const double ec = curvature_cost(hxy, hyx);
+  const double cxy = direction_cost(x, y, hxy, hyx, ec);
+  const double cyx = direction_cost(y, x, hyx, hxy, ec);
+  // The cheaper direction; a tie removes the higher index, for a fixed order.
+  const bool forward = cxy < cyx || (cxy == cyx && x > y);
+  edge_flip_[e] = forward ? 0 : 1;
+  double cost = forward ? cxy : cyx;
+  if (!std::isfinite(cost)) return kInf;
+  if (geometric != nullptr) *geometric = cost;
+  if (use_mask_) {
+    const float ax = params_.preserve[x], ay = params_.preserve[y];
+    if (ax >= 0.0f || ay >= 0.0f) {
+      // Algorithm 1, step 4: (rand() + a) * Ebar for an edge of a preserved region.
+      cost = (edge_rand(params_.seed, x, y) + static_cast<double>(std::max(ax, ay))) * mean_cost_;
+    }
+  }
+  return cost;
+}
+
+bool Simplifier::link_ok(std::uint32_t u, std::uint32_t v, std::uint32_t huv, std::uint32_t hvu) {
+  // Link condition: the common neighbours of u and v are exactly the vertices opposite the edge.
+  const std::uint32_t a = huv == kNone ? kNone : origin(prev_he(huv));
+  const std::uint32_t b = hvu == kNone ? kNone : origin(prev_he(hvu));
+  // A face whose two other edges are both border edges would leave its third vertex dangling.
+  if (huv != kNone && twin_[next_he(huv)] == kNone && twin_[prev_he(huv)] == kNone) return false;
+  if (hvu != kNone && twin_[next_he(hvu)] == kNone && twin_[prev_he(hvu)] == kNone) return false;
+  ++stamp_now_;
+  std::uint32_t valence_u = 0;
+  for_each_neighbour(u, [&](std::uint32_t w) {
+    stamp_[w] = stamp_now_;
+    ++valence_u;
+  });
+  bool ok = true;
+  std::uint32_t valence_v = 0;
+  for_each_neighbour(v, [&](std::uint32_t w) {
+    ++valence_v;
+    if (stamp_[w] == stamp_now_ && w != a && w != b) ok = false;
+  });
+  // A closed tetrahedron cannot lose a vertex and stay a surface.
+  if (valence_u == 3 && valence_v == 3 && huv != kNone && hvu != kNone) ok = false;
+  return ok;
+}
+
+void Simplifier::sift_up(std::size_t i) {
+  const HeapItem item = heap_[i];
+  while (i > 0) {
+    const std::size_t parent = (i - 1) / 2;
+    if (!before(item, heap_[parent])) break;
+    heap_place(i, heap_[parent]);
+    i = parent;
+  }
+  heap_place(i, item);
+}
+
+void Simplifier::sift_down(std::size_t i) {
+  const HeapItem item = heap_[i];
+  const std::size_t n = heap_.size();
+  while (true) {
+    std::size_t child = 2 * i + 1;
+    if (child >= n) break;
+    if (child + 1 < n && before(heap_[child + 1], heap_[child])) ++child;
+    if (!before(heap_[child], item)) break;
+    heap_place(i, heap_[child]);
+    i = child;
+  }
+  heap_place(i, item);
+}
+
+void Simplifier::heap_remove(std::uint32_t e) {
+  const std::uint32_t i = heap_pos_[e];
+  if (i == kNone) return;
+  heap_pos_[e] = kNone;
+  const HeapItem last = heap_.back();
+  heap_.pop_back();
+  if (i == heap_.size()) return;
+  heap_place(i, last);
+  sift_up(i);
+  sift_down(heap_pos_[last.edge]);
+}
+
+void Simplifier::heap_set(std::uint32_t e, double cost) {
+  if (!std::isfinite(cost)) {
+    heap_remove(e);
+    return;
+  }
+  const HeapItem item{static_cast<float>(cost), e};
+  const std::uint32_t i = heap_pos_[e];
+  if (i == kNone) {
+    heap_.push_back(item);  // never reallocates: capacity is one slot per halfedge
+    heap_pos_[e] = static_cast<std::uint32_t>(heap_.size() - 1);
+    sift_up(heap_.size() - 1);
+    return;
+  }
+  heap_[i] = item;
+  sift_up(i);
+  sift_down(heap_pos_[e]);
+}
+
+void Simplifier::fix_vout(std::uint32_t w, std::uint32_t c0, std::uint32_t c1, std::uint32_t c2) {
+  std::uint32_t h = kNone;
+  for (std::uint32_t c : {c0, c1, c2, vout_[w]}) {
+    if (c != kNone && face_alive_[c / 3] && origin(c) == w) {
+      h = c;
+      break;
+    }
+  }
+  vout_[w] = h;
+  if (h == kNone) return;
+  // Keep the invariant: a border vertex's vout has no twin. Turn clockwise to find it.
+  const std::uint32_t h0 = h;
+  while (twin_[h] != kNone) {
+    h = next_he(twin_[h]);
+    if (h == h0) break;
+  }
+  vout_[w] = h;
+}
+
+void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
+                          std::uint32_t hvu) {
+  // The edge itself and the four edges of its faces that merge pairwise leave the heap; the merged
+  // edges come back when v's edges are re-costed.
+  for (std::uint32_t h : {huv, hvu}) {
+    if (h == kNone) continue;
+    heap_remove(canonical(h));
+    heap_remove(canonical(next_he(h)));
+    heap_remove(canonical(prev_he(h)));
+  }
+  // Every halfedge leaving u now leaves v (halfedges into u end at v through next()).
+  for_each_out(u, [&](std::uint32_t h) { F_[h] = v; });
+  std::uint32_t a = kNone, b = kNone, ca0 = kNone, ca1 = kNone, cb0 = kNone, cb1 = kNone;
+  std::uint32_t cv0 = kNone, cv1 = kNone;
+  auto glue = [&](std::uint32_t x, std::uint32_t y) {
+    if (x != kNone) twin_[x] = y;
+    if (y != kNone) twin_[y] = x;
+  };
+  if (huv != kNone) {
+    const std::uint32_t x = twin_[next_he(huv)];  // a -> v
+    const std::uint32_t y = twin_[prev_he(huv)];  // u -> a, now v -> a
+    a = origin(prev_he(huv));
+    glue(x, y);
+    face_alive_[huv / 3] = 0;
+    --alive_faces_;
+    ca0 = x;
+    ca1 = y == kNone ? kNone : next_he(y);
+    cv0 = y;
+    cv1 = x == kNone ? kNone : next_he(x);
+  }
+  if (hvu != kNone) {
+    const std::uint32_t x = twin_[next_he(hvu)];  // b -> u, now b -> v
+    const std::uint32_t y = twin_[prev_he(hvu)];  // v -> b
+    b = origin(prev_he(hvu));
+    glue(x, y);
+    face_alive_[hvu / 3] = 0;
+    --alive_faces_;
+    cb0 = x;
+    cb1 = y == kNone ? kNone : next_he(y);
+    if (cv0 == kNone) cv0 = y;
+    if (cv1 == kNone) cv1 = x == kNone ? kNone : next_he(x);
+  }
+  vertex_alive_[u] = 0;
+  fix_vout(v, cv0, cv1, vout_[u]);
+  if (a != kNone) fix_vout(a, ca0, ca1, kNone);
+  if (b != kNone) fix_vout(b, cb0, cb1, kNone);
+  if (!Q_.empty()) Q_[v].add(Q_[u]);
+}
+
+void Simplifier::try_place(std::uint32_t v) {
+  // Optional placement: move v to its quadric's minimiser when that turns no face too far.
+  if (boundary_vertex(v)) return;
+  if (!params_.locked.empty() && params_.locked[v] != 0) return;
+  Vec3d target_p;
+  if (!Q_[v].minimiser(target_p)) return;
+  // Keep the move local: no further than the longest edge at v.
+  double reach2 = 0.0;
+  for_each_neighbour(v, [&](std::uint32_t w) {
+    reach2 = std::max(reach2, (P_[w] - P_[v]).squaredNorm());
+  });
+  if ((target_p - P_[v]).squaredNorm() > reach2) return;
+  bool ok = true;
+  for_each_out(v, [&](std::uint32_t h) {
+    if (!ok) return;
+    const Vec3d& pp = P_[target(h)];
+    const Vec3d& pq = P_[origin(prev_he(h))];
+    const Vec3d c_old = (pp - P_[v]).cross(pq - P_[v]);
+    const Vec3d c_new = (pp - target_p).cross(pq - target_p);
+    const double lo = c_old.norm(), ln = c_new.norm();
+    if (!(ln > 1e-10 * ((pp - target_p).squaredNorm() + (pq - target_p).squaredNorm())) ||
+        c_old.dot(c_new) < cos_max_ * lo * ln) {
+      ok = false;
+    }
+  });
+  if (ok) P_[v] = target_p;
+}
+
+SimplifyReport Simplifier::run() {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  SimplifyReport r;
+  const std::size_t nv = mesh_.positions.size();
+  const std::size_t nf = mesh_.faces.size();
+  r.input_faces = nf;
+  r.input_vertices = nv;
+
+  if (params_.target_faces.has_value() == params_.rate.has_value()) {
+    throw std::invalid_argument("simplify: give exactly one of a target face count and a rate");
+  }
+  if (params_.rate && !(*params_.rate >= 0.0 && *params_.rate < 1.0)) {
+    throw std::invalid_argument("simplify: rate " + std::to_string(*params_.rate) +
+                                " is out of range: must be in [0, 1)");
+  }
+  if (!(params_.max_normal_change_deg > 0.0 && params_.max_normal_change_deg <= 180.0)) {
+    throw std::invalid_argument("simplify: max_normal_change_deg " +
+                                std::to_string(params_.max_normal_change_deg) +
+                                " is out of range: must be in (0, 180]");
+  }
+  if (!(params_.curvature_weight >= 0.0) || !std::isfinite(params_.curvature_weight)) {
+    throw std::invalid_argument("simplify: curvature_weight must be a finite number >= 0");
+  }
+  if (!params_.preserve.empty() && params_.preserve.size() != nv) {
+    throw std::invalid_argument("simplify: " + std::to_string(params_.preserve.size()) +
+                                " preserve weights for " + std::to_string(nv) + " vertices");
+  }
+  if (!params_.locked.empty() && params_.locked.size() != nv) {
+    throw std::invalid_argument("simplify: " + std::to_string(params_.locked.size()) +
+                                " lock flags for " + std::to_string(nv) + " vertices");
+  }
+  if (nf == 0) throw std::invalid_argument("simplify: the mesh has no faces");
+  const std::size_t target_count =
+      params_.target_faces ? *params_.target_faces
+                           : static_cast<std::size_t>(std::llround(
+                                 static_cast<double>(nf) * (1.0 - *params_.rate)));
+  r.target_faces = target_count;
+  r.working_set_bytes = working_set_bytes(nv, nf);
+  if (params_.memory_budget_bytes != 0 && r.working_set_bytes > params_.memory_budget_bytes) {
+    throw MemoryBudgetError("simplify: a mesh of " + std::to_string(nv) + " vertices and " +
+                            std::to_string(nf) + " faces needs " +
+                            std::to_string((r.working_set_bytes + (1u << 20) - 1) >> 20) +
+                            " MiB of working memory, over the budget of " +
+                            std::to_string(params_.memory_budget_bytes >> 20) + " MiB");
+  }
+  cos_max_ = std::cos(params_.max_normal_change_deg * std::numbers::pi / 180.0);
+  use_mask_ = !params_.preserve.empty();
+
+  build();
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (use_mask_ && params_.preserve[v] >= 0.0f && vertex_alive_[v]) ++r.preserved_vertices_in;
+  }
+  const auto t1 = Clock::now();
+
+  // Initial costs: every edge once, by its canonical halfedge. Non-preserved edges first, so that
+  // Ebar (Algorithm 1, step 3) is known for the others.
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (int pass = 0; pass < (use_mask_ ? 2 : 1); ++pass) {
+    if (pass == 1) mean_cost_ = count > 0 ? sum / static_cast<double>(count) : 1.0;
+    for (std::uint32_t h = 0; h < F_.size(); ++h) {
+      if (canonical(h) != h) continue;
+      const std::uint32_t x = origin(h), y = target(h);
+      const bool masked = use_mask_ && (params_.preserve[x] >= 0.0f || params_.preserve[y] >= 0.0f);
+      if (use_mask_ && masked != (pass == 1)) continue;
+      double geometric = 0.0;
+      const double cost = cost_edge(h, &geometric);
+      if (!std::isfinite(cost)) continue;
+      if (!masked) {
+        sum += geometric;
+        ++count;
+      }
+      heap_pos_[h] = static_cast<std::uint32_t>(heap_.size());
+      heap_.push_back(HeapItem{static_cast<float>(cost), h});
+    }
+  }
+  if (!use_mask_) mean_cost_ = count > 0 ? sum / static_cast<double>(count) : 0.0;
+  r.mean_cost_start = mean_cost_;
+  for (std::size_t i = heap_.size() / 2; i-- > 0;) sift_down(i);
+
+  // The collapse loop: allocates nothing (every array was sized in build()).
+  while (alive_faces_ > target_count && !heap_.empty()) {
+    const HeapItem top = heap_.front();
+    const std::uint32_t e = top.edge;
+    if (!current(e)) {
+      // Lazy update: an edge whose neighbourhood changed is re-costed when it reaches the top.
+      heap_set(e, cost_edge(e));
+      continue;
+    }
+    heap_remove(e);
+    const bool flip = edge_flip_[e] != 0;
+    const std::uint32_t u = flip ? target(e) : origin(e);
+    const std::uint32_t v = flip ? origin(e) : target(e);
+    const std::uint32_t huv = flip ? twin_[e] : e;
+    const std::uint32_t hvu = flip ? e : twin_[e];
+    if (!link_ok(u, v, huv, hvu)) continue;  // back when a neighbour's collapse re-costs it
+    collapse(u, v, huv, hvu);
+    ++r.collapses;
+    r.max_cost = std::max(r.max_cost, static_cast<double>(top.cost));
+    if (!Q_.empty()) try_place(v);
+    ++clock_;
+    changed_[v] = clock_;
+    for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
+    for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
+    // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
+    // any that were illegal before, are costed now.
+    for_each_edge(v, [&](std::uint32_t h) {
+      const std::uint32_t c = canonical(h);
+      if (heap_pos_[c] == kNone) heap_set(c, cost_edge(c));
+    });
+  }
+  r.stopped_early = alive_faces_ > target_count;
+  const auto t2 = Clock::now();
+
+  // Output: surviving vertices in their original order, surviving faces in theirs.
+  std::vector<std::uint32_t> remap(nv, kNone);
+  std::vector<Vec3f> positions;
+  positions.reserve(nv);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!vertex_alive_[v]) continue;
+    remap[v] = static_cast<std::uint32_t>(positions.size());
+    positions.push_back(P_[v].cast<float>());
+    if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
+  }
+  std::vector<Face> faces;
+  faces.reserve(alive_faces_);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    if (!face_alive_[f]) continue;
+    faces.push_back({remap[F_[3 * f]], remap[F_[3 * f + 1]], remap[F_[3 * f + 2]]});
+  }
+  mesh_.positions = std::move(positions);
+  mesh_.faces = std::move(faces);
+  r.output_faces = mesh_.faces.size();
+  r.output_vertices = mesh_.positions.size();
+  r.setup_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  r.simplify_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  return r;
+}
+
+}  // namespace
+
+SimplifyReport simplify(TriMesh& mesh, const SimplifyParams& params) {
+  Simplifier s(mesh, params);
+  return s.run();
+}
+
+}  // namespace booth::core

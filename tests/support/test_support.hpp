@@ -31,7 +31,8 @@ inline core::TriMesh grid(int n) {
   core::TriMesh m;
   for (int j = 0; j <= n; ++j) {
     for (int i = 0; i <= n; ++i) {
-      m.positions.emplace_back(static_cast<float>(i) / n, static_cast<float>(j) / n, 0.0f);
+      m.positions.emplace_back(static_cast<float>(i) / static_cast<float>(n),
+                               static_cast<float>(j) / static_cast<float>(n), 0.0f);
     }
   }
   auto id = [n](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };

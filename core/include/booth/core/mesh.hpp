@@ -2,6 +2,7 @@
 // The plain mesh value handed between the booth's stages.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <vector>

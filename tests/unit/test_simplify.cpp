@@ -1,0 +1,277 @@
+// The simplifier (the paper's 2.2 and Algorithm 1): small exact cases, then the real head scan.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "booth/core/masks.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/simplify.hpp"
+#include "booth/core/topology.hpp"
+#include "test_support.hpp"
+
+// Counting allocations: every operator new of this test program goes through here. (GCC cannot see
+// that the replaced new and delete below are a matched pair.)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace booth::core {
+namespace {
+
+using test::grid;
+using test::icosphere;
+using test::tetrahedron;
+
+// An icosphere whose vertices are pushed in or out by a seeded random amount: irregular enough
+// that no two collapse costs tie exactly.
+TriMesh bumpy_sphere(int levels, unsigned seed) {
+  TriMesh m = icosphere(levels);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> d(0.95f, 1.05f);
+  for (auto& p : m.positions) p *= d(rng);
+  return m;
+}
+
+void expect_clean_closed(const TriMesh& m) {
+  const TopologyReport t = check_topology(m);
+  EXPECT_EQ(t.non_manifold_edges, 0u) << t.summary();
+  EXPECT_EQ(t.non_manifold_vertices, 0u) << t.summary();
+  EXPECT_EQ(t.duplicate_faces, 0u) << t.summary();
+  EXPECT_EQ(t.boundary_edges, 0u) << t.summary();
+  EXPECT_EQ(t.inconsistent_edges, 0u) << t.summary();
+}
+
+SimplifyParams to_faces(std::size_t n) {
+  SimplifyParams p;
+  p.target_faces = n;
+  return p;
+}
+
+TEST(Simplify, TetrahedronCannotGoBelowFourFacesAndSaysSo) {
+  TriMesh m = tetrahedron();
+  const SimplifyReport r = simplify(m, to_faces(2));
+  EXPECT_EQ(r.output_faces, 4u);
+  EXPECT_EQ(r.collapses, 0u);
+  EXPECT_TRUE(r.stopped_early);
+  expect_clean_closed(m);
+}
+
+TEST(Simplify, IcosphereReachesItsTargetExactly) {
+  // 1280 faces; a collapse on a closed mesh removes two faces, so an even target is exact.
+  TriMesh m = icosphere(3);
+  ASSERT_EQ(m.face_count(), 1280u);
+  const SimplifyReport r = simplify(m, to_faces(200));
+  EXPECT_EQ(r.output_faces, 200u);
+  EXPECT_EQ(m.face_count(), 200u);
+  EXPECT_EQ(r.collapses, 540u);  // (1280 - 200) / 2
+  EXPECT_FALSE(r.stopped_early);
+  expect_clean_closed(m);
+  // Euler: a closed genus-0 mesh with F faces has F/2 + 2 vertices.
+  EXPECT_EQ(m.vertex_count(), 102u);
+}
+
+TEST(Simplify, RateIsThePapersSimplificationRate) {
+  TriMesh m = icosphere(3);  // 1280 faces; rate 0.9 keeps 128
+  SimplifyParams p;
+  p.rate = 0.9;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_EQ(r.target_faces, 128u);
+  EXPECT_EQ(r.output_faces, 128u);
+}
+
+TEST(Simplify, FlatGridCollapsesWithZeroGeometricError) {
+  // A flat square: every interior and every straight-border vertex can go at zero cost; the four
+  // corners cannot go without changing the outline, so the end is two triangles, area 1.
+  TriMesh m = grid(16);
+  const SimplifyReport r = simplify(m, to_faces(2));
+  EXPECT_EQ(r.output_faces, 2u);
+  EXPECT_DOUBLE_EQ(r.max_cost, 0.0);
+  for (const auto& p : m.positions) EXPECT_EQ(p.z(), 0.0f);
+  EXPECT_NEAR(surface_area(m), 1.0, 1e-6);
+  const Aabb box = bounding_box(m);
+  EXPECT_EQ(box.min, Vec3f(0, 0, 0));
+  EXPECT_EQ(box.max, Vec3f(1, 1, 0));
+  const TopologyReport t = check_topology(m);
+  EXPECT_EQ(t.boundary_loops, 1u);
+  EXPECT_TRUE(t.clean()) << t.summary();
+}
+
+TEST(Simplify, LockedBorderLoopStaysExactlyAsItIs) {
+  // A 16 x 16 grid's border has 64 vertices; locked, every one survives at its place.
+  TriMesh m = grid(16);
+  std::vector<std::uint8_t> locked(m.vertex_count(), 0);
+  std::vector<Vec3f> border;
+  for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+    const Vec3f& p = m.positions[i];
+    if (p.x() == 0 || p.y() == 0 || p.x() == 1 || p.y() == 1) {
+      locked[i] = 1;
+      border.push_back(p);
+    }
+  }
+  ASSERT_EQ(border.size(), 64u);
+  SimplifyParams p = to_faces(10);
+  p.locked = locked;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_TRUE(r.stopped_early);  // a fan of 62 triangles onto 64 border vertices is the least
+  for (const Vec3f& b : border) {
+    EXPECT_NE(std::find(m.positions.begin(), m.positions.end(), b), m.positions.end());
+  }
+  const TopologyReport t = check_topology(m);
+  EXPECT_EQ(t.boundary_edges, 64u);
+  EXPECT_EQ(t.boundary_loops, 1u);
+  EXPECT_TRUE(t.clean()) << t.summary();
+}
+
+TEST(Simplify, PreservedRegionWithLargeAKeepsEveryVertex) {
+  // Icosphere level 4: 5120 faces, 2562 vertices. A sphere of radius 0.3 around (0, 0, 1) marks a
+  // cap; with a = 1000 every one of its vertices must survive while the rest reaches 1000 faces.
+  TriMesh m = bumpy_sphere(4, 7);
+  config::MaskFile mask;
+  config::MaskRegion cap;
+  cap.name = "cap";
+  cap.shape = config::RegionShape::kSphere;
+  cap.center = {0.0, 0.0, 1.0};
+  cap.radius = 0.3;
+  cap.a = 1000.0;
+  mask.regions.push_back(cap);
+  const std::vector<float> w = vertex_preserve_weights(m, mask);
+  SimplifyParams p = to_faces(1000);
+  p.preserve = w;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_GT(r.preserved_vertices_in, 50u);
+  EXPECT_EQ(r.preserved_vertices_kept, r.preserved_vertices_in);
+  EXPECT_EQ(r.output_faces, 1000u);
+  expect_clean_closed(m);
+}
+
+TEST(Simplify, SameSeedGivesAnIdenticalResult) {
+  const TriMesh input = bumpy_sphere(4, 3);
+  config::MaskFile mask;
+  config::MaskRegion cap;
+  cap.name = "cap";
+  cap.center = {0.0, 0.0, 1.0};
+  cap.radius = 0.5;
+  cap.a = 0.5;  // small a: the region simplifies too, in an order rand() decides
+  mask.regions.push_back(cap);
+  const std::vector<float> w = vertex_preserve_weights(input, mask);
+  auto run = [&](std::uint64_t seed) {
+    TriMesh m = input;
+    SimplifyParams p = to_faces(600);
+    p.preserve = w;
+    p.seed = seed;
+    simplify(m, p);
+    return m;
+  };
+  const TriMesh a = run(11), b = run(11), c = run(12);
+  EXPECT_EQ(a.faces, b.faces);
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_NE(a.faces, c.faces);  // rand() matters: another seed, another sequence
+}
+
+TEST(Simplify, ScaledMeshGivesTheSameCollapseSequence) {
+  const TriMesh input = bumpy_sphere(4, 5);
+  TriMesh big = input;
+  for (auto& p : big.positions) p = (p.cast<double>() * 1000.0).cast<float>();
+  TriMesh small = input;
+  const SimplifyReport rs = simplify(small, to_faces(500));
+  const SimplifyReport rb = simplify(big, to_faces(500));
+  EXPECT_EQ(small.faces, big.faces);  // same vertices kept, same faces, same order
+  ASSERT_EQ(small.positions.size(), big.positions.size());
+  EXPECT_NEAR(rs.max_cost, rb.max_cost, 1e-6 * rs.max_cost);
+}
+
+TEST(Simplify, QuadricPlacementKeepsTopologyAndTarget) {
+  TriMesh m = bumpy_sphere(4, 9);
+  SimplifyParams p = to_faces(800);
+  p.placement = Placement::kQuadric;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_EQ(r.output_faces, 800u);
+  expect_clean_closed(m);
+}
+
+TEST(Simplify, TheCollapseLoopAllocatesNothing) {
+  // The allocation count of a whole call does not depend on how many collapses it makes: all
+  // working memory is sized from the input before the first collapse.
+  const TriMesh input = bumpy_sphere(4, 1);
+  auto allocations_for = [&](std::size_t target) {
+    TriMesh m = input;
+    const long before = g_allocations.load();
+    simplify(m, to_faces(target));
+    return g_allocations.load() - before;
+  };
+  const long few = allocations_for(5000);   // 60 collapses
+  const long many = allocations_for(100);   // 2510 collapses
+  EXPECT_EQ(few, many);
+}
+
+TEST(Simplify, MemoryBudgetRefusesUpFrontAndSaysHowMuch) {
+  TriMesh m = icosphere(4);
+  SimplifyParams p = to_faces(100);
+  p.memory_budget_bytes = 1 << 10;
+  try {
+    simplify(m, p);
+    FAIL() << "expected MemoryBudgetError";
+  } catch (const MemoryBudgetError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("budget"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(m.face_count(), 5120u);  // untouched
+  p.memory_budget_bytes = working_set_bytes(m.vertex_count(), m.face_count());
+  EXPECT_NO_THROW(simplify(m, p));
+}
+
+TEST(Simplify, BadInputIsRefusedWithTheReason) {
+  auto message = [](TriMesh m, SimplifyParams p) {
+    try {
+      simplify(m, p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  TriMesh three_on_an_edge;
+  three_on_an_edge.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  three_on_an_edge.faces = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  EXPECT_NE(message(three_on_an_edge, to_faces(1)).find("more than two faces"), std::string::npos);
+  SimplifyParams both = to_faces(10);
+  both.rate = 0.5;
+  EXPECT_NE(message(icosphere(1), both).find("exactly one"), std::string::npos);
+  SimplifyParams bad_rate;
+  bad_rate.rate = 1.5;
+  EXPECT_NE(message(icosphere(1), bad_rate).find("rate"), std::string::npos);
+  std::vector<float> short_weights(3, 1.0f);
+  SimplifyParams bad_weights = to_faces(10);
+  bad_weights.preserve = short_weights;
+  EXPECT_NE(message(icosphere(1), bad_weights).find("3 preserve weights for 42 vertices"),
+            std::string::npos);
+  TriMesh empty;
+  EXPECT_NE(message(empty, to_faces(1)).find("no faces"), std::string::npos);
+}
+
+TEST(Simplify, RealHeadScanAtThePapersRate) {
+  TriMesh m = read_mesh(test::data_path("igea-head.ply"));
+  ASSERT_EQ(m.face_count(), 268686u);
+  SimplifyParams p;
+  p.rate = 0.9;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_EQ(r.target_faces, 26869u);  // round(268686 * 0.1)
+  EXPECT_LE(r.output_faces, r.target_faces);
+  EXPECT_GE(r.output_faces, r.target_faces - 1);  // closed: two faces a collapse
+  EXPECT_FALSE(r.stopped_early);
+  expect_clean_closed(m);
+  EXPECT_EQ(check_topology(m).components, 1u);
+}
+
+}  // namespace
+}  // namespace booth::core
