@@ -38,7 +38,7 @@ struct MaskRegion {
   double radius = 0.0;                           // sphere; > 0
   std::array<double, 3> radii{0.0, 0.0, 0.0};    // ellipsoid, axis-aligned; each > 0
   std::vector<std::uint32_t> vertices;           // vertices; not empty
-  double a = 4.0;                                // Algorithm 1's constant; >= 0
+  double a = 4.0;                                // Algorithm 1's constant; >= 0; 4.0 if absent
 };
 
 struct MaskFile {
