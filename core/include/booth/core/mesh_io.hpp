@@ -1,7 +1,7 @@
 #pragma once
-// Reading and writing meshes. Readers go through OpenMesh's IO (PLY ASCII and binary, OBJ, OFF),
-// then every result is validated here, so that a bad file is an error that names the file and the
-// reason, never a crash or a silently wrong mesh.
+// Reading and writing meshes: PLY (ASCII, binary of either byte order), OBJ and OFF, read by the
+// booth's own validating parsers (mesh_io.cpp says why not OpenMesh's IO), so that a bad file is an
+// error that names the file and the reason, never a crash or a silently wrong mesh.
 
 #include <filesystem>
 #include <stdexcept>
@@ -25,18 +25,26 @@ enum class MeshFormat { kPly, kObj, kOff };
 // Throws MeshIoError naming the path and the extensions accepted otherwise.
 MeshFormat format_from_path(const std::filesystem::path& path);
 
-// Reads a triangle mesh. Polygons are triangulated (fan), in the file's orientation. Throws
-// MeshIoError for: a missing or unreadable file, an unknown extension, a truncated or garbage file,
-// a face that references a vertex out of range or repeats a vertex, a NaN or infinite
-// coordinate, or a file with no faces. Vertices that no face uses are kept (index-stable).
+// Reads a triangle mesh: every face of the file, in file order, with the file's vertex numbering
+// (vertex i of the file is positions[i]; vertices that no face uses are kept). Polygons are
+// triangulated as fans (v0, vi, vi+1), in the file's orientation. Faces that make an edge or a
+// vertex non-manifold, duplicate faces, and faces that repeat a vertex are kept as they are: they
+// are not read errors but the cleaner's to repair (repair() drops a repeated vertex as degenerate).
+// Text formats take one vertex or face per line. Throws MeshIoError for: a missing or unreadable
+// file, an unknown extension, a truncated or garbage file (including data after the last element
+// its header declares), a face with fewer than 3 vertices or one that references a vertex out of
+// range, a NaN, infinite or beyond-float coordinate, or a file with no faces. Messages number
+// vertices and faces from 0 in file order (text formats also give the line). O(file size).
 TriMesh read_mesh(const std::filesystem::path& path);
 
 struct WriteOptions {
   bool binary = true;  // PLY only: binary little-endian (default) or ASCII; OBJ is always text
 };
 
-// Writes PLY or OBJ by the extension, atomically: to "<path>.tmp", then renamed over path, so a
-// reader never sees a half-written file. Throws MeshIoError naming the path and reason.
+// Writes PLY or OBJ by the extension, atomically: to "<path>.tmp", fsynced, then renamed over path,
+// so a reader never sees a half-written file. Throws MeshIoError naming the path and reason, also
+// for a mesh read_mesh would reject (a face index out of range, a non-finite coordinate); an empty
+// mesh is written as such.
 void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOptions options = {});
 
 }  // namespace booth::core
