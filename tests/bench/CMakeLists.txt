@@ -5,3 +5,40 @@ if(NOT CGAL_FOUND OR NOT meshoptimizer_FOUND)
   message(STATUS "bench: CGAL or meshoptimizer not found, benchmarks not built")
   return()
 endif()
+# CGAL's Garland-Heckbert policies solve their quadrics with Eigen (CGAL_EIGEN3_ENABLED).
+include(CGAL_Eigen3_support)
+if(NOT TARGET CGAL::Eigen3_support)
+  message(STATUS "bench: CGAL found no Eigen 3 (needed by its Garland-Heckbert policies), benchmarks not built")
+  return()
+endif()
+
+# bench_simplify: booth::core::simplify against CGAL (Lindstrom-Turk, Garland-Heckbert), OpenMesh's
+# Decimater (ModQuadric) and meshoptimizer, on tests/data/igea-head.ply; see bench_simplify.cpp.
+#
+# Warnings: the bench is the project's own code and gets booth_warnings like the rest (so -Werror in
+# CI applies to it). The vendor headers do not trip them: CGAL, Boost, OpenMesh, meshoptimizer and
+# CLI11 all come from /usr/include, which the compiler treats as a system directory, and every
+# imported target's include directories are SYSTEM in CMake anyway. One exception: GCC 12 reports a
+# -Wmaybe-uninitialized from Eigen inside CGAL's Garland-Heckbert quadrics after inlining them into
+# methods_cgal.cpp (a middle-end warning, which the system-header rule does not catch), so that one
+# warning is off for that one file.
+set_source_files_properties(methods_cgal.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+add_executable(bench_simplify
+  bench_simplify.cpp
+  child_process.cpp
+  methods_booth.cpp
+  methods_cgal.cpp
+  methods_meshopt.cpp
+  methods_openmesh.cpp
+  self_test.cpp
+  surface_distance.cpp
+)
+# Where the default input (tests/data/igea-head.ply) and mask (config/masks/igea-face.toml) live.
+cmake_path(ABSOLUTE_PATH CMAKE_CURRENT_SOURCE_DIR NORMALIZE OUTPUT_VARIABLE _bench_dir)
+cmake_path(GET _bench_dir PARENT_PATH _tests_dir)
+cmake_path(GET _tests_dir PARENT_PATH BOOTH_BENCH_SOURCE_ROOT)
+target_compile_definitions(bench_simplify PRIVATE BOOTH_SOURCE_DIR="${BOOTH_BENCH_SOURCE_ROOT}")
+target_link_libraries(bench_simplify PRIVATE
+  booth_warnings booth::config booth::core
+  CGAL::CGAL CGAL::Eigen3_support meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
+  CLI11::CLI11 Threads::Threads)

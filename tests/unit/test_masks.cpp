@@ -18,12 +18,7 @@
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
-// test_support.hpp's grid() divides a float by an int, which -Wconversion flags; until that helper
-// is fixed, its warning is silenced here so this file builds under -Werror.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
 #include "test_support.hpp"
-#pragma GCC diagnostic pop
 
 namespace booth {
 namespace {

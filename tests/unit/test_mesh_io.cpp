@@ -22,12 +22,7 @@
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
-// test_support.hpp's grid() divides a float by an int, which -Wconversion flags; silenced here
-// (as in test_clean.cpp) so this file builds under -Werror.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
 #include "test_support.hpp"
-#pragma GCC diagnostic pop
 
 namespace booth::core {
 namespace {
