@@ -147,9 +147,10 @@ class Simplifier {
     }
   }
 
+  [[nodiscard]] Vec3d pos(std::uint32_t v) const { return P_[v].cast<double>(); }
   [[nodiscard]] Vec3d cross_of_face(std::uint32_t f) const {
-    const Vec3d& a = P_[F_[3 * f]];
-    return (P_[F_[3 * f + 1]] - a).cross(P_[F_[3 * f + 2]] - a);
+    const Vec3d a = pos(F_[3 * f]);
+    return (pos(F_[3 * f + 1]) - a).cross(pos(F_[3 * f + 2]) - a);
   }
   // Caches face f's unit normal and twice its area.
   void refresh_face(std::uint32_t f) {
@@ -190,7 +191,7 @@ class Simplifier {
   TriMesh& mesh_;
   const SimplifyParams& params_;
 
-  std::vector<Vec3d> P_;
+  std::vector<Vec3f> P_;  // float storage, double arithmetic (pos())
   std::vector<std::uint32_t> F_;
   std::vector<std::uint32_t> twin_;
   std::vector<std::uint32_t> vout_;
@@ -234,7 +235,7 @@ void Simplifier::build() {
   const std::size_t nv = mesh_.positions.size();
   const std::size_t nf = mesh_.faces.size();
   P_.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) P_[i] = mesh_.positions[i].cast<double>();
+  P_ = mesh_.positions;
   F_.resize(3 * nf);
   double area_sum = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
@@ -332,7 +333,7 @@ void Simplifier::build() {
       const double len = c.norm();
       if (len <= 0.0) continue;
       const Vec3d n = c / len;
-      const double d = -n.dot(P_[F_[3 * f]]);
+      const double d = -n.dot(pos(F_[3 * f]));
       for (int i = 0; i < 3; ++i) Q_[F_[3 * f + i]].add_plane(n, d, 0.5 * len);
     }
   }
@@ -345,7 +346,7 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
   const std::uint32_t f1 = huv / 3, f2 = hvu / 3;
   const double n1 = fa_[f1], n2 = fa_[f2];
   if (n1 <= 0.0 || n2 <= 0.0) return 1e6;
-  const double l2 = (P_[origin(huv)] - P_[target(huv)]).squaredNorm();
+  const double l2 = (pos(origin(huv)) - pos(target(huv))).squaredNorm();
   const double beta = std::min(l2 / n1 + l2 / n2, 1e6);
   return beta * std::max(0.0, 1.0 - fn_[f1].dot(fn_[f2]));
 }
@@ -359,7 +360,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
   if (!border_edge && boundary_vertex(u)) return kInf;
 
-  const Vec3d pv = P_[v];
+  const Vec3d pv = pos(v);
   double es = 0.0;
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
@@ -370,8 +371,8 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
     const std::uint32_t hp = prev_he(h);
     if (f != fl && f != fr) {
       // Face (u, p, q) becomes (v, p, q).
-      const Vec3d dp = P_[F_[next_he(h)]] - pv;
-      const Vec3d dq = P_[F_[hp]] - pv;
+      const Vec3d dp = pos(F_[next_he(h)]) - pv;
+      const Vec3d dq = pos(F_[hp]) - pv;
       const Vec3d c_new = dp.cross(dq);
       const double ln = c_new.norm();
       if (!(ln > 1e-10 * (dp.squaredNorm() + dq.squaredNorm()))) return kInf;  // degenerate
@@ -394,7 +395,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
       while (twin_[prev_he(hw)] != kNone) hw = twin_[prev_he(hw)];
       w = origin(prev_he(hw));
     }
-    eb = 0.5 * (P_[u] - P_[w]).cross(pv - P_[w]).norm();
+    eb = 0.5 * (pos(u) - pos(w)).cross(pv - pos(w)).norm();
   }
   return params_.curvature_weight * ec + (es + eb) * inv_area0_;
 }
@@ -582,15 +583,15 @@ void Simplifier::try_place(std::uint32_t v) {
   // Keep the move local: no further than the longest edge at v.
   double reach2 = 0.0;
   for_each_neighbour(v, [&](std::uint32_t w) {
-    reach2 = std::max(reach2, (P_[w] - P_[v]).squaredNorm());
+    reach2 = std::max(reach2, (pos(w) - pos(v)).squaredNorm());
   });
-  if ((target_p - P_[v]).squaredNorm() > reach2) return;
+  if ((target_p - pos(v)).squaredNorm() > reach2) return;
   bool ok = true;
   for_each_out(v, [&](std::uint32_t h) {
     if (!ok) return;
-    const Vec3d& pp = P_[target(h)];
-    const Vec3d& pq = P_[origin(prev_he(h))];
-    const Vec3d c_old = (pp - P_[v]).cross(pq - P_[v]);
+    const Vec3d pp = pos(target(h));
+    const Vec3d pq = pos(origin(prev_he(h)));
+    const Vec3d c_old = (pp - pos(v)).cross(pq - pos(v));
     const Vec3d c_new = (pp - target_p).cross(pq - target_p);
     const double lo = c_old.norm(), ln = c_new.norm();
     if (!(ln > 1e-10 * ((pp - target_p).squaredNorm() + (pq - target_p).squaredNorm())) ||
@@ -598,7 +599,7 @@ void Simplifier::try_place(std::uint32_t v) {
       ok = false;
     }
   });
-  if (ok) P_[v] = target_p;
+  if (ok) P_[v] = target_p.cast<float>();
 }
 
 SimplifyReport Simplifier::run() {
@@ -723,7 +724,7 @@ SimplifyReport Simplifier::run() {
   for (std::uint32_t v = 0; v < nv; ++v) {
     if (!vertex_alive_[v]) continue;
     remap[v] = static_cast<std::uint32_t>(positions.size());
-    positions.push_back(P_[v].cast<float>());
+    positions.push_back(P_[v]);
     if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
   }
   std::vector<Face> faces;

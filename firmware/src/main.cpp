@@ -1,5 +1,6 @@
 // booth: the scanning booth's command-line tool. Each subcommand lives in cmd_<name>.cpp.
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -8,6 +9,8 @@
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
+  // Logs go to stderr; stdout carries only the subcommands' results.
+  spdlog::set_default_logger(spdlog::stderr_color_st("booth"));
   CLI::App app{"booth: the push-button 3D scanning booth's tool (clean, simplify, ...)", "booth"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "booth 0.1.0");
