@@ -420,8 +420,16 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   if (use_mask_) {
     const float ax = params_.preserve[x], ay = params_.preserve[y];
     if (ax >= 0.0f || ay >= 0.0f) {
-      // Algorithm 1, step 4: (rand() + a) * Ebar for an edge of a preserved region.
-      cost = (edge_rand(params_.seed, x, y) + static_cast<double>(std::max(ax, ay))) * mean_cost_;
+      // Algorithm 1, step 4: (rand() + a) * Ebar for an edge of a preserved region, plus the
+      // edge's own cost weighted by (1 + a)^2. The paper's term alone makes every preserved edge
+      // equally dear, so once the other edges cost more than a * Ebar (past about 90% on the head
+      // scan) the region collapsed in random order and lost its shape entirely (the benchmark
+      // measured 106 times the unmasked RMS inside the mask at 95%). Keeping the geometric term
+      // makes the region simplify in cost order; the cost grows like the square of the surface
+      // deviation (Es ~ area * angle ~ d^2), so (1 + a)^2 keeps about (1 + a) times less deviation
+      // there (with (1 + a) alone the bench measured 0.37 of the unmasked mask RMS at 95%).
+      const double a = static_cast<double>(std::max(ax, ay));
+      cost = (edge_rand(params_.seed, x, y) + a) * mean_cost_ + (1.0 + a) * (1.0 + a) * cost;
     }
   }
   return cost;

@@ -19,10 +19,15 @@
 //        scaled by any factor gives the same costs and the same collapse sequence.
 //
 // Both directions of an edge are evaluated and the cheaper legal one is kept. Preserved regions
-// (Algorithm 1): an edge with an endpoint whose preserve weight a >= 0 costs (rand() + a) * Ebar,
+// (Algorithm 1): an edge with an endpoint whose preserve weight a >= 0 costs
+//
+//   (rand() + a) * Ebar  +  (1 + a)^2 * E
+//
 // where Ebar is the mean cost of the non-preserved edges at the start, a the larger of the two
-// endpoints' weights, and rand() in [0, 1) a hash of (seed, edge's vertex ids): the same seed gives
-// the same result byte for byte, whatever the order of evaluation.
+// endpoints' weights, E the edge's own cost above, and rand() in [0, 1) a hash of (seed, edge's
+// vertex ids): the same seed gives the same result byte for byte, whatever the order of
+// evaluation. The paper's cost is the first term alone; the second keeps the region simplifying in
+// cost order once the rest of the mesh costs more than a * Ebar (see simplify.cpp for the numbers).
 //
 // Order: a binary heap of edge costs with lazy invalidation (each vertex carries a version; an entry
 // whose endpoints changed since it was costed is re-costed when it reaches the top). After every
@@ -71,9 +76,11 @@ struct SimplifyParams {
   std::optional<std::size_t> target_faces;
   std::optional<double> rate;
 
-  // Weight of Ec against Es/A0. The benchmark (tests/bench/bench_simplify) chose the default: the
-  // area term decides most of the quality; Ec at this weight guards curved detail and slivers.
-  double curvature_weight = 0.1;
+  // Weight of Ec against Es/A0. The benchmark (tests/bench/bench_simplify --sweep) chose the
+  // default: on the head scan the whole-mesh RMS rises with the weight (geometric mean over 80-98%:
+  // 1.00 at 0, 1.06 at 0.1, 1.15 at 0.3, 1.40 at 1), so Ec is kept small; at 0.02 it still breaks
+  // ties between flat-area collapses in favour of the flatter edge and guards slivers.
+  double curvature_weight = 0.02;
   double max_normal_change_deg = 60.0;  // (0, 180]
   Placement placement = Placement::kHalfedge;
 
