@@ -82,6 +82,7 @@ const std::vector<MethodSpec>& methods() {
       {"booth+place", Kind::kBooth, core::Placement::kQuadric},
       {"booth+mask", Kind::kBooth, core::Placement::kHalfedge, true},
       {"booth-w0", Kind::kBooth, core::Placement::kHalfedge, false, 0.0, true},
+      {"booth-w0.02", Kind::kBooth, core::Placement::kHalfedge, false, 0.02, true},
       {"booth-w0.1", Kind::kBooth, core::Placement::kHalfedge, false, 0.1, true},
       {"booth-w0.3", Kind::kBooth, core::Placement::kHalfedge, false, 0.3, true},
       {"booth-w1", Kind::kBooth, core::Placement::kHalfedge, false, 1.0, true},
@@ -749,7 +750,7 @@ int main_checked(int argc, char** argv) {
       ->delimiter(',');
   app.add_flag(
       "--sweep", options.sweep,
-      "Add booth rows sweeping curvature_weight over 0, 0.1, 0.3, 1 (chooses the default)");
+      "Add booth rows sweeping curvature_weight over 0, 0.02, 0.1, 0.3, 1 (chooses the default)");
   app.add_option("--samples", options.samples, "Random surface samples per direction")
       ->check(CLI::Range(std::size_t{1000}, std::size_t{100000000}))
       ->capture_default_str();
