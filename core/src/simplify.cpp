@@ -22,8 +22,12 @@ namespace {
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
-inline std::uint32_t next_he(std::uint32_t h) { return (h % 3 == 2) ? h - 2 : h + 1; }
-inline std::uint32_t prev_he(std::uint32_t h) { return (h % 3 == 0) ? h + 2 : h - 1; }
+inline std::uint32_t next_he(std::uint32_t h) {
+  return (h % 3 == 2) ? h - 2 : h + 1;
+}
+inline std::uint32_t prev_he(std::uint32_t h) {
+  return (h % 3 == 0) ? h + 2 : h - 1;
+}
 
 // One heap item per live edge, named by its canonical halfedge (the smaller id of its pair).
 struct HeapItem {
@@ -215,13 +219,13 @@ class Simplifier {
   std::size_t alive_faces_ = 0;
 };
 
-
 }  // namespace
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
-  return vertices * (sizeof(Vec3d) + 4 * sizeof(std::uint32_t) + sizeof(std::uint8_t) +
-                     sizeof(Quadric)) +
-         faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
+  return vertices *
+             (sizeof(Vec3d) + 4 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+         faces *
+             (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
          // per halfedge: edge time, direction, heap position; the heap holds at most one item per
          // edge (3F/2 for a closed mesh, at most 3F)
          faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
@@ -533,8 +537,7 @@ void Simplifier::fix_vout(std::uint32_t w, std::uint32_t c0, std::uint32_t c1, s
   vout_[w] = h;
 }
 
-void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
-                          std::uint32_t hvu) {
+void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, std::uint32_t hvu) {
   // The edge itself and the four edges of its faces that merge pairwise leave the heap; the merged
   // edges come back when v's edges are re-costed.
   for (std::uint32_t h : {huv, hvu}) {
@@ -590,9 +593,8 @@ void Simplifier::try_place(std::uint32_t v) {
   if (!Q_[v].minimiser(target_p)) return;
   // Keep the move local: no further than the longest edge at v.
   double reach2 = 0.0;
-  for_each_neighbour(v, [&](std::uint32_t w) {
-    reach2 = std::max(reach2, (pos(w) - pos(v)).squaredNorm());
-  });
+  for_each_neighbour(
+      v, [&](std::uint32_t w) { reach2 = std::max(reach2, (pos(w) - pos(v)).squaredNorm()); });
   if ((target_p - pos(v)).squaredNorm() > reach2) return;
   bool ok = true;
   for_each_out(v, [&](std::uint32_t h) {
@@ -644,9 +646,9 @@ SimplifyReport Simplifier::run() {
   }
   if (nf == 0) throw std::invalid_argument("simplify: the mesh has no faces");
   const std::size_t target_count =
-      params_.target_faces ? *params_.target_faces
-                           : static_cast<std::size_t>(std::llround(
-                                 static_cast<double>(nf) * (1.0 - *params_.rate)));
+      params_.target_faces
+          ? *params_.target_faces
+          : static_cast<std::size_t>(std::llround(static_cast<double>(nf) * (1.0 - *params_.rate)));
   r.target_faces = target_count;
   r.working_set_bytes = working_set_bytes(nv, nf);
   if (params_.memory_budget_bytes != 0 && r.working_set_bytes > params_.memory_budget_bytes) {

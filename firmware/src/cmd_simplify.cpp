@@ -42,8 +42,8 @@ void run_simplify(const SimplifyOptions& o) {
     params.seed = o.seed;
     params.curvature_weight = o.curvature_weight;
     params.max_normal_change_deg = o.max_normal_change;
-    params.placement = o.placement == "quadric" ? core::Placement::kQuadric
-                                                : core::Placement::kHalfedge;
+    params.placement =
+        o.placement == "quadric" ? core::Placement::kQuadric : core::Placement::kHalfedge;
     params.memory_budget_bytes = o.memory_budget_mb << 20;
     std::vector<float> preserve;
     if (!o.mask.empty()) {
@@ -52,12 +52,12 @@ void run_simplify(const SimplifyOptions& o) {
     }
     const core::SimplifyReport r = core::simplify(mesh, params);
     core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii});
-    const double total_ms =
-        std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
-    std::printf("%s: %zu -> %zu faces (target %zu), %zu collapses in %.1f ms (%.2f M input faces/s)\n",
-                o.in.c_str(), r.input_faces, r.output_faces, r.target_faces, r.collapses,
-                r.simplify_ms, static_cast<double>(r.input_faces) / r.simplify_ms / 1000.0);
+    std::printf(
+        "%s: %zu -> %zu faces (target %zu), %zu collapses in %.1f ms (%.2f M input faces/s)\n",
+        o.in.c_str(), r.input_faces, r.output_faces, r.target_faces, r.collapses, r.simplify_ms,
+        static_cast<double>(r.input_faces) / r.simplify_ms / 1000.0);
     if (!o.mask.empty()) {
       std::printf("preserved regions: %zu of %zu masked vertices kept\n", r.preserved_vertices_kept,
                   r.preserved_vertices_in);

@@ -23,8 +23,12 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace booth::core {
 namespace {
@@ -210,8 +214,8 @@ TEST(Simplify, TheCollapseLoopAllocatesNothing) {
     simplify(m, to_faces(target));
     return g_allocations.load() - before;
   };
-  const long few = allocations_for(5000);   // 60 collapses
-  const long many = allocations_for(100);   // 2510 collapses
+  const long few = allocations_for(5000);  // 60 collapses
+  const long many = allocations_for(100);  // 2510 collapses
   EXPECT_EQ(few, many);
 }
 

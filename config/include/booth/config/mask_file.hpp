@@ -15,19 +15,13 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-namespace booth::config {
+#include "booth/config/config_error.hpp"
 
-// A settings file is wrong. what() reads "<file>:<line>:<column>: <key> = <value>: <reason>",
-// for example "mask.toml:4:10: region[0].radius = -1: must be greater than 0".
-class ConfigError : public std::invalid_argument {
- public:
-  using std::invalid_argument::invalid_argument;
-};
+namespace booth::config {
 
 enum class RegionShape { kSphere, kEllipsoid, kVertices };
 
@@ -35,10 +29,10 @@ struct MaskRegion {
   std::string name;
   RegionShape shape = RegionShape::kSphere;
   std::array<double, 3> center{0.0, 0.0, 0.0};  // sphere, ellipsoid
-  double radius = 0.0;                           // sphere; > 0
-  std::array<double, 3> radii{0.0, 0.0, 0.0};    // ellipsoid, axis-aligned; each > 0
-  std::vector<std::uint32_t> vertices;           // vertices; not empty
-  double a = 4.0;                                // Algorithm 1's constant; >= 0; 4.0 if absent
+  double radius = 0.0;                          // sphere; > 0
+  std::array<double, 3> radii{0.0, 0.0, 0.0};   // ellipsoid, axis-aligned; each > 0
+  std::vector<std::uint32_t> vertices;          // vertices; not empty
+  double a = 4.0;                               // Algorithm 1's constant; >= 0; 4.0 if absent
 };
 
 struct MaskFile {
@@ -46,8 +40,8 @@ struct MaskFile {
 };
 
 // Parses and validates a mask file. Throws ConfigError (file, line, column, key, value, reason) for
-// a syntax error, a missing or unknown key, a wrong type or an out-of-range value; a missing file is
-// a ConfigError naming the path.
+// a syntax error, a missing or unknown key, a wrong type or an out-of-range value; a missing file
+// is a ConfigError naming the path.
 MaskFile load_mask_file(const std::filesystem::path& path);
 
 // The same from text; `source_name` stands for the file name in messages.

@@ -30,10 +30,10 @@ struct FragmentReport {
 FragmentReport remove_fragments(TriMesh& mesh, const FragmentParams& params = {});
 
 struct RepairReport {
-  std::size_t degenerate_faces_removed = 0;  // a repeated vertex or zero area
-  std::size_t duplicate_faces_removed = 0;   // same vertex set as an earlier face (either order)
-  std::size_t non_manifold_faces_removed = 0;// faces beyond the second on an edge
-  std::size_t non_manifold_vertices_split = 0;// extra vertex copies made for extra fans
+  std::size_t degenerate_faces_removed = 0;     // a repeated vertex or zero area
+  std::size_t duplicate_faces_removed = 0;      // same vertex set as an earlier face (either order)
+  std::size_t non_manifold_faces_removed = 0;   // faces beyond the second on an edge
+  std::size_t non_manifold_vertices_split = 0;  // extra vertex copies made for extra fans
 };
 
 // Drops degenerate and duplicate faces, drops faces that make an edge non-manifold (third and
@@ -43,15 +43,15 @@ struct RepairReport {
 RepairReport repair(TriMesh& mesh);
 
 struct SmoothParams {
-  int iterations = 3;              // >= 0
+  int iterations = 3;  // >= 0
   // Gauss kernel width in mesh units: a neighbour at distance d weighs exp(-d^2 / (2 sigma^2)).
   // 0 means "the mean edge length" (computed once, before the first iteration).
   double sigma = 0.0;
-  double lambda = 0.5;             // step towards the weighted centroid, in (0, 1]
+  double lambda = 0.5;  // step towards the weighted centroid, in (0, 1]
   // Taubin's lambda/mu: after each lambda step a mu step (mu < -lambda) counters shrinkage.
   bool taubin = false;
   double mu = -0.53;
-  bool hold_boundary = true;       // boundary vertices do not move
+  bool hold_boundary = true;  // boundary vertices do not move
 };
 
 struct SmoothReport {

@@ -16,6 +16,6 @@ inline constexpr float kNotPreserved = -1.0f;
 // Evaluates every region on the mesh's vertices. A "vertices" region with an index beyond the mesh
 // throws config::ConfigError naming the region and the index. O(V * regions).
 [[nodiscard]] std::vector<float> vertex_preserve_weights(const TriMesh& mesh,
-                                                          const config::MaskFile& mask);
+                                                         const config::MaskFile& mask);
 
 }  // namespace booth::core

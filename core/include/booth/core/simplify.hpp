@@ -5,13 +5,15 @@
 //
 //   E(u->v) = curvature_weight * Ec  +  Es / A0  +  Eb / A0
 //
-//   Ec = (l/h1 + l/h2)(1 - n1.n2)            equation 2; l = |v - u|, h_i the distance of the edge's
+//   Ec = (l/h1 + l/h2)(1 - n1.n2)            equation 2; l = |v - u|, h_i the distance of the
+//   edge's
 //                                            opposite vertex i from the edge line, n_i the normals
 //                                            of the edge's two faces. Dimensionless already.
 //   Es = sum_t Q_t,  Q_t = l_t * theta_t       equations 3-4, over the faces t around u that
 //        l_t = (A_t + A_T)/2,                  survive the collapse: A_t the face's area before,
 //        theta_t = 1 - n_t.n_T                 A_T after u moves to v, n_t/n_T the normals.
-//   Eb = area of the triangle (w, u, v)        for a boundary collapse only (w is u's other boundary
+//   Eb = area of the triangle (w, u, v)        for a boundary collapse only (w is u's other
+//   boundary
 //                                            neighbour): the area the boundary outline loses. The
 //                                            paper has no boundary term; without one a flat
 //                                            border's corners would collapse for free.
@@ -29,9 +31,9 @@
 // evaluation. The paper's cost is the first term alone; the second keeps the region simplifying in
 // cost order once the rest of the mesh costs more than a * Ebar (see simplify.cpp for the numbers).
 //
-// Order: a binary heap of edge costs with lazy invalidation (each vertex carries a version; an entry
-// whose endpoints changed since it was costed is re-costed when it reaches the top). After every
-// collapse the kept vertex's edges are re-costed at once.
+// Order: a binary heap of edge costs with lazy invalidation (each vertex carries a version; an
+// entry whose endpoints changed since it was costed is re-costed when it reaches the top). After
+// every collapse the kept vertex's edges are re-costed at once.
 //
 // Legality of a collapse u -> v: the link condition (u and v share exactly the neighbours opposite
 // the edge), no tetrahedron collapse, no face normal turning by more than max_normal_change_deg, no
@@ -41,9 +43,10 @@
 // loop stays exactly as it is. So the output has no non-manifold edge, no duplicate face and no
 // boundary the input did not have.
 //
-// Fixed memory: the working set (halfedge arrays, per-vertex data, the heap) is sized from the input
-// and allocated before the first collapse; the collapse loop allocates nothing. The heap is bounded:
-// when it fills, stale entries are dropped in place. working_set_bytes() says how much it needs.
+// Fixed memory: the working set (halfedge arrays, per-vertex data, the heap) is sized from the
+// input and allocated before the first collapse; the collapse loop allocates nothing. The heap is
+// bounded: when it fills, stale entries are dropped in place. working_set_bytes() says how much it
+// needs.
 //
 // Complexity: O(F log F) time, O(V + F) memory.
 
@@ -101,14 +104,14 @@ struct SimplifyReport {
   std::size_t output_vertices = 0;
   std::size_t target_faces = 0;
   std::size_t collapses = 0;
-  bool stopped_early = false;   // no legal collapse was left before the target
-  double max_cost = 0.0;        // the largest cost collapsed (dimensionless, see above)
-  double mean_cost_start = 0.0; // Ebar: mean cost of the non-preserved edges at the start
-  std::size_t preserved_vertices_in = 0;   // vertices with a >= 0 in the input
-  std::size_t preserved_vertices_kept = 0; // of those, how many the output still has
+  bool stopped_early = false;             // no legal collapse was left before the target
+  double max_cost = 0.0;                  // the largest cost collapsed (dimensionless, see above)
+  double mean_cost_start = 0.0;           // Ebar: mean cost of the non-preserved edges at the start
+  std::size_t preserved_vertices_in = 0;  // vertices with a >= 0 in the input
+  std::size_t preserved_vertices_kept = 0;  // of those, how many the output still has
   std::size_t working_set_bytes = 0;
-  double simplify_ms = 0.0;     // the collapse loop alone (costing included)
-  double setup_ms = 0.0;        // building the working set
+  double simplify_ms = 0.0;  // the collapse loop alone (costing included)
+  double setup_ms = 0.0;     // building the working set
 };
 
 // Bytes the working set needs for a mesh of this size (the figure the budget is checked against).
