@@ -3,6 +3,7 @@ add_executable(booth
   src/main.cpp
   src/cmd_clean.cpp
   src/cmd_simplify.cpp
+  src/cmd_synth.cpp
   src/report.cpp
 )
 target_include_directories(booth PRIVATE src)

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   });
   booth::firmware::add_clean_command(app);
   booth::firmware::add_simplify_command(app);
+  booth::firmware::add_synth_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit code, message already logged

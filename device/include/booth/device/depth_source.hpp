@@ -1,0 +1,124 @@
+#pragma once
+// Depth sources: one small interface in front of every depth camera and every recording, so that
+// the pipeline takes frames without knowing where they come from. Backends, chosen by name in one
+// factory (open_depth_source):
+//
+//   "oni"      a .oni recording, read by the booth's own reader (oni_reader.cpp says why not
+//              OpenNI2's OniFile driver): frame by frame, as fast as the caller asks, never paced
+//              by the wall clock; deterministic; a damaged file is an error that names it.
+//   "openni2"  a live OpenNI2 device: by URI, or the first device OpenNI2 finds when the URI is
+//              empty. A .oni path given as the URI is played through OpenNI2's OniFile driver in
+//              its manual-step mode (one frame per next_frame); "oni" is the backend to use for
+//              recordings, this one is there to compare against OpenNI2 itself.
+//
+// Frames are plain values. Pixel (u, v) is column u and row v from the top-left, its centre at
+// integer coordinates; a depth z > 0 back-projects to the camera-frame point
+//   X = (u - cx) z / fx,  Y = (v - cy) z / fy,  Z = z
+// with the camera frame x right, y down, z along the optical axis (metres when z is). A depth of 0
+// means "no measurement" (out of range, shadow, grazing surface, dropout).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace booth::device {
+
+// A depth camera could not be opened or a recording could not be read. what() reads
+// "<uri or path>: <operation>: <reason>", for example
+// "scan.oni: open: truncated at byte 163840 inside a NEW_DATA record (frame 12); 11 whole frames".
+class DepthSourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Pinhole intrinsics of the depth image in pixels (see the back-projection above).
+struct Intrinsics {
+  double fx = 0.0;
+  double fy = 0.0;
+  double cx = 0.0;
+  double cy = 0.0;
+};
+
+// One depth image. depth_mm holds width * height values, row-major from the top-left, in
+// millimetres, 0 = no measurement.
+struct DepthFrame {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint16_t> depth_mm;
+  Intrinsics intrinsics;
+  // Microseconds on the source's clock: a device's own clock, or the recording's (OpenNI2's
+  // Recorder starts its files at 0). Increasing within a stream.
+  std::int64_t timestamp_us = 0;
+  // 0-based position of the frame in the stream since it was opened (recordings: in the file).
+  std::int64_t index = 0;
+
+  // Depth at column u, row v. Precondition: 0 <= u < width, 0 <= v < height.
+  [[nodiscard]] std::uint16_t at(int u, int v) const {
+    return depth_mm[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
+                    static_cast<std::size_t>(u)];
+  }
+};
+
+// What next_frame achieved. Timeouts and the end of a recording are expected outcomes.
+enum class FrameStatus {
+  kFrame,    // the frame was filled in
+  kTimeout,  // a live source delivered nothing within the timeout; try again
+  kEnd,      // a recording has no more frames (never returned by a live device)
+};
+
+struct DepthSourceInfo {
+  std::string backend;      // "oni", "openni2"
+  std::string uri;          // the device URI or the recording's path
+  std::string device_name;  // vendor and name of the device (for a recording: the one recorded)
+  int width = 0;
+  int height = 0;
+  int fps = 0;            // nominal frame rate; 0 when the source does not say
+  Intrinsics intrinsics;  // from the stream's field of view
+  bool is_recording = false;
+  std::optional<std::int64_t> frame_count;  // recordings: the number of depth frames in the file
+};
+
+class DepthSource {
+ public:
+  virtual ~DepthSource() = default;
+  DepthSource() = default;
+  DepthSource(const DepthSource&) = delete;
+  DepthSource& operator=(const DepthSource&) = delete;
+
+  [[nodiscard]] virtual const DepthSourceInfo& info() const = 0;
+
+  // Fills `frame` with the next frame, reusing its buffer (no allocation once it has the right
+  // size). A recording returns every frame of the file once, in order, then kEnd; it ignores the
+  // timeout (it never waits for the wall clock). A live device waits up to `timeout`. Throws
+  // DepthSourceError when the device fails or the recording turns out to be damaged (the message
+  // names the file, the frame and the reason); after a throw the source is at its end.
+  virtual FrameStatus next_frame(DepthFrame& frame, std::chrono::milliseconds timeout) = 0;
+};
+
+struct DepthSourceOptions {
+  // "oni": the recording's path. "openni2": a device URI (as OpenNI2 lists it), empty for the first
+  // device found, or the path of a .oni file to play through OpenNI2's own OniFile driver.
+  std::string uri;
+  // Live devices only: the video mode to ask for, 0 x 0 for the device's current one.
+  int width = 0;
+  int height = 0;
+  // Recordings only: a recording with fewer depth frames is an error (too short to use).
+  std::int64_t min_frames = 1;
+};
+
+// The backend names open_depth_source accepts, in a fixed order: {"oni", "openni2"}.
+[[nodiscard]] std::vector<std::string> depth_source_names();
+
+// Opens a depth source by backend name. Throws std::invalid_argument for an unknown name (the
+// message lists depth_source_names()), DepthSourceError when the device or file cannot be opened
+// or is not a depth recording (no depth stream, a pixel format other than 1 mm depth, fewer than
+// options.min_frames frames).
+[[nodiscard]] std::unique_ptr<DepthSource> open_depth_source(std::string_view name,
+                                                             const DepthSourceOptions& options);
+
+}  // namespace booth::device

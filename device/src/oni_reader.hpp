@@ -1,0 +1,64 @@
+#pragma once
+// The booth's own .oni reader (private to device/; oni_reader.cpp says why it exists). A .oni file
+// is OpenNI's recording format: a 24-byte file header ("NI10", a version), then records, each a
+// header ("NIR\0", type, node, sizes), fields and a payload. The reader scans the record headers
+// once when it opens a file, keeps an index of the depth node's frames, and decodes a frame's
+// payload when it is asked for it.
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "booth/device/depth_source.hpp"
+
+namespace booth::device::oni {
+
+enum class Codec {
+  kUncompressed,  // "NONE": little-endian uint16
+  k16z,           // "16zP": OpenNI's delta/run-length code of 16-bit values
+  k16zT,          // "16zT": 16z over indices into a table of the frame's distinct values
+};
+
+struct FrameRecord {
+  std::uint64_t payload_offset = 0;  // byte offset of the compressed data in the file
+  std::uint32_t payload_size = 0;
+  std::uint64_t timestamp_us = 0;
+  std::uint32_t frame_id = 0;  // as recorded (OpenNI2's Recorder counts from 1)
+};
+
+struct Recording {
+  std::filesystem::path path;
+  std::string version;  // "1.0.1.0"
+  Codec codec = Codec::kUncompressed;
+  std::string codec_name;   // the four characters, "16zT"
+  std::string node_name;    // "Depth"
+  std::string device_name;  // "oniOriginalDevice", empty when the file does not say
+  int width = 0;
+  int height = 0;
+  int fps = 0;
+  double hfov = 0.0;  // radians
+  double vfov = 0.0;
+  bool finalised = false;        // has its END record (the Recorder was destroyed properly)
+  std::uint64_t end_offset = 0;  // the byte after the END record (or after the last record)
+  std::vector<FrameRecord> frames;
+};
+
+// Scans and validates a whole file. Throws DepthSourceError "<path>: open: <reason>" for a missing
+// or unreadable file, a bad header or version, a record that is corrupt or cut short (with its byte
+// offset and how many whole frames came before it), a frame count that disagrees with the one the
+// file states, no depth node, a pixel format other than 1 mm depth, a missing or changing
+// resolution, no field of view, cropping, a codec that is not a depth codec, or no frames.
+// O(number of records) reads; payloads are not read.
+[[nodiscard]] Recording scan(const std::filesystem::path& path);
+
+// True once a file that OpenNI2's Recorder is still writing holds a NODE_DATA_BEGIN record: the
+// Recorder writes it right before it starts accepting frames. Never throws.
+[[nodiscard]] bool data_begun(const std::filesystem::path& path) noexcept;
+
+// Decodes one payload into out, which must receive exactly out.size() values. Throws
+// std::runtime_error with the reason (too short, too long, a table index out of range...).
+void decode_depth(Codec codec, std::span<const std::uint8_t> in, std::span<std::uint16_t> out);
+
+}  // namespace booth::device::oni

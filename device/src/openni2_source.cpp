@@ -1,0 +1,363 @@
+// The OpenNI2 backend: live devices through libOpenNI2, and recording the virtual Kinect through
+// OpenNI2's own openni::Recorder. The only file that includes <OpenNI.h>.
+//
+// OpenNI2 loads its drivers from OpenNI2/Drivers/ beside the libOpenNI2.so.0 the process loaded
+// (device/CMakeLists.txt: the build tree has its own such folder), and changes the process's
+// working directory while it does (OniContext::loadLibraries): paths are made absolute before
+// OpenNI::initialize is called, and initialize/shutdown are serialised here.
+
+#include <OpenNI.h>
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "backends.hpp"
+#include "booth/device/virtual_kinect.hpp"
+#include "oni_reader.hpp"
+
+namespace booth::device {
+namespace openni2 {
+namespace {
+
+std::string extended_error() {
+  const char* e = openni::OpenNI::getExtendedError();
+  std::string s = e != nullptr ? e : "";
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) {
+    s.pop_back();
+  }
+  return s.empty() ? "no detail from OpenNI2" : s;
+}
+
+std::mutex& runtime_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// The folder of the libOpenNI2 this process loaded: its drivers are in OpenNI2/Drivers below it.
+std::string openni2_library() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&oniInitialize), &info) != 0 && info.dli_fname != nullptr) {
+    return info.dli_fname;
+  }
+  return "libOpenNI2.so.0";
+}
+
+std::string where_drivers_are() {
+  return "OpenNI2 (" + openni2_library() + ") loads its drivers from " +
+         (std::filesystem::path(openni2_library()).parent_path() / "OpenNI2" / "Drivers").string();
+}
+
+// One OpenNI::initialize for the object's lifetime; OpenNI2 counts them and shuts down at the last.
+class Runtime {
+ public:
+  Runtime() {
+    std::lock_guard lock(runtime_mutex());
+    if (openni::OpenNI::initialize() != openni::STATUS_OK) {
+      throw DepthSourceError("openni2: initialize: " + extended_error() + " (" +
+                             where_drivers_are() + ")");
+    }
+  }
+  ~Runtime() {
+    std::lock_guard lock(runtime_mutex());
+    openni::OpenNI::shutdown();
+  }
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+};
+
+Intrinsics intrinsics_from_fov(int width, int height, double hfov, double vfov) {
+  return Intrinsics{width / (2.0 * std::tan(hfov / 2.0)), height / (2.0 * std::tan(vfov / 2.0)),
+                    width / 2.0, height / 2.0};
+}
+
+class Source final : public DepthSource {
+ public:
+  explicit Source(const DepthSourceOptions& options) {
+    std::string uri = options.uri;
+    const bool path_like = !uri.empty() && std::filesystem::path(uri).extension() == ".oni";
+    if (path_like) {
+      uri = std::filesystem::absolute(uri).string();
+    }
+    const std::string name = uri.empty() ? "openni2" : uri;
+    auto fail = [&](const std::string& op, const std::string& reason) {
+      return DepthSourceError(name + ": " + op + ": " + reason);
+    };
+    if (uri.empty()) {
+      openni::Array<openni::DeviceInfo> list;
+      openni::OpenNI::enumerateDevices(&list);
+      if (list.getSize() == 0) {
+        throw fail("open", "no OpenNI2 device found; " + where_drivers_are());
+      }
+      uri = list[0].getUri();
+    }
+    if (device_.open(uri.c_str()) != openni::STATUS_OK) {
+      throw fail("open", extended_error() + "; " + where_drivers_are());
+    }
+    info_.backend = "openni2";
+    info_.uri = uri;
+    const openni::DeviceInfo& di = device_.getDeviceInfo();
+    info_.device_name = std::string(di.getVendor()) + " " + di.getName();
+    if (device_.isFile()) {
+      // Manual stepping: the player hands over one frame per waitForAnyStream (oni_reader.cpp, 4);
+      // next_frame stops at the file's frame count. Repeat stays on: with it off, OniFile's player
+      // thread spins at the end of the file over its stream list, unlocked, while destroyStream
+      // removes and deletes the stream, also unlocked (PlayerDevice::MainLoop, destroyStream):
+      // we saw it crash there in 2 of 36 runs under load. With repeat on it rewinds and waits for
+      // the next manual trigger, which never comes.
+      openni::PlaybackControl* playback = device_.getPlaybackControl();
+      if (playback == nullptr || playback->setRepeatEnabled(true) != openni::STATUS_OK ||
+          playback->setSpeed(-1.0f) != openni::STATUS_OK) {
+        throw fail("open", "cannot step the recording's playback: " + extended_error());
+      }
+      info_.is_recording = true;
+    }
+    if (!device_.hasSensor(openni::SENSOR_DEPTH)) {
+      throw fail("open", "the device has no depth stream");
+    }
+    if (stream_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK) {
+      throw fail("create depth stream", extended_error());
+    }
+    if (options.width > 0 || options.height > 0) {
+      select_mode(options, fail);
+    }
+    const openni::VideoMode mode = stream_.getVideoMode();
+    if (mode.getPixelFormat() != openni::PIXEL_FORMAT_DEPTH_1_MM) {
+      throw fail("open", "pixel format " + std::to_string(static_cast<int>(mode.getPixelFormat())) +
+                             ", not 1 mm depth (PIXEL_FORMAT_DEPTH_1_MM = 100)");
+    }
+    info_.width = mode.getResolutionX();
+    info_.height = mode.getResolutionY();
+    info_.fps = mode.getFps();
+    const double hfov = stream_.getHorizontalFieldOfView();
+    const double vfov = stream_.getVerticalFieldOfView();
+    if (!(hfov > 0.0 && vfov > 0.0)) {
+      throw fail("open", "the depth stream reports no field of view, so no intrinsics");
+    }
+    info_.intrinsics = intrinsics_from_fov(info_.width, info_.height, hfov, vfov);
+    if (info_.is_recording) {
+      const int n = device_.getPlaybackControl()->getNumberOfFrames(stream_);
+      if (n <= 0 || n < options.min_frames) {
+        throw fail("open", "too few frames: " + std::to_string(n) + ", fewer than the " +
+                               std::to_string(std::max<std::int64_t>(options.min_frames, 1)) +
+                               " required");
+      }
+      info_.frame_count = n;
+    }
+    if (stream_.start() != openni::STATUS_OK) {
+      throw fail("start depth stream", extended_error());
+    }
+  }
+
+  ~Source() override {
+    frame_.release();
+    stream_.stop();
+    stream_.destroy();
+    device_.close();
+  }
+
+  [[nodiscard]] const DepthSourceInfo& info() const override { return info_; }
+
+  FrameStatus next_frame(DepthFrame& frame, std::chrono::milliseconds timeout) override {
+    if (info_.frame_count && delivered_ >= *info_.frame_count) {
+      return FrameStatus::kEnd;
+    }
+    openni::VideoStream* streams[] = {&stream_};
+    int ready = -1;
+    const auto ms =
+        static_cast<int>(std::min<std::chrono::milliseconds::rep>(timeout.count(), 1 << 30));
+    const openni::Status rc = openni::OpenNI::waitForAnyStream(streams, 1, &ready, ms);
+    if (rc == openni::STATUS_TIME_OUT) {
+      return FrameStatus::kTimeout;
+    }
+    if (rc != openni::STATUS_OK) {
+      throw DepthSourceError(info_.uri + ": wait for a frame: " + extended_error());
+    }
+    if (stream_.readFrame(&frame_) != openni::STATUS_OK || !frame_.isValid()) {
+      throw DepthSourceError(info_.uri + ": read frame: " + extended_error());
+    }
+    const int w = frame_.getWidth();
+    const int h = frame_.getHeight();
+    const int stride = frame_.getStrideInBytes();
+    if (w <= 0 || h <= 0 || stride < 2 * w || frame_.getDataSize() < stride * (h - 1) + 2 * w) {
+      throw DepthSourceError(info_.uri + ": read frame: a " + std::to_string(w) + "x" +
+                             std::to_string(h) + " frame of " +
+                             std::to_string(frame_.getDataSize()) + " bytes");
+    }
+    frame.width = w;
+    frame.height = h;
+    frame.depth_mm.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    const auto* src = static_cast<const std::uint8_t*>(frame_.getData());
+    for (int y = 0; y < h; ++y) {
+      std::memcpy(frame.depth_mm.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w),
+                  src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w) * 2u);
+    }
+    frame.intrinsics = w == info_.width && h == info_.height
+                           ? info_.intrinsics
+                           : intrinsics_from_fov(w, h, stream_.getHorizontalFieldOfView(),
+                                                 stream_.getVerticalFieldOfView());
+    frame.timestamp_us = static_cast<std::int64_t>(frame_.getTimestamp());
+    frame.index = delivered_++;
+    return FrameStatus::kFrame;
+  }
+
+ private:
+  template <typename Fail>
+  void select_mode(const DepthSourceOptions& options, Fail& fail) {
+    const openni::Array<openni::VideoMode>& modes =
+        stream_.getSensorInfo().getSupportedVideoModes();
+    std::string listed;
+    for (int i = 0; i < modes.getSize(); ++i) {
+      const openni::VideoMode& m = modes[i];
+      listed += (listed.empty() ? "" : ", ") + std::to_string(m.getResolutionX()) + "x" +
+                std::to_string(m.getResolutionY()) + "@" + std::to_string(m.getFps());
+      if (m.getResolutionX() == options.width && m.getResolutionY() == options.height &&
+          m.getPixelFormat() == openni::PIXEL_FORMAT_DEPTH_1_MM) {
+        if (stream_.setVideoMode(m) != openni::STATUS_OK) {
+          throw fail("set video mode", extended_error());
+        }
+        return;
+      }
+    }
+    throw fail("open", "no 1 mm depth mode of " + std::to_string(options.width) + "x" +
+                           std::to_string(options.height) + " (modes: " + listed + ")");
+  }
+
+  Runtime runtime_;  // first in, last out
+  openni::Device device_;
+  openni::VideoStream stream_;
+  openni::VideoFrameRef frame_;
+  DepthSourceInfo info_;
+  std::int64_t delivered_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<DepthSource> open_source(const DepthSourceOptions& options) {
+  return std::make_unique<Source>(options);
+}
+
+}  // namespace openni2
+
+RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
+                                      const std::filesystem::path& out, std::int64_t frames) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const std::filesystem::path final_path = std::filesystem::absolute(out);
+  // The Recorder writes "<out>.tmp", renamed over out once the file is checked: a recording that
+  // fails half-way never looks whole.
+  std::filesystem::path target = final_path;
+  target += ".tmp";
+  const std::string name = out.string();
+  auto fail = [&](const std::string& op, const std::string& reason) {
+    return DepthSourceError(name + ": " + op + ": " + reason);
+  };
+  if (frames <= 0) {
+    throw fail("record", "the number of frames must be at least 1");
+  }
+
+  // The driver reads its settings from the file named in the URI: a copy that steps on command.
+  VirtualKinectSettings s = settings;
+  s.pace = Pace::kTriggered;
+  s.frames = frames;
+  if (!s.mesh.empty()) {
+    s.mesh = std::filesystem::absolute(s.mesh);
+  }
+  validate(s);
+  std::filesystem::path config = final_path;
+  config += ".vk.tmp";
+  struct Remove {
+    std::filesystem::path path;
+    ~Remove() {
+      std::error_code ec;
+      if (!path.empty()) {
+        std::filesystem::remove(path, ec);
+      }
+    }
+  } remove_config{config}, remove_partial{target};
+  {
+    std::ofstream c(config, std::ios::trunc);
+    c << format_virtual_kinect_config(s);
+    if (!c) {
+      throw fail("record", "cannot write the driver's settings to " + config.string());
+    }
+  }
+
+  RecordingReport report;
+  {
+    openni2::Runtime runtime;
+    report.driver_path = openni2::openni2_library();
+    openni::Device device;
+    const std::string uri = std::string(kVirtualKinectUri) + ":" + config.string();
+    if (device.open(uri.c_str()) != openni::STATUS_OK) {
+      throw fail("open the virtual Kinect", openni2::extended_error() + "; " +
+                                                openni2::where_drivers_are() +
+                                                ", which must hold libBoothVirtualKinect.so.0");
+    }
+    openni::VideoStream stream;
+    if (stream.create(device, openni::SENSOR_DEPTH) != openni::STATUS_OK ||
+        stream.start() != openni::STATUS_OK) {
+      throw fail("start the virtual Kinect", openni2::extended_error());
+    }
+    openni::Recorder recorder;
+    if (recorder.create(target.c_str()) != openni::STATUS_OK ||
+        recorder.attach(stream, false) != openni::STATUS_OK ||
+        recorder.start() != openni::STATUS_OK) {
+      throw fail("start the recorder", openni2::extended_error());
+    }
+    // The Recorder starts on its own thread and drops frames until it has: wait until it has
+    // written the NODE_DATA_BEGIN record it writes right before it takes frames.
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (!oni::data_begun(target)) {
+      if (Clock::now() > deadline) {
+        throw fail("record", "the recorder did not start within 10 s");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (std::int64_t k = 0; k < frames; ++k) {
+      if (stream.invoke(kVirtualKinectCommandNextFrame, nullptr, 0) != openni::STATUS_OK) {
+        throw fail("record", "the virtual Kinect did not deliver frame " + std::to_string(k) +
+                                 ": " + openni2::extended_error());
+      }
+    }
+    // The Recorder writes the queued frames, the frame count and the seek table when it is
+    // destroyed; it goes before the stream and the device.
+    recorder.stop();
+    recorder.destroy();
+    stream.stop();
+    stream.destroy();
+    device.close();
+  }
+  const oni::Recording rec = oni::scan(target);
+  if (static_cast<std::int64_t>(rec.frames.size()) != frames || !rec.finalised) {
+    throw fail("record", "the recording holds " + std::to_string(rec.frames.size()) + " frames, " +
+                             std::to_string(frames) + " were rendered" +
+                             (rec.finalised ? "" : ", and has no END record"));
+  }
+  // The zeros XnLib leaves after the END record (oni_reader.cpp, 5) are not part of the file.
+  std::error_code ec;
+  if (std::filesystem::file_size(target, ec) > rec.end_offset && !ec) {
+    std::filesystem::resize_file(target, rec.end_offset, ec);
+    if (ec) {
+      throw fail("record", "cannot cut the file to its END record: " + ec.message());
+    }
+  }
+  std::filesystem::rename(target, final_path, ec);
+  if (ec) {
+    throw fail("record", "cannot rename " + target.string() + " to the recording: " + ec.message());
+  }
+  remove_partial.path.clear();
+  report.frames = frames;
+  report.bytes = std::filesystem::file_size(final_path);
+  report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace booth::device

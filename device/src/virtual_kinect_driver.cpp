@@ -1,0 +1,461 @@
+// libBoothVirtualKinect.so: an OpenNI2 driver that shows up as a Kinect v1 depth camera and
+// renders a mesh on a turntable (virtual_kinect.hpp is its contract). The only file that includes
+// <Driver/OniDriverAPI.h>; written from that API, with OpenNI2's DummyDevice as a model of the
+// calls, and with three things DummyDevice gets wrong done differently, each a cause of what we
+// saw when we first recorded DummyDevice (see oni_reader.cpp for the whole investigation):
+//
+//  - The stream answers ONI_STREAM_PROPERTY_CROPPING (disabled). OpenNI2's Recorder writes the
+//    "xnCropping" property into a file only when the recorded stream answers it, and the OniFile
+//    player drops every frame of a file without it (PlayerStream::OnNewDataCallback returns when
+//    the cropping property is missing): DummyDevice's recordings play back no frame at all.
+//  - The stream answers the fields of view, so that the file carries "xnFOV" and a player can
+//    compute the intrinsics (DummyDevice's recordings have none: fx would be infinite).
+//  - stop() joins the frame thread, and the destructor stops. DummyDevice only clears a flag, so
+//    its thread renders into a destroyed stream, or returns into the unloaded driver after
+//    OpenNI::shutdown: the crash we saw in shutdown.
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <span>
+#include <string>
+#include <thread>
+
+#include "booth/device/virtual_kinect.hpp"
+#include "virtual_kinect_scene.hpp"
+
+// ONI_EXPORT_DRIVER creates the driver with XnLib's allocation macros, which Debian's headers do
+// not ship.
+#define XN_NEW(type, arg) new (std::nothrow) type(arg)
+#define XN_DELETE(p) delete (p)
+#include <Driver/OniDriverAPI.h>
+
+namespace {
+
+using booth::device::kVirtualKinectCommandNextFrame;
+using booth::device::kVirtualKinectFps;
+using booth::device::Pace;
+using booth::device::VirtualKinectScene;
+using booth::device::VirtualKinectSettings;
+
+constexpr int kMaxDepthMm = 10000;  // what a PS1080 reports; the codec's table size, not our range
+
+OniVideoMode video_mode(int width, int height) {
+  OniVideoMode m{};
+  m.pixelFormat = ONI_PIXEL_FORMAT_DEPTH_1_MM;
+  m.resolutionX = width;
+  m.resolutionY = height;
+  m.fps = kVirtualKinectFps;
+  return m;
+}
+
+bool supported(const OniVideoMode& m) {
+  return m.pixelFormat == ONI_PIXEL_FORMAT_DEPTH_1_MM && m.fps == kVirtualKinectFps &&
+         ((m.resolutionX == 640 && m.resolutionY == 480) ||
+          (m.resolutionX == 320 && m.resolutionY == 240));
+}
+
+// Copies a property value out after checking its size, the way OpenNI2 passes them.
+template <typename T>
+OniStatus put(void* data, int* size, const T& value) {
+  if (*size != static_cast<int>(sizeof(T))) {
+    return ONI_STATUS_BAD_PARAMETER;
+  }
+  std::memcpy(data, &value, sizeof(T));
+  return ONI_STATUS_OK;
+}
+
+template <typename T>
+bool get(const void* data, int size, T& value) {
+  if (size != static_cast<int>(sizeof(T))) {
+    return false;
+  }
+  std::memcpy(&value, data, sizeof(T));
+  return true;
+}
+
+class DepthStream final : public oni::driver::StreamBase {
+ public:
+  explicit DepthStream(const VirtualKinectScene& scene) : scene_(scene) {}
+  ~DepthStream() override { stop(); }
+  DepthStream(const DepthStream&) = delete;
+  DepthStream& operator=(const DepthStream&) = delete;
+
+  OniStatus start() override {
+    std::lock_guard lock(control_);
+    if (started_) {
+      return ONI_STATUS_OK;
+    }
+    started_ = true;
+    stopping_ = false;
+    if (scene_.settings().pace == Pace::kRealtime) {
+      thread_ = std::thread([this] { run(); });
+    }
+    return ONI_STATUS_OK;
+  }
+
+  void stop() override {
+    std::lock_guard lock(control_);
+    if (!started_) {
+      return;
+    }
+    {
+      std::lock_guard wake(wake_mutex_);
+      stopping_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) {
+      thread_.join();
+    }
+    started_ = false;
+  }
+
+  OniStatus getProperty(int id, void* data, int* size) override {
+    const int w = scene_.settings().width;
+    const int h = scene_.settings().height;
+    const booth::device::Intrinsics k = booth::device::virtual_kinect_intrinsics(w, h);
+    switch (id) {
+      case ONI_STREAM_PROPERTY_VIDEO_MODE:
+        return put(data, size, video_mode(w, h));
+      case ONI_STREAM_PROPERTY_HORIZONTAL_FOV:
+        return put(data, size, static_cast<float>(2.0 * std::atan(w / (2.0 * k.fx))));
+      case ONI_STREAM_PROPERTY_VERTICAL_FOV:
+        return put(data, size, static_cast<float>(2.0 * std::atan(h / (2.0 * k.fy))));
+      case ONI_STREAM_PROPERTY_MAX_VALUE:
+        return put(data, size, kMaxDepthMm);
+      case ONI_STREAM_PROPERTY_MIN_VALUE:
+        return put(data, size, 0);
+      case ONI_STREAM_PROPERTY_STRIDE:
+        return put(data, size, w * 2);
+      case ONI_STREAM_PROPERTY_MIRRORING:
+        return put(data, size, OniBool{FALSE});
+      case ONI_STREAM_PROPERTY_CROPPING: {
+        OniCropping c{};
+        c.enabled = FALSE;
+        c.width = w;
+        c.height = h;
+        return put(data, size, c);
+      }
+      default:
+        return ONI_STATUS_NOT_SUPPORTED;
+    }
+  }
+
+  OniStatus setProperty(int id, const void* data, int size) override {
+    switch (id) {
+      case ONI_STREAM_PROPERTY_VIDEO_MODE: {
+        OniVideoMode m{};
+        if (!get(data, size, m)) {
+          return ONI_STATUS_BAD_PARAMETER;
+        }
+        if (!supported(m)) {
+          return ONI_STATUS_NOT_SUPPORTED;
+        }
+        std::lock_guard lock(control_);
+        if (started_) {
+          return ONI_STATUS_OUT_OF_FLOW;
+        }
+        scene_.set_resolution(m.resolutionX, m.resolutionY);
+        return ONI_STATUS_OK;
+      }
+      case ONI_STREAM_PROPERTY_MIRRORING: {
+        OniBool on = FALSE;
+        if (!get(data, size, on)) {
+          return ONI_STATUS_BAD_PARAMETER;
+        }
+        return on ? ONI_STATUS_NOT_SUPPORTED : ONI_STATUS_OK;
+      }
+      case ONI_STREAM_PROPERTY_CROPPING: {
+        OniCropping c{};
+        if (!get(data, size, c)) {
+          return ONI_STATUS_BAD_PARAMETER;
+        }
+        return c.enabled ? ONI_STATUS_NOT_SUPPORTED : ONI_STATUS_OK;
+      }
+      default:
+        return ONI_STATUS_NOT_SUPPORTED;
+    }
+  }
+
+  OniBool isPropertySupported(int id) override {
+    switch (id) {
+      case ONI_STREAM_PROPERTY_VIDEO_MODE:
+      case ONI_STREAM_PROPERTY_HORIZONTAL_FOV:
+      case ONI_STREAM_PROPERTY_VERTICAL_FOV:
+      case ONI_STREAM_PROPERTY_MAX_VALUE:
+      case ONI_STREAM_PROPERTY_MIN_VALUE:
+      case ONI_STREAM_PROPERTY_STRIDE:
+      case ONI_STREAM_PROPERTY_MIRRORING:
+      case ONI_STREAM_PROPERTY_CROPPING:
+        return TRUE;
+      default:
+        return FALSE;
+    }
+  }
+
+  OniStatus invoke(int command, void* /*data*/, int /*size*/) override {
+    if (command != kVirtualKinectCommandNextFrame) {
+      return ONI_STATUS_NOT_SUPPORTED;
+    }
+    std::lock_guard lock(control_);
+    if (!started_ || scene_.settings().pace != Pace::kTriggered) {
+      return ONI_STATUS_OUT_OF_FLOW;
+    }
+    return emit() ? ONI_STATUS_OK : ONI_STATUS_ERROR;
+  }
+
+  OniBool isCommandSupported(int command) override {
+    return command == kVirtualKinectCommandNextFrame ? TRUE : FALSE;
+  }
+
+ private:
+  // Renders the next frame into a frame from OpenNI2's pool and hands it on. False at the end
+  // (settings.frames reached) or when the pool has no frame.
+  bool emit() {
+    const std::int64_t limit = scene_.settings().frames;
+    if (limit > 0 && next_ >= limit) {
+      return false;
+    }
+    OniFrame* frame = getServices().acquireFrame();
+    if (frame == nullptr) {
+      return false;
+    }
+    const int w = scene_.settings().width;
+    const int h = scene_.settings().height;
+    const auto bytes = static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 2u;
+    if (frame->dataSize < static_cast<int>(bytes)) {
+      getServices().releaseFrame(frame);
+      return false;
+    }
+    scene_.render(next_, std::span(static_cast<std::uint16_t*>(frame->data),
+                                   static_cast<std::size_t>(w) * static_cast<std::size_t>(h)));
+    frame->dataSize = static_cast<int>(bytes);
+    frame->sensorType = ONI_SENSOR_DEPTH;
+    frame->timestamp =
+        static_cast<std::uint64_t>(booth::device::virtual_kinect_timestamp_us(next_));
+    frame->frameIndex = static_cast<int>(next_ + 1);  // OpenNI2 counts frames from 1
+    frame->videoMode = video_mode(w, h);
+    frame->width = w;
+    frame->height = h;
+    frame->croppingEnabled = FALSE;
+    frame->cropOriginX = 0;
+    frame->cropOriginY = 0;
+    frame->stride = w * 2;
+    ++next_;
+    raiseNewFrame(frame);
+    getServices().releaseFrame(frame);
+    return true;
+  }
+
+  // Realtime pace: a frame every 1/30 s on the steady clock until stopped or at the end.
+  void run() {
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    for (std::int64_t k = 0;; ++k) {
+      const auto due =
+          t0 + std::chrono::microseconds(booth::device::virtual_kinect_timestamp_us(k));
+      std::unique_lock lock(wake_mutex_);
+      if (wake_.wait_until(lock, due, [this] { return stopping_; })) {
+        return;
+      }
+      lock.unlock();
+      if (!emit()) {
+        if (scene_.settings().frames > 0 && next_ >= scene_.settings().frames) {
+          return;
+        }
+      }
+    }
+  }
+
+  VirtualKinectScene scene_;
+  std::int64_t next_ = 0;
+  std::mutex control_;  // start, stop, mode changes and triggered frames
+  bool started_ = false;
+  std::thread thread_;
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+};
+
+class Device final : public oni::driver::DeviceBase {
+ public:
+  Device(const VirtualKinectScene& scene, oni::driver::DriverServices& services)
+      : scene_(scene), services_(services) {
+    const VirtualKinectSettings& s = scene_.settings();
+    modes_[0] = video_mode(s.width, s.height);
+    modes_[1] = s.width == 640 ? video_mode(320, 240) : video_mode(640, 480);
+    sensor_.sensorType = ONI_SENSOR_DEPTH;
+    sensor_.numSupportedVideoModes = 2;
+    sensor_.pSupportedVideoModes = modes_;
+  }
+
+  OniStatus getSensorInfoList(OniSensorInfo** sensors, int* count) override {
+    *sensors = &sensor_;
+    *count = 1;
+    return ONI_STATUS_OK;
+  }
+
+  oni::driver::StreamBase* createStream(OniSensorType type) override {
+    if (type != ONI_SENSOR_DEPTH) {
+      services_.errorLoggerAppend("booth virtual Kinect: no sensor of type %d (depth only)",
+                                  static_cast<int>(type));
+      return nullptr;
+    }
+    try {
+      return new DepthStream(scene_);
+    } catch (const std::exception& e) {
+      services_.errorLoggerAppend("booth virtual Kinect: create stream: %s", e.what());
+      return nullptr;
+    }
+  }
+
+  void destroyStream(oni::driver::StreamBase* stream) override { delete stream; }
+
+  OniStatus getProperty(int id, void* data, int* size) override {
+    switch (id) {
+      case ONI_DEVICE_PROPERTY_DRIVER_VERSION: {
+        OniVersion v{};
+        v.major = 0;
+        v.minor = 1;
+        return put(data, size, v);
+      }
+      case ONI_DEVICE_PROPERTY_SERIAL_NUMBER: {
+        const std::string serial = "booth-vk-" + std::to_string(scene_.settings().seed);
+        if (*size < static_cast<int>(serial.size() + 1)) {
+          return ONI_STATUS_BAD_PARAMETER;
+        }
+        std::memcpy(data, serial.c_str(), serial.size() + 1);
+        *size = static_cast<int>(serial.size() + 1);
+        return ONI_STATUS_OK;
+      }
+      default:
+        return ONI_STATUS_NOT_SUPPORTED;
+    }
+  }
+
+  OniBool isPropertySupported(int id) override {
+    return id == ONI_DEVICE_PROPERTY_DRIVER_VERSION || id == ONI_DEVICE_PROPERTY_SERIAL_NUMBER
+               ? TRUE
+               : FALSE;
+  }
+
+ private:
+  VirtualKinectScene scene_;  // the prototype every stream copies (the mesh is read once)
+  oni::driver::DriverServices& services_;
+  OniVideoMode modes_[2]{};
+  OniSensorInfo sensor_{};
+};
+
+class Driver final : public oni::driver::DriverBase {
+ public:
+  explicit Driver(OniDriverServices* services) : DriverBase(services) {}
+
+  OniStatus initialize(oni::driver::DeviceConnectedCallback connected,
+                       oni::driver::DeviceDisconnectedCallback disconnected,
+                       oni::driver::DeviceStateChangedCallback changed, void* cookie) override {
+    const OniStatus rc = DriverBase::initialize(connected, disconnected, changed, cookie);
+    if (rc != ONI_STATUS_OK) {
+      return rc;
+    }
+    // Listed only when configured, so that an installed driver never shows a camera that is not
+    // there to a booth looking for "the first device".
+    if (const char* config = std::getenv(booth::device::kVirtualKinectConfigEnv.data());
+        config != nullptr && *config != '\0') {
+      announce(std::string(booth::device::kVirtualKinectUri));
+    }
+    return ONI_STATUS_OK;
+  }
+
+  OniStatus tryDevice(const char* uri) override {
+    const std::string u(uri);
+    const std::string scheme(booth::device::kVirtualKinectUri);
+    if (u.rfind(scheme, 0) != 0) {
+      return ONI_STATUS_ERROR;
+    }
+    if (u.size() > scheme.size() && u[scheme.size()] != ':') {
+      return ONI_STATUS_ERROR;
+    }
+    announce(u);
+    return ONI_STATUS_OK;
+  }
+
+  oni::driver::DeviceBase* deviceOpen(const char* uri, const char* /*mode*/) override {
+    const std::string u(uri);
+    if (infos_.find(u) == infos_.end()) {
+      getServices().errorLoggerAppend("booth virtual Kinect: no device '%s'", uri);
+      return nullptr;
+    }
+    if (auto it = devices_.find(u); it != devices_.end()) {
+      return it->second.get();
+    }
+    std::string config = config_path(u);
+    if (config.empty()) {
+      getServices().errorLoggerAppend(
+          "booth virtual Kinect: %s: no config file: give it in the URI (%s:<path>) or in %s", uri,
+          booth::device::kVirtualKinectUri.data(), booth::device::kVirtualKinectConfigEnv.data());
+      return nullptr;
+    }
+    try {
+      VirtualKinectScene scene(booth::device::load_virtual_kinect_config(config));
+      auto device = std::make_unique<Device>(scene, getServices());
+      Device* raw = device.get();
+      devices_[u] = std::move(device);
+      return raw;
+    } catch (const std::exception& e) {
+      getServices().errorLoggerAppend("booth virtual Kinect: %s", e.what());
+      return nullptr;
+    }
+  }
+
+  void deviceClose(oni::driver::DeviceBase* device) override {
+    for (auto it = devices_.begin(); it != devices_.end(); ++it) {
+      if (it->second.get() == device) {
+        devices_.erase(it);
+        return;
+      }
+    }
+  }
+
+  void shutdown() override { devices_.clear(); }
+
+ private:
+  static std::string config_path(const std::string& uri) {
+    const std::size_t n = booth::device::kVirtualKinectUri.size();
+    if (uri.size() > n + 1) {
+      return uri.substr(n + 1);
+    }
+    const char* env = std::getenv(booth::device::kVirtualKinectConfigEnv.data());
+    return env != nullptr ? std::string(env) : std::string();
+  }
+
+  void announce(const std::string& uri) {
+    if (uri.size() >= ONI_MAX_STR) {
+      return;  // OpenNI2 URIs are fixed-size strings
+    }
+    auto [it, inserted] = infos_.try_emplace(uri);
+    if (!inserted) {
+      return;
+    }
+    OniDeviceInfo& info = it->second;
+    std::memset(&info, 0, sizeof(info));
+    std::strncpy(info.uri, uri.c_str(), ONI_MAX_STR - 1);
+    std::strncpy(info.vendor, "booth", ONI_MAX_STR - 1);
+    std::strncpy(info.name, "Virtual Kinect v1", ONI_MAX_STR - 1);
+    deviceConnected(&info);
+  }
+
+  std::map<std::string, OniDeviceInfo> infos_;  // stable addresses: OpenNI2 keeps the pointers
+  std::map<std::string, std::unique_ptr<Device>> devices_;
+};
+
+}  // namespace
+
+ONI_EXPORT_DRIVER(Driver)

@@ -1,0 +1,239 @@
+// The virtual Kinect's renderer. Depth is exact per pixel centre (1/z interpolated linearly in
+// the image is exact for planar triangles), then the sensor model adds, in this order: grazing
+// dropouts and flying pixels (from the clean depth, which knows the geometry), axial noise,
+// disparity quantisation, millimetre rounding and the range limits.
+
+#include "virtual_kinect_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "booth/core/mesh_io.hpp"
+
+namespace booth::device {
+namespace {
+
+constexpr float kNoSurface = std::numeric_limits<float>::infinity();
+constexpr std::uint32_t kNoFace = std::numeric_limits<std::uint32_t>::max();
+constexpr double kNear = 0.05;             // m: triangles closer than this are not drawn
+constexpr double kGrazingLimitDeg = 78.0;  // beyond this angle the speckle is lost
+constexpr double kEdgeJump = 0.02;         // m: a depth edge
+constexpr double kFlyingFraction = 0.5;    // of the front pixels at an edge
+
+// splitmix64: small, fast, and the same sequence on every platform.
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double gaussian() {                   // Box-Muller, one of the pair
+    const double u1 = 1.0 - uniform();  // (0, 1]
+    const double u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+std::size_t pixel(int x, int y, int width) {
+  return static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+         static_cast<std::size_t>(x);
+}
+
+void add_quad(std::vector<core::Vec3f>& v, std::vector<core::Face>& f, const core::Vec3f& a,
+              const core::Vec3f& b, const core::Vec3f& c, const core::Vec3f& d) {
+  const auto base = static_cast<std::uint32_t>(v.size());
+  v.insert(v.end(), {a, b, c, d});
+  f.push_back({base, base + 1, base + 2});
+  f.push_back({base, base + 2, base + 3});
+}
+
+}  // namespace
+
+VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
+    : settings_(settings) {
+  validate(settings_);
+  if (!settings_.mesh.empty()) {
+    mesh_ = core::read_mesh(settings_.mesh);
+  }
+
+  // The wall and the floor stand still: put them in the camera frame once. Both face the camera
+  // (counter-clockwise seen from it); the floor stops 0.3 m in front of the camera.
+  std::vector<core::Vec3f> world;
+  const float d = static_cast<float>(settings_.distance_m);
+  if (settings_.wall_m > 0.0) {
+    const float z = -static_cast<float>(settings_.wall_m);
+    add_quad(world, static_faces_, {-4, -4, z}, {4, -4, z}, {4, 4, z}, {-4, 4, z});
+  }
+  if (settings_.floor_m > 0.0) {
+    const float y = -static_cast<float>(settings_.floor_m);
+    const float back = settings_.wall_m > 0.0 ? -static_cast<float>(settings_.wall_m) : -4.0f;
+    const float front = d - 0.3f;
+    add_quad(world, static_faces_, {-4, y, front}, {4, y, front}, {4, y, back}, {-4, y, back});
+  }
+  const Eigen::Isometry3f c = world_to_camera(settings_).cast<float>();
+  for (const auto& p : world) {
+    static_cam_.push_back(c * p);
+  }
+  normals_.resize(mesh_.faces.size() + static_faces_.size());
+  allocate();
+}
+
+void VirtualKinectScene::set_resolution(int width, int height) {
+  VirtualKinectSettings s = settings_;
+  s.width = width;
+  s.height = height;
+  validate(s);
+  settings_ = s;
+  allocate();
+}
+
+void VirtualKinectScene::allocate() {
+  const auto pixels =
+      static_cast<std::size_t>(settings_.width) * static_cast<std::size_t>(settings_.height);
+  zbuf_.resize(pixels);
+  face_.resize(pixels);
+}
+
+void VirtualKinectScene::rasterise(const std::vector<core::Vec3f>& cam,
+                                   const std::vector<core::Face>& faces, std::uint32_t id_offset) {
+  const Intrinsics k = virtual_kinect_intrinsics(settings_.width, settings_.height);
+  const int w = settings_.width;
+  const int h = settings_.height;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const core::Vec3f& a = cam[faces[f][0]];
+    const core::Vec3f& b = cam[faces[f][1]];
+    const core::Vec3f& c = cam[faces[f][2]];
+    const core::Vec3f n = (b - a).cross(c - a);
+    // Faces are counter-clockwise seen from outside: a face whose normal points away from the
+    // camera centre (the origin) is a back face, hidden by the front of a closed surface.
+    if (n.dot(a) >= 0.0f) {
+      continue;
+    }
+    if (a.z() < kNear || b.z() < kNear || c.z() < kNear) {
+      continue;
+    }
+    const float len = n.norm();
+    if (len <= 0.0f) {
+      continue;
+    }
+    normals_[id_offset + f] = n / len;
+
+    const double u0 = k.fx * a.x() / a.z() + k.cx, v0 = k.fy * a.y() / a.z() + k.cy;
+    const double u1 = k.fx * b.x() / b.z() + k.cx, v1 = k.fy * b.y() / b.z() + k.cy;
+    const double u2 = k.fx * c.x() / c.z() + k.cx, v2 = k.fy * c.y() / c.z() + k.cy;
+    const int x_lo = std::max(0, static_cast<int>(std::ceil(std::min({u0, u1, u2}))));
+    const int x_hi = std::min(w - 1, static_cast<int>(std::floor(std::max({u0, u1, u2}))));
+    const int y_lo = std::max(0, static_cast<int>(std::ceil(std::min({v0, v1, v2}))));
+    const int y_hi = std::min(h - 1, static_cast<int>(std::floor(std::max({v0, v1, v2}))));
+    if (x_lo > x_hi || y_lo > y_hi) {
+      continue;
+    }
+    const double area = (u1 - u0) * (v2 - v0) - (u2 - u0) * (v1 - v0);
+    if (area == 0.0) {
+      continue;
+    }
+    const double inv_area = 1.0 / area;
+    const double iz0 = 1.0 / a.z(), iz1 = 1.0 / b.z(), iz2 = 1.0 / c.z();
+    for (int y = y_lo; y <= y_hi; ++y) {
+      for (int x = x_lo; x <= x_hi; ++x) {
+        // Barycentric weights of the pixel centre; >= 0 on both sides of a shared edge, so a
+        // closed surface has no cracks (a pixel on an edge is drawn twice, the z-test keeps one).
+        const double l0 = ((u1 - x) * (v2 - y) - (u2 - x) * (v1 - y)) * inv_area;
+        const double l1 = ((u2 - x) * (v0 - y) - (u0 - x) * (v2 - y)) * inv_area;
+        const double l2 = 1.0 - l0 - l1;
+        if (l0 < 0.0 || l1 < 0.0 || l2 < 0.0) {
+          continue;
+        }
+        const auto z = static_cast<float>(1.0 / (l0 * iz0 + l1 * iz1 + l2 * iz2));
+        const std::size_t i = pixel(x, y, w);
+        if (z < zbuf_[i]) {
+          zbuf_[i] = z;
+          face_[i] = id_offset + static_cast<std::uint32_t>(f);
+        }
+      }
+    }
+  }
+}
+
+void VirtualKinectScene::render(std::int64_t frame, std::span<std::uint16_t> depth_mm) {
+  const int w = settings_.width;
+  const int h = settings_.height;
+  std::fill(zbuf_.begin(), zbuf_.end(), kNoSurface);
+  std::fill(face_.begin(), face_.end(), kNoFace);
+
+  const Eigen::Isometry3f m =
+      (world_to_camera(settings_) * subject_to_world(settings_, frame)).cast<float>();
+  cam_.resize(mesh_.positions.size());
+  for (std::size_t i = 0; i < cam_.size(); ++i) {
+    cam_[i] = m * mesh_.positions[i];
+  }
+  rasterise(cam_, mesh_.faces, 0);
+  rasterise(static_cam_, static_faces_, static_cast<std::uint32_t>(mesh_.faces.size()));
+
+  const Intrinsics k = virtual_kinect_intrinsics(w, h);
+  const double cos_limit = std::cos(kGrazingLimitDeg * std::numbers::pi / 180.0);
+  // One generator per frame, seeded from (seed, frame), drawn in pixel order: frames do not depend
+  // on each other, nor on the order in which they are asked for.
+  Random rng(settings_.seed * 0x2545F4914F6CDD1Dull + static_cast<std::uint64_t>(frame) + 1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = pixel(x, y, w);
+      double z = zbuf_[i];
+      if (face_[i] == kNoFace) {
+        depth_mm[i] = 0;
+        continue;
+      }
+      const Eigen::Vector3d ray =
+          Eigen::Vector3d((x - k.cx) / k.fx, (y - k.cy) / k.fy, 1.0).normalized();
+      const double cos_angle = std::abs(ray.dot(normals_[face_[i]].cast<double>()));
+      bool valid = cos_angle >= cos_limit;
+      if (settings_.noise) {
+        // Flying pixels: a front pixel at a depth edge takes a depth between its surface and the
+        // one behind it, or drops out when there is nothing behind.
+        double behind = 0.0;
+        bool edge = false;
+        const int nx[4] = {x - 1, x + 1, x, x};
+        const int ny[4] = {y, y, y - 1, y + 1};
+        for (int j = 0; j < 4; ++j) {
+          if (nx[j] < 0 || nx[j] >= w || ny[j] < 0 || ny[j] >= h) {
+            continue;
+          }
+          const std::size_t q = pixel(nx[j], ny[j], w);
+          if (face_[q] == kNoFace) {
+            edge = true;
+          } else if (zbuf_[q] - z > kEdgeJump) {
+            edge = true;
+            behind = std::max(behind, static_cast<double>(zbuf_[q]));
+          }
+        }
+        const double u_fly = rng.uniform();
+        const double u_mix = rng.uniform();
+        const double g = rng.gaussian();
+        if (edge && u_fly < kFlyingFraction) {
+          if (behind > 0.0) {
+            z += u_mix * (behind - z);
+          } else {
+            valid = false;
+          }
+        }
+        z = kinect_quantise_depth(z + kinect_axial_sigma(z) * g);
+      }
+      if (!valid || z < kKinectMinDepth || z > kKinectMaxDepth) {
+        depth_mm[i] = 0;
+        continue;
+      }
+      depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
+    }
+  }
+}
+
+}  // namespace booth::device

@@ -1,0 +1,48 @@
+#pragma once
+// The virtual Kinect's renderer (private to device/): a CPU z-buffer rasteriser of the subject
+// mesh, the wall and the floor, followed by the Kinect v1 sensor model of virtual_kinect.hpp.
+// Plain C++, no GL, no OpenNI: the driver wraps it. A scene is a value: copy it to render the same
+// subject in another stream.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "booth/core/mesh.hpp"
+#include "booth/device/virtual_kinect.hpp"
+
+namespace booth::device {
+
+class VirtualKinectScene {
+ public:
+  // Loads settings.mesh (if any) with core::read_mesh; throws core::MeshIoError naming the file,
+  // VirtualKinectConfigError for invalid settings.
+  explicit VirtualKinectScene(const VirtualKinectSettings& settings);
+
+  [[nodiscard]] const VirtualKinectSettings& settings() const { return settings_; }
+
+  // Switches to 640x480 or 320x240 (throws VirtualKinectConfigError otherwise).
+  void set_resolution(int width, int height);
+
+  // Renders frame k (>= 0) into depth_mm (width * height values, row-major, 0 = no measurement).
+  // Deterministic: the same settings and k give the same image. O(V + F + W * H). Not thread-safe
+  // (it keeps its scratch buffers).
+  void render(std::int64_t frame, std::span<std::uint16_t> depth_mm);
+
+ private:
+  void allocate();
+  void rasterise(const std::vector<core::Vec3f>& cam, const std::vector<core::Face>& faces,
+                 std::uint32_t id_offset);
+
+  VirtualKinectSettings settings_;
+  core::TriMesh mesh_;                   // the subject, in W at turn 0
+  std::vector<core::Vec3f> static_cam_;  // wall and floor, already in the camera frame
+  std::vector<core::Face> static_faces_;
+  // Scratch, one per pixel or vertex or face.
+  std::vector<core::Vec3f> cam_;
+  std::vector<core::Vec3f> normals_;  // unit face normals in the camera frame (mesh, then static)
+  std::vector<float> zbuf_;
+  std::vector<std::uint32_t> face_;
+};
+
+}  // namespace booth::device

@@ -1,0 +1,243 @@
+// booth synth: a synthetic scan. Places a mesh on the virtual Kinect's turntable and records one
+// turn through OpenNI2's own Recorder, so the .oni is one that any OpenNI2 player reads.
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "booth/core/mesh_io.hpp"
+#include "booth/device/depth_source.hpp"
+#include "booth/device/virtual_kinect.hpp"
+#include "commands.hpp"
+#include "report.hpp"
+
+namespace booth::firmware {
+namespace {
+
+struct SynthOptions {
+  std::string mesh, out, ground_truth;
+  std::optional<std::int64_t> frames;
+  std::string resolution = "640x480";
+  double height = 0.23;
+  std::uint64_t seed = 1;
+  std::string up = "+y", front = "+z", units = "m";
+  double degrees_per_frame = 1.0;
+  double distance = 0.7;
+  double wall = 0.0, floor = 0.0;
+  bool no_noise = false;
+};
+
+// "+x", "-y", "z" (= "+z") as a unit vector; nullopt for anything else.
+std::optional<Eigen::Vector3f> parse_axis(const std::string& s) {
+  if (s.empty() || s.size() > 2) {
+    return std::nullopt;
+  }
+  const float sign = s[0] == '-' ? -1.0f : 1.0f;
+  const char c = s.size() == 2 ? s[1] : s[0];
+  if (s.size() == 2 && s[0] != '+' && s[0] != '-') {
+    return std::nullopt;
+  }
+  if (c == 'x') {
+    return Eigen::Vector3f(sign, 0, 0);
+  }
+  if (c == 'y') {
+    return Eigen::Vector3f(0, sign, 0);
+  }
+  if (c == 'z') {
+    return Eigen::Vector3f(0, 0, sign);
+  }
+  return std::nullopt;
+}
+
+core::TriMesh place(core::TriMesh mesh, const SynthOptions& o) {
+  const auto up = parse_axis(o.up);
+  const auto front = parse_axis(o.front);
+  if (!up) {
+    throw std::invalid_argument("--up " + o.up + ": expected one of +x -x +y -y +z -z");
+  }
+  if (!front) {
+    throw std::invalid_argument("--front " + o.front + ": expected one of +x -x +y -y +z -z");
+  }
+  if (std::abs(up->dot(*front)) > 0.5f) {
+    throw std::invalid_argument("--up " + o.up + " --front " + o.front +
+                                ": must be different axes");
+  }
+  device::MeshConvention c;
+  c.up = *up;
+  c.front = *front;
+  c.metres_per_unit = o.units == "mm" ? 0.001 : 1.0;
+  try {
+    return device::place_on_turntable(std::move(mesh), c, o.height);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(o.mesh + ": " + e.what());
+  }
+}
+
+nlohmann::json matrix_json(const Eigen::Isometry3d& t) {
+  nlohmann::json m = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      m.push_back(t.matrix()(i, j));
+    }
+  }
+  return m;
+}
+
+void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettings& s,
+                        const core::TriMesh& placed, std::int64_t frames) {
+  const std::filesystem::path gt = o.ground_truth;
+  core::TriMesh ref = placed;
+  const Eigen::Isometry3f to_ref =
+      (device::world_to_camera(s) * device::subject_to_world(s, 0)).cast<float>();
+  for (auto& p : ref.positions) {
+    p = to_ref * p;
+  }
+  core::write_mesh(gt, ref);
+
+  std::filesystem::path poses = gt;
+  poses.replace_extension(".poses.json");
+  const device::Intrinsics k = device::virtual_kinect_intrinsics(s.width, s.height);
+  nlohmann::json j = {
+      {"recording", o.out},
+      {"mesh", o.mesh},
+      {"ground_truth", o.ground_truth},
+      {"frames", frames},
+      {"width", s.width},
+      {"height", s.height},
+      {"fps", device::kVirtualKinectFps},
+      {"intrinsics", {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}}},
+      {"convention",
+       "camera_to_reference is 4x4, row-major: p_reference = T * p_camera. The reference frame is "
+       "the first camera frame (x right, y down, z forward, metres), in which ground_truth is "
+       "given; frame 0's pose is the identity."},
+      {"settings",
+       {{"distance_m", s.distance_m},
+        {"degrees_per_frame", s.degrees_per_frame},
+        {"wobble_deg", s.wobble_deg},
+        {"wobble_mm", s.wobble_mm},
+        {"wobble_period", s.wobble_period},
+        {"noise", s.noise},
+        {"seed", s.seed},
+        {"wall_m", s.wall_m},
+        {"floor_m", s.floor_m}}},
+  };
+  nlohmann::json list = nlohmann::json::array();
+  for (std::int64_t f = 0; f < frames; ++f) {
+    list.push_back({{"frame", f},
+                    {"timestamp_us", device::virtual_kinect_timestamp_us(f)},
+                    {"camera_to_reference", matrix_json(device::camera_to_reference(s, f))}});
+  }
+  j["poses"] = std::move(list);
+  write_json_report(poses, j);
+  std::printf("ground truth: %s (reference frame, metres), %s (%lld camera poses)\n", gt.c_str(),
+              poses.c_str(), static_cast<long long>(frames));
+}
+
+void run_synth(const SynthOptions& o) {
+  try {
+    device::VirtualKinectSettings s;
+    s.width = o.resolution == "320x240" ? 320 : 640;
+    s.height = o.resolution == "320x240" ? 240 : 480;
+    s.seed = o.seed;
+    s.degrees_per_frame = o.degrees_per_frame;
+    s.distance_m = o.distance;
+    s.wall_m = o.wall;
+    s.floor_m = o.floor;
+    s.noise = !o.no_noise;
+    device::validate(s);
+    const std::int64_t frames =
+        o.frames.value_or(std::llround(360.0 / std::max(std::abs(s.degrees_per_frame), 1e-3)));
+    if (frames < 1) {
+      throw std::invalid_argument("--frames " + std::to_string(frames) + ": must be at least 1");
+    }
+
+    const core::TriMesh placed = place(core::read_mesh(o.mesh), o);
+    // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
+    const std::filesystem::path placed_path =
+        std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
+    struct Remove {
+      std::filesystem::path path;
+      ~Remove() {
+        std::error_code ec;
+        std::filesystem::remove(path, ec);
+      }
+    } remove_placed{placed_path};
+    core::write_mesh(placed_path, placed);
+    s.mesh = placed_path;
+
+    const device::RecordingReport r = device::record_virtual_kinect(s, o.out, frames);
+    std::printf(
+        "%s: %lld frames of %dx%d depth (one turn is %.0f frames), %.1f MB in %.2f s, "
+        "recorded by OpenNI2's Recorder from the virtual Kinect (%s)\n",
+        o.out.c_str(), static_cast<long long>(r.frames), s.width, s.height,
+        360.0 / std::abs(s.degrees_per_frame), static_cast<double>(r.bytes) / 1e6, r.seconds,
+        r.driver_path.c_str());
+    if (!o.ground_truth.empty()) {
+      write_ground_truth(o, s, placed, frames);
+    }
+  } catch (const core::MeshIoError& e) {
+    spdlog::error("{}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  } catch (const device::DepthSourceError& e) {
+    spdlog::error("{}", e.what());
+    throw CLI::RuntimeError(kExitDevice);
+  } catch (const std::invalid_argument& e) {  // also VirtualKinectConfigError
+    spdlog::error("synth: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  }
+}
+
+}  // namespace
+
+void add_synth_command(CLI::App& app) {
+  auto o = std::make_shared<SynthOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "synth",
+      "Record a synthetic scan: MESH turns once on the virtual Kinect's turntable, 0.7 m in front\n"
+      "of the camera, with Kinect v1 noise (seeded), recorded by OpenNI2's own Recorder into OUT.\n"
+      "The mesh is turned into the booth's frame (metres, +Y up, facing +Z) by --up, --front and\n"
+      "--units, centred on the turntable and scaled to --height along up.");
+  cmd->add_option("MESH", o->mesh, "mesh (.ply, .obj, .off)")->required();
+  cmd->add_option("OUT", o->out, "recording to write (.oni)")->required();
+  cmd->add_option("--frames", o->frames, "frames to record (default: one turn)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--resolution", o->resolution, "640x480 or 320x240")
+      ->check(CLI::IsMember({"640x480", "320x240"}))
+      ->capture_default_str();
+  cmd->add_option("--height", o->height,
+                  "chin-to-crown height to scale to, metres, measured along --up; 0 keeps the "
+                  "mesh's size (in --units)")
+      ->check(CLI::Range(0.0, 3.0))
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "noise seed: the same seed gives the same frames")
+      ->capture_default_str();
+  cmd->add_option("--ground-truth", o->ground_truth,
+                  "write the mesh as placed in the first camera frame (metres) here, and the true "
+                  "camera poses beside it (GT.poses.json)");
+  cmd->add_option("--up", o->up, "the mesh's up axis (+x -x +y -y +z -z)")->capture_default_str();
+  cmd->add_option("--front", o->front, "the axis the mesh's face looks along")
+      ->capture_default_str();
+  cmd->add_option("--units", o->units, "the mesh's units")
+      ->check(CLI::IsMember({"m", "mm"}))
+      ->capture_default_str();
+  cmd->add_option("--degrees-per-frame", o->degrees_per_frame, "turntable speed")
+      ->capture_default_str();
+  cmd->add_option("--distance", o->distance, "camera to turntable axis, metres")
+      ->capture_default_str();
+  cmd->add_option("--wall", o->wall, "a wall this far behind the axis, metres (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--floor", o->floor, "a floor this far below the head's centre, metres (0: none)")
+      ->capture_default_str();
+  cmd->add_flag("--no-noise", o->no_noise, "exact depth (rounded to mm), no sensor noise");
+  cmd->callback([o] { run_synth(*o); });
+}
+
+}  // namespace booth::firmware

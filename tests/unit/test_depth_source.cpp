@@ -1,0 +1,559 @@
+// Depth sources and the virtual Kinect, end to end: recordings that OpenNI2's own Recorder makes
+// from the booth's virtual Kinect driver (libBoothVirtualKinect.so, loaded by OpenNI2 from the
+// build tree's openni2-runtime folder), read back by the booth's .oni reader and by OpenNI2's
+// OniFile player. Recordings are short (320x240, a few frames) so the whole file runs in seconds.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <unordered_map>
+
+#include "booth/core/mesh_io.hpp"
+#include "booth/device/depth_source.hpp"
+#include "booth/device/virtual_kinect.hpp"
+#include "test_support.hpp"
+
+namespace booth::device {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+
+// A folder of this test process's files, removed when the process ends.
+struct TempDir {
+  fs::path path = fs::path(testing::TempDir()) / ("booth-depth-" + std::to_string(::getpid()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+const fs::path& temp_dir() {
+  static TempDir dir;
+  return dir.path;
+}
+
+// The bundled head, placed as booth synth places it: 0.23 m along +y, centred on the axis.
+const fs::path& placed_head() {
+  static const fs::path path = [] {
+    fs::path p = temp_dir() / "head-placed.ply";
+    core::write_mesh(
+        p, place_on_turntable(core::read_mesh(test::data_path("igea-head.ply")), {}, 0.23));
+    return p;
+  }();
+  return path;
+}
+
+VirtualKinectSettings head_settings(std::uint64_t seed) {
+  VirtualKinectSettings s;
+  s.mesh = placed_head();
+  s.width = 320;
+  s.height = 240;
+  s.seed = seed;
+  return s;
+}
+
+fs::path record(const std::string& name, const VirtualKinectSettings& s, std::int64_t frames) {
+  fs::path out = temp_dir() / name;
+  const RecordingReport r = record_virtual_kinect(s, out, frames);
+  EXPECT_EQ(r.frames, frames);
+  return out;
+}
+
+std::vector<DepthFrame> read_all(const std::string& backend, const fs::path& path) {
+  auto source = open_depth_source(backend, DepthSourceOptions{path.string()});
+  std::vector<DepthFrame> frames;
+  DepthFrame f;
+  for (int guard = 0; guard < 10000; ++guard) {
+    const FrameStatus st = source->next_frame(f, milliseconds(5000));
+    if (st != FrameStatus::kFrame) {
+      EXPECT_EQ(st, FrameStatus::kEnd)
+          << backend << " stalled after " << frames.size() << " frames";
+      break;
+    }
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+std::vector<std::uint8_t> read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void write_bytes(const fs::path& p, const std::vector<std::uint8_t>& b) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+// The records of a .oni file, by a walk independent of the reader's: start offset, type, fields
+// size (header included), payload size.
+struct Rec {
+  std::size_t start, type, fields, payload;
+};
+std::vector<Rec> records(const std::vector<std::uint8_t>& b) {
+  std::vector<Rec> out;
+  std::size_t pos = 24;
+  while (pos + 28 <= b.size()) {
+    std::uint32_t h[5];
+    std::memcpy(h, b.data() + pos, sizeof(h));
+    out.push_back({pos, h[1], h[3], h[4]});
+    if (h[1] == 0x0B) {
+      break;  // END
+    }
+    pos += h[3] + h[4];
+  }
+  return out;
+}
+
+// Offset of a property record's value, found by its name.
+std::size_t property_value_offset(const std::vector<std::uint8_t>& b, const std::string& name) {
+  for (const Rec& r : records(b)) {
+    if (r.type < 3 || r.type > 6) {
+      continue;
+    }
+    std::uint32_t len = 0;
+    std::memcpy(&len, b.data() + r.start + 28, 4);
+    if (std::string(reinterpret_cast<const char*>(b.data() + r.start + 32)) == name) {
+      return r.start + 28 + 4 + len + 4;
+    }
+  }
+  ADD_FAILURE() << "no property " << name;
+  return 0;
+}
+
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const DepthSourceError& e) {
+    return e.what();
+  }
+  return "(no DepthSourceError)";
+}
+
+TEST(DepthSource, FactoryListsItsBackendsInItsError) {
+  EXPECT_EQ(depth_source_names(), (std::vector<std::string>{"oni", "openni2"}));
+  try {
+    (void)open_depth_source("kinect2", {});
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'kinect2'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("available: oni, openni2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
+  VirtualKinectSettings s;
+  s.mesh = "/m/head.ply";
+  s.width = 320;
+  s.height = 240;
+  s.degrees_per_frame = -2.5;
+  s.seed = 42;
+  s.noise = false;
+  s.wall_m = 0.45;
+  s.pace = Pace::kTriggered;
+  s.frames = 17;
+  const VirtualKinectSettings t = parse_virtual_kinect_config(format_virtual_kinect_config(s), "x");
+  EXPECT_EQ(t.mesh, s.mesh);
+  EXPECT_EQ(t.width, 320);
+  EXPECT_EQ(t.degrees_per_frame, -2.5);
+  EXPECT_EQ(t.seed, 42u);
+  EXPECT_FALSE(t.noise);
+  EXPECT_EQ(t.wall_m, 0.45);
+  EXPECT_EQ(t.pace, Pace::kTriggered);
+  EXPECT_EQ(t.frames, 17);
+
+  auto message = [](std::string_view text) {
+    try {
+      (void)parse_virtual_kinect_config(text, "vk.conf");
+    } catch (const VirtualKinectConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(message("# comment\nresolution = 800x600\n"),
+            "vk.conf:2: resolution = 800x600: must be 640x480 or 320x240");
+  EXPECT_NE(message("colour = red").find("vk.conf:1: colour = red: unknown key"),
+            std::string::npos);
+  EXPECT_EQ(message("seed = 1\nseed = 2"), "vk.conf:2: seed = 2: repeated key");
+  EXPECT_EQ(message("distance_m = 9"), "vk.conf: distance_m = 9: must be in (0.3, 3.0]");
+}
+
+TEST(VirtualKinect, SensorModelNumbers) {
+  // Nguyen et al. 2012: 1.2 mm at 0.4 m, 1.2 + 1.9 = 3.1 mm at 1.4 m.
+  EXPECT_DOUBLE_EQ(kinect_axial_sigma(0.4), 0.0012);
+  EXPECT_NEAR(kinect_axial_sigma(1.4), 0.0031, 1e-12);
+  // 1/8 pixel of disparity at bf = 0.075 m * 525 px: the step is z^2 / 315, 3.17 mm at 1 m, and
+  // quantised depths are fixed points of the quantiser.
+  const double q = kinect_quantise_depth(1.0);
+  EXPECT_LE(std::abs(q - 1.0), 0.5 * 1.0 / 315.0 + 1e-12);
+  EXPECT_DOUBLE_EQ(kinect_quantise_depth(q), q);
+  EXPECT_NEAR(kinect_quantise_depth(1.0 + 1.0 / 315.0) - q, 1.0 / 315.0, 2e-5);
+  const Intrinsics k = virtual_kinect_intrinsics(320, 240);
+  EXPECT_EQ(k.fx, 262.5);
+  EXPECT_EQ(k.cx, 160.0);
+  EXPECT_EQ(k.cy, 120.0);
+  EXPECT_EQ(virtual_kinect_timestamp_us(3), 100000);
+  // A quarter turn at 1 degree per frame moves the camera a quarter turn around the subject, on a
+  // circle of 0.7 m about the axis, which is 0.7 m in front of camera 0. The subject turns
+  // counter-clockwise seen from above (its face towards camera 0's +x), so camera 90 sees its right
+  // side, from camera 0's -x.
+  VirtualKinectSettings s;
+  s.wobble_deg = 0.0;
+  s.wobble_mm = 0.0;
+  const Eigen::Vector3d c90 = camera_to_reference(s, 90).translation();
+  EXPECT_NEAR(c90.x(), -0.7, 1e-12);
+  EXPECT_NEAR(c90.y(), 0.0, 1e-12);
+  EXPECT_NEAR(c90.z(), 0.7, 1e-12);
+  EXPECT_TRUE(camera_to_reference(s, 0).isApprox(Eigen::Isometry3d::Identity()));
+}
+
+TEST(OniRecording, HeadTurnPlaysBackFrameByFrame) {
+  const fs::path path = record("head.oni", head_settings(7), 30);
+  auto source = open_depth_source("oni", {path.string()});
+  const DepthSourceInfo& info = source->info();
+  EXPECT_EQ(info.backend, "oni");
+  EXPECT_TRUE(info.is_recording);
+  EXPECT_EQ(info.frame_count, 30);
+  EXPECT_EQ(info.width, 320);
+  EXPECT_EQ(info.height, 240);
+  EXPECT_EQ(info.fps, 30);
+  // The file stores the field of view as float radians: fx comes back to within 1e-3 px.
+  EXPECT_NEAR(info.intrinsics.fx, 262.5, 1e-3);
+  EXPECT_NEAR(info.intrinsics.fy, 262.5, 1e-3);
+  EXPECT_EQ(info.intrinsics.cx, 160.0);
+  EXPECT_EQ(info.intrinsics.cy, 120.0);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  DepthFrame f;
+  for (std::int64_t k = 0; k < 30; ++k) {
+    ASSERT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kFrame) << k;
+    EXPECT_EQ(f.index, k);
+    EXPECT_EQ(f.timestamp_us, virtual_kinect_timestamp_us(k));
+    ASSERT_EQ(f.width, 320);
+    ASSERT_EQ(f.depth_mm.size(), 320u * 240u);
+    std::vector<std::uint16_t> valid;
+    for (std::uint16_t d : f.depth_mm) {
+      if (d != 0) {
+        valid.push_back(d);
+      }
+    }
+    // The head (0.16 x 0.23 x 0.23 m at 0.7 m) covers about 4,000 pixels at 320x240; its front is
+    // 0.7 - 0.115 = 0.585 m away, nothing of it is beyond 0.85 m.
+    EXPECT_GT(valid.size(), 3000u) << k;
+    EXPECT_LT(valid.size(), 6000u) << k;
+    EXPECT_GE(*std::min_element(valid.begin(), valid.end()), 560) << k;
+    EXPECT_LE(*std::max_element(valid.begin(), valid.end()), 850) << k;
+    std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
+    EXPECT_GT(valid[valid.size() / 2], 600) << k;
+    EXPECT_LT(valid[valid.size() / 2], 720) << k;
+  }
+  EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
+  EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
+  // Never paced: at the recorded 30 fps these frames would take a second.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+}
+
+TEST(OniRecording, SameSeedSameFramesOtherSeedOtherNoise) {
+  const auto a = read_all("oni", record("seed7a.oni", head_settings(7), 6));
+  const auto b = read_all("oni", record("seed7b.oni", head_settings(7), 6));
+  const auto c = read_all("oni", record("seed8.oni", head_settings(8), 6));
+  ASSERT_EQ(a.size(), 6u);
+  ASSERT_EQ(b.size(), 6u);
+  ASSERT_EQ(c.size(), 6u);
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].depth_mm, b[k].depth_mm) << "frame " << k;
+    std::size_t valid = 0, differ = 0;
+    for (std::size_t i = 0; i < a[k].depth_mm.size(); ++i) {
+      valid += a[k].depth_mm[i] != 0;
+      differ += a[k].depth_mm[i] != c[k].depth_mm[i];
+    }
+    // Noise of 1.4 mm on 1.6 mm steps: a new seed moves most head pixels.
+    EXPECT_GT(differ, valid / 2) << "frame " << k;
+  }
+}
+
+TEST(OniRecording, OpenNI2sOwnPlayerAgreesWithOurReader) {
+  const fs::path path = record("agree.oni", head_settings(3), 8);
+  const auto ours = read_all("oni", path);
+  const auto theirs = read_all("openni2", path);
+  ASSERT_EQ(ours.size(), 8u);
+  ASSERT_EQ(theirs.size(), 8u);
+  for (std::size_t k = 0; k < ours.size(); ++k) {
+    EXPECT_EQ(ours[k].depth_mm, theirs[k].depth_mm) << "frame " << k;
+    EXPECT_EQ(ours[k].timestamp_us, theirs[k].timestamp_us) << "frame " << k;
+    EXPECT_NEAR(ours[k].intrinsics.fx, theirs[k].intrinsics.fx, 1e-9);
+  }
+}
+
+TEST(OniRecording, DepthLiesOnTheGroundTruthThroughTheTruePoses) {
+  VirtualKinectSettings s = head_settings(1);
+  s.noise = false;
+  s.degrees_per_frame = 15.0;
+  const auto frames = read_all("oni", record("exact.oni", s, 3));
+  ASSERT_EQ(frames.size(), 3u);
+  // The ground truth as booth synth writes it: the placed mesh in the first camera frame.
+  core::TriMesh gt = core::read_mesh(placed_head());
+  const Eigen::Isometry3f to_ref = (world_to_camera(s) * subject_to_world(s, 0)).cast<float>();
+  for (auto& p : gt.positions) {
+    p = to_ref * p;
+  }
+  // Nearest ground-truth vertex through a 4 mm grid (the mesh's vertices are about 1 mm apart).
+  const float cell = 0.004f;
+  auto key = [&](const Eigen::Vector3f& p) {
+    const Eigen::Vector3i c = (p / cell).array().floor().cast<int>();
+    return (static_cast<std::int64_t>(c.x()) * 73856093) ^
+           (static_cast<std::int64_t>(c.y()) * 19349663) ^
+           (static_cast<std::int64_t>(c.z()) * 83492791);
+  };
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
+  for (std::uint32_t i = 0; i < gt.positions.size(); ++i) {
+    grid[key(gt.positions[i])].push_back(i);
+  }
+  for (const DepthFrame& f : frames) {
+    const Eigen::Isometry3f pose = camera_to_reference(s, f.index).cast<float>();
+    std::vector<float> dist;
+    for (int v = 0; v < f.height; ++v) {
+      for (int u = 0; u < f.width; ++u) {
+        const float z = 0.001f * static_cast<float>(f.at(u, v));
+        if (z == 0.0f) {
+          continue;
+        }
+        const Eigen::Vector3f pc((static_cast<float>(u) - 160.0f) * z / 262.5f,
+                                 (static_cast<float>(v) - 120.0f) * z / 262.5f, z);
+        const Eigen::Vector3f p = pose * pc;
+        float best = 1.0f;
+        for (int dx = -1; dx <= 1; ++dx) {
+          for (int dy = -1; dy <= 1; ++dy) {
+            for (int dz = -1; dz <= 1; ++dz) {
+              auto it = grid.find(
+                  key(p + cell * Eigen::Vector3f(static_cast<float>(dx), static_cast<float>(dy),
+                                                 static_cast<float>(dz))));
+              if (it == grid.end()) {
+                continue;
+              }
+              for (std::uint32_t i : it->second) {
+                best = std::min(best, (gt.positions[i] - p).norm());
+              }
+            }
+          }
+        }
+        dist.push_back(best);
+      }
+    }
+    ASSERT_GT(dist.size(), 3000u);
+    std::sort(dist.begin(), dist.end());
+    // Exact depth, rounded to 1 mm, against vertices about 1 mm apart: within a millimetre or so.
+    EXPECT_LT(dist[dist.size() / 2], 0.0008f) << "frame " << f.index;
+    EXPECT_LT(dist[dist.size() * 95 / 100], 0.0015f) << "frame " << f.index;
+  }
+}
+
+TEST(VirtualKinect, WallNoiseFollowsTheKinectModel) {
+  // A wall facing the camera 0.3 m behind the axis: every pixel's true depth is exactly 1.0 m.
+  VirtualKinectSettings s;
+  s.width = 320;
+  s.height = 240;
+  s.wall_m = 0.3;
+  s.seed = 11;
+  const auto frames = read_all("oni", record("wall.oni", s, 4));
+  ASSERT_EQ(frames.size(), 4u);
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t n = 0, off_grid = 0;
+  const double bf8 = 8.0 * kKinectBaseline * kKinectFocal640 * 1000.0;  // 1/8 px of disparity, mm
+  for (const DepthFrame& f : frames) {
+    for (std::uint16_t d : f.depth_mm) {
+      ASSERT_NE(d, 0);  // no edges, no grazing: no dropouts
+      const double e = d - 1000.0;
+      sum += e;
+      sum2 += e * e;
+      ++n;
+      // On the 1/8-pixel disparity grid, up to the 0.5 mm rounding (0.16 of a step at 1 m).
+      const double eighths = bf8 / d;
+      off_grid += std::abs(eighths - std::round(eighths)) > 0.2;
+    }
+  }
+  const double mean = sum / static_cast<double>(n);
+  const double sd = std::sqrt(sum2 / static_cast<double>(n) - mean * mean);
+  // The model: sigma(1 m) = 1.2 + 1.9 * 0.36 = 1.884 mm, plus the quantisation step of 3.17 mm
+  // and the 1 mm rounding as uniform errors: sqrt(1.884^2 + 3.17^2 / 12 + 1 / 12) = 2.11 mm.
+  const double step = 1000.0 / 315.0;
+  const double model = std::sqrt(1.884 * 1.884 + step * step / 12.0 + 1.0 / 12.0);
+  EXPECT_NEAR(mean, 0.0, 0.15);
+  EXPECT_NEAR(sd, model, 0.07 * model) << "measured " << sd << " mm, model " << model << " mm";
+  EXPECT_EQ(off_grid, 0u);
+}
+
+TEST(VirtualKinect, FloorDropsOutBeyond78DegreesFromItsNormal) {
+  VirtualKinectSettings s;
+  s.width = 320;
+  s.height = 240;
+  s.floor_m = 0.5;
+  s.noise = false;
+  const auto frames = read_all("oni", record("floor.oni", s, 1));
+  ASSERT_EQ(frames.size(), 1u);
+  const DepthFrame& f = frames[0];
+  std::size_t checked_valid = 0, checked_dropped = 0;
+  for (int v = 0; v < f.height; ++v) {
+    for (int u = 0; u < f.width; ++u) {
+      const Eigen::Vector3d r((u - 160.0) / 262.5, (v - 120.0) / 262.5, 1.0);
+      if (r.y() <= 0.0) {
+        EXPECT_EQ(f.at(u, v), 0) << u << "," << v;  // at or above the horizon: nothing
+        continue;
+      }
+      const double z = 0.5 / r.y();  // the floor is 0.5 m below the optical axis
+      const double angle = std::acos(r.y() / r.norm()) * 180.0 / std::numbers::pi;
+      if (z < 0.45 || z > 3.9 || std::abs(z * r.x()) > 3.9) {
+        continue;  // near the range or floor's end
+      }
+      if (angle > 78.5) {
+        EXPECT_EQ(f.at(u, v), 0) << u << "," << v << " at " << angle << " degrees";
+        ++checked_dropped;
+      } else if (angle < 77.5) {
+        EXPECT_NEAR(f.at(u, v), 1000.0 * z, 1.0) << u << "," << v;
+        ++checked_valid;
+      }
+    }
+  }
+  EXPECT_GT(checked_valid, 10000u);
+  EXPECT_GT(checked_dropped, 500u);
+}
+
+TEST(OpenNI2Source, LiveVirtualKinectStreamsInRealTime) {
+  VirtualKinectSettings s = head_settings(5);  // 320x240 in the file; ask for 640x480
+  const fs::path conf = temp_dir() / "live.conf";
+  std::ofstream(conf) << format_virtual_kinect_config(s);
+  DepthSourceOptions o;
+  o.uri = std::string(kVirtualKinectUri) + ":" + conf.string();
+  o.width = 640;
+  o.height = 480;
+  auto source = open_depth_source("openni2", o);
+  const DepthSourceInfo& info = source->info();
+  EXPECT_EQ(info.backend, "openni2");
+  EXPECT_FALSE(info.is_recording);
+  EXPECT_FALSE(info.frame_count.has_value());
+  EXPECT_EQ(info.width, 640);
+  EXPECT_EQ(info.height, 480);
+  EXPECT_NEAR(info.intrinsics.fx, 525.0, 1e-3);
+  EXPECT_NE(info.device_name.find("Virtual Kinect"), std::string::npos) << info.device_name;
+  DepthFrame f;
+  std::int64_t last = -1;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(source->next_frame(f, milliseconds(3000)), FrameStatus::kFrame) << k;
+    EXPECT_EQ(f.width, 640);
+    EXPECT_EQ(f.index, k);
+    EXPECT_GT(f.timestamp_us, last);
+    last = f.timestamp_us;
+    EXPECT_GT(std::count_if(f.depth_mm.begin(), f.depth_mm.end(), [](auto d) { return d != 0; }),
+              12000);
+  }
+}
+
+TEST(OpenNI2Source, RecordingErrorsNameTheirCause) {
+  VirtualKinectSettings s = head_settings(1);
+  s.mesh = temp_dir() / "no-such-mesh.ply";
+  const std::string missing_mesh = error_of([&] { (void)record("x.oni", s, 2); });
+  EXPECT_NE(missing_mesh.find("no-such-mesh.ply"), std::string::npos) << missing_mesh;
+  s = head_settings(1);
+  s.width = 100;
+  EXPECT_THROW((void)record("x.oni", s, 2), VirtualKinectConfigError);
+  const std::string no_file =
+      error_of([&] { (void)open_depth_source("openni2", {(temp_dir() / "absent.oni").string()}); });
+  EXPECT_NE(no_file.find("absent.oni"), std::string::npos) << no_file;
+}
+
+TEST(OniRecording, DamagedFilesAreErrorsThatNameThem) {
+  const fs::path good = record("good.oni", head_settings(2), 5);
+  const std::vector<std::uint8_t> bytes = read_bytes(good);
+  const std::vector<Rec> recs = records(bytes);
+  std::vector<Rec> frames;
+  for (const Rec& r : recs) {
+    if (r.type == 0x0A) {
+      frames.push_back(r);
+    }
+  }
+  ASSERT_EQ(frames.size(), 5u);
+
+  auto open_error = [&](const std::string& name, const std::vector<std::uint8_t>& b) {
+    const fs::path p = temp_dir() / name;
+    write_bytes(p, b);
+    std::string e = error_of([&] { (void)open_depth_source("oni", {p.string()}); });
+    EXPECT_NE(e.find(p.string() + ": open: "), std::string::npos) << e;
+    return e;
+  };
+  auto has = [](const std::string& e, const std::string& part) {
+    return e.find(part) != std::string::npos;
+  };
+
+  const fs::path absent = temp_dir() / "absent.oni";
+  const std::string e_absent = error_of([&] { (void)open_depth_source("oni", {absent.string()}); });
+  EXPECT_EQ(e_absent, absent.string() + ": open: no such file");
+
+  std::vector<std::uint8_t> garbage(4096);
+  for (std::size_t i = 0; i < garbage.size(); ++i) {
+    garbage[i] = static_cast<std::uint8_t>(i * 7 + 3);
+  }
+  EXPECT_PRED2(has, open_error("garbage.oni", garbage), "does not start with \"NI10\"");
+
+  const std::vector<std::uint8_t> header_only(bytes.begin(), bytes.begin() + 24);
+  EXPECT_PRED2(has, open_error("header.oni", header_only), "no depth stream");
+
+  const std::vector<std::uint8_t> half(
+      bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() / 2));
+  const std::string e_half = open_error("half.oni", half);
+  EXPECT_PRED2(has, e_half, "truncated at byte " + std::to_string(half.size()));
+
+  // Cut cleanly before frame 3: every record is whole, but the file says it has 5 frames.
+  const std::vector<std::uint8_t> three(
+      bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(frames[3].start));
+  EXPECT_PRED2(has, open_error("three.oni", three), "the file says 5 frames, it holds 3");
+
+  std::vector<std::uint8_t> bad_magic = bytes;
+  bad_magic[frames[2].start] ^= 0xFF;
+  EXPECT_PRED2(has, open_error("magic.oni", bad_magic),
+               "no record at byte " + std::to_string(frames[2].start) +
+                   " (bad record magic; 2 whole frames");
+
+  std::vector<std::uint8_t> not_depth =
+      bytes;  // the first record adds the stream: make it an image
+  std::uint32_t name_len = 0;
+  std::memcpy(&name_len, not_depth.data() + 24 + 28, 4);
+  not_depth[24 + 28 + 4 + name_len] = 3;
+  EXPECT_PRED2(has, open_error("image.oni", not_depth), "no depth stream in the recording");
+
+  std::vector<std::uint8_t> rgb = bytes;
+  rgb[property_value_offset(rgb, "oniPixelFormat")] = 200;  // ONI_PIXEL_FORMAT_RGB888
+  EXPECT_PRED2(has, open_error("rgb.oni", rgb), "pixel format 200, not 1 mm depth");
+
+  DepthSourceOptions ten{good.string()};
+  ten.min_frames = 10;
+  EXPECT_EQ(error_of([&] { (void)open_depth_source("oni", ten); }),
+            good.string() + ": open: too few frames: 5, fewer than the 10 required");
+
+  // A damaged payload opens (payloads are read when asked for) and fails at its frame.
+  std::vector<std::uint8_t> bad_frame = bytes;
+  const std::size_t payload = frames[2].start + frames[2].fields;
+  std::fill_n(bad_frame.begin() + static_cast<std::ptrdiff_t>(payload), 64, 0xFF);
+  const fs::path p = temp_dir() / "payload.oni";
+  write_bytes(p, bad_frame);
+  auto source = open_depth_source("oni", {p.string()});
+  DepthFrame f;
+  ASSERT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kFrame);
+  ASSERT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kFrame);
+  const std::string e_frame = error_of([&] { (void)source->next_frame(f, milliseconds(0)); });
+  EXPECT_PRED2(
+      has, e_frame,
+      p.string() + ": frame 2 (byte " + std::to_string(payload) + "): decode: corrupt 16zT data");
+  EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
+}
+
+}  // namespace
+}  // namespace booth::device
