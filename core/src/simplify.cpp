@@ -222,8 +222,10 @@ class Simplifier {
 }  // namespace
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
+  // per vertex: position, vout, changed, stamp, alive, quadric (counted even without placement)
   return vertices *
-             (sizeof(Vec3d) + 4 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+             (sizeof(Vec3f) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+         // per face: corners, twins, alive, cached normal and twice the area
          faces *
              (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
          // per halfedge: edge time, direction, heap position; the heap holds at most one item per
