@@ -2,6 +2,8 @@
 # Depends on nothing else in the project. toml++ is used only here.
 add_library(booth_config
   src/mask_file.cpp
+  src/body_template.cpp
+  src/lod_ladder.cpp
 )
 add_library(booth::config ALIAS booth_config)
 target_include_directories(booth_config PUBLIC include)

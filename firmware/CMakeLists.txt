@@ -3,7 +3,9 @@ add_executable(booth
   src/main.cpp
   src/cmd_clean.cpp
   src/cmd_simplify.cpp
+  src/cmd_lod.cpp
   src/cmd_synth.cpp
+  src/cmd_template.cpp
   src/report.cpp
 )
 target_include_directories(booth PRIVATE src)

@@ -7,14 +7,16 @@ namespace booth::firmware {
 
 // Exit codes shared by every subcommand.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitUsage = 2;       // bad flags (CLI11 prints the message)
-inline constexpr int kExitInput = 3;       // bad input file or settings: message names it
-inline constexpr int kExitBudget = 4;      // over the memory budget
-inline constexpr int kExitTarget = 5;      // ran, but did not reach the target (report says so)
-inline constexpr int kExitDevice = 6;      // a device or its driver failed: message says which
+inline constexpr int kExitUsage = 2;   // bad flags (CLI11 prints the message)
+inline constexpr int kExitInput = 3;   // bad input file or settings: message names it
+inline constexpr int kExitBudget = 4;  // over the memory budget
+inline constexpr int kExitTarget = 5;  // ran, but did not reach the target (report says so)
+inline constexpr int kExitDevice = 6;  // a device or its driver failed: message says which
 
 void add_clean_command(CLI::App& app);
 void add_simplify_command(CLI::App& app);
+void add_lod_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
+void add_template_command(CLI::App& app);
 
 }  // namespace booth::firmware

@@ -16,12 +16,13 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "booth 0.1.0");
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "log debug detail to stderr");
-  app.parse_complete_callback([&] {
-    spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
-  });
+  app.parse_complete_callback(
+      [&] { spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info); });
   booth::firmware::add_clean_command(app);
   booth::firmware::add_simplify_command(app);
+  booth::firmware::add_lod_command(app);
   booth::firmware::add_synth_command(app);
+  booth::firmware::add_template_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit code, message already logged

@@ -44,14 +44,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::int64_t n = 0;
     try {
       while (source->next_frame(frame, std::chrono::milliseconds(0)) == FrameStatus::kFrame) {
-        if (frame.depth_mm.size() != static_cast<std::size_t>(frame.width) *
-                                         static_cast<std::size_t>(frame.height) ||
+        if (frame.depth_mm.size() !=
+                static_cast<std::size_t>(frame.width) * static_cast<std::size_t>(frame.height) ||
             frame.index != n++) {
           std::abort();
         }
       }
     } catch (const DepthSourceError&) {
-      if (source->next_frame(frame, std::chrono::milliseconds(0)) != FrameStatus::kEnd) std::abort();
+      if (source->next_frame(frame, std::chrono::milliseconds(0)) != FrameStatus::kEnd)
+        std::abort();
     }
     if (n > *source->info().frame_count) std::abort();
   } catch (const DepthSourceError&) {

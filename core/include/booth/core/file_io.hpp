@@ -1,0 +1,32 @@
+#pragma once
+// Whole-file reads and crash-safe writes for the files the booth hands on (LOD sets, manifests,
+// the library's index). Power may be cut at any moment: a reader sees the old file or the new one,
+// never a half-written file that looks whole.
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace booth::core {
+
+// A file could not be read or written. what() reads "<path>: <operation>: <reason>", for example
+// "lod/manifest.json: write: cannot sync lod/manifest.json.tmp: No space left on device".
+class FileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Writes `bytes` to "<path>.tmp", fsyncs it, renames it over path and fsyncs the folder (the
+// rename reaches the disk only with the folder). The temporary is removed on failure. fsync
+// because the booth is power-cycled: without it the rename can reach the disk before the data.
+void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+// The whole file. Throws FileError for a missing, unreadable or non-regular file.
+[[nodiscard]] std::string read_whole_file(const std::filesystem::path& path);
+
+// fsync of a folder, so that the entries created or renamed in it are on the disk. Throws
+// FileError when the folder cannot be opened or synced.
+void sync_directory(const std::filesystem::path& dir);
+
+}  // namespace booth::core

@@ -1,0 +1,46 @@
+#pragma once
+// Binary glTF 2.0 (.glb) for crowd engines, written through Debian's tinygltf.
+//
+// What a file holds: per mesh, POSITION (float32 vec3, with the min/max glTF requires), NORMAL
+// (float32 vec3, unit length: the area-weighted mean of the faces' normals at each vertex) and
+// triangle indices (uint16 when the mesh has fewer than 65,535 vertices, else uint32), one
+// primitive of mode TRIANGLES, no material (engines use glTF's default material), all in one
+// binary chunk with every view 4-byte aligned. Vertices no face uses are left out (glTF allows them
+// but their normals would be undefined). Positions are written as they are: the booth's meshes are
+// in metres with +Y up, which is glTF's convention, so no transform is added.
+//
+// A LOD chain (MSFT_lod, Microsoft's vendor extension, listed in extensionsUsed and not in
+// extensionsRequired, so a loader without it shows the finest level): node 0 holds LOD0 and is
+// the scene's only node; its extension lists the nodes of LOD1..LODn in order, and its extras hold
+// "MSFT_screencoverage": one value per level, the screen coverage down to which that level is
+// shown (level i from the previous value down to value i; the last value 0 means the coarsest
+// level is never culled).
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "booth/core/mesh.hpp"
+
+namespace booth::core {
+
+struct GltfLevel {
+  std::string name;               // the node's and mesh's name
+  const TriMesh* mesh = nullptr;  // not owned; must outlive the call
+};
+
+// One mesh as a .glb file's bytes. Throws std::invalid_argument for a mesh without faces, a face
+// referencing a vertex out of range or a non-finite position.
+[[nodiscard]] std::string encode_glb(const TriMesh& mesh, const std::string& name);
+
+// Levels finest first, chained with MSFT_lod, with MSFT_screencoverage hints: `screen_coverage`
+// has one value per level, strictly decreasing, each in [0, 1]. Throws std::invalid_argument as
+// encode_glb does, and for an empty level list or a wrong coverage list.
+[[nodiscard]] std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
+                                               std::span<const double> screen_coverage);
+
+// The per-vertex unit normals that the files carry (see above), one per position; a vertex no
+// face uses gets +Y, and one whose faces' normals cancel exactly gets its largest face's.
+[[nodiscard]] std::vector<Vec3f> vertex_normals(const TriMesh& mesh);
+
+}  // namespace booth::core

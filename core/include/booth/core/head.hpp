@@ -1,0 +1,123 @@
+#pragma once
+// Head preparation for the fusion (issue 3, section 2), and the body template as the fusion sees
+// it: the head is cut at its neck and its other holes filled, so it has exactly one boundary
+// loop; then it is scaled, rotated and moved so that this loop meets the template's neck hole.
+//
+// Everything here is in the booth's frame (frame.hpp: metres, +Y up, facing +Z).
+//
+// Alignment. The head's neck loop has a centroid c_h, an outward normal n_h (LoopShape: out of
+// the head, so about -Y) and a radius r_h; the template's hole has c_t, n_t (out of the body,
+// about +Y) and r_t. The two surfaces join when the loops face each other, so the rotation R
+// takes -n_h to n_t and the head's front, projected across the loop's plane, to the template's
+// front projected likewise (the two directions fix R completely; no least squares is needed).
+// The scale is s = r_t / r_h clamped to the template's head_scale range, and
+//
+//   p' = s R (p - c_h) + c_t,
+//
+// so the loop's centroid lands on the hole's centre exactly (a similarity moves a wire centroid
+// with it). The loops need not match in shape or size beyond that: closing the gap is the
+// fusion band's job (section 3).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+#include "booth/config/body_template.hpp"
+#include "booth/core/cut.hpp"
+#include "booth/core/holes.hpp"
+#include "booth/core/mesh.hpp"
+
+namespace booth::core {
+
+// A template's neck hole in the booth's frame.
+struct TemplateNeck {
+  Vec3d center = Vec3d::Zero();   // metres
+  Vec3d normal = Vec3d::UnitY();  // unit, outward: body -> head
+  Vec3d front = Vec3d::UnitZ();   // unit: where the body faces (+Z in the booth's frame)
+  double radius = 0.0;            // metres
+  double scale_min = config::HeadScaleRange{}.min;  // the template's head_scale range
+  double scale_max = config::HeadScaleRange{}.max;
+};
+
+// A body template does not hold what its TOML says. what() names the file and the reason.
+class TemplateError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// The TOML's neck hole converted into the booth's frame (its centre, normal and radius are in the
+// mesh file's units and axes). Throws std::invalid_argument for up and front on one axis (the
+// loader already refuses that).
+[[nodiscard]] TemplateNeck template_neck(const config::BodyTemplate& tpl);
+
+struct LoadedTemplate {
+  TriMesh mesh;            // in the booth's frame
+  TemplateNeck neck;       // from the TOML, in the booth's frame
+  BoundaryLoop neck_loop;  // the mesh's one boundary loop
+  LoopShape measured;      // that loop as measured on the mesh
+};
+
+// Reads the template's mesh, converts it into the booth's frame and checks it: clean and
+// manifold (check_topology), one component, exactly one boundary loop (the neck hole), and that
+// loop agreeing with the TOML's [neck] (centres within 10% of the radius, normals within 10
+// degrees, radii within 10%). Throws TemplateError naming the mesh file for each, for example
+// "body.ply: the template mesh is closed: a body template needs exactly one boundary loop, its
+// neck hole"; core::MeshIoError for a mesh that cannot be read.
+[[nodiscard]] LoadedTemplate load_template(const config::BodyTemplate& tpl);
+
+// A neck plane from the head's own frame: perpendicular to `up`, at `fraction` of the head's
+// extent along up from its lowest point, normal -up (the part below, shoulders or a broken-off
+// neck, is dropped). The default 0.2 is measured on the bundled head scan (Igea): along +y its
+// neck runs from about 0.10 to 0.30 of its height (sections of nearly constant perimeter, about
+// 0.16 of its units, one curve each), the chin begins at 0.32 and below 0.10 is the broken-off
+// end; 0.2 is the middle of the neck, so that a fusion band on the head's side of the cut stays
+// on the neck. fraction in (0, 1); throws CutError otherwise or for a zero up.
+[[nodiscard]] Plane head_neck_plane(const TriMesh& head, double fraction = 0.2,
+                                    const Vec3d& up = Vec3d::UnitY());
+
+struct PrepareParams {
+  CutParams cut;  // keep defaults to the largest component: the head, not a stray fragment
+  FillParams fill;
+};
+
+struct PrepareReport {
+  CutReport cut;
+  FillReport fill;    // the holes other than the neck
+  BoundaryLoop neck;  // the head's one boundary loop
+  LoopShape neck_shape;
+};
+
+// Cuts the head at the neck plane (normal pointing away from the head) and fills every other
+// hole, so that the head has exactly one boundary loop, the neck. Throws CutError (see
+// cut_by_plane: the plane misses, several loops on the plane, ...) or HoleError (a hole too
+// large to fill); on a throw the head is unchanged. O(F log F + holes).
+PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane,
+                           const PrepareParams& params = {});
+
+struct AlignParams {
+  Vec3d head_front = Vec3d::UnitZ();  // where the head faces, before alignment (booth: +Z)
+};
+
+struct AlignReport {
+  double scale = 1.0;      // applied
+  double raw_scale = 1.0;  // r_t / r_h before clamping
+  bool clamped = false;
+  std::string reason;  // says where the scale comes from and why it was clamped
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Vec3d translation = Vec3d::Zero();  // p' = scale * rotation * p + translation
+  double rotation_deg = 0.0;          // the rotation's angle
+  LoopShape before;                   // the head's neck loop before and after
+  LoopShape after;
+  double centroid_error = 0.0;    // |after.centroid - template centre|, metres (rounding only)
+  double normal_error_deg = 0.0;  // angle between -after.normal and the template's normal
+};
+
+// Moves the head (in place) so that its neck loop meets the template's neck hole; see the top of
+// this file. Throws std::invalid_argument when the loop has no area (no normal), when the scale
+// range is not 0 < min <= max, or when a front direction is (within 1 degree) along its loop's
+// normal (the turn about the normal would be undefined). O(V).
+AlignReport align_head_to_template(TriMesh& head, const BoundaryLoop& neck, const TemplateNeck& tpl,
+                                   const AlignParams& params = {});
+
+}  // namespace booth::core

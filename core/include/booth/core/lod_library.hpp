@@ -1,0 +1,130 @@
+#pragma once
+// The files a crowd engine loads, and the library ("hierarchical database", the paper's section
+// 3) that holds them on a stick.
+//
+// A LOD set is one folder:
+//
+//   lod0.glb lod1.glb ...   one glTF 2.0 binary per level (gltf_writer.hpp)
+//   lods.glb                every level chained with MSFT_lod and MSFT_screencoverage hints
+//   lod0.obj lod0.ply ...   optional, per level
+//   manifest.json           written last: a folder without it is an unfinished set
+//
+// manifest.json (format "booth-lod-set/1") holds the set id, the time it was made (UTC), the
+// template and mask preset (null when none), the ladder (name, field of view, avatar height, the
+// coverage formula), the source mesh's counts, and per level: its name, target and achieved faces,
+// vertices, error against LOD0 (RMS and max, metres and percent of LOD0's bounding-box diagonal),
+// switch distance in metres, screen coverage at that distance, and its files; then "files", every
+// file of the set with its size and SHA-256. Every file is written atomically (file_io.hpp).
+//
+// The library is a folder of sets, one sub-folder per set named by its id, plus index.json
+// (format "booth-lod-library/1"): one entry per set (id, folder, time, template, mask preset,
+// faces per level, SHA-256 of its manifest), sorted by id, replaced atomically (a new file renamed
+// over the old) whenever a set is added, under an flock(2) on "<library>/.lock" so that two
+// writers cannot lose each other's entry. A set is immutable once in the library: adding the same
+// id again with the same manifest is a no-op, with another manifest an error.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "booth/core/lod.hpp"
+
+namespace booth::core {
+
+// A set or library is wrong or cannot be written. what() reads "<path>: <operation>: <reason>",
+// for example "lib/index.json: read index: not JSON: syntax error at byte 17 ...".
+class LodLibraryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LodSetInfo {
+  std::string set_id;         // 1-64 of [A-Za-z0-9._-], not starting with '.' or '-'
+  std::string created_utc;    // ISO 8601, "2024-05-01T12:00:00Z"
+  std::string template_name;  // empty: none
+  std::string mask_preset;    // empty: none
+  std::string source;         // the input mesh's file name, for people
+  config::LodLadder ladder;   // the ladder the set was built with (not its levels' meshes)
+};
+
+struct LodFormats {
+  bool obj = false;
+  bool ply = false;
+};
+
+struct SetFile {
+  std::string path;  // relative to the set folder
+  std::uint64_t bytes = 0;
+  std::string sha256;
+};
+
+// What write_lod_set wrote; read_manifest gives back the parts the library needs.
+struct LodManifest {
+  std::string set_id;
+  std::string created_utc;
+  std::string template_name;
+  std::string mask_preset;
+  std::vector<std::size_t> faces;  // per level
+  std::vector<SetFile> files;      // every file but manifest.json
+  std::string manifest_sha256;     // of manifest.json as on disk
+};
+
+// True when `id` is a valid set id (see LodSetInfo).
+[[nodiscard]] bool valid_set_id(const std::string& id);
+
+// The MSFT_screencoverage values of a set: level i is shown down to the coverage at which level
+// i+1 takes over; the last is 0 (never culled).
+[[nodiscard]] std::vector<double> chain_screen_coverage(const LodSet& set);
+
+// Writes the set's files into `set_dir` (created if missing; files there of an earlier run are
+// replaced), manifest.json last. Throws LodLibraryError for an invalid id, FileError (file_io.hpp)
+// when a file cannot be written.
+LodManifest write_lod_set(const std::filesystem::path& set_dir, const LodSet& set,
+                          const LodSetInfo& info, const LodFormats& formats = {});
+
+// Reads and checks a set's manifest.json (format, id, levels, files). Throws LodLibraryError
+// naming the file and the reason for a missing, unreadable, non-JSON or malformed manifest.
+[[nodiscard]] LodManifest read_manifest(const std::filesystem::path& set_dir);
+
+// Recomputes the SHA-256 of every file the manifest lists; throws LodLibraryError naming the first
+// file that is missing or differs.
+void verify_set(const std::filesystem::path& set_dir, const LodManifest& manifest);
+
+struct LibraryEntry {
+  std::string set_id;
+  std::string path;  // the set's folder, relative to the library
+  std::string created_utc;
+  std::string template_name;
+  std::string mask_preset;
+  std::vector<std::size_t> faces;
+  std::string manifest_sha256;
+};
+
+struct LibraryIndex {
+  std::string updated_utc;
+  std::vector<LibraryEntry> sets;  // sorted by id
+};
+
+// The library's index. A library without index.json (a new one) has an empty index. Throws
+// LodLibraryError "<library>/index.json: read index: <reason>" for an index that is not JSON
+// (garbage, truncated) or not an index (wrong format, a missing or mistyped field), never crashing.
+[[nodiscard]] LibraryIndex read_index(const std::filesystem::path& library_dir);
+
+// Adds the set in `set_dir` to the library (created if missing): verifies the set's hashes,
+// copies it into "<library>/<set id>/" unless it is that folder already (each file atomically,
+// into a hidden folder renamed into place when complete, and verified again after the copy), then
+// replaces index.json atomically, its "updated_utc" set to `now_utc` (empty: the clock's time).
+// Returns the new index. Throws LodLibraryError for an invalid or unverified set, a set id
+// already in the library with another manifest, or an unreadable index (read_index); FileError
+// when a file cannot be written.
+LibraryIndex add_set(const std::filesystem::path& library_dir, const std::filesystem::path& set_dir,
+                     const std::string& now_utc = {});
+
+// "YYYY-MM-DDTHH:MM:SSZ" for a time in seconds since 1970 (UTC).
+[[nodiscard]] std::string utc_timestamp(std::int64_t unix_seconds);
+
+}  // namespace booth::core

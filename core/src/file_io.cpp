@@ -1,0 +1,97 @@
+#include "booth/core/file_io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+namespace booth::core {
+namespace {
+
+namespace fs = std::filesystem;
+
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+  ~UniqueFd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  [[nodiscard]] int get() const { return fd_; }
+  [[nodiscard]] bool valid() const { return fd_ >= 0; }
+  int close() {
+    const int rc = ::close(fd_);
+    fd_ = -1;
+    return rc;
+  }
+
+ private:
+  int fd_;
+};
+
+[[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why) {
+  throw FileError(path.string() + ": " + std::string(operation) + ": " + why);
+}
+
+std::string errno_text() {
+  return std::strerror(errno);
+}
+
+}  // namespace
+
+void sync_directory(const fs::path& dir_in) {
+  const fs::path dir = dir_in.empty() ? fs::path(".") : dir_in;
+  UniqueFd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!fd.valid()) fail(dir, "sync folder", "cannot open: " + errno_text());
+  if (::fsync(fd.get()) != 0) fail(dir, "sync folder", "cannot sync: " + errno_text());
+}
+
+void write_file_atomically(const fs::path& path, std::string_view bytes) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  if (!fd.valid()) fail(path, "write", "cannot create " + tmp.string() + ": " + errno_text());
+  auto abandon = [&](const std::string& why) {
+    ::unlink(tmp.c_str());
+    fail(path, "write", why);
+  };
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd.get(), bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) abandon("cannot write " + tmp.string() + ": " + errno_text());
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd.get()) != 0) abandon("cannot sync " + tmp.string() + ": " + errno_text());
+  if (fd.close() != 0) abandon("cannot close " + tmp.string() + ": " + errno_text());
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) abandon("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+  sync_directory(path.parent_path());
+}
+
+std::string read_whole_file(const fs::path& path) {
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd.valid()) fail(path, "read", errno == ENOENT ? "no such file" : errno_text());
+  struct stat info {};
+  if (::fstat(fd.get(), &info) != 0) fail(path, "read", "cannot stat: " + errno_text());
+  if (!S_ISREG(info.st_mode)) fail(path, "read", "not a regular file");
+  std::string bytes(static_cast<std::size_t>(info.st_size), '\0');
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::read(fd.get(), bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail(path, "read", errno_text());
+    if (n == 0) break;  // the file shrank while it was read
+    done += static_cast<std::size_t>(n);
+  }
+  bytes.resize(done);
+  return bytes;
+}
+
+}  // namespace booth::core

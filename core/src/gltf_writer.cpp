@@ -1,0 +1,240 @@
+// glTF through tinygltf (Debian's libtinygltf-dev, a shared library): the only file that includes
+// <tiny_gltf.h>. It lives in core beside mesh_io.cpp because a .glb is one more mesh file format:
+// the LOD library (core) writes it, and the firmware and the tests reach it through
+// gltf_writer.hpp without seeing tinygltf's types. tinygltf builds the JSON and the GLB container
+// (chunk headers, padding); the booth lays out the binary buffer itself, because that is where the
+// alignment and accessor rules live that the Khronos validator checks.
+
+#include "booth/core/gltf_writer.hpp"
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace booth::core {
+namespace {
+
+constexpr int kArrayBuffer = 34962;         // GL_ARRAY_BUFFER
+constexpr int kElementArrayBuffer = 34963;  // GL_ELEMENT_ARRAY_BUFFER
+// Index values must stay below the type's largest value (primitive restart in GL/Vulkan/Metal).
+constexpr std::size_t kMaxUint16Vertices = 65535;
+
+void check_mesh(const TriMesh& mesh, const std::string& name) {
+  if (mesh.faces.empty()) throw std::invalid_argument("glTF: mesh \"" + name + "\" has no faces");
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (std::uint32_t v : mesh.faces[f]) {
+      if (v >= mesh.positions.size()) {
+        throw std::invalid_argument("glTF: mesh \"" + name + "\": face " + std::to_string(f) +
+                                    " references vertex " + std::to_string(v) + ", but it has " +
+                                    std::to_string(mesh.positions.size()) + " vertices");
+      }
+    }
+  }
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (!mesh.positions[v].allFinite()) {
+      throw std::invalid_argument("glTF: mesh \"" + name + "\": vertex " + std::to_string(v) +
+                                  " is not finite");
+    }
+  }
+}
+
+void pad4(std::vector<unsigned char>& data) {
+  while (data.size() % 4 != 0) data.push_back(0);
+}
+
+template <class T>
+void append(std::vector<unsigned char>& data, const T* values, std::size_t count) {
+  const std::size_t at = data.size();
+  data.resize(at + count * sizeof(T));
+  std::memcpy(data.data() + at, values, count * sizeof(T));
+}
+
+int add_view(tinygltf::Model& model, std::size_t offset, std::size_t length, int target) {
+  tinygltf::BufferView view;
+  view.buffer = 0;
+  view.byteOffset = offset;
+  view.byteLength = length;
+  view.target = target;
+  model.bufferViews.push_back(view);
+  return static_cast<int>(model.bufferViews.size() - 1);
+}
+
+int add_accessor(tinygltf::Model& model, int view, int component, std::size_t count, int type) {
+  tinygltf::Accessor acc;
+  acc.bufferView = view;
+  acc.byteOffset = 0;
+  acc.componentType = component;
+  acc.count = count;
+  acc.type = type;
+  model.accessors.push_back(acc);
+  return static_cast<int>(model.accessors.size() - 1);
+}
+
+// Appends one level's mesh (buffer data, views, accessors, mesh, node); returns the node index.
+int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& name) {
+  check_mesh(input, name);
+  TriMesh mesh = input;
+  remove_unreferenced_vertices(mesh);
+  const std::vector<Vec3f> normals = vertex_normals(mesh);
+  std::vector<unsigned char>& data = model.buffers[0].data;
+
+  const std::size_t v_count = mesh.positions.size();
+  pad4(data);
+  const std::size_t pos_at = data.size();
+  std::vector<float> flat(3 * v_count);
+  for (std::size_t v = 0; v < v_count; ++v) {
+    for (int k = 0; k < 3; ++k) flat[3 * v + static_cast<std::size_t>(k)] = mesh.positions[v][k];
+  }
+  append(data, flat.data(), flat.size());
+  const int pos_view = add_view(model, pos_at, flat.size() * sizeof(float), kArrayBuffer);
+  const int pos =
+      add_accessor(model, pos_view, TINYGLTF_COMPONENT_TYPE_FLOAT, v_count, TINYGLTF_TYPE_VEC3);
+  // glTF requires POSITION's bounds; taken from the float values as written, so they are exact.
+  Vec3f lo = mesh.positions[0];
+  Vec3f hi = mesh.positions[0];
+  for (const Vec3f& p : mesh.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  model.accessors[static_cast<std::size_t>(pos)].minValues = {lo.x(), lo.y(), lo.z()};
+  model.accessors[static_cast<std::size_t>(pos)].maxValues = {hi.x(), hi.y(), hi.z()};
+
+  const std::size_t nrm_at = data.size();
+  for (std::size_t v = 0; v < v_count; ++v) {
+    for (int k = 0; k < 3; ++k) flat[3 * v + static_cast<std::size_t>(k)] = normals[v][k];
+  }
+  append(data, flat.data(), flat.size());
+  const int nrm_view = add_view(model, nrm_at, flat.size() * sizeof(float), kArrayBuffer);
+  const int nrm =
+      add_accessor(model, nrm_view, TINYGLTF_COMPONENT_TYPE_FLOAT, v_count, TINYGLTF_TYPE_VEC3);
+
+  const std::size_t idx_at = data.size();
+  const std::size_t i_count = 3 * mesh.faces.size();
+  int component = 0;
+  if (v_count < kMaxUint16Vertices) {
+    std::vector<std::uint16_t> idx;
+    idx.reserve(i_count);
+    for (const Face& f : mesh.faces) {
+      for (std::uint32_t v : f) idx.push_back(static_cast<std::uint16_t>(v));
+    }
+    append(data, idx.data(), idx.size());
+    component = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+  } else {
+    append(data, mesh.faces.data()->data(), i_count);
+    component = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+  }
+  const int idx_view = add_view(model, idx_at, data.size() - idx_at, kElementArrayBuffer);
+  const int idx = add_accessor(model, idx_view, component, i_count, TINYGLTF_TYPE_SCALAR);
+
+  tinygltf::Primitive prim;
+  prim.attributes["POSITION"] = pos;
+  prim.attributes["NORMAL"] = nrm;
+  prim.indices = idx;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  tinygltf::Mesh gmesh;
+  gmesh.name = name;
+  gmesh.primitives.push_back(prim);
+  model.meshes.push_back(gmesh);
+
+  tinygltf::Node node;
+  node.name = name;
+  node.mesh = static_cast<int>(model.meshes.size() - 1);
+  model.nodes.push_back(node);
+  return static_cast<int>(model.nodes.size() - 1);
+}
+
+tinygltf::Model new_model() {
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "booth (tinygltf)";
+  model.buffers.emplace_back();
+  return model;
+}
+
+std::string encode(tinygltf::Model& model) {
+  pad4(model.buffers[0].data);
+  tinygltf::Scene scene;
+  scene.nodes = {0};
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, false, true)) {
+    throw std::runtime_error("glTF: tinygltf could not serialise the model");
+  }
+  return std::move(out).str();
+}
+
+}  // namespace
+
+std::vector<Vec3f> vertex_normals(const TriMesh& mesh) {
+  std::vector<Vec3d> sum(mesh.positions.size(), Vec3d::Zero());
+  std::vector<Vec3d> largest(mesh.positions.size(), Vec3d::Zero());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Vec3d n = face_cross(mesh, f);  // twice the area along the normal: area weighting
+    for (std::uint32_t v : mesh.faces[f]) {
+      sum[v] += n;
+      if (n.squaredNorm() > largest[v].squaredNorm()) largest[v] = n;
+    }
+  }
+  std::vector<Vec3f> out(mesh.positions.size());
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    Vec3d n = sum[v];
+    // A fold whose faces cancel takes its largest face's normal; a bare vertex takes +Y.
+    if (n.squaredNorm() == 0.0) n = largest[v];
+    if (n.squaredNorm() == 0.0) n = Vec3d::UnitY();
+    out[v] = n.normalized().cast<float>();
+  }
+  return out;
+}
+
+std::string encode_glb(const TriMesh& mesh, const std::string& name) {
+  tinygltf::Model model = new_model();
+  add_level(model, mesh, name);
+  return encode(model);
+}
+
+std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
+                                 std::span<const double> screen_coverage) {
+  if (levels.empty()) throw std::invalid_argument("glTF: a LOD chain needs at least one level");
+  if (screen_coverage.size() != levels.size()) {
+    throw std::invalid_argument("glTF: " + std::to_string(levels.size()) + " levels but " +
+                                std::to_string(screen_coverage.size()) +
+                                " screen coverage values; give one per level");
+  }
+  for (std::size_t i = 0; i < screen_coverage.size(); ++i) {
+    const double c = screen_coverage[i];
+    if (!(c >= 0.0 && c <= 1.0) || (i > 0 && !(c < screen_coverage[i - 1]))) {
+      throw std::invalid_argument("glTF: screen coverage " + std::to_string(i) + " = " +
+                                  std::to_string(c) +
+                                  ": must be in [0, 1] and less than the one before");
+    }
+  }
+  tinygltf::Model model = new_model();
+  tinygltf::Value::Array ids;
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    if (levels[i].mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
+    const int node = add_level(model, *levels[i].mesh, levels[i].name);
+    if (i > 0) ids.emplace_back(node);
+  }
+  if (levels.size() > 1) {
+    tinygltf::Value::Object lod;
+    lod["ids"] = tinygltf::Value(std::move(ids));
+    model.nodes[0].extensions["MSFT_lod"] = tinygltf::Value(std::move(lod));
+    tinygltf::Value::Array coverage;
+    for (double c : screen_coverage) coverage.emplace_back(c);
+    tinygltf::Value::Object extras;
+    extras["MSFT_screencoverage"] = tinygltf::Value(std::move(coverage));
+    model.nodes[0].extras = tinygltf::Value(std::move(extras));
+    model.extensionsUsed.push_back("MSFT_lod");
+  }
+  return encode(model);
+}
+
+}  // namespace booth::core

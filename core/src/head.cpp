@@ -1,0 +1,212 @@
+#include "booth/core/head.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include "booth/core/frame.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/topology.hpp"
+
+namespace booth::core {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// Appended piece by piece: `"(" + std::string&&` trips GCC 12's -Wrestrict false positive.
+std::string vec(const Vec3d& v) {
+  std::string s = "(";
+  s += num(v.x());
+  s += ", ";
+  s += num(v.y());
+  s += ", ";
+  s += num(v.z());
+  s += ")";
+  return s;
+}
+
+double angle_deg(const Vec3d& a, const Vec3d& b) {
+  // atan2 of |a x b| and a.b: accurate also for tiny angles, where acos is not.
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kDeg;
+}
+
+// An orthonormal frame (side, up, front) as the columns of a matrix, from an up direction and a
+// front projected across it.
+Eigen::Matrix3d frame_of(const Vec3d& up, const Vec3d& front, const char* what) {
+  const Vec3d f = front - front.dot(up) * up;
+  if (!(f.norm() > std::sin(1.0 / kDeg) * front.norm())) {  // also for a zero front
+    throw std::invalid_argument(std::string("align_head_to_template: ") + what + " " + vec(front) +
+                                " lies along its neck normal " + vec(up) +
+                                ": the turn about the normal is undefined");
+  }
+  Eigen::Matrix3d m;
+  m.col(2) = f.normalized();
+  m.col(1) = up;
+  m.col(0) = up.cross(m.col(2));
+  return m;
+}
+
+}  // namespace
+
+TemplateNeck template_neck(const config::BodyTemplate& tpl) {
+  const Eigen::Affine3d t = booth_frame_transform(tpl.up, tpl.front, tpl.units);
+  const Eigen::Matrix3d rotation = t.linear() / config::metres_per_unit(tpl.units);
+  TemplateNeck neck;
+  neck.center = t * Vec3d(tpl.neck.center[0], tpl.neck.center[1], tpl.neck.center[2]);
+  neck.normal =
+      (rotation * Vec3d(tpl.neck.normal[0], tpl.neck.normal[1], tpl.neck.normal[2])).normalized();
+  neck.front = Vec3d::UnitZ();  // the template's front axis, in the booth's frame by definition
+  neck.radius = tpl.neck.radius * config::metres_per_unit(tpl.units);
+  neck.scale_min = tpl.head_scale.min;
+  neck.scale_max = tpl.head_scale.max;
+  return neck;
+}
+
+LoadedTemplate load_template(const config::BodyTemplate& tpl) {
+  const std::string name = tpl.mesh_path.string();
+  LoadedTemplate out;
+  out.mesh = read_mesh(tpl.mesh_path);
+  to_booth_frame(out.mesh, tpl.up, tpl.front, tpl.units);
+  out.neck = template_neck(tpl);
+  const TopologyReport topo = check_topology(out.mesh);
+  if (!topo.clean()) {
+    throw TemplateError(name + ": the template mesh is not a clean manifold (" + topo.summary() +
+                        ")");
+  }
+  if (topo.components != 1) {
+    throw TemplateError(name + ": the template mesh has " + std::to_string(topo.components) +
+                        " components, expected 1");
+  }
+  if (topo.boundary_loops == 0) {
+    throw TemplateError(name +
+                        ": the template mesh is closed: a body template needs exactly one "
+                        "boundary loop, its neck hole");
+  }
+  if (topo.boundary_loops != 1) {
+    throw TemplateError(name + ": the template mesh has " + std::to_string(topo.boundary_loops) +
+                        " boundary loops: a body template needs exactly one, its neck hole");
+  }
+  out.neck_loop = boundary_loops(out.mesh).front();
+  out.measured = measure_loop(out.mesh, out.neck_loop);
+  const double dist = (out.measured.centroid - out.neck.center).norm();
+  const double turn = angle_deg(out.measured.normal, out.neck.normal);
+  const double ratio = out.measured.radius / out.neck.radius;
+  if (dist > 0.1 * out.neck.radius || !(turn <= 10.0) || !(ratio >= 0.9 && ratio <= 1.1)) {
+    throw TemplateError(name + ": the mesh's neck hole (centre " + vec(out.measured.centroid) +
+                        ", normal " + vec(out.measured.normal) + ", radius " +
+                        num(out.measured.radius) +
+                        " m) does not match the template's [neck] "
+                        "(centre " +
+                        vec(out.neck.center) + ", normal " + vec(out.neck.normal) + ", radius " +
+                        num(out.neck.radius) +
+                        " m, in the booth's frame): allowed are 10% of the radius, 10 degrees "
+                        "and 10% of the radius");
+  }
+  return out;
+}
+
+Plane head_neck_plane(const TriMesh& head, double fraction, const Vec3d& up) {
+  const double len = up.norm();
+  if (!(fraction > 0.0 && fraction < 1.0) || !std::isfinite(len) || len == 0.0) {
+    throw CutError("head_neck_plane: fraction " + num(fraction) + ", up " + vec(up) +
+                   ": the fraction must be in (0, 1), up finite and not zero");
+  }
+  const Vec3d u = up / len;
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -lo;
+  for (const Face& t : head.faces) {
+    for (const std::uint32_t v : t) {
+      const double h = u.dot(head.positions[v].cast<double>());
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+  }
+  if (!(lo < hi)) throw CutError("head_neck_plane: the head has no extent along up " + vec(up));
+  return Plane{u * (lo + fraction * (hi - lo)), -u};
+}
+
+PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const PrepareParams& params) {
+  TriMesh work = head;
+  PrepareReport r;
+  CutParams cut = params.cut;
+  cut.require_one_loop = true;
+  r.cut = cut_by_plane(work, neck_plane, cut);
+  const std::vector<BoundaryLoop> loops = boundary_loops(work);
+  std::vector<BoundaryLoop> holes;
+  for (const BoundaryLoop& loop : loops) {
+    // Loops start at their smallest vertex, so the neck is the loop that starts where it does.
+    if (loop.vertices.front() != r.cut.loop.vertices.front()) holes.push_back(loop);
+  }
+  r.fill = fill_holes(work, holes, params.fill);
+  r.neck = r.cut.loop;
+  r.neck_shape = measure_loop(work, r.neck);
+  head = std::move(work);
+  return r;
+}
+
+AlignReport align_head_to_template(TriMesh& head, const BoundaryLoop& neck, const TemplateNeck& tpl,
+                                   const AlignParams& params) {
+  if (!(tpl.scale_min > 0.0 && tpl.scale_min <= tpl.scale_max) || !std::isfinite(tpl.scale_max)) {
+    throw std::invalid_argument("align_head_to_template: head scale range [" + num(tpl.scale_min) +
+                                ", " + num(tpl.scale_max) + "]: must be 0 < min <= max");
+  }
+  if (!(tpl.radius > 0.0) || tpl.normal.norm() == 0.0) {
+    throw std::invalid_argument("align_head_to_template: the template's neck hole has radius " +
+                                num(tpl.radius) + " and normal " + vec(tpl.normal) +
+                                ": needs a radius > 0 and a normal");
+  }
+  AlignReport r;
+  r.before = measure_loop(head, neck);
+  if (!(r.before.area > 0.0)) {
+    throw std::invalid_argument("align_head_to_template: the head's neck loop (" +
+                                std::to_string(neck.vertices.size()) +
+                                " vertices) encloses no area: it has no normal");
+  }
+  const Eigen::Matrix3d from = frame_of(-r.before.normal, params.head_front, "the head's front");
+  const Eigen::Matrix3d to = frame_of(tpl.normal.normalized(), tpl.front, "the template's front");
+  r.rotation = to * from.transpose();
+  r.rotation_deg = Eigen::AngleAxisd(r.rotation).angle() * kDeg;
+
+  r.raw_scale = tpl.radius / r.before.radius;
+  r.scale = std::clamp(r.raw_scale, tpl.scale_min, tpl.scale_max);
+  r.clamped = r.scale != r.raw_scale;
+  const std::string ratio = "neck radius ratio " + num(r.raw_scale) + " (template " +
+                            num(tpl.radius) + " m / head loop " + num(r.before.radius) + " m)";
+  std::string range = "[";
+  range += num(tpl.scale_min);
+  range += ", ";
+  range += num(tpl.scale_max);
+  range += "]";
+  if (!r.clamped) {
+    r.reason = ratio + ", within the template's head_scale range " + range;
+  } else if (r.raw_scale > tpl.scale_max) {
+    r.reason = ratio + " is above the template's head_scale.max " + num(tpl.scale_max) +
+               ": clamped to " + num(r.scale) + " (the head stays smaller than the hole)";
+  } else {
+    r.reason = ratio + " is below the template's head_scale.min " + num(tpl.scale_min) +
+               ": clamped to " + num(r.scale) + " (the head stays larger than the hole)";
+  }
+
+  r.translation = tpl.center - r.scale * (r.rotation * r.before.centroid);
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  t.linear() = r.scale * r.rotation;
+  t.translation() = r.translation;
+  apply_transform(head, t);
+
+  r.after = measure_loop(head, neck);
+  r.centroid_error = (r.after.centroid - tpl.center).norm();
+  r.normal_error_deg = angle_deg(-r.after.normal, tpl.normal);
+  return r;
+}
+
+}  // namespace booth::core

@@ -1,0 +1,173 @@
+#include "booth/core/lod.hpp"
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "booth/core/masks.hpp"
+
+namespace booth::core {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// For each vertex of `after` (simplify's output), its index in `before`. simplify() keeps the
+// survivors in their input order, and halfedge collapse keeps their positions exactly, so one
+// forward walk finds them; a survivor not found means that contract broke (an internal error).
+std::vector<std::uint32_t> survivors(const std::vector<Vec3f>& before,
+                                     const std::vector<Vec3f>& after) {
+  std::vector<std::uint32_t> out(after.size());
+  std::size_t i = 0;
+  for (std::size_t j = 0; j < after.size(); ++j) {
+    while (i < before.size() && before[i] != after[j]) ++i;
+    if (i == before.size()) {
+      throw std::logic_error("lod: simplify moved or reordered vertex " + std::to_string(j) +
+                             "; the preserve weights cannot follow it");
+    }
+    out[j] = static_cast<std::uint32_t>(i++);
+  }
+  return out;
+}
+
+}  // namespace
+
+LodError measure_lod_error(const TriMesh& mesh, const TriMesh& reference,
+                           const TriangleBvh& reference_bvh, double diagonal,
+                           const SurfaceDistanceParams& params) {
+  const TriangleBvh bvh(mesh);
+  const SurfaceDistance d = surface_distance(mesh, bvh, reference, reference_bvh, params);
+  LodError e;
+  e.rms_m = d.rms;
+  e.max_m = d.max;
+  e.samples = d.a_to_b.samples + d.b_to_a.samples;
+  if (diagonal > 0.0) {
+    e.rms_percent = 100.0 * d.rms / diagonal;
+    e.max_percent = 100.0 * d.max / diagonal;
+  }
+  return e;
+}
+
+LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
+                     const LodParams& params) {
+  const auto t_start = Clock::now();
+  if (ladder.levels.empty()) throw std::invalid_argument("lod: the ladder has no levels");
+  if (input.faces.empty()) throw std::invalid_argument("lod: the mesh has no faces");
+  const std::size_t nv = input.positions.size();
+  if (!params.preserve.empty() && params.preserve.size() != nv) {
+    throw std::invalid_argument("lod: " + std::to_string(params.preserve.size()) +
+                                " preserve weights for " + std::to_string(nv) + " vertices");
+  }
+  if (!params.locked.empty() && params.locked.size() != nv) {
+    throw std::invalid_argument("lod: " + std::to_string(params.locked.size()) +
+                                " lock flags for " + std::to_string(nv) + " vertices");
+  }
+
+  LodSet set;
+  set.input_faces = input.faces.size();
+  set.input_vertices = input.positions.size();
+
+  // The mesh being simplified and, per vertex, its vertex in the input.
+  TriMesh current = input;
+  std::vector<std::uint32_t> origin(nv);
+  for (std::uint32_t v = 0; v < nv; ++v) origin[v] = v;
+
+  for (std::size_t i = 0; i < ladder.levels.size(); ++i) {
+    const config::LodLadderLevel& spec = ladder.levels[i];
+    LodLevel level;
+    level.name = spec.name;
+    level.target_faces = spec.faces;
+    level.switch_distance_m = spec.switch_distance_m;
+    level.screen_coverage = config::screen_coverage(ladder, spec.switch_distance_m);
+    level.a = spec.a;
+
+    std::vector<float> weights;
+    if (!params.preserve.empty()) {
+      weights.resize(current.positions.size());
+      for (std::size_t v = 0; v < weights.size(); ++v) {
+        const float w = params.preserve[origin[v]];
+        weights[v] = (w >= 0.0f && spec.a) ? static_cast<float>(*spec.a) : w;
+      }
+    }
+    std::vector<std::uint8_t> locks;
+    if (!params.locked.empty()) {
+      locks.resize(current.positions.size());
+      for (std::size_t v = 0; v < locks.size(); ++v) locks[v] = params.locked[origin[v]];
+    }
+
+    const auto t0 = Clock::now();
+    if (spec.faces && *spec.faces < current.faces.size()) {
+      SimplifyParams sp;
+      sp.target_faces = *spec.faces;
+      sp.curvature_weight = params.curvature_weight;
+      sp.max_normal_change_deg = params.max_normal_change_deg;
+      sp.placement = Placement::kHalfedge;  // the levels nest only if survivors stay put
+      sp.preserve = weights;
+      sp.locked = locks;
+      sp.seed = params.seed;
+      sp.memory_budget_bytes = params.memory_budget_bytes;
+      const std::vector<Vec3f> before = current.positions;
+      level.simplify = simplify(current, sp);
+      level.simplified = true;
+      const std::vector<std::uint32_t> kept = survivors(before, current.positions);
+      std::vector<std::uint32_t> next(kept.size());
+      for (std::size_t v = 0; v < kept.size(); ++v) next[v] = origin[kept[v]];
+      origin = std::move(next);
+    }
+    level.build_ms = ms_since(t0);
+    if (!params.preserve.empty()) {
+      for (std::uint32_t o : origin) level.preserved_vertices += params.preserve[o] >= 0.0f;
+    }
+    level.mesh = current;
+    set.levels.push_back(std::move(level));
+  }
+
+  // Errors against LOD0.
+  const TriMesh& lod0 = set.levels[0].mesh;
+  set.lod0_diagonal_m = static_cast<double>(bounding_box(lod0).diagonal());
+  const TriangleBvh lod0_bvh(lod0);
+  for (std::size_t i = 1; i < set.levels.size(); ++i) {
+    if (!set.levels[i].simplified) {  // a copy of the level before: the same error, exactly
+      set.levels[i].error = set.levels[i - 1].error;
+      continue;
+    }
+    const auto t0 = Clock::now();
+    set.levels[i].error =
+        measure_lod_error(set.levels[i].mesh, lod0, lod0_bvh, set.lod0_diagonal_m, params.error);
+    set.levels[i].error_ms = ms_since(t0);
+  }
+  if (params.measure_lod0_against_input && set.levels[0].simplified) {
+    const TriangleBvh input_bvh(input);
+    set.lod0_vs_input =
+        measure_lod_error(lod0, input, input_bvh, set.lod0_diagonal_m, params.error);
+  }
+
+  // The order a crowd engine relies on: fewer faces and more error at every step down.
+  std::string problems;
+  auto note = [&problems](const std::string& s) { problems += (problems.empty() ? "" : "; ") + s; };
+  for (std::size_t i = 1; i < set.levels.size(); ++i) {
+    const LodLevel& a = set.levels[i - 1];
+    const LodLevel& b = set.levels[i];
+    const std::string pair = "level " + std::to_string(i) + " (" + b.name + ")";
+    if (b.mesh.faces.size() >= a.mesh.faces.size()) {
+      set.faces_decrease = false;
+      note(pair + " has " + std::to_string(b.mesh.faces.size()) + " faces, not fewer than the " +
+           std::to_string(a.mesh.faces.size()) + " of level " + std::to_string(i - 1));
+    }
+    if (b.error.rms_m < a.error.rms_m || b.error.max_m < a.error.max_m) {
+      set.errors_rise = false;
+      note(pair + " has a smaller error than level " + std::to_string(i - 1) + " (rms " +
+           std::to_string(b.error.rms_m) + " < " + std::to_string(a.error.rms_m) + " m or max " +
+           std::to_string(b.error.max_m) + " < " + std::to_string(a.error.max_m) + " m)");
+    }
+  }
+  set.order_problems = problems;
+  set.total_ms = ms_since(t_start);
+  return set;
+}
+
+}  // namespace booth::core

@@ -1,0 +1,464 @@
+#include "booth/core/lod_library.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <nlohmann/json.hpp>
+#include <system_error>
+#include <utility>
+
+#include "booth/core/file_io.hpp"
+#include "booth/core/gltf_writer.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/sha256.hpp"
+
+namespace booth::core {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr const char* kSetFormat = "booth-lod-set/1";
+constexpr const char* kLibraryFormat = "booth-lod-library/1";
+constexpr const char* kCoverageFormula =
+    "min(1, avatar_height_m / (2 d tan(vertical_fov_deg / 2)))";
+// A manifest or an index is a few kilobytes; anything this large is not one.
+constexpr std::size_t kMaxJsonBytes = 64u << 20;
+
+[[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why) {
+  throw LodLibraryError(path.string() + ": " + std::string(operation) + ": " + why);
+}
+
+std::string dump(const json& j) {
+  // Invalid UTF-8 in a name (a file name from a stick) is replaced, not a throw.
+  return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
+SetFile write_file(const fs::path& dir, const std::string& name, std::string_view bytes) {
+  write_file_atomically(dir / name, bytes);
+  return SetFile{name, bytes.size(), sha256_hex(bytes)};
+}
+
+json file_json(const SetFile& f) {
+  return {{"path", f.path}, {"bytes", f.bytes}, {"sha256", f.sha256}};
+}
+
+json error_json(const LodError& e) {
+  return {{"rms_m", e.rms_m},
+          {"max_m", e.max_m},
+          {"rms_percent_of_diagonal", e.rms_percent},
+          {"max_percent_of_diagonal", e.max_percent},
+          {"samples", e.samples}};
+}
+
+json null_or(const std::string& s) {
+  return s.empty() ? json(nullptr) : json(s);
+}
+
+// The parser's message quotes the bytes it stopped at: garbage is shown as \xNN, not sent raw to a
+// terminal or a log.
+std::string printable(std::string_view s) {
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) {
+      out += c;
+    } else {
+      static constexpr char kHex[] = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0x0f];
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading JSON that may be anything: every access checked, every failure a message with a path.
+
+json parse_json(const fs::path& path, std::string_view operation) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxJsonBytes) {
+    fail(path, operation, "is " + std::to_string(size) + " bytes, not a booth JSON file");
+  }
+  std::string text;
+  try {
+    text = read_whole_file(path);
+  } catch (const FileError& e) {
+    fail(path, operation, e.what());
+  }
+  if (text.empty()) fail(path, operation, "the file is empty");
+  try {
+    // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash.
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
+    fail(path, operation, "not JSON (" + printable(what) + ")");
+  }
+}
+
+class Reader {
+ public:
+  Reader(fs::path path, std::string operation)
+      : path_(std::move(path)), op_(std::move(operation)) {}
+
+  [[noreturn]] void bad(const std::string& where, const std::string& why) const {
+    fail(path_, op_, where + ": " + why);
+  }
+  // `where` is the JSON path of `obj` ("" for the document, "sets[2]"); keys are joined to it.
+  static std::string join(const std::string& where, const std::string& key) {
+    return where.empty() ? key : where + "." + key;
+  }
+  const json& field(const json& obj, const std::string& key, const std::string& where) const {
+    if (!obj.is_object()) bad(where.empty() ? "the document" : where, "must be an object");
+    const auto it = obj.find(key);
+    if (it == obj.end()) bad(join(where, key), "missing");
+    return *it;
+  }
+  std::string string(const json& obj, const std::string& key, const std::string& where,
+                     bool nullable = false) const {
+    const json& v = field(obj, key, where);
+    if (nullable && v.is_null()) return {};
+    if (!v.is_string()) {
+      bad(join(where, key), nullable ? "must be a string or null" : "must be a string");
+    }
+    return v.get<std::string>();
+  }
+  std::uint64_t count(const json& obj, const std::string& key, const std::string& where) const {
+    const json& v = field(obj, key, where);
+    if (!v.is_number_unsigned()) bad(join(where, key), "must be a non-negative integer");
+    return v.get<std::uint64_t>();
+  }
+  const json& array(const json& obj, const std::string& key, const std::string& where) const {
+    const json& v = field(obj, key, where);
+    if (!v.is_array()) bad(join(where, key), "must be an array");
+    return v;
+  }
+  void format(const json& root, const char* expected) const {
+    const std::string f = string(root, "format", "");
+    if (f != expected) bad("format", "is \"" + f + "\", expected \"" + expected + "\"");
+  }
+
+ private:
+  fs::path path_;
+  std::string op_;
+};
+
+bool plain_file_name(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
+         name.find('\0') == std::string::npos && name != "manifest.json";
+}
+
+// An exclusive flock(2) on "<library>/.lock" for the life of the object.
+class LibraryLock {
+ public:
+  explicit LibraryLock(const fs::path& library_dir) {
+    const fs::path path = library_dir / ".lock";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) fail(path, "lock library", std::strerror(errno));
+    while (::flock(fd_, LOCK_EX) != 0) {
+      if (errno != EINTR) {
+        const int err = errno;
+        ::close(fd_);
+        fail(path, "lock library", std::strerror(err));
+      }
+    }
+  }
+  LibraryLock(const LibraryLock&) = delete;
+  LibraryLock& operator=(const LibraryLock&) = delete;
+  ~LibraryLock() { ::close(fd_); }  // closing releases the lock
+
+ private:
+  int fd_ = -1;
+};
+
+void write_index(const fs::path& library_dir, const LibraryIndex& index) {
+  json sets = json::array();
+  for (const LibraryEntry& e : index.sets) {
+    sets.push_back({{"set_id", e.set_id},
+                    {"path", e.path},
+                    {"created_utc", e.created_utc},
+                    {"template", null_or(e.template_name)},
+                    {"mask_preset", null_or(e.mask_preset)},
+                    {"faces", e.faces},
+                    {"manifest_sha256", e.manifest_sha256}});
+  }
+  const json root = {
+      {"format", kLibraryFormat}, {"updated_utc", index.updated_utc}, {"sets", sets}};
+  write_file_atomically(library_dir / "index.json", dump(root));
+}
+
+}  // namespace
+
+std::string utc_timestamp(std::int64_t unix_seconds) {
+  const auto t = static_cast<std::time_t>(unix_seconds);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+bool valid_set_id(const std::string& id) {
+  if (id.empty() || id.size() > 64 || id[0] == '.' || id[0] == '-') return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
+  });
+}
+
+std::vector<double> chain_screen_coverage(const LodSet& set) {
+  std::vector<double> out;
+  for (std::size_t i = 1; i < set.levels.size(); ++i) out.push_back(set.levels[i].screen_coverage);
+  out.push_back(0.0);
+  return out;
+}
+
+LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodSetInfo& info,
+                          const LodFormats& formats) {
+  if (!valid_set_id(info.set_id)) {
+    fail(set_dir, "write LOD set",
+         "set id \"" + info.set_id +
+             "\" is not 1-64 letters, digits, '.', '_' or '-' (not starting with '.' or '-')");
+  }
+  if (set.levels.empty()) fail(set_dir, "write LOD set", "the set has no levels");
+  std::error_code ec;
+  fs::create_directories(set_dir, ec);
+  if (ec) fail(set_dir, "write LOD set", "cannot create the folder: " + ec.message());
+
+  LodManifest manifest;
+  manifest.set_id = info.set_id;
+  manifest.created_utc = info.created_utc;
+  manifest.template_name = info.template_name;
+  manifest.mask_preset = info.mask_preset;
+
+  json levels = json::array();
+  for (std::size_t i = 0; i < set.levels.size(); ++i) {
+    const LodLevel& l = set.levels[i];
+    const std::string stem = "lod" + std::to_string(i);
+    json files = json::object();
+    const SetFile glb = write_file(set_dir, stem + ".glb", encode_glb(l.mesh, l.name));
+    manifest.files.push_back(glb);
+    files["glb"] = file_json(glb);
+    for (const auto& [wanted, ext] :
+         {std::pair{formats.obj, ".obj"}, std::pair{formats.ply, ".ply"}}) {
+      if (!wanted) continue;
+      const std::string name = stem + ext;
+      write_mesh(set_dir / name, l.mesh);
+      const fs::path p = set_dir / name;
+      const SetFile f{name, fs::file_size(p), sha256_file(p)};
+      manifest.files.push_back(f);
+      files[std::string(ext + 1)] = file_json(f);
+    }
+    const double until = i + 1 < set.levels.size() ? set.levels[i + 1].screen_coverage : 0.0;
+    levels.push_back({
+        {"level", i},
+        {"name", l.name},
+        {"target_faces", l.target_faces ? json(*l.target_faces) : json("full")},
+        {"faces", l.mesh.faces.size()},
+        {"vertices", l.mesh.positions.size()},
+        {"simplified", l.simplified},
+        {"stopped_early", l.simplify.stopped_early},
+        {"a", l.a ? json(*l.a) : json(nullptr)},
+        {"preserved_vertices", l.preserved_vertices},
+        {"error", error_json(l.error)},
+        {"switch_distance_m", l.switch_distance_m},
+        {"screen_coverage", l.screen_coverage},
+        {"screen_coverage_until", until},
+        {"files", files},
+    });
+    manifest.faces.push_back(l.mesh.faces.size());
+  }
+
+  std::vector<GltfLevel> chain;
+  for (const LodLevel& l : set.levels) chain.push_back({l.name, &l.mesh});
+  const std::vector<double> coverage = chain_screen_coverage(set);
+  const SetFile chain_file = write_file(set_dir, "lods.glb", encode_glb_lod_chain(chain, coverage));
+  manifest.files.push_back(chain_file);
+
+  json files = json::array();
+  for (const SetFile& f : manifest.files) files.push_back(file_json(f));
+  const json root = {
+      {"format", kSetFormat},
+      {"set_id", info.set_id},
+      {"created_utc", info.created_utc},
+      {"template", null_or(info.template_name)},
+      {"mask_preset", null_or(info.mask_preset)},
+      {"units", {{"length", "m"}, {"up", "+Y"}, {"switch_distance", "m"}}},
+      {"ladder",
+       {{"name", info.ladder.name},
+        {"vertical_fov_deg", info.ladder.vertical_fov_deg},
+        {"avatar_height_m", info.ladder.avatar_height_m},
+        {"screen_coverage", kCoverageFormula}}},
+      {"source",
+       {{"file", info.source}, {"faces", set.input_faces}, {"vertices", set.input_vertices}}},
+      {"lod0_bounding_box_diagonal_m", set.lod0_diagonal_m},
+      {"lod0_error_vs_source", set.lod0_vs_input ? error_json(*set.lod0_vs_input) : json(nullptr)},
+      {"levels", levels},
+      {"chain", {{"file", file_json(chain_file)}, {"msft_screencoverage", coverage}}},
+      {"order", {{"faces_decrease", set.faces_decrease}, {"errors_rise", set.errors_rise}}},
+      {"files", files},
+  };
+  const std::string text = dump(root);
+  write_file_atomically(set_dir / "manifest.json", text);
+  manifest.manifest_sha256 = sha256_hex(text);
+  return manifest;
+}
+
+LodManifest read_manifest(const fs::path& set_dir) {
+  const fs::path path = set_dir / "manifest.json";
+  const std::string op = "read manifest";
+  const json root = parse_json(path, op);
+  const Reader r(path, op);
+  r.format(root, kSetFormat);
+  LodManifest m;
+  m.set_id = r.string(root, "set_id", "");
+  if (!valid_set_id(m.set_id)) r.bad("set_id", "\"" + m.set_id + "\" is not a valid set id");
+  m.created_utc = r.string(root, "created_utc", "");
+  m.template_name = r.string(root, "template", "", true);
+  m.mask_preset = r.string(root, "mask_preset", "", true);
+  const json& levels = r.array(root, "levels", "");
+  if (levels.empty()) r.bad("levels", "must not be empty");
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    m.faces.push_back(r.count(levels[i], "faces", "levels[" + std::to_string(i) + "]"));
+  }
+  const json& files = r.array(root, "files", "");
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string where = "files[" + std::to_string(i) + "]";
+    SetFile f{r.string(files[i], "path", where), r.count(files[i], "bytes", where),
+              r.string(files[i], "sha256", where)};
+    if (!plain_file_name(f.path)) r.bad(where + ".path", "\"" + f.path + "\" is not a file name");
+    if (f.sha256.size() != 64 ||
+        f.sha256.find_first_not_of("0123456789abcdef") != std::string::npos) {
+      r.bad(where + ".sha256", "is not 64 lowercase hex digits");
+    }
+    m.files.push_back(std::move(f));
+  }
+  m.manifest_sha256 = sha256_file(path);
+  return m;
+}
+
+void verify_set(const fs::path& set_dir, const LodManifest& manifest) {
+  for (const SetFile& f : manifest.files) {
+    const fs::path p = set_dir / f.path;
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec)) fail(p, "verify set", "listed in the manifest but missing");
+    const std::string sha = sha256_file(p);
+    if (sha != f.sha256) {
+      fail(p, "verify set", "SHA-256 is " + sha + ", the manifest says " + f.sha256);
+    }
+  }
+}
+
+LibraryIndex read_index(const fs::path& library_dir) {
+  const fs::path path = library_dir / "index.json";
+  LibraryIndex index;
+  std::error_code ec;
+  if (!fs::exists(path, ec) && !ec) return index;  // a new library
+  const std::string op = "read index";
+  const json root = parse_json(path, op);
+  const Reader r(path, op);
+  r.format(root, kLibraryFormat);
+  index.updated_utc = r.string(root, "updated_utc", "");
+  const json& sets = r.array(root, "sets", "");
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const std::string where = "sets[" + std::to_string(i) + "]";
+    const json& s = sets[i];
+    LibraryEntry e;
+    e.set_id = r.string(s, "set_id", where);
+    if (!valid_set_id(e.set_id))
+      r.bad(where + ".set_id", "\"" + e.set_id + "\" is not a valid set id");
+    e.path = r.string(s, "path", where);
+    e.created_utc = r.string(s, "created_utc", where);
+    e.template_name = r.string(s, "template", where, true);
+    e.mask_preset = r.string(s, "mask_preset", where, true);
+    const json& faces = r.array(s, "faces", where);
+    for (std::size_t k = 0; k < faces.size(); ++k) {
+      if (!faces[k].is_number_unsigned()) {
+        r.bad(where + ".faces[" + std::to_string(k) + "]", "must be a non-negative integer");
+      }
+      e.faces.push_back(faces[k].get<std::size_t>());
+    }
+    e.manifest_sha256 = r.string(s, "manifest_sha256", where);
+    index.sets.push_back(std::move(e));
+  }
+  return index;
+}
+
+LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
+                     const std::string& now_utc) {
+  const LodManifest manifest = read_manifest(set_dir);
+  verify_set(set_dir, manifest);
+
+  std::error_code ec;
+  fs::create_directories(library_dir, ec);
+  if (ec) fail(library_dir, "add set", "cannot create the library folder: " + ec.message());
+  const LibraryLock lock(library_dir);
+  LibraryIndex index = read_index(library_dir);
+
+  const auto same_id = [&](const LibraryEntry& e) { return e.set_id == manifest.set_id; };
+  if (const auto it = std::find_if(index.sets.begin(), index.sets.end(), same_id);
+      it != index.sets.end() && it->manifest_sha256 != manifest.manifest_sha256) {
+    fail(library_dir, "add set",
+         "set " + manifest.set_id + " is in the library already with another manifest (SHA-256 " +
+             it->manifest_sha256 + "); sets are immutable: give the new one another id");
+  }
+
+  const fs::path dest = library_dir / manifest.set_id;
+  if (!fs::equivalent(set_dir, dest, ec)) {
+    if (fs::exists(dest, ec)) {
+      // Left by an add that stopped before the index was written, or somebody else's folder.
+      LodManifest there;
+      try {
+        there = read_manifest(dest);
+      } catch (const LodLibraryError&) {
+        fail(dest, "add set", "the folder exists and is not this set; move it away first");
+      }
+      if (there.manifest_sha256 != manifest.manifest_sha256) {
+        fail(dest, "add set", "the folder exists and holds another set; move it away first");
+      }
+      verify_set(dest, there);
+    } else {
+      const fs::path incoming = library_dir / (".incoming-" + manifest.set_id);
+      fs::remove_all(incoming, ec);
+      fs::create_directories(incoming, ec);
+      if (ec) fail(incoming, "add set", "cannot create: " + ec.message());
+      for (const SetFile& f : manifest.files) {
+        write_file_atomically(incoming / f.path, read_whole_file(set_dir / f.path));
+      }
+      write_file_atomically(incoming / "manifest.json", read_whole_file(set_dir / "manifest.json"));
+      const LodManifest copied = read_manifest(incoming);
+      if (copied.manifest_sha256 != manifest.manifest_sha256) {
+        fail(incoming, "add set", "the copied manifest differs from the original");
+      }
+      verify_set(incoming, copied);
+      fs::rename(incoming, dest, ec);
+      if (ec) fail(dest, "add set", "cannot rename " + incoming.string() + ": " + ec.message());
+      sync_directory(library_dir);
+    }
+  }
+
+  index.sets.erase(std::remove_if(index.sets.begin(), index.sets.end(), same_id), index.sets.end());
+  index.sets.push_back(LibraryEntry{manifest.set_id, manifest.set_id, manifest.created_utc,
+                                    manifest.template_name, manifest.mask_preset, manifest.faces,
+                                    manifest.manifest_sha256});
+  std::sort(index.sets.begin(), index.sets.end(),
+            [](const LibraryEntry& a, const LibraryEntry& b) { return a.set_id < b.set_id; });
+  index.updated_utc = !now_utc.empty()
+                          ? now_utc
+                          : utc_timestamp(std::chrono::duration_cast<std::chrono::seconds>(
+                                              std::chrono::system_clock::now().time_since_epoch())
+                                              .count());
+  write_index(library_dir, index);
+  return index;
+}
+
+}  // namespace booth::core

@@ -1,0 +1,366 @@
+// `booth template IN OUT.toml`: a body template from a whole body, by cutting its head off at the
+// neck (issue 3, section 1). Writes OUT.toml and, beside it, the body as OUT's stem + ".ply", in
+// the booth's frame (metres, +Y up, facing +Z), then loads both back as the fusion will.
+
+#include <spdlog/fmt/fmt.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "booth/config/body_template.hpp"
+#include "booth/core/cut.hpp"
+#include "booth/core/frame.hpp"
+#include "booth/core/head.hpp"
+#include "booth/core/holes.hpp"
+#include "booth/core/mesh.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/topology.hpp"
+#include "commands.hpp"
+#include "report.hpp"
+
+namespace booth::firmware {
+namespace {
+
+struct TemplateOptions {
+  std::filesystem::path input;
+  std::filesystem::path output;
+  std::string cut_plane;
+  std::optional<double> cut_height;
+  double search = 0.0;
+  std::string units = "m";
+  std::string up = "+y";
+  std::string front = "+z";
+  std::string name;
+  std::string licence;
+  std::string head_scale =
+      fmt::format("{},{}", config::HeadScaleRange{}.min, config::HeadScaleRange{}.max);
+  std::filesystem::path report;
+};
+
+// "x,y,z" -> 3 finite numbers, or nullopt.
+std::optional<core::Vec3d> parse_vec3(const std::string& text) {
+  std::array<double, 3> v{};
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::size_t comma = text.find(',', at);
+    if ((i < 2) == (comma == std::string::npos)) return std::nullopt;
+    const std::string part = text.substr(at, comma == std::string::npos ? comma : comma - at);
+    std::size_t used = 0;
+    try {
+      v[i] = std::stod(part, &used);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    if (used != part.size() || !std::isfinite(v[i])) return std::nullopt;
+    at = comma + 1;
+  }
+  return core::Vec3d(v[0], v[1], v[2]);
+}
+
+// "point:x,y,z normal:x,y,z" (either order, separated by spaces).
+core::Plane parse_plane(const std::string& text) {
+  std::istringstream in(text);
+  std::string word;
+  std::optional<core::Vec3d> point;
+  std::optional<core::Vec3d> normal;
+  const std::string form = "expected \"point:x,y,z normal:x,y,z\"";
+  while (in >> word) {
+    const std::size_t colon = word.find(':');
+    const std::string key = word.substr(0, colon);
+    if (colon == std::string::npos || (key != "point" && key != "normal")) {
+      throw CLI::ValidationError("--cut-plane",
+                                 "\"" + text + "\": " + form + ", got \"" + word + "\"");
+    }
+    const std::optional<core::Vec3d> v = parse_vec3(word.substr(colon + 1));
+    if (!v) {
+      throw CLI::ValidationError("--cut-plane", "\"" + text + "\": " + key +
+                                                    " needs 3 finite numbers x,y,z, got \"" +
+                                                    word.substr(colon + 1) + "\"");
+    }
+    (key == "point" ? point : normal) = v;
+  }
+  if (!point || !normal) {
+    throw CLI::ValidationError("--cut-plane", "\"" + text + "\": " + form);
+  }
+  if (normal->norm() == 0.0) {
+    throw CLI::ValidationError("--cut-plane", "\"" + text + "\": the normal must not be 0");
+  }
+  return core::Plane{*point, *normal};
+}
+
+config::HeadScaleRange parse_scale(const std::string& text) {
+  const std::size_t comma = text.find(',');
+  config::HeadScaleRange r;
+  try {
+    std::size_t a = 0;
+    std::size_t b = 0;
+    if (comma == std::string::npos) throw std::invalid_argument("no comma");
+    r.min = std::stod(text.substr(0, comma), &a);
+    r.max = std::stod(text.substr(comma + 1), &b);
+    if (a != comma || b != text.size() - comma - 1) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    throw CLI::ValidationError("--head-scale", "\"" + text + "\": expected MIN,MAX");
+  }
+  if (!(r.min > 0.0 && r.min <= r.max && std::isfinite(r.max))) {
+    throw CLI::ValidationError("--head-scale", "\"" + text + "\": must be 0 < MIN <= MAX");
+  }
+  return r;
+}
+
+std::string vec_text(const core::Vec3d& v) {
+  return fmt::format("({:.6g}, {:.6g}, {:.6g})", v.x(), v.y(), v.z());
+}
+
+nlohmann::json vec_json(const core::Vec3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+void run_template(const TemplateOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  // Flags first: a typo should not cost a read and a cut.
+  if (o.cut_plane.empty() == !o.cut_height.has_value()) {
+    throw CLI::ValidationError("--cut-plane, --cut-height",
+                               "give exactly one: where to cut the head off");
+  }
+  if (!o.cut_height && o.search != 0.0) {
+    throw CLI::ValidationError("--search", "applies to --cut-height only");
+  }
+  if (!(o.search >= 0.0)) throw CLI::ValidationError("--search", "must be at least 0");
+  if (o.output.extension() != ".toml") {
+    throw CLI::ValidationError("OUT", "\"" + o.output.string() + "\": must end in .toml");
+  }
+  const config::LengthUnit units = *config::parse_length_unit(o.units);
+  const config::Axis up = *config::parse_axis(o.up);
+  const config::Axis front = *config::parse_axis(o.front);
+  if (up.index == front.index) {
+    throw CLI::ValidationError(
+        "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
+  }
+  const config::HeadScaleRange scale = parse_scale(o.head_scale);
+  std::optional<core::Plane> given;
+  if (!o.cut_plane.empty()) given = parse_plane(o.cut_plane);
+
+  try {
+    core::TriMesh body = core::read_mesh(o.input);
+    const std::size_t input_faces = body.face_count();
+    nlohmann::json cut_json;
+    std::string cut_text;
+    core::Plane plane;
+    if (given) {
+      plane = *given;
+      cut_text = fmt::format("the plane through {} with normal {} ({} units)",
+                             vec_text(plane.point), vec_text(plane.normal), o.units);
+      cut_json = {
+          {"mode", "plane"}, {"point", vec_json(plane.point)}, {"normal", vec_json(plane.normal)}};
+    } else {
+      core::SectionSearch s;
+      s.up = core::axis_vector(up);
+      s.height = *o.cut_height;
+      s.search = o.search;
+      const core::SectionFit fit = core::fit_narrowest_section(body, s);
+      plane = fit.plane;
+      cut_text = o.search > 0.0
+                     ? fmt::format(
+                           "the narrowest section between heights {:.6g} and {:.6g} {} along {}: "
+                           "at {:.6g}, perimeter {:.6g} {}, {} curve{}",
+                           fit.window_min, fit.window_max, o.units, o.up, fit.height, fit.perimeter,
+                           o.units, fit.curves, fit.curves == 1 ? "" : "s")
+                     : fmt::format(
+                           "the section at height {:.6g} {} along {}: perimeter {:.6g} {}, {} "
+                           "curve{}",
+                           fit.height, o.units, o.up, fit.perimeter, o.units, fit.curves,
+                           fit.curves == 1 ? "" : "s");
+      cut_json = {{"mode", "height"},
+                  {"height", fit.height},
+                  {"window_min", fit.window_min},
+                  {"window_max", fit.window_max},
+                  {"samples", fit.samples},
+                  {"section_perimeter", fit.perimeter},
+                  {"section_curves", fit.curves}};
+    }
+    const core::CutReport cut = core::cut_by_plane(body, plane);  // keeps the largest component
+    if (cut.components_dropped > 0) {
+      spdlog::warn(
+          "template: the cut left {} parts on the kept side; kept the largest, dropped {} "
+          "(the plane also crosses arms or hands?)",
+          cut.components_found, cut.components_dropped);
+    }
+    core::to_booth_frame(body, up, front, units);
+    const core::TopologyReport topo = core::check_topology(body);
+    core::LoopShape neck = core::measure_loop(body, cut.loop);
+    // Components below 1e-12 (metres, or of a unit normal) are rounding noise of a cut along an
+    // axis, far below float resolution: written as 0 so the file reads as what it is.
+    auto tidy = [](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; };
+    neck.centroid = neck.centroid.unaryExpr(tidy);
+    neck.normal = neck.normal.unaryExpr(tidy).normalized();
+    if (topo.boundary_loops != 1) {
+      // The cut made one loop; others are holes the input had: a template has only its neck.
+      throw core::CutError(fmt::format(
+          "{}: the body has {} boundary loops after the cut (the neck and {} hole{} it had "
+          "before): fill them first (a template has exactly one, its neck)",
+          o.input.string(), topo.boundary_loops, topo.boundary_loops - 1,
+          topo.boundary_loops == 2 ? "" : "s"));
+    }
+
+    config::BodyTemplate tpl;
+    tpl.name = o.name.empty() ? o.input.stem().string() : o.name;
+    tpl.licence = o.licence.empty() ? "unknown (no --licence given to booth template)" : o.licence;
+    if (o.licence.empty()) spdlog::warn("template: no --licence given; the TOML says \"unknown\"");
+    const std::filesystem::path mesh_path =
+        o.output.parent_path() / (o.output.stem().string() + ".ply");
+    tpl.mesh = mesh_path.filename().string();
+    tpl.units = config::LengthUnit::kMetre;
+    tpl.up = config::kPlusY;
+    tpl.front = config::kPlusZ;
+    tpl.neck.center = {neck.centroid.x(), neck.centroid.y(), neck.centroid.z()};
+    tpl.neck.normal = {neck.normal.x(), neck.normal.y(), neck.normal.z()};
+    tpl.neck.radius = neck.radius;
+    tpl.head_scale = scale;
+    std::string cut_lines = cut_text;  // "...: at ..." on two lines
+    if (const std::size_t colon = cut_lines.find(": "); colon != std::string::npos) {
+      cut_lines.replace(colon, 2, ":\n  ");
+    }
+    const std::string comment = fmt::format(
+        "Made by `booth template` from {} ({}, up {}, front {}).\nCut at {}.\n"
+        "Then converted to the booth's frame: metres, +Y up, facing +Z.",
+        o.input.filename().string(), o.units, o.up, o.front, cut_lines);
+
+    core::write_mesh(mesh_path, body);  // the mesh first: the TOML names a whole file
+    core::LoadedTemplate loaded;
+    try {
+      config::write_body_template(o.output, tpl, comment);
+      // Read both back as the fusion will: the template is checked, not just written.
+      loaded = core::load_template(config::load_body_template(o.output));
+    } catch (...) {
+      // Not a template after all: leave nothing that looks like one.
+      std::error_code ec;
+      std::filesystem::remove(o.output, ec);
+      std::filesystem::remove(mesh_path, ec);
+      throw;
+    }
+    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+    fmt::print("{} -> {} + {}\n", o.input.string(), o.output.string(), mesh_path.string());
+    fmt::print("  cut:   {}\n", cut_text);
+    fmt::print("  body:  {} -> {} faces ({} split, {} vertices added, {} snapped); {}\n",
+               input_faces, cut.output_faces, cut.faces_split, cut.vertices_added,
+               cut.vertices_snapped, topo.summary());
+    fmt::print(
+        "  neck:  {} loop vertices, centre {} m, normal {}, radius {:.6g} m, perimeter "
+        "{:.6g} m\n",
+        cut.loop.vertices.size(), vec_text(neck.centroid), vec_text(neck.normal), neck.radius,
+        neck.perimeter);
+    fmt::print("  frame: {} -> m, up {} -> +y, front {} -> +z; head scale [{:.6g}, {:.6g}]\n",
+               o.units, o.up, o.front, scale.min, scale.max);
+    fmt::print("  time:  {:.1f} ms, peak RSS {:.1f} MiB\n", total_ms, peak_rss_mb());
+
+    if (!o.report.empty()) {
+      nlohmann::json j = {
+          {"input", o.input.string()},
+          {"output", o.output.string()},
+          {"mesh", mesh_path.string()},
+          {"cut", cut_json},
+          {"input_faces", input_faces},
+          {"output_faces", cut.output_faces},
+          {"output_vertices", cut.output_vertices},
+          {"faces_split", cut.faces_split},
+          {"vertices_added", cut.vertices_added},
+          {"vertices_snapped", cut.vertices_snapped},
+          {"components_dropped", cut.components_dropped},
+          {"boundary_loops", topo.boundary_loops},
+          {"components", topo.components},
+          {"clean", topo.clean()},
+          {"neck",
+           {{"center", vec_json(neck.centroid)},
+            {"normal", vec_json(neck.normal)},
+            {"radius", neck.radius},
+            {"perimeter", neck.perimeter},
+            {"loop_vertices", cut.loop.vertices.size()}}},
+          {"head_scale", {scale.min, scale.max}},
+          {"template_faces", loaded.mesh.face_count()},
+          {"total_ms", total_ms},
+          {"peak_rss_mb", peak_rss_mb()},
+      };
+      write_json_report(o.report, j);
+    }
+  } catch (const core::MeshIoError& e) {
+    spdlog::error("template: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  } catch (const core::CutError& e) {  // names the plane, not the file
+    spdlog::error("template: {}: {}", o.input.string(), e.what());
+    throw CLI::RuntimeError(kExitInput);
+  } catch (const std::invalid_argument& e) {  // CutError, ConfigError, TemplateError, ...
+    spdlog::error("template: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  }
+}
+
+}  // namespace
+
+void add_template_command(CLI::App& app) {
+  auto opt = std::make_shared<TemplateOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "template",
+      "Make a body template from a whole body: cut its head off at the neck (a plane, or the "
+      "narrowest section near a height), keep the largest part, check it has exactly one "
+      "boundary loop and is manifold, and write OUT.toml plus the body as OUT's name with .ply, "
+      "in metres, +Y up, facing +Z.");
+  sub->add_option("IN", opt->input, "whole body mesh (.ply, .obj or .off), closed and manifold")
+      ->required()
+      ->type_name("FILE");
+  sub->add_option("OUT", opt->output, "template file to write (.toml); the mesh goes beside it")
+      ->required()
+      ->type_name("FILE.toml");
+  auto* plane = sub->add_option("--cut-plane", opt->cut_plane,
+                                "\"point:x,y,z normal:x,y,z\" in IN's units and axes; the normal "
+                                "points at the part dropped (up, to drop the head)")
+                    ->type_name("PLANE");
+  auto* height = sub->add_option("--cut-height", opt->cut_height,
+                                 "cut perpendicular to --up at this height (IN's units, along "
+                                 "--up); with --search, at the narrowest section near it")
+                     ->type_name("Y");
+  plane->excludes(height);
+  sub->add_option("--search", opt->search,
+                  "with --cut-height: take the narrowest section within Y +- R (default 0: at Y)")
+      ->type_name("R");
+  auto check_units = [](const std::string& s) -> std::string {
+    return config::parse_length_unit(s) ? "" : "must be m, dm, cm or mm";
+  };
+  auto check_axis = [](const std::string& s) -> std::string {
+    return config::parse_axis(s) ? "" : "must be an axis: +x, -x, +y, -y, +z or -z";
+  };
+  sub->add_option("--units", opt->units, "IN's units: m, dm, cm or mm (default m)")
+      ->check(check_units)
+      ->type_name("UNIT");
+  sub->add_option("--up", opt->up, "IN's up axis (default +y)")
+      ->check(check_axis)
+      ->type_name("AXIS");
+  sub->add_option("--front", opt->front, "IN's front axis: where the body faces (default +z)")
+      ->check(check_axis)
+      ->type_name("AXIS");
+  sub->add_option("--name", opt->name, "display name (default: IN's file name without extension)");
+  sub->add_option("--licence", opt->licence, "the body mesh's licence line, written to the TOML");
+  sub->add_option("--head-scale", opt->head_scale,
+                  "the range a head in metres may be scaled by to meet the neck hole (default " +
+                      opt->head_scale + ")")
+      ->type_name("MIN,MAX");
+  sub->add_option("--report", opt->report, "also write a JSON report to this file")
+      ->type_name("FILE.json");
+  sub->callback([opt] { run_template(*opt); });
+}
+
+}  // namespace booth::firmware

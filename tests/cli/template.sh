@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# booth template from the command line: help, the shipped default remade byte for byte, the
+# report, a plane cut, and the errors (exit codes, messages that name the input, no file left).
+# usage: template.sh BOOTH DATA_DIR
+set -euo pipefail
+booth=$1
+data=$2
+root=$(cd "$data/../.." && pwd)
+body="$data/makehuman-body.obj"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$booth" --help | grep -q template || fail "booth --help does not list template"
+"$booth" template --help > "$tmp/help.txt" || fail "booth template --help failed"
+for flag in --cut-plane --cut-height --search --units --up --front --name --licence --head-scale --report; do
+  grep -q -- "$flag" "$tmp/help.txt" || fail "booth template --help does not document $flag"
+done
+
+# The shipped default, remade with the command config/bodies/README.md gives: the same bytes.
+licence="CC0 1.0 Universal: MakeHuman base mesh, makehumancommunity/makehuman, makehuman/data/3dobjs/base.obj (see that repository's LICENSE.ASSETS.md)"
+mkdir "$tmp/default"
+"$booth" template "$body" "$tmp/default/makehuman.toml" --cut-height 5.95 --units dm \
+  --name "MakeHuman base mesh" --licence "$licence" > "$tmp/out.txt"
+cmp -s "$tmp/default/makehuman.toml" "$root/config/bodies/makehuman/makehuman.toml" ||
+  fail "the remade default TOML differs from config/bodies/makehuman/makehuman.toml"
+cmp -s "$tmp/default/makehuman.ply" "$root/config/bodies/makehuman/makehuman.ply" ||
+  fail "the remade default mesh differs from config/bodies/makehuman/makehuman.ply"
+grep -q "1 component, 92 boundary edges in 1 loop; clean" "$tmp/out.txt" ||
+  fail "summary does not say one clean loop: $(cat "$tmp/out.txt")"
+
+# The narrowest section near a height, with a report; no --licence: a warning, and the TOML says so.
+"$booth" template "$body" "$tmp/fit.toml" --cut-height 6 --search 0.1 --units dm \
+  --report "$tmp/fit.json" > /dev/null 2> "$tmp/err.txt"
+grep -q "no --licence given" "$tmp/err.txt" || fail "no warning without --licence"
+grep -q '^licence = "unknown' "$tmp/fit.toml" || fail "licence not marked unknown"
+for want in '"mode": "height"' '"boundary_loops": 1' '"components": 1' '"clean": true' \
+    '"section_curves": 1' '"input_faces": 26756'; do
+  grep -q "$want" "$tmp/fit.json" || fail "fit report lacks $want"
+done
+[ -s "$tmp/fit.ply" ] || fail "no mesh beside fit.toml"
+grep -q 'mesh = "fit.ply"' "$tmp/fit.toml" || fail "fit.toml does not name fit.ply"
+
+# A tilted plane, given in the input's units.
+"$booth" template "$body" "$tmp/tilt.toml" --cut-plane "point:0,6,0 normal:0,1,0.2" --units dm \
+  --licence test --report "$tmp/tilt.json" > /dev/null 2>&1
+grep -q '"boundary_loops": 1' "$tmp/tilt.json" || fail "tilted cut: not one loop"
+
+# expect RC PATTERN ARGS...: booth template fails with exit code RC, stderr matching PATTERN,
+# and writes no x.toml or x.ply.
+expect() {
+  local want=$1 pattern=$2 rc
+  shift 2
+  set +e
+  "$booth" template "$@" > /dev/null 2> "$tmp/err.txt"
+  rc=$?
+  set -e
+  [ "$rc" -eq "$want" ] || fail "booth template $*: exit $rc, expected $want: $(cat "$tmp/err.txt")"
+  grep -q -- "$pattern" "$tmp/err.txt" || fail "booth template $*: message: $(cat "$tmp/err.txt")"
+  [ ! -e "$tmp/x.toml" ] && [ ! -e "$tmp/x.ply" ] || fail "booth template $*: left an output"
+}
+expect 3 "plane through (0, 60, 0) with normal (0, 1, 0): misses the mesh: no vertex is on the dropped side" \
+  "$body" "$tmp/x.toml" --cut-plane "point:0,60,0 normal:0,1,0" --units dm
+expect 3 "the kept part has 2 boundary loops on the plane, expected 1" \
+  "$body" "$tmp/x.toml" --cut-plane "point:0,-2,0 normal:0,-1,0" --units dm
+expect 3 "the heights 29 to 31 along up miss the mesh, whose heights span -8.1676 to 8.4913" \
+  "$body" "$tmp/x.toml" --cut-height 30 --search 1 --units dm
+expect 3 "missing.obj" "$tmp/missing.obj" "$tmp/x.toml" --cut-height 6
+expect 2 'point needs 3 finite numbers x,y,z, got "0,6"' \
+  "$body" "$tmp/x.toml" --cut-plane "point:0,6 normal:0,1,0"
+expect 2 "excludes" "$body" "$tmp/x.toml" --cut-height 6 --cut-plane "point:0,6,0 normal:0,1,0"
+expect 2 "give exactly one" "$body" "$tmp/x.toml"
+expect 2 "must be m, dm, cm or mm" "$body" "$tmp/x.toml" --cut-height 6 --units inch
+expect 2 'must be on another axis than --up' "$body" "$tmp/x.toml" --cut-height 6 --up y --front -y
+expect 2 "must end in .toml" "$body" "$tmp/x.ply" --cut-height 6
+expect 2 "must be 0 < MIN <= MAX" "$body" "$tmp/x.toml" --cut-height 6 --head-scale 1.2,0.9
+echo "cli template: ok"
