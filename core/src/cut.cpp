@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "booth/core/topology.hpp"
+#include "text_format.hpp"
 
 namespace booth::core {
 namespace {
@@ -23,23 +24,8 @@ std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
   return (static_cast<std::uint64_t>(a) << 32) | b;
 }
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
-// Appended piece by piece: `"(" + std::string&&` trips GCC 12's -Wrestrict false positive.
-std::string vec(const Vec3d& v) {
-  std::string s = "(";
-  s += num(v.x());
-  s += ", ";
-  s += num(v.y());
-  s += ", ";
-  s += num(v.z());
-  s += ")";
-  return s;
-}
+using detail::num;
+using detail::vec;
 
 std::string plane_text(const Plane& p) {
   return "cut: plane through " + vec(p.point) + " with normal " + vec(p.normal);

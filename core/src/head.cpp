@@ -11,29 +11,15 @@
 #include "booth/core/frame.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
+#include "text_format.hpp"
 
 namespace booth::core {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
-// Appended piece by piece: `"(" + std::string&&` trips GCC 12's -Wrestrict false positive.
-std::string vec(const Vec3d& v) {
-  std::string s = "(";
-  s += num(v.x());
-  s += ", ";
-  s += num(v.y());
-  s += ", ";
-  s += num(v.z());
-  s += ")";
-  return s;
-}
+using detail::num;
+using detail::vec;
 
 double angle_deg(const Vec3d& a, const Vec3d& b) {
   // atan2 of |a x b| and a.b: accurate also for tiny angles, where acos is not.

@@ -24,6 +24,8 @@
 
 #include "booth/core/mesh_io.hpp"
 
+#include "booth/core/file_io.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -136,49 +138,6 @@ std::string read_file(const fs::path& path) {
   }
   bytes.resize(done);
   return bytes;
-}
-
-// Writes to "<path>.tmp", fsyncs, renames over path. fsync because the booth is power-cycled:
-// without it a rename can reach the disk before the data and leave an empty file behind.
-void write_atomically(const fs::path& path, std::string_view bytes) {
-  fs::path tmp = path;
-  tmp += ".tmp";
-  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-  if (!fd.valid()) {
-    fail("cannot create ", tmp.string(), ": ", std::strerror(errno));
-  }
-  auto abandon = [&](const std::string& reason) {
-    ::unlink(tmp.c_str());
-    fail(reason);
-  };
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd.get(), bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) {
-      continue;
-    }
-    if (n < 0) {
-      abandon(cat("cannot write ", tmp.string(), ": ", std::strerror(errno)));
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd.get()) != 0) {
-    abandon(cat("cannot sync ", tmp.string(), ": ", std::strerror(errno)));
-  }
-  if (fd.close() != 0) {
-    abandon(cat("cannot close ", tmp.string(), ": ", std::strerror(errno)));
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    abandon(cat("cannot rename ", tmp.string(), " to ", path.string(), ": ", ec.message()));
-  }
-  // Best effort: make the rename itself durable. The file is complete either way.
-  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  UniqueFd dir_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (dir_fd.valid()) {
-    ::fsync(dir_fd.get());
-  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1219,7 +1178,9 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOpt
     const std::string bytes = *format == MeshFormat::kObj ? obj_text(mesh)
                               : options.binary            ? ply_binary(mesh)
                                                           : ply_ascii(mesh);
-    write_atomically(path, bytes);
+    write_file_atomically(path, bytes);
+  } catch (const FileError& e) {
+    throw MeshIoError(e.what());  // already "<path>: write: <reason>"
   } catch (const Failure& e) {
     throw MeshIoError(cat(path.string(), ": write: ", e.what()));
   } catch (const std::bad_alloc&) {
