@@ -64,11 +64,6 @@ struct Quadric {
   void add(const Quadric& o) {
     for (int i = 0; i < 10; ++i) a[i] += o.a[i];
   }
-  [[nodiscard]] double eval(const Vec3d& p) const {
-    const double x = p.x(), y = p.y(), z = p.z();
-    return a[0] * x * x + 2 * a[1] * x * y + 2 * a[2] * x * z + 2 * a[3] * x + a[4] * y * y +
-           2 * a[5] * y * z + 2 * a[6] * y + a[7] * z * z + 2 * a[8] * z + a[9];
-  }
   // The minimiser, when the 3x3 system is well conditioned relative to its scale.
   [[nodiscard]] bool minimiser(Vec3d& out) const {
     Eigen::Matrix3d m;
