@@ -1,5 +1,7 @@
 #include "booth/core/file_io.hpp"
 
+#include "unique_fd.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,25 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-  ~UniqueFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  [[nodiscard]] int get() const { return fd_; }
-  [[nodiscard]] bool valid() const { return fd_ >= 0; }
-  int close() {
-    const int rc = ::close(fd_);
-    fd_ = -1;
-    return rc;
-  }
-
- private:
-  int fd_;
-};
+using detail::UniqueFd;
 
 [[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why) {
   throw FileError(path.string() + ": " + std::string(operation) + ": " + why);

@@ -25,6 +25,7 @@
 #include "booth/core/mesh_io.hpp"
 
 #include "booth/core/file_io.hpp"
+#include "unique_fd.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -76,27 +77,7 @@ constexpr std::size_t kMaxVertices = std::numeric_limits<std::uint32_t>::max();
 // ---------------------------------------------------------------------------------------------
 // Files and descriptors
 
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-  ~UniqueFd() {
-    if (fd_ >= 0) {
-      ::close(fd_);
-    }
-  }
-  [[nodiscard]] int get() const { return fd_; }
-  [[nodiscard]] bool valid() const { return fd_ >= 0; }
-  int close() {
-    const int rc = ::close(fd_);
-    fd_ = -1;
-    return rc;
-  }
-
- private:
-  int fd_;
-};
+using detail::UniqueFd;
 
 std::string read_file(const fs::path& path) {
   std::error_code ec;

@@ -1,0 +1,30 @@
+#pragma once
+// An owned POSIX file descriptor, closed on destruction (libcamera's UniqueFD, cut down); private
+// to core/src.
+
+#include <unistd.h>
+
+namespace booth::core::detail {
+
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+  ~UniqueFd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  [[nodiscard]] int get() const { return fd_; }
+  [[nodiscard]] bool valid() const { return fd_ >= 0; }
+  // Closes now and returns close()'s result, so that a failed close of a written file is seen.
+  int close() {
+    const int rc = ::close(fd_);
+    fd_ = -1;
+    return rc;
+  }
+
+ private:
+  int fd_;
+};
+
+}  // namespace booth::core::detail
