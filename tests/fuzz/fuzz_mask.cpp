@@ -3,7 +3,9 @@
 // crash, another exception, a contract broken on success) is a finding. Not built by CMake; e.g.
 //   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iconfig/include \
 //     -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 tests/fuzz/fuzz_mask.cpp config/src/mask_file.cpp \
-//     -ltomlplusplus -o fuzz_mask && ./fuzz_mask -max_len=4096 config/masks
+//     -ltomlplusplus -o fuzz_mask
+//   mkdir -p /tmp/mask-corpus && cp config/masks/*.toml /tmp/mask-corpus/
+//   ./fuzz_mask -max_len=4096 /tmp/mask-corpus   # a scratch corpus: libFuzzer writes into it
 
 #include <cmath>
 #include <cstddef>
