@@ -10,6 +10,7 @@ add_library(booth_core
   src/holes.cpp
   src/frame.cpp
   src/head.cpp
+  src/fusion.cpp
   src/surface_distance.cpp
   src/lod.cpp
   src/lod_library.cpp

@@ -1,0 +1,204 @@
+// `booth fuse HEAD TEMPLATE OUT`: a scanned head onto a body template (issue 3, section 3). The
+// head is read, converted into the booth's frame, cut at its neck unless it already has exactly
+// one boundary loop (its other holes filled), aligned to the template's neck hole and fused
+// (core/fusion.hpp).
+
+#include <spdlog/fmt/fmt.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "booth/config/body_template.hpp"
+#include "booth/core/cut.hpp"
+#include "booth/core/frame.hpp"
+#include "booth/core/fusion.hpp"
+#include "booth/core/head.hpp"
+#include "booth/core/holes.hpp"
+#include "booth/core/mesh.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/topology.hpp"
+#include "commands.hpp"
+#include "report.hpp"
+
+namespace booth::firmware {
+namespace {
+
+struct FuseOptions {
+  std::filesystem::path head;
+  std::filesystem::path tpl;
+  std::filesystem::path output;
+  std::string units = "m";
+  std::string up = "+y";
+  std::string front = "+z";
+  double neck_fraction = 0.2;
+  std::size_t band_rings = core::FusionParams{}.band_rings;
+  double band_width = core::FusionParams{}.band_width;
+  std::size_t max_rows = core::FusionParams{}.max_rows;
+  std::filesystem::path report;
+};
+
+void run_fuse(const FuseOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  if (!(o.neck_fraction > 0.0 && o.neck_fraction < 1.0)) {
+    throw CLI::ValidationError("--neck-fraction",
+                               fmt::format("{}: must be in (0, 1)", o.neck_fraction));
+  }
+  if (o.max_rows < 1) throw CLI::ValidationError("--max-rows", "must be at least 1");
+  if (!(o.band_width >= 0.0)) throw CLI::ValidationError("--band-width", "must be at least 0");
+  const config::LengthUnit units = *config::parse_length_unit(o.units);
+  const config::Axis up = *config::parse_axis(o.up);
+  const config::Axis front = *config::parse_axis(o.front);
+  if (up.index == front.index) {
+    throw CLI::ValidationError(
+        "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
+  }
+  try {
+    const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
+    core::TriMesh head = core::read_mesh(o.head);
+    const std::size_t head_faces_in = head.face_count();
+    core::to_booth_frame(head, up, front, units);
+
+    core::BoundaryLoop neck;
+    std::string prep_text;
+    const std::vector<core::BoundaryLoop> loops = core::boundary_loops(head);
+    if (loops.size() == 1) {
+      neck = loops[0];
+      prep_text = "one boundary loop already: used as the neck";
+    } else {
+      const core::PrepareReport prep =
+          core::prepare_head(head, core::head_neck_plane(head, o.neck_fraction));
+      neck = prep.neck;
+      prep_text = fmt::format(
+          "cut at {:.3g} of its height ({} faces split), {} other hole{} filled", o.neck_fraction,
+          prep.cut.faces_split, prep.fill.loops_filled, prep.fill.loops_filled == 1 ? "" : "s");
+    }
+    const core::AlignReport align = core::align_head_to_template(head, neck, body.neck);
+    if (align.clamped) spdlog::warn("fuse: {}", align.reason);
+
+    core::FusionParams params;
+    params.band_rings = o.band_rings;
+    params.band_width = o.band_width;
+    params.max_rows = o.max_rows;
+    const core::FusionResult fused = core::fuse(head, neck, body.mesh, body.neck_loop, params);
+    core::write_mesh(o.output, fused.mesh);
+    const core::FusionReport& r = fused.report;
+    const core::TopologyReport topo = core::check_topology(fused.mesh);
+    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+    fmt::print("{} + {} -> {}\n", o.head.string(), o.tpl.string(), o.output.string());
+    fmt::print("  head:   {} faces; {}; scale {:.4g}{}\n", head_faces_in, prep_text, align.scale,
+               align.clamped ? " (clamped)" : "");
+    auto how = [&](bool cut, std::size_t rings) {
+      return cut ? fmt::format("plane cut {:.4g} m from the loop", o.band_width)
+                 : fmt::format("{} ring{}", rings, rings == 1 ? "" : "s");
+    };
+    fmt::print("  F1:     {} vertices, {} faces ({})\n", r.f1_vertices, r.f1_faces,
+               how(r.head_band_cut, r.head_rings));
+    fmt::print("  F2:     {} vertices, {} faces ({})\n", r.f2_vertices, r.f2_faces,
+               how(r.body_band_cut, r.body_rings));
+    fmt::print("  Fc:     {} vertices, {} faces ({} rows, {} vertices added, gap {:.4g} m)\n",
+               r.fc_vertices, r.fc_faces, r.rows, r.vertices_added, r.max_gap);
+    fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
+               topo.summary());
+    fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
+               total_ms, peak_rss_mb());
+    if (!o.report.empty()) {
+      const nlohmann::json j = {
+          {"head", o.head.string()},
+          {"template", o.tpl.string()},
+          {"output", o.output.string()},
+          {"scale", align.scale},
+          {"scale_clamped", align.clamped},
+          {"F1",
+           {{"vertices", r.f1_vertices},
+            {"faces", r.f1_faces},
+            {"rings", r.head_rings},
+            {"plane_cut", r.head_band_cut}}},
+          {"F2",
+           {{"vertices", r.f2_vertices},
+            {"faces", r.f2_faces},
+            {"rings", r.body_rings},
+            {"plane_cut", r.body_band_cut}}},
+          {"Fc", {{"vertices", r.fc_vertices}, {"faces", r.fc_faces}, {"rows", r.rows}}},
+          {"vertices_added", r.vertices_added},
+          {"max_gap", r.max_gap},
+          {"output_vertices", r.output_vertices},
+          {"output_faces", r.output_faces},
+          {"boundary_edges", topo.boundary_edges},
+          {"components", topo.components},
+          {"clean", topo.clean()},
+          {"fuse_ms", r.fuse_ms},
+          {"total_ms", total_ms},
+          {"peak_rss_mb", peak_rss_mb()},
+      };
+      write_json_report(o.report, j);
+    }
+  } catch (const core::MeshIoError& e) {
+    spdlog::error("fuse: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  } catch (const core::CutError& e) {
+    spdlog::error("fuse: {}: {}", o.head.string(), e.what());
+    throw CLI::RuntimeError(kExitInput);
+  } catch (const std::invalid_argument& e) {  // FusionError, TemplateError, ConfigError, ...
+    spdlog::error("fuse: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  }
+}
+
+}  // namespace
+
+void add_fuse_command(CLI::App& app) {
+  auto opt = std::make_shared<FuseOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "fuse",
+      "Fuse a scanned head onto a body template: cut the head at its neck (unless it has one "
+      "boundary loop already), fill its other holes, align its neck loop to the template's neck "
+      "hole, replace the bands next to both loops by a blended transition (the paper's "
+      "improved FCF, eq. 6) and write one closed manifold mesh in the booth's frame.");
+  sub->add_option("HEAD", opt->head, "head mesh (.ply, .obj or .off)")
+      ->required()
+      ->type_name("FILE");
+  sub->add_option("TEMPLATE", opt->tpl, "body template (.toml)")->required()->type_name("FILE");
+  sub->add_option("OUT", opt->output, "fused mesh to write")->required()->type_name("FILE");
+  auto check_units = [](const std::string& s) -> std::string {
+    return config::parse_length_unit(s) ? "" : "must be m, dm, cm or mm";
+  };
+  auto check_axis = [](const std::string& s) -> std::string {
+    return config::parse_axis(s) ? "" : "must be an axis: +x, -x, +y, -y, +z or -z";
+  };
+  sub->add_option("--units", opt->units, "HEAD's units: m, dm, cm or mm (default m)")
+      ->check(check_units)
+      ->type_name("UNIT");
+  sub->add_option("--up", opt->up, "HEAD's up axis (default +y)")
+      ->check(check_axis)
+      ->type_name("AXIS");
+  sub->add_option("--front", opt->front, "HEAD's front axis: where the face looks (default +z)")
+      ->check(check_axis)
+      ->type_name("AXIS");
+  sub->add_option("--neck-fraction", opt->neck_fraction,
+                  "cut a closed head at this fraction of its height from the bottom (default 0.2)")
+      ->type_name("F");
+  sub->add_option("--band-rings", opt->band_rings,
+                  "with --band-width 0: rings of faces removed next to each loop (default 0)")
+      ->type_name("N");
+  sub->add_option("--band-width", opt->band_width,
+                  "width of each band in metres, removed by a plane cut (default 0.005; 0: use "
+                  "--band-rings)")
+      ->type_name("M");
+  sub->add_option("--max-rows", opt->max_rows, "rows of the transition at most (default 4)")
+      ->type_name("N");
+  sub->add_option("--report", opt->report, "also write a JSON report to this file")
+      ->type_name("FILE.json");
+  sub->callback([opt] { run_fuse(*opt); });
+}
+
+}  // namespace booth::firmware
