@@ -39,6 +39,7 @@ struct FuseOptions {
   std::string up = "+y";
   std::string front = "+z";
   double neck_fraction = 0.2;
+  double height = 0.0;  // 0: keep the head's size
   std::size_t band_rings = core::FusionParams{}.band_rings;
   double band_width = core::FusionParams{}.band_width;
   std::size_t max_rows = core::FusionParams{}.max_rows;
@@ -66,6 +67,15 @@ void run_fuse(const FuseOptions& o) {
     core::TriMesh head = core::read_mesh(o.head);
     const std::size_t head_faces_in = head.face_count();
     core::to_booth_frame(head, up, front, units);
+    if (o.height > 0.0) {
+      // Scale to a chin-to-crown height along +Y (as booth synth --height), for heads that are
+      // not in real units, such as a sculpture's scan.
+      const core::Aabb box = core::bounding_box(head);
+      const float extent = box.max.y() - box.min.y();
+      if (!(extent > 0.0f))
+        throw std::invalid_argument(o.head.string() + ": --height: the head is flat");
+      core::scale(head, static_cast<float>(o.height) / extent);
+    }
 
     core::BoundaryLoop neck;
     std::string prep_text;
@@ -184,6 +194,10 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--front", opt->front, "HEAD's front axis: where the face looks (default +z)")
       ->check(check_axis)
       ->type_name("AXIS");
+  sub->add_option("--height", opt->height,
+                  "scale HEAD to this chin-to-crown height along its up axis, metres (default: "
+                  "keep its size; 0.23 is an adult head)")
+      ->check(CLI::Range(0.0, 10.0));
   sub->add_option("--neck-fraction", opt->neck_fraction,
                   "cut a closed head at this fraction of its height from the bottom (default 0.2)")
       ->type_name("F");

@@ -14,7 +14,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$booth" --help | grep -q fuse || fail "booth --help does not list fuse"
 "$booth" fuse --help > "$tmp/help.txt" || fail "booth fuse --help failed"
-for flag in --up --front --units --neck-fraction --band-rings --band-width --max-rows --report; do
+for flag in --up --front --units --height --neck-fraction --band-rings --band-width --max-rows --report; do
   grep -q -- "$flag" "$tmp/help.txt" || fail "booth fuse --help does not document $flag"
 done
 
@@ -26,6 +26,11 @@ for want in '"boundary_edges": 0' '"components": 1' '"clean": true' '"F1"' '"F2"
     '"vertices_added"' '"fuse_ms"'; do
   grep -q "$want" "$tmp/fused.json" || fail "report lacks $want"
 done
+
+# Igea is in its own units (0.099 tall): scaled to an adult head's 0.23 m it fuses cleanly too.
+"$booth" fuse "$head" "$tpl" "$tmp/fused-h.ply" --height 0.23 > "$tmp/out.txt" 2> "$tmp/err.txt"
+grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "--height: $(cat "$tmp/out.txt")"
+cmp -s "$tmp/fused.ply" "$tmp/fused-h.ply" && fail "--height changed nothing"
 
 # expect RC PATTERN ARGS...: booth fuse fails with exit code RC and stderr matching PATTERN.
 expect() {
