@@ -145,19 +145,6 @@ class Validator : public detail::TomlChecker {
     return *a;
   }
 
-  std::array<double, 3> vec3(const toml::node& node, const std::string& key) const {
-    const toml::array* arr = node.as_array();
-    if (arr == nullptr) fail(node, key, "must be an array of 3 numbers");
-    if (arr->size() != 3) {
-      fail(node, key, "must be an array of 3 numbers, has " + std::to_string(arr->size()));
-    }
-    std::array<double, 3> out{};
-    for (std::size_t i = 0; i < 3; ++i) {
-      out[i] = number(*arr->get(i), key + "[" + std::to_string(i) + "]");
-    }
-    return out;
-  }
-
   std::filesystem::path base_dir_;
   bool check_mesh_;
 };

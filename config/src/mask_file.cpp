@@ -144,21 +144,6 @@ class Validator : detail::TomlChecker {
     return *node;
   }
 
-  std::array<double, 3> vec3(const toml::node& node, const std::string& key,
-                             bool each_positive) const {
-    const toml::array* arr = node.as_array();
-    if (arr == nullptr) fail(node, key, "must be an array of 3 numbers");
-    if (arr->size() != 3) {
-      fail(node, key, "must be an array of 3 numbers, has " + std::to_string(arr->size()));
-    }
-    std::array<double, 3> out{};
-    for (std::size_t i = 0; i < 3; ++i) {
-      const std::string element = key + "[" + std::to_string(i) + "]";
-      out[i] = each_positive ? positive(*arr->get(i), element) : number(*arr->get(i), element);
-    }
-    return out;
-  }
-
   std::vector<std::uint32_t> indices(const toml::node& node, const std::string& key) const {
     const toml::array* arr = node.as_array();
     if (arr == nullptr) fail(node, key, "must be an array of vertex indices");

@@ -4,6 +4,7 @@
 // loader makes on numbers, and reading the file. Inline, so that each loader stays one source file
 // (tests/fuzz builds a loader from its .cpp alone).
 
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -161,6 +162,23 @@ class TomlChecker {
     const double v = number(node, key);
     if (v <= 0.0) fail(node, key, "must be greater than 0");
     return v;
+  }
+
+  // An array of exactly 3 finite numbers (each > 0 when each_positive); elements are named
+  // "key[i]" in messages.
+  std::array<double, 3> vec3(const toml::node& node, const std::string& key,
+                             bool each_positive = false) const {
+    const toml::array* arr = node.as_array();
+    if (arr == nullptr) fail(node, key, "must be an array of 3 numbers");
+    if (arr->size() != 3) {
+      fail(node, key, "must be an array of 3 numbers, has " + std::to_string(arr->size()));
+    }
+    std::array<double, 3> out{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::string element = key + "[" + std::to_string(i) + "]";
+      out[i] = each_positive ? positive(*arr->get(i), element) : number(*arr->get(i), element);
+    }
+    return out;
   }
 
   [[nodiscard]] const std::string& source() const { return source_; }
