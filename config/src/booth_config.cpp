@@ -232,6 +232,10 @@ const std::vector<Field>& fields() {
       bool_field(
           "gpio", "active_low", [](BoothConfig& c) -> bool& { return c.gpio.active_low; },
           "lines are active low (button to ground, LED sinks)"),
+      string_field(
+          "gpio", "button_bias", [](BoothConfig& c) -> std::string& { return c.gpio.button_bias; },
+          {"pull-up", "pull-down", "disable", "as-is"}, false,
+          "the button line's bias: pull-up for a button to ground"),
       int_field(
           "gpio", "debounce_ms", [](BoothConfig& c) -> int& { return c.gpio.debounce_ms; }, 0, 500,
           "software debounce of the button"),

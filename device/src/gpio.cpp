@@ -233,6 +233,14 @@ std::vector<std::string> gpio_backend_names() {
   return {"gpiod", "sim"};
 }
 
+std::optional<GpioBias> parse_gpio_bias(std::string_view name) {
+  if (name == "as-is") return GpioBias::kAsIs;
+  if (name == "disable") return GpioBias::kDisable;
+  if (name == "pull-up") return GpioBias::kPullUp;
+  if (name == "pull-down") return GpioBias::kPullDown;
+  return std::nullopt;
+}
+
 namespace {
 [[noreturn]] void unknown_backend(std::string_view what, std::string_view name) {
   std::string names;

@@ -84,7 +84,22 @@ void request(gpiod::line& line, const GpioLine& l, int type, std::string_view wh
   gpiod::line_request req;
   req.consumer = kConsumer;
   req.request_type = type;
-  if (l.active_low) req.flags = gpiod::line_request::FLAG_ACTIVE_LOW;
+  if (l.active_low) req.flags |= gpiod::line_request::FLAG_ACTIVE_LOW;
+  if (type != gpiod::line_request::DIRECTION_OUTPUT) {
+    switch (l.bias) {
+      case GpioBias::kAsIs:
+        break;
+      case GpioBias::kDisable:
+        req.flags |= gpiod::line_request::FLAG_BIAS_DISABLE;
+        break;
+      case GpioBias::kPullUp:
+        req.flags |= gpiod::line_request::FLAG_BIAS_PULL_UP;
+        break;
+      case GpioBias::kPullDown:
+        req.flags |= gpiod::line_request::FLAG_BIAS_PULL_DOWN;
+        break;
+    }
+  }
   try {
     line.request(req, 0);
   } catch (const std::system_error& e) {

@@ -80,6 +80,10 @@ TEST(BoothConfig, OverridesTakeTomlOrAPlainString) {
   apply_booth_override(c, "storage.spool=spool-here", "/work");
   apply_booth_override(c, "camera.uri=booth-virtual-kinect:/tmp/vk.conf", "/work");
   apply_booth_override(c, "gpio.active_low=false", "/work");
+  EXPECT_EQ(c.gpio.button_bias, "pull-up");
+  apply_booth_override(c, "gpio.button_bias=as-is", "/work");
+  EXPECT_EQ(c.gpio.button_bias, "as-is");
+  EXPECT_THROW(apply_booth_override(c, "gpio.button_bias=up", "/work"), ConfigError);
   EXPECT_EQ(c.camera.width, 320);
   EXPECT_EQ(c.storage.spool, "/work/spool-here");
   EXPECT_EQ(c.camera.uri, "booth-virtual-kinect:/tmp/vk.conf");

@@ -16,6 +16,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 namespace booth::device {
 namespace {
@@ -352,6 +353,31 @@ TEST(Gpiod, ButtonsAndLedsOnTheKernelGpioSim) {
   EXPECT_EQ(sim.value(1), 1);  // active-low: off drives the line high
   leds->set(0, true);
   EXPECT_EQ(sim.value(1), 0);
+}
+
+// The bias reaches the kernel: gpio-sim applies a requested pull to the simulated line's level,
+// so a button line that nothing outside pulls reads as the bias made it.
+TEST(Gpiod, ButtonBiasIsRequestedFromTheKernel) {
+  if (!fs::is_directory(GpioSimChip::kRoot) || ::access(GpioSimChip::kRoot, W_OK) != 0) {
+    GTEST_SKIP() << "no writable " << GpioSimChip::kRoot << " (gpio-sim in configfs, as root)";
+  }
+  GpioSimChip sim;
+  const std::pair<GpioBias, int> cases[] = {{GpioBias::kPullUp, 1}, {GpioBias::kPullDown, 0}};
+  for (const auto& [bias, level] : cases) {
+    ButtonOptions bo;
+    bo.lines = {GpioLine{sim.chip, "booth-button", -1, true, bias}};
+    auto buttons = open_buttons("gpiod", bo);
+    EXPECT_EQ(sim.value(0), level);
+  }
+}
+
+TEST(Gpio, BiasNamesAreTheConfigsChoices) {
+  EXPECT_EQ(parse_gpio_bias("pull-up"), GpioBias::kPullUp);
+  EXPECT_EQ(parse_gpio_bias("pull-down"), GpioBias::kPullDown);
+  EXPECT_EQ(parse_gpio_bias("disable"), GpioBias::kDisable);
+  EXPECT_EQ(parse_gpio_bias("as-is"), GpioBias::kAsIs);
+  EXPECT_FALSE(parse_gpio_bias("up").has_value());
+  EXPECT_FALSE(parse_gpio_bias("").has_value());
 }
 
 // On the booth's board: BOOTH_TEST_GPIO_BUTTON="CHIP:LINE" (a line name, or an offset) names the

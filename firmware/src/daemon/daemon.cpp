@@ -267,6 +267,9 @@ Daemon::Daemon(const DaemonOptions& options)
   };
   device::ButtonOptions bo;
   bo.lines = {line(cfg_.gpio.button)};
+  // check_booth_config allows only the names parse_gpio_bias knows.
+  bo.lines[0].bias =
+      device::parse_gpio_bias(cfg_.gpio.button_bias).value_or(device::GpioBias::kAsIs);
   bo.debounce = milliseconds(cfg_.gpio.debounce_ms);
   bo.script = options_.gpio_script;
   device::LedOptions lo;

@@ -6,7 +6,7 @@
 //
 //   log_level = "info"                 # trace, debug, info, warn, error
 //   [camera]   backend, uri, width, height, capture_seconds, frame_timeout_ms, restarts
-//   [gpio]     backend, chip, button, leds, active_low, debounce_ms, long_press_ms
+//   [gpio]     backend, chip, button, leds, active_low, button_bias, debounce_ms, long_press_ms
 //   [storage]  spool, media_root, library, min_spool_free_mb, formats
 //   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads
 //   [pipeline] mask_preset, body_template, ladder, head_height_m, head_faces, done_timeout_s
@@ -48,6 +48,10 @@ struct GpioSettings {
   std::string button = "GPIO17";  // the start / cancel / eject button
   std::vector<std::string> leds = {"GPIO22", "GPIO23", "GPIO24"};  // ready, busy, error
   bool active_low = true;
+  // The button line's bias when boothd requests it: pull-up | pull-down | disable | as-is. The
+  // default wiring (a button from the line to ground) needs the pull-up; as-is keeps what the
+  // device tree or an external resistor gives (device/gpio.hpp, GpioBias).
+  std::string button_bias = "pull-up";
   int debounce_ms = 30;
   int long_press_ms = 2000;  // held this long: eject
   bool operator==(const GpioSettings&) const = default;

@@ -29,6 +29,13 @@ class GpioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The line's bias, set when it is requested (libgpiod 1.5+, Linux 5.5+). A button wired to ground
+// with active_low needs a pull-up: a Raspberry Pi's GPIO17 comes out of reset pulled *down*, and
+// an input left as it is would read "pressed". kAsIs leaves whatever the firmware or device tree
+// set (for boards with an external resistor, or a chip whose driver cannot bias; the kernel then
+// ignores the request anyway). Outputs (LEDs) ignore it.
+enum class GpioBias { kAsIs, kDisable, kPullUp, kPullDown };
+
 // One line: the chip by name ("gpiochip0"), path ("/dev/gpiochip0") or label, and the line by
 // name (as in the device tree, "GPIO17") or, when name is empty, by offset.
 struct GpioLine {
@@ -36,7 +43,12 @@ struct GpioLine {
   std::string name;
   int offset = -1;
   bool active_low = true;
+  GpioBias bias = GpioBias::kAsIs;
 };
+
+// "as-is", "disable", "pull-up", "pull-down" (the config's gpio.button_bias); std::nullopt for any
+// other name.
+[[nodiscard]] std::optional<GpioBias> parse_gpio_bias(std::string_view name);
 
 // Time on the steady clock since the backend was opened.
 using GpioTime = std::chrono::nanoseconds;
