@@ -1,11 +1,18 @@
 #include "booth/core/holes.hpp"
 
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 namespace booth::core {
@@ -25,6 +32,8 @@ Vec3d pos(const TriMesh& mesh, std::uint32_t v) {
   return mesh.positions[v].cast<double>();
 }
 
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
 // The weight of a (partial) triangulation, Liepa's lexicographic pair. The largest dihedral
 // angle is kept as the smallest cosine between neighbouring normals (no acos in the inner loop):
 // a larger min_cos is better; equal ones fall to the smaller area.
@@ -40,51 +49,33 @@ bool better(const Weight& a, const Weight& b) {
   return a.area < b.area;
 }
 
-// Triangulates one loop; appends its faces. Returns (worst dihedral cosine, area).
-std::pair<double, double> fill_one(TriMesh& mesh, const BoundaryLoop& loop) {
-  const std::vector<std::uint32_t>& lv = loop.vertices;
-  const std::size_t n = lv.size();
+std::uint64_t edge_key(std::size_t a, std::size_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint64_t>(b);
+}
 
-  // Local numbering of the loop's vertices; for each loop edge j (lv[j] -> lv[j+1]) the third
-  // vertex of its face; which pairs of loop vertices are already joined by an edge.
-  std::unordered_map<std::uint32_t, std::size_t> local;
-  local.reserve(2 * n);
-  for (std::size_t j = 0; j < n; ++j) local.emplace(lv[j], j);
-  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> opposite(n, kNone);
-  std::vector<std::uint8_t> joined(n * n, 0);
-  for (const Face& t : mesh.faces) {
-    for (std::size_t c = 0; c < 3; ++c) {
-      const auto a = local.find(t[c]);
-      if (a == local.end()) continue;
-      const auto b = local.find(t[(c + 1) % 3]);
-      if (b == local.end()) continue;
-      joined[a->second * n + b->second] = joined[b->second * n + a->second] = 1;
-      if (b->second == (a->second + 1) % n) opposite[a->second] = t[(c + 2) % 3];
-    }
-  }
+// One polygon for the dynamic programme: its points in order; for each side j (point j -> j+1,
+// the last side back to point 0) the unit normal of the face across it (zero: no face, or not
+// known yet: it constrains nothing); for each point its index in the loop.
+struct Polygon {
+  std::vector<Vec3d> p;
+  std::vector<Vec3d> across;
+  std::vector<std::size_t> at;
+};
 
-  // A 3-loop whose three edges are one face's (a lone triangle): its patch would be that face
-  // again, reversed, a duplicate.
-  if (n == 3 && opposite[0] == lv[2] && opposite[1] == lv[0] && opposite[2] == lv[1]) {
-    throw HoleError("fill_holes: " + describe(loop) +
-                    ": its three edges are one face's; the patch would duplicate that face");
-  }
+struct Triangulation {
+  std::vector<std::array<std::size_t, 3>> faces;  // loop indices (i, k, m), in the mesh's order
+  double min_cos = 1.0;
+  double area = 0.0;
+};
 
-  std::vector<Vec3d> p(n);
-  for (std::size_t j = 0; j < n; ++j) p[j] = pos(mesh, lv[j]);
-  // The unit normal of the mesh face on loop edge j, zero if it has none.
-  auto rim_normal = [&](std::size_t j) -> Vec3d {
-    if (opposite[j] == kNone) return Vec3d::Zero();
-    const Vec3d c = (p[(j + 1) % n] - p[j]).cross(pos(mesh, opposite[j]) - p[j]);
-    const double len = c.norm();
-    return len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
-  };
-  // A new triangle with less area than this, relative to the loop's size, is degenerate.
-  double extent = 0.0;
-  for (std::size_t j = 0; j < n; ++j) extent = std::max(extent, (p[j] - p[0]).norm());
-  const double min_double_area = 1e-12 * extent * extent;
-
+// Barequet-Sharir's programme over one polygon. `taken` holds the loop index pairs already joined
+// by a mesh edge (never a diagonal). std::nullopt when no triangulation is left.
+std::optional<Triangulation> triangulate(const Polygon& poly,
+                                         const std::unordered_set<std::uint64_t>& taken,
+                                         double min_double_area) {
+  const std::vector<Vec3d>& p = poly.p;
+  const std::size_t n = p.size();
   // Sub-polygon i..k (i < k): its best weight, the apex of its triangle on edge (i, k), and that
   // triangle's unit normal (what the enclosing triangle compares its own with).
   std::vector<Weight> w(n * n);
@@ -92,16 +83,15 @@ std::pair<double, double> fill_one(TriMesh& mesh, const BoundaryLoop& loop) {
   std::vector<Vec3d> normal(n * n, Vec3d::Zero());
   for (std::size_t i = 0; i + 1 < n; ++i) {
     w[i * n + i + 1] = Weight{1.0, 0.0, true};
-    normal[i * n + i + 1] = rim_normal(i);  // across a loop edge: the mesh face
+    normal[i * n + i + 1] = poly.across[i];  // across a polygon side: the face there
   }
-  const Vec3d closing_normal = rim_normal(n - 1);  // the face on edge lv[n-1] -> lv[0]
+  const Vec3d closing_normal = poly.across[n - 1];
 
   auto is_new_edge_ok = [&](std::size_t a, std::size_t b) {
-    const bool loop_edge = b == a + 1 || (a == 0 && b == n - 1);
-    return loop_edge || joined[a * n + b] == 0;
+    const bool side = b == a + 1 || (a == 0 && b == n - 1);
+    return side || !taken.contains(edge_key(poly.at[a], poly.at[b]));
   };
   auto cos_to = [](const Vec3d& a, const Vec3d& b) {
-    // A side without a neighbour (zero normal) constrains nothing.
     if (b.isZero()) return 1.0;
     return std::clamp(a.dot(b), -1.0, 1.0);
   };
@@ -117,8 +107,8 @@ std::pair<double, double> fill_one(TriMesh& mesh, const BoundaryLoop& loop) {
         const Weight& left = w[i * n + m];
         const Weight& right = w[m * n + k];
         if (!left.valid || !right.valid) continue;
-        // The patch face is (i, k, m): it runs k -> m -> i, against the loop's direction, as the
-        // faces across the loop edges require.
+        // The patch face is (i, k, m): it runs k -> m -> i, against the polygon's direction, as
+        // the faces across its sides require.
         const Vec3d c = (p[k] - p[i]).cross(p[m] - p[i]);
         const double dbl_area = c.norm();
         if (!(dbl_area > min_double_area)) continue;
@@ -140,24 +130,413 @@ std::pair<double, double> fill_one(TriMesh& mesh, const BoundaryLoop& loop) {
     }
   }
   const Weight& top = w[n - 1];
-  if (!top.valid) {
-    throw HoleError("fill_holes: " + describe(loop) +
-                    ": no triangulation over its vertices keeps the mesh manifold (every choice "
-                    "reuses an existing edge or makes a zero-area face)");
-  }
+  if (!top.valid) return std::nullopt;
 
-  // Emit the faces, sub-polygon by sub-polygon (explicit stack: no recursion depth limit).
+  Triangulation t;
+  t.min_cos = top.min_cos;
+  t.area = top.area;
+  // Sub-polygon by sub-polygon (explicit stack: no recursion depth limit).
   std::vector<std::pair<std::size_t, std::size_t>> todo{{0, n - 1}};
   while (!todo.empty()) {
     const auto [i, k] = todo.back();
     todo.pop_back();
     if (k - i < 2) continue;
     const std::size_t m = apex[i * n + k];
-    mesh.faces.push_back({lv[i], lv[k], lv[m]});
+    t.faces.push_back({poly.at[i], poly.at[k], poly.at[m]});
     todo.emplace_back(i, m);
     todo.emplace_back(m, k);
   }
-  return {top.min_cos, top.area};
+  return t;
+}
+
+// What is known around a loop from the mesh, for the programme and for the refinement.
+struct Rim {
+  std::vector<std::uint32_t> opposite;             // third vertex of the face on loop edge j
+  std::unordered_set<std::uint64_t> taken;         // loop index pairs joined by a mesh edge
+  std::vector<double> sigma;                       // mean length of each loop vertex's edges
+  std::vector<std::vector<std::uint32_t>> around;  // each loop vertex's mesh neighbours
+};
+
+// Every loop's rim in one pass over the faces, before any patch is added (a patch touches only
+// its own loop's vertices, so the others' rims stay as read). O(F + sum n).
+std::vector<Rim> read_rims(const TriMesh& mesh, std::span<const BoundaryLoop> loops) {
+  std::vector<std::uint32_t> loop_of(mesh.positions.size(), kNone);
+  std::vector<std::uint32_t> index(mesh.positions.size(), 0);
+  std::vector<Rim> rims(loops.size());
+  std::vector<std::vector<std::size_t>> count(loops.size());
+  for (std::size_t l = 0; l < loops.size(); ++l) {
+    const std::size_t n = loops[l].vertices.size();
+    for (std::size_t j = 0; j < n; ++j) {
+      loop_of[loops[l].vertices[j]] = static_cast<std::uint32_t>(l);
+      index[loops[l].vertices[j]] = static_cast<std::uint32_t>(j);
+    }
+    rims[l].opposite.assign(n, kNone);
+    rims[l].sigma.assign(n, 0.0);
+    rims[l].around.resize(n);
+    count[l].assign(n, 0);
+  }
+  for (const Face& t : mesh.faces) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t l = loop_of[t[c]];
+      if (l == kNone) continue;
+      Rim& r = rims[l];
+      const std::size_t n = loops[l].vertices.size();
+      const std::size_t a = index[t[c]];
+      for (const std::size_t o : {std::size_t{1}, std::size_t{2}}) {
+        const std::uint32_t u = t[(c + o) % 3];
+        r.around[a].push_back(u);
+        r.sigma[a] += (pos(mesh, u) - pos(mesh, t[c])).norm();
+        ++count[l][a];
+      }
+      const std::uint32_t next = t[(c + 1) % 3];
+      if (loop_of[next] != l) continue;
+      const std::size_t b = index[next];
+      r.taken.insert(edge_key(a, b));
+      if (b == (a + 1) % n) r.opposite[a] = t[(c + 2) % 3];
+    }
+  }
+  for (std::size_t l = 0; l < loops.size(); ++l) {
+    Rim& r = rims[l];
+    for (std::size_t j = 0; j < r.sigma.size(); ++j) {
+      if (count[l][j] > 0) r.sigma[j] /= static_cast<double>(count[l][j]);
+      std::sort(r.around[j].begin(), r.around[j].end());
+      r.around[j].erase(std::unique(r.around[j].begin(), r.around[j].end()), r.around[j].end());
+    }
+  }
+  return rims;
+}
+
+// A patch after Liepa's refinement and fairing: the new vertices' positions and the faces over
+// loop indices (< n) and new vertices (n + i).
+struct Refined {
+  std::vector<Vec3d> added;
+  std::vector<std::array<std::size_t, 3>> faces;
+};
+
+// Float points, as the mesh's own (the arithmetic is done in double).
+using PatchMesh = OpenMesh::TriMesh_ArrayKernelT<>;
+
+Vec3d eig(const PatchMesh::Point& q) {
+  return Vec3d(q[0], q[1], q[2]);
+}
+
+// Liepa's refinement (section 3.2 of the paper, with alpha = sqrt 2) and fairing (section 4,
+// the umbrella operator applied twice: a thin-plate surface whose boundary conditions are the
+// rim and the mesh ring around it, so the patch continues the surface's slope instead of
+// spanning it flat). std::nullopt when the coarse patch cannot be built as a manifold disc.
+std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<std::uint32_t>& lv,
+                                       const Rim& rim, const Triangulation& coarse,
+                                       const FillParams& params) {
+  const std::size_t n = lv.size();
+  PatchMesh pm;
+  std::vector<PatchMesh::VertexHandle> vh(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Vec3f& q = mesh.positions[lv[j]];
+    vh[j] = pm.add_vertex(PatchMesh::Point(q.x(), q.y(), q.z()));
+  }
+  for (const auto& f : coarse.faces) {
+    if (!pm.add_face(vh[f[0]], vh[f[1]], vh[f[2]]).is_valid()) return std::nullopt;
+  }
+  std::vector<double> sigma = rim.sigma;
+  const std::size_t max_vertices = n + params.max_added_per_rim_vertex * n;
+
+  auto point = [&](PatchMesh::VertexHandle v) { return eig(pm.point(v)); };
+  // Delaunay-like relaxation: an interior edge is flipped when the angles opposite it add up to
+  // more than pi, unless the flip would fold the pair, repeat an edge of the patch, or join two
+  // rim vertices that the mesh already joins.
+  auto relax = [&](PatchMesh::EdgeHandle e) {
+    if (pm.is_boundary(e) || !pm.is_flip_ok(e)) return false;
+    const auto h0 = pm.halfedge_handle(e, 0);
+    const auto h1 = pm.halfedge_handle(e, 1);
+    const auto va = pm.from_vertex_handle(h0);
+    const auto vb = pm.to_vertex_handle(h0);
+    const auto vc = pm.to_vertex_handle(pm.next_halfedge_handle(h0));
+    const auto vd = pm.to_vertex_handle(pm.next_halfedge_handle(h1));
+    if (vc.idx() < static_cast<int>(n) && vd.idx() < static_cast<int>(n) &&
+        rim.taken.contains(
+            edge_key(static_cast<std::size_t>(vc.idx()), static_cast<std::size_t>(vd.idx())))) {
+      return false;
+    }
+    const Vec3d a = point(va), b = point(vb), c = point(vc), d = point(vd);
+    auto angle = [](const Vec3d& at, const Vec3d& x, const Vec3d& y) {
+      const Vec3d u = x - at, v = y - at;
+      return std::atan2(u.cross(v).norm(), u.dot(v));
+    };
+    if (angle(c, a, b) + angle(d, a, b) <= std::numbers::pi + 1e-9) return false;
+    const Vec3d before = (b - a).cross(c - a) + (a - b).cross(d - b);
+    if ((d - a).cross(c - a).dot(before) <= 0.0 || (b - d).cross(c - d).dot(before) <= 0.0) {
+      return false;
+    }
+    pm.flip(e);
+    return true;
+  };
+  auto relax_all = [&] {
+    for (int pass = 0; pass < 32; ++pass) {
+      bool flipped = false;
+      for (const auto e : pm.edges()) flipped = relax(e) || flipped;
+      if (!flipped) break;
+    }
+  };
+
+  const double alpha = std::numbers::sqrt2;
+  relax_all();
+  for (int pass = 0; pass < 64 && pm.n_vertices() < max_vertices; ++pass) {
+    bool split = false;
+    const std::size_t nf = pm.n_faces();
+    for (std::size_t fi = 0; fi < nf && pm.n_vertices() < max_vertices; ++fi) {
+      const auto fh = pm.face_handle(static_cast<int>(fi));
+      std::array<PatchMesh::VertexHandle, 3> v;
+      std::size_t c = 0;
+      for (const auto u : pm.fv_range(fh)) v[c++] = u;
+      const Vec3d centre = (point(v[0]) + point(v[1]) + point(v[2])) / 3.0;
+      const double s = (sigma[v[0].idx()] + sigma[v[1].idx()] + sigma[v[2].idx()]) / 3.0;
+      bool big = true;
+      for (const auto u : v) {
+        const double d = alpha * (centre - point(u)).norm();
+        big = big && d > s && d > sigma[u.idx()];
+      }
+      if (!big) continue;
+      const Vec3f cf = centre.cast<float>();
+      const auto nv = pm.add_vertex(PatchMesh::Point(cf.x(), cf.y(), cf.z()));
+      pm.split(fh, nv);
+      sigma.push_back(s);
+      std::vector<PatchMesh::EdgeHandle> outer;
+      for (const auto h : pm.voh_range(nv))
+        outer.push_back(pm.edge_handle(pm.next_halfedge_handle(h)));
+      for (const auto e : outer) (void)relax(e);
+      split = true;
+    }
+    if (!split) break;
+    relax_all();
+  }
+
+  // Fairing: for every new vertex v, L(L(v)) = 0 with the uniform umbrella
+  // L(v) = mean of v's neighbours - v. L at a rim vertex takes its neighbours in the patch and in
+  // the mesh, so the rim and the mesh ring around it are the boundary values.
+  const std::size_t unknowns = pm.n_vertices() - n;
+  Refined out;
+  if (unknowns > 0) {
+    std::unordered_map<std::uint32_t, std::size_t> local;
+    for (std::size_t j = 0; j < n; ++j) local.emplace(lv[j], j);
+    // Neighbour lists over "nodes": patch vertices by their index; mesh vertices off the loop
+    // by pm.n_vertices() + their place in `outside`.
+    const std::size_t np = pm.n_vertices();
+    std::vector<Vec3d> outside;
+    std::unordered_map<std::uint32_t, std::size_t> outside_index;
+    auto node_of_mesh_vertex = [&](std::uint32_t g) {
+      const auto it = local.find(g);
+      if (it != local.end()) return it->second;
+      const auto [o, fresh] = outside_index.emplace(g, outside.size());
+      if (fresh) outside.push_back(pos(mesh, g));
+      return np + o->second;
+    };
+    std::vector<std::vector<std::size_t>> nbrs(np);
+    for (std::size_t v = 0; v < np; ++v) {
+      for (const auto u : pm.vv_range(pm.vertex_handle(static_cast<int>(v)))) {
+        nbrs[v].push_back(static_cast<std::size_t>(u.idx()));
+      }
+      if (v < n) {
+        for (const std::uint32_t g : rim.around[v]) nbrs[v].push_back(node_of_mesh_vertex(g));
+        std::sort(nbrs[v].begin(), nbrs[v].end());
+        nbrs[v].erase(std::unique(nbrs[v].begin(), nbrs[v].end()), nbrs[v].end());
+      }
+    }
+    auto known = [&](std::size_t node) {
+      return node < np ? point(pm.vertex_handle(static_cast<int>(node))) : outside[node - np];
+    };
+    std::vector<Eigen::Triplet<double>> triplets;
+    Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(static_cast<Eigen::Index>(unknowns), 3);
+    std::unordered_map<std::size_t, double> row;
+    for (std::size_t v = n; v < np; ++v) {
+      row.clear();
+      // L(u) = sum_w x_w / |N(u)| - x_u, added with weight `k`.
+      auto add_umbrella = [&](std::size_t u, double k) {
+        const double share = k / static_cast<double>(nbrs[u].size());
+        for (const std::size_t w : nbrs[u]) row[w] += share;
+        row[u] -= k;
+      };
+      const double share = 1.0 / static_cast<double>(nbrs[v].size());
+      for (const std::size_t u : nbrs[v]) add_umbrella(u, share);
+      add_umbrella(v, -1.0);
+      const auto r = static_cast<Eigen::Index>(v - n);
+      for (const auto& [node, k] : row) {
+        if (node >= n && node < np) {
+          triplets.emplace_back(r, static_cast<Eigen::Index>(node - n), k);
+        } else {
+          rhs.row(r) -= k * known(node).transpose();
+        }
+      }
+    }
+    Eigen::SparseMatrix<double> a(static_cast<Eigen::Index>(unknowns),
+                                  static_cast<Eigen::Index>(unknowns));
+    a.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+    lu.compute(a);
+    Eigen::MatrixX3d x;
+    if (lu.info() == Eigen::Success) x = lu.solve(rhs);
+    const bool faired = lu.info() == Eigen::Success && x.allFinite();
+    out.added.resize(unknowns);
+    for (std::size_t i = 0; i < unknowns; ++i) {
+      out.added[i] = faired ? Vec3d(x.row(static_cast<Eigen::Index>(i)).transpose())
+                            : point(pm.vertex_handle(static_cast<int>(n + i)));
+    }
+  }
+  for (const auto f : pm.faces()) {
+    std::array<std::size_t, 3> t{};
+    std::size_t c = 0;
+    for (const auto u : pm.fv_range(f)) t[c++] = static_cast<std::size_t>(u.idx());
+    out.faces.push_back(t);
+  }
+  return out;
+}
+
+struct Filled {
+  double min_cos = 1.0;
+  double area = 0.0;
+  std::size_t faces = 0;
+  std::size_t vertices = 0;
+};
+
+// Fills one loop; appends its faces (and, refined, its vertices).
+Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const FillParams& params) {
+  const std::vector<std::uint32_t>& lv = loop.vertices;
+  const std::size_t n = lv.size();
+
+  // A 3-loop whose three edges are one face's (a lone triangle): its patch would be that face
+  // again, reversed, a duplicate.
+  if (n == 3 && rim.opposite[0] == lv[2] && rim.opposite[1] == lv[0] && rim.opposite[2] == lv[1]) {
+    throw HoleError("fill_holes: " + describe(loop) +
+                    ": its three edges are one face's; the patch would duplicate that face");
+  }
+
+  std::vector<Vec3d> p(n);
+  for (std::size_t j = 0; j < n; ++j) p[j] = pos(mesh, lv[j]);
+  // The unit normal of the mesh face on loop edge j, zero if it has none.
+  auto rim_normal = [&](std::size_t j) -> Vec3d {
+    if (rim.opposite[j] == kNone) return Vec3d::Zero();
+    const Vec3d c = (p[(j + 1) % n] - p[j]).cross(pos(mesh, rim.opposite[j]) - p[j]);
+    const double len = c.norm();
+    return len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
+  };
+  // A new triangle with less area than this, relative to the loop's size, is degenerate.
+  double extent = 0.0;
+  for (std::size_t j = 0; j < n; ++j) extent = std::max(extent, (p[j] - p[0]).norm());
+  const double min_double_area = 1e-12 * extent * extent;
+  const std::string none_left =
+      "fill_holes: " + describe(loop) +
+      ": no triangulation over its vertices keeps the mesh manifold (every choice reuses an "
+      "existing edge or makes a zero-area face)";
+
+  Triangulation coarse;
+  if (n <= params.dp_vertices) {
+    Polygon poly{p, {}, {}};
+    for (std::size_t j = 0; j < n; ++j) {
+      poly.across.push_back(rim_normal(j));
+      poly.at.push_back(j);
+    }
+    auto t = triangulate(poly, rim.taken, min_double_area);
+    if (!t) throw HoleError(none_left);
+    coarse = std::move(*t);
+  } else {
+    // A large loop: one programme over d anchors spaced evenly along it, then one over each
+    // stretch of rim between two anchors, closed by their chord (whose far side, the anchors'
+    // triangle, is then known). An anchor whose chord the mesh already has moves on by one.
+    const std::size_t d = params.dp_vertices;
+    std::vector<std::size_t> anchor(d);
+    for (std::size_t j = 0; j < d; ++j) anchor[j] = j * n / d;
+    // Each chord joins two rim vertices; the mesh must not have that edge already (the rim
+    // touches itself there). An anchor is moved within its stretch until its chord is free.
+    auto chord_free = [&](std::size_t a, std::size_t b) {
+      return (a + 1) % n == b || !rim.taken.contains(edge_key(a, b));
+    };
+    for (std::size_t j = 1; j < d; ++j) {
+      const std::size_t prev = anchor[j - 1];
+      const std::size_t limit = j + 1 < d ? anchor[j + 1] : n;  // exclusive
+      const std::size_t base = anchor[j];
+      bool placed = false;
+      for (std::size_t step = 0; step < 2 * (limit - prev) && !placed; ++step) {
+        const long off = (step % 2 == 0 ? 1 : -1) * static_cast<long>((step + 1) / 2);
+        const long a = static_cast<long>(base) + off;
+        if (a <= static_cast<long>(prev) || a >= static_cast<long>(limit)) continue;
+        if (chord_free(prev, static_cast<std::size_t>(a))) {
+          anchor[j] = static_cast<std::size_t>(a);
+          placed = true;
+        }
+      }
+      if (!placed) {
+        throw HoleError("fill_holes: " + describe(loop) +
+                        ": the rim touches itself (every chord from loop vertex " +
+                        std::to_string(prev) + " is an edge already)");
+      }
+    }
+    if (!chord_free(anchor[d - 1], 0)) {
+      throw HoleError("fill_holes: " + describe(loop) +
+                      ": the rim touches itself (the chord closing the loop is an edge already)");
+    }
+    Polygon top;
+    for (std::size_t j = 0; j < d; ++j) {
+      const std::size_t next = j + 1 < d ? anchor[j + 1] : n;
+      top.p.push_back(p[anchor[j]]);
+      top.across.push_back(next == anchor[j] + 1 ? rim_normal(anchor[j]) : Vec3d::Zero());
+      top.at.push_back(anchor[j]);
+    }
+    auto t = triangulate(top, rim.taken, min_double_area);
+    if (!t) throw HoleError(none_left);
+    coarse = std::move(*t);
+    const std::size_t anchor_faces = coarse.faces.size();
+    for (std::size_t j = 0; j < d; ++j) {
+      const std::size_t from = anchor[j];
+      const std::size_t to = j + 1 < d ? anchor[j + 1] : n;
+      if (to == from + 1) continue;
+      Polygon stretch;
+      for (std::size_t i = from; i <= to; ++i) {
+        stretch.p.push_back(p[i % n]);
+        stretch.at.push_back(i % n);
+        stretch.across.push_back(i < to ? rim_normal(i % n) : Vec3d::Zero());
+      }
+      // The closing side (to -> from) has the anchors' face across it, the one that runs from
+      // `to` to `from` (against the loop, as every patch face on a side does).
+      for (std::size_t f = 0; f < anchor_faces; ++f) {
+        const auto& af = coarse.faces[f];
+        for (std::size_t e = 0; e < 3; ++e) {
+          if (af[e] == to % n && af[(e + 1) % 3] == from) {
+            stretch.across.back() = (p[af[1]] - p[af[0]]).cross(p[af[2]] - p[af[0]]).normalized();
+          }
+        }
+      }
+      auto s = triangulate(stretch, rim.taken, min_double_area);
+      if (!s) throw HoleError(none_left);
+      coarse.min_cos = std::min(coarse.min_cos, s->min_cos);
+      coarse.area += s->area;
+      coarse.faces.insert(coarse.faces.end(), s->faces.begin(), s->faces.end());
+    }
+  }
+
+  Filled r;
+  r.min_cos = coarse.min_cos;
+  r.area = coarse.area;
+  std::optional<Refined> refined;
+  if (params.refine) refined = refine_and_fair(mesh, lv, rim, coarse, params);
+  if (refined) {
+    const std::size_t base = mesh.positions.size();
+    for (const Vec3d& q : refined->added) mesh.positions.push_back(q.cast<float>());
+    auto global = [&](std::size_t i) {
+      return static_cast<std::uint32_t>(i < n ? lv[i] : base + (i - n));
+    };
+    for (const auto& f : refined->faces) {
+      mesh.faces.push_back({global(f[0]), global(f[1]), global(f[2])});
+    }
+    r.faces = refined->faces.size();
+    r.vertices = refined->added.size();
+    r.area = 0.0;
+    for (std::size_t f = mesh.faces.size() - r.faces; f < mesh.faces.size(); ++f) {
+      r.area += 0.5 * face_cross(mesh, f).norm();
+    }
+  } else {
+    for (const auto& f : coarse.faces) mesh.faces.push_back({lv[f[0]], lv[f[1]], lv[f[2]]});
+    r.faces = coarse.faces.size();
+  }
+  return r;
 }
 
 }  // namespace
@@ -166,7 +545,6 @@ std::vector<BoundaryLoop> boundary_loops(const TriMesh& mesh) {
   // Each vertex's outgoing halfedges in a compressed table (counting sort, O(F)); an edge a -> b is
   // on the boundary when b has no halfedge back to a. The lists are as short as the valence, so
   // every lookup is a scan of a few entries: no global sort, no hashing.
-  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
   const std::size_t nv = mesh.positions.size();
   std::vector<std::size_t> start(nv + 1, 0);
   for (const Face& t : mesh.faces) {
@@ -268,20 +646,30 @@ FillReport fill_holes(TriMesh& mesh, std::span<const BoundaryLoop> loops,
                       "refused");
     }
   }
+  if (params.dp_vertices < 3) {
+    throw std::invalid_argument("fill_holes: dp_vertices = " + std::to_string(params.dp_vertices) +
+                                ": must be at least 3");
+  }
   FillReport r;
   double worst_cos = 1.0;
   const std::size_t faces_before = mesh.faces.size();
+  const std::size_t vertices_before = mesh.positions.size();
   try {
-    for (const BoundaryLoop& loop : loops) {
-      const auto [min_cos, area] = fill_one(mesh, loop);
-      worst_cos = std::min(worst_cos, min_cos);
-      r.area_added += area;
-      r.faces_added += loop.vertices.size() - 2;
+    const std::vector<Rim> rims = read_rims(mesh, loops);
+    for (std::size_t l = 0; l < loops.size(); ++l) {
+      const BoundaryLoop& loop = loops[l];
+      const Filled f = fill_one(mesh, loop, rims[l], params);
+      worst_cos = std::min(worst_cos, f.min_cos);
+      r.area_added += f.area;
+      r.faces_added += f.faces;
+      r.vertices_added += f.vertices;
       r.largest_loop = std::max(r.largest_loop, loop.vertices.size());
       ++r.loops_filled;
     }
   } catch (...) {
-    mesh.faces.resize(faces_before);  // all or nothing: only faces were appended
+    // All or nothing: only faces and vertices were appended.
+    mesh.faces.resize(faces_before);
+    mesh.positions.resize(vertices_before);
     throw;
   }
   r.max_dihedral_deg = std::acos(std::clamp(worst_cos, -1.0, 1.0)) * 180.0 / std::numbers::pi;

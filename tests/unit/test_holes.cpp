@@ -287,6 +287,87 @@ TEST(PrepareHead, CutsAtTheNeckAndFillsTheRest) {
   EXPECT_NEAR(r.neck_shape.radius, std::sqrt(1.0 - 0.7 * 0.7), 0.02);
 }
 
+// The unit sphere (icosphere level 5, 20,480 faces) with its cap above y = 0.6 cut away: a loop
+// of about 120 vertices on the circle of radius 0.8 at y = 0.6. Filled over its own vertices the
+// patch is a flat lid at y ~ 0.6; refined and faired (thin plate, held by the rim and the ring
+// below it) it is a dome that continues the sphere's slope, so its top rises most of the way to
+// the pole (measured: 0.88; a thin plate is not a sphere and comes out flatter: radius 1 - 0.12
+// at the top) and its edges are about as long as the sphere's.
+TEST(FillHoles, CrownIsRefinedAndFairedIntoADome) {
+  TriMesh sphere = test::icosphere(5);
+  std::vector<std::size_t> cap;
+  for (std::size_t f = 0; f < sphere.faces.size(); ++f) {
+    for (const std::uint32_t v : sphere.faces[f]) {
+      if (sphere.positions[v].y() > 0.6f) {
+        cap.push_back(f);
+        break;
+      }
+    }
+  }
+  remove_faces(sphere, cap);
+  const std::vector<BoundaryLoop> loops = core::boundary_loops(sphere);
+  ASSERT_EQ(loops.size(), 1u);
+  const std::size_t n = loops[0].vertices.size();
+  ASSERT_GT(n, 64u);
+  const double mean_edge = core::mean_edge_length(sphere);
+  const std::size_t vertices_before = sphere.positions.size();
+
+  TriMesh lid = sphere;
+  core::FillParams coarse;
+  coarse.dp_vertices = 48;  // two levels: 48 anchors, then the stretches between them
+  const core::FillReport rl = core::fill_all_holes(lid, coarse);
+  EXPECT_EQ(rl.faces_added, n - 2);
+  EXPECT_EQ(rl.vertices_added, 0u);
+  EXPECT_TRUE(core::check_topology(lid).clean());
+
+  core::FillParams params = coarse;
+  params.refine = true;
+  const core::FillReport r = core::fill_all_holes(sphere, params);
+  EXPECT_EQ(r.loops_filled, 1u);
+  EXPECT_GT(r.vertices_added, n / 2);
+  EXPECT_EQ(sphere.positions.size(), vertices_before + r.vertices_added);
+  // A closed disc patch of k inner vertices over an n-loop: 2k + n - 2 faces (Euler).
+  EXPECT_EQ(r.faces_added, 2 * r.vertices_added + n - 2);
+  const core::TopologyReport t = core::check_topology(sphere);
+  EXPECT_TRUE(t.clean()) << t.summary();
+  EXPECT_EQ(t.boundary_edges, 0u);
+  float top = 0.0f;
+  double worst_radius = 0.0;
+  for (std::size_t v = vertices_before; v < sphere.positions.size(); ++v) {
+    top = std::max(top, sphere.positions[v].y());
+    worst_radius =
+        std::max(worst_radius, std::abs(sphere.positions[v].cast<double>().norm() - 1.0));
+  }
+  EXPECT_GT(top, 0.85f);          // the lid stays at 0.6
+  EXPECT_LT(worst_radius, 0.15);  // a dome near the sphere, nothing flying off
+  double longest = 0.0;
+  for (std::size_t f = sphere.faces.size() - r.faces_added; f < sphere.faces.size(); ++f) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const Vec3d a = sphere.positions[sphere.faces[f][c]].cast<double>();
+      const Vec3d b = sphere.positions[sphere.faces[f][(c + 1) % 3]].cast<double>();
+      longest = std::max(longest, (a - b).norm());
+    }
+  }
+  EXPECT_LT(longest, 4.0 * mean_edge);  // the lid's chords are ~25 times the mean edge
+  RecordProperty("crown_vertices_added", std::to_string(r.vertices_added));
+}
+
+// The two-level triangulation of a large convex planar hole: still n - 2 faces covering exactly
+// the polygon.
+TEST(FillHoles, LargeHoleInTwoLevelsCoversThePolygon) {
+  constexpr int n = 300;
+  TriMesh m = annulus(n);
+  std::vector<BoundaryLoop> loops = core::boundary_loops(m);
+  const BoundaryLoop inner = loops[0].vertices.front() == 0 ? loops[0] : loops[1];
+  core::FillParams params;
+  params.max_loop_vertices = 1000;
+  params.dp_vertices = 40;
+  const core::FillReport r = core::fill_holes(m, std::vector<BoundaryLoop>{inner}, params);
+  EXPECT_EQ(r.faces_added, static_cast<std::size_t>(n - 2));
+  EXPECT_NEAR(r.area_added, 0.5 * n * std::sin(2.0 * kPi / n), 1e-4);
+  EXPECT_TRUE(core::check_topology(m).clean());
+}
+
 TEST(PrepareHead, HoleTooLargeIsAnErrorAndTheHeadIsKept) {
   TriMesh head = test::icosphere(3);
   core::PrepareParams params;

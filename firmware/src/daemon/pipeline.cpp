@@ -227,11 +227,13 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
   // A reconstruction leaves holes where the camera never looked: the crown (seen only at grazing
   // angles from a camera at head height) and under the chin, loops of up to ~1,300 vertices on
-  // the 150k-face head. The hole filler's cap (256, for "small" holes) is raised for them: about
-  // 5 s for the crown at 1,300 vertices (O(n^3)), a patch of long triangles the LOD levels then
-  // simplify. Liepa's refinement and fairing would give a rounder crown (not done yet).
+  // the 150k-face head. The hole filler's cap (256, for "small" holes) is raised for them, and
+  // Liepa's refinement and fairing close them at the rim's edge density with a surface that
+  // continues the head's curvature (core/holes.hpp): a dome at the crown, not a lid of long
+  // triangles.
   core::PrepareParams prepare;
-  prepare.fill.max_loop_vertices = 2048;
+  prepare.fill.max_loop_vertices = 8192;
+  prepare.fill.refine = true;
   core::PrepareReport prep;
   // A few of a reconstruction's small holes pinch (the loop touches itself across an existing
   // edge) and have no manifold patch over their own vertices. Then the faces along every

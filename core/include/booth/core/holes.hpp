@@ -2,16 +2,26 @@
 // Boundary loops and hole filling. A scan's small holes are closed before the fusion, so that the
 // head meets the body with exactly one boundary loop, its neck (issue 3, section 2).
 //
-// Filling follows Liepa, "Filling holes in meshes" (SGP 2003), first step: the hole's boundary
-// polygon is triangulated over its own vertices by dynamic programming (Barequet-Sharir's
-// minimum-weight triangulation), the weight of a triangulation being, lexicographically,
-//   1. its largest dihedral angle: between two of its triangles, and between a triangle and the
-//      mesh face across a boundary edge (so the patch continues the surface around it), then
-//   2. its total area.
-// No vertices are added, so the patch is as coarse as the hole's rim: Liepa's refinement and
-// fairing steps are not done (the holes filled here are small: a missed patch of a scan, a few
-// faces). The dynamic programme is O(n^3) time and O(n^2) memory for a loop of n vertices, which
-// is why n is capped (FillParams::max_loop_vertices) and a larger loop is refused.
+// Filling follows Liepa, "Filling holes in meshes" (SGP 2003):
+//   1. Triangulation: the hole's boundary polygon is triangulated over its own vertices by dynamic
+//      programming (Barequet-Sharir's minimum-weight triangulation), the weight of a triangulation
+//      being, lexicographically, its largest dihedral angle (between two of its triangles, and
+//      between a triangle and the mesh face across a boundary edge, so the patch continues the
+//      surface around it), then its total area. The programme is O(n^3) time and O(n^2) memory
+//      for a loop of n vertices. A loop longer than FillParams::dp_vertices (a reconstruction's
+//      crown: ~1,300 vertices) is done in two levels instead: one programme over dp_vertices
+//      anchors spaced evenly along the loop, then one over each stretch of rim between two
+//      anchors, closed by their chord: O(d^3 + n (n/d)^2), 5 s -> ~20 ms at n = 1,300. The
+//      weight is then minimised per level, not over all triangulations.
+//   2. Refinement (FillParams::refine): a patch triangle is split at its centroid while the
+//      centroid is farther than sigma / sqrt(2) from each corner, sigma being the mean edge
+//      length around the rim interpolated inward, and the patch's edges are swapped Delaunay-like
+//      (opposite angles summing past pi): the patch gets the rim's edge density.
+//   3. Fairing (with refine): the new vertices solve L(L(v)) = 0 with the uniform umbrella L
+//      (a thin-plate surface), the rim and the mesh ring around it held: the patch continues the
+//      surface's slope, a dome over a crown rather than a flat lid. One sparse LU solve.
+// Without refine no vertices are added: the patch is as coarse as the rim (right for the small
+// holes of a scan, a few faces).
 
 #include <cstddef>
 #include <cstdint>
@@ -66,28 +76,36 @@ class HoleError : public std::invalid_argument {
 };
 
 struct FillParams {
-  // Loops with more vertices are refused with a HoleError: the O(n^3) programme takes about 40 ms
-  // at 256 (7 ms at 128) on one core of the x86 development machine, eight times that for each
-  // doubling, and a hole that large is no longer "small" (it needs a rescan or Liepa's
-  // refinement, not a patch of long triangles). >= 3.
+  // Loops with more vertices are refused with a HoleError: a hole that large is no longer a
+  // scan's small miss. The appliance raises it for a reconstruction's crown, with refine. >= 3.
   std::size_t max_loop_vertices = 256;
+  // Loops up to this size are triangulated by one O(n^3) programme (about 40 ms at 256, 7 ms at
+  // 128 on one core of the x86 development machine), longer ones in two levels (see above). >= 3.
+  std::size_t dp_vertices = 160;
+  // Liepa's refinement and fairing (steps 2 and 3 above): adds vertices inside the patch.
+  bool refine = false;
+  // The refinement stops adding vertices to a loop of n vertices at this many times n (a bound on
+  // the memory; a crown reaches 3-5).
+  std::size_t max_added_per_rim_vertex = 32;
 };
 
 struct FillReport {
   std::size_t loops_filled = 0;
-  std::size_t faces_added = 0;    // n - 2 for each loop of n vertices
-  std::size_t largest_loop = 0;   // vertices of the largest loop filled
-  double max_dihedral_deg = 0.0;  // the largest dihedral angle of any patch (criterion 1)
-  double area_added = 0.0;        // mesh units squared
+  std::size_t faces_added = 0;     // n - 2 for each loop of n vertices (without refine)
+  std::size_t vertices_added = 0;  // by the refinement (0 without refine)
+  std::size_t largest_loop = 0;    // vertices of the largest loop filled
+  double max_dihedral_deg = 0.0;   // the largest dihedral angle of any patch (criterion 1)
+  double area_added = 0.0;         // mesh units squared
 };
 
-// Closes each loop with a patch of triangles over its own vertices, oriented like the faces
-// around it; appends the faces, adds no vertices. Every loop is checked against the cap before
-// any is filled, and a HoleError from a later loop takes back the patches of the earlier ones:
-// a call that throws leaves the mesh as it was. The loops must be boundary loops of
-// the mesh as boundary_loops() gives them. A diagonal that is already an edge of the mesh is never
-// used (it would make that edge non-manifold); a HoleError says when no triangulation is left.
-// O(sum n^3 + loops * F).
+// Closes each loop with a patch of triangles, oriented like the faces around it; appends the faces
+// (and with refine the new vertices, after the existing ones: no index changes). Every loop is
+// checked against the cap before any is filled, and a HoleError from a later loop takes back the
+// patches of the earlier ones: a call that throws leaves the mesh as it was. The loops must be
+// boundary loops of the mesh as boundary_loops() gives them. A diagonal that is already an edge of
+// the mesh is never used (it would make that edge non-manifold); a HoleError says when no
+// triangulation is left. O(sum min(n, d)^3 + loops * F), plus, with refine, a few passes over the
+// new faces and one sparse solve over the new vertices.
 FillReport fill_holes(TriMesh& mesh, std::span<const BoundaryLoop> loops,
                       const FillParams& params = {});
 
