@@ -18,6 +18,7 @@ add_library(booth_core
   src/gltf_writer.cpp
   src/sha256.cpp
   src/file_io.cpp
+  src/safe_dir.cpp
   src/recon.cpp
 )
 add_library(booth::core ALIAS booth_core)

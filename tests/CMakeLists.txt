@@ -55,6 +55,16 @@ foreach(script ${BOOTH_CLI_TESTS})
     ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
 endforeach()
 
+# Fault injection (issue 7): shell tests that break a real booth on purpose (tests/fault/*.sh, run
+# like the CLI tests), labelled "fault": `ctest -L fault`.
+file(GLOB BOOTH_FAULT_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fault/*.sh")
+foreach(script ${BOOTH_FAULT_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME fault.${name} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
+  set_tests_properties(fault.${name} PROPERTIES LABELS fault SKIP_RETURN_CODE 77 TIMEOUT 900
+    ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
+endforeach()
+
 if(BOOTH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -18,8 +18,9 @@ namespace fs = std::filesystem;
 
 using detail::UniqueFd;
 
-[[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why) {
-  throw FileError(path.string() + ": " + std::string(operation) + ": " + why);
+[[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why,
+                       int err = errno) {
+  throw FileError(path.string() + ": " + std::string(operation) + ": " + why, err);
 }
 
 std::string errno_text() {
@@ -44,8 +45,9 @@ void write_file_atomically(const fs::path& path, std::string_view bytes) {
   UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (!fd.valid()) fail(path, "write", "cannot create " + tmp.string() + ": " + errno_text());
   auto abandon = [&](const std::string& why) {
+    const int err = errno;
     ::unlink(tmp.c_str());
-    fail(path, "write", why);
+    fail(path, "write", why, err);
   };
   std::size_t done = 0;
   while (done < bytes.size()) {
@@ -74,8 +76,9 @@ std::uint64_t copy_file_atomically(const fs::path& from, const fs::path& to) {
   UniqueFd out(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
   if (!out.valid()) fail(to, "copy", "cannot create " + tmp.string() + ": " + errno_text());
   auto abandon = [&](const std::string& why) {
+    const int err = errno;
     ::unlink(tmp.c_str());
-    fail(to, "copy", why);
+    fail(to, "copy", why, err);
   };
   std::string buffer(std::size_t{1} << 20, '\0');  // fixed: the file may be larger than memory
   std::uint64_t total = 0;

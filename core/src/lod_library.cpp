@@ -1,7 +1,5 @@
 #include "booth/core/lod_library.hpp"
 
-#include <fcntl.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +14,7 @@
 #include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/safe_dir.hpp"
 #include "booth/core/sha256.hpp"
 
 namespace booth::core {
@@ -82,6 +81,18 @@ std::string printable(std::string_view s) {
 // ---------------------------------------------------------------------------------------------
 // Reading JSON that may be anything: every access checked, every failure a message with a path.
 
+json parse_json_text(const fs::path& path, std::string_view operation, const std::string& text) {
+  if (text.empty()) fail(path, operation, "the file is empty");
+  try {
+    // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash.
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
+    fail(path, operation, "not JSON (" + printable(what) + ")");
+  }
+}
+
 json parse_json(const fs::path& path, std::string_view operation) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
@@ -94,15 +105,7 @@ json parse_json(const fs::path& path, std::string_view operation) {
   } catch (const FileError& e) {
     fail(path, operation, e.what());
   }
-  if (text.empty()) fail(path, operation, "the file is empty");
-  try {
-    // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash.
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    std::string what = e.what();
-    if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
-    fail(path, operation, "not JSON (" + printable(what) + ")");
-  }
+  return parse_json_text(path, operation, text);
 }
 
 class Reader {
@@ -157,26 +160,20 @@ class Reader {
   std::string op_;
 };
 
+// The names a manifest may list: plain names (no folder, no "..", no control characters) other
+// than the manifest's own.
+std::string first_component(const std::string& relative) {
+  return relative.substr(0, relative.find('/'));
+}
+
 bool plain_file_name(const std::string& name) {
-  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
-         name.find('\0') == std::string::npos && name != "manifest.json";
+  return safe_name(name) && name != "manifest.json";
 }
 
 // An exclusive flock(2) on "<library>/.lock" for the life of the object.
 class LibraryLock {
  public:
-  explicit LibraryLock(const fs::path& library_dir) {
-    const fs::path path = library_dir / ".lock";
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) fail(path, "lock library", std::strerror(errno));
-    while (::flock(fd_, LOCK_EX) != 0) {
-      if (errno != EINTR) {
-        const int err = errno;
-        ::close(fd_);
-        fail(path, "lock library", std::strerror(err));
-      }
-    }
-  }
+  explicit LibraryLock(const SafeDir& library) : fd_(library.lock(".lock")) {}
   LibraryLock(const LibraryLock&) = delete;
   LibraryLock& operator=(const LibraryLock&) = delete;
   ~LibraryLock() { ::close(fd_); }  // closing releases the lock
@@ -185,7 +182,7 @@ class LibraryLock {
   int fd_ = -1;
 };
 
-void write_index(const fs::path& library_dir, const LibraryIndex& index) {
+void write_index(const SafeDir& library, const LibraryIndex& index) {
   json sets = json::array();
   for (const LibraryEntry& e : index.sets) {
     sets.push_back({{"set_id", e.set_id},
@@ -198,7 +195,7 @@ void write_index(const fs::path& library_dir, const LibraryIndex& index) {
   }
   const json root = {
       {"format", kLibraryFormat}, {"updated_utc", index.updated_utc}, {"sets", sets}};
-  write_file_atomically(library_dir / "index.json", dump(root));
+  library.write_file_atomically("index.json", dump(root));
 }
 
 }  // namespace
@@ -318,10 +315,12 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
   return manifest;
 }
 
-LodManifest read_manifest(const fs::path& set_dir) {
-  const fs::path path = set_dir / "manifest.json";
+namespace {
+
+// A manifest's text (read from the spool or a stick), checked. `path` is for messages.
+LodManifest manifest_from_text(const fs::path& path, const std::string& text) {
   const std::string op = "read manifest";
-  const json root = parse_json(path, op);
+  const json root = parse_json_text(path, op, text);
   const Reader r(path, op);
   r.format(root, kSetFormat);
   LodManifest m;
@@ -347,8 +346,41 @@ LodManifest read_manifest(const fs::path& set_dir) {
     }
     m.files.push_back(std::move(f));
   }
-  m.manifest_sha256 = sha256_file(path);
+  m.manifest_sha256 = sha256_hex(text);
   return m;
+}
+
+// Every file the manifest lists, hashed where it is on the stick, without following links.
+void verify_in(const SafeDir& dir, const LodManifest& manifest) {
+  for (const SetFile& f : manifest.files) {
+    const fs::path p = dir.path() / f.path;
+    if (dir.kind(f.path) != EntryKind::kFile) {
+      fail(p, "verify set", "listed in the manifest but missing (or not a plain file)");
+    }
+    const std::string sha = dir.sha256(f.path);
+    if (sha != f.sha256) {
+      fail(p, "verify set", "SHA-256 is " + sha + ", the manifest says " + f.sha256);
+    }
+  }
+}
+
+}  // namespace
+
+LodManifest read_manifest(const fs::path& set_dir) {
+  const fs::path path = set_dir / "manifest.json";
+  const std::string op = "read manifest";
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxJsonBytes) {
+    fail(path, op, "is " + std::to_string(size) + " bytes, not a booth JSON file");
+  }
+  std::string text;
+  try {
+    text = read_whole_file(path);
+  } catch (const FileError& e) {
+    fail(path, op, e.what());
+  }
+  return manifest_from_text(path, text);
 }
 
 std::vector<ManifestLevel> read_manifest_levels(const fs::path& set_dir) {
@@ -420,13 +452,12 @@ void verify_set(const fs::path& set_dir, const LodManifest& manifest) {
   }
 }
 
-LibraryIndex read_index(const fs::path& library_dir) {
-  const fs::path path = library_dir / "index.json";
+namespace {
+
+LibraryIndex index_from_text(const fs::path& path, const std::string& text) {
   LibraryIndex index;
-  std::error_code ec;
-  if (!fs::exists(path, ec) && !ec) return index;  // a new library
   const std::string op = "read index";
-  const json root = parse_json(path, op);
+  const json root = parse_json_text(path, op, text);
   const Reader r(path, op);
   r.format(root, kLibraryFormat);
   index.updated_utc = r.string(root, "updated_utc", "");
@@ -439,6 +470,11 @@ LibraryIndex read_index(const fs::path& library_dir) {
     if (!valid_set_id(e.set_id))
       r.bad(where + ".set_id", "\"" + e.set_id + "\" is not a valid set id");
     e.path = r.string(s, "path", where);
+    // The booth names a set's folder by its id, and reads back only names it made.
+    if (e.path != e.set_id) {
+      r.bad(where + ".path",
+            "\"" + e.path + "\" is not the set's folder (its id, \"" + e.set_id + "\")");
+    }
     e.created_utc = r.string(s, "created_utc", where);
     e.template_name = r.string(s, "template", where, true);
     e.mask_preset = r.string(s, "mask_preset", where, true);
@@ -455,21 +491,31 @@ LibraryIndex read_index(const fs::path& library_dir) {
   return index;
 }
 
-LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
-                     const std::string& now_utc) {
-  const LodManifest manifest = read_manifest(set_dir);
-  verify_set(set_dir, manifest);
+LibraryIndex read_index_in(const SafeDir& library) {
+  const fs::path path = library.path() / "index.json";
+  switch (library.kind("index.json")) {
+    case EntryKind::kMissing:
+      return {};  // a new library
+    case EntryKind::kFile:
+      break;
+    case EntryKind::kLink:
+      fail(path, "read index", "is a symbolic link; the booth does not follow links on a stick");
+    case EntryKind::kFolder:
+    case EntryKind::kOther:
+      fail(path, "read index", "is not a file");
+  }
+  return index_from_text(path, library.read_file("index.json", kMaxJsonBytes));
+}
 
-  std::error_code ec;
-  fs::create_directories(library_dir, ec);
-  if (ec) fail(library_dir, "add set", "cannot create the library folder: " + ec.message());
-  const LibraryLock lock(library_dir);
-  LibraryIndex index = read_index(library_dir);
+LibraryIndex add_set_in(const SafeDir& library, const fs::path& set_dir,
+                        const LodManifest& manifest, const std::string& now_utc) {
+  const LibraryLock lock(library);
+  LibraryIndex index = read_index_in(library);
 
   const auto same_id = [&](const LibraryEntry& e) { return e.set_id == manifest.set_id; };
   if (const auto it = std::find_if(index.sets.begin(), index.sets.end(), same_id);
       it != index.sets.end() && it->manifest_sha256 != manifest.manifest_sha256) {
-    fail(library_dir, "add set",
+    fail(library.path(), "add set",
          "set " + manifest.set_id + " is in the library already with another manifest (SHA-256 " +
              it->manifest_sha256 + "); sets are immutable: give the new one another id");
   }
@@ -479,46 +525,53 @@ LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
   // it; the next add completes it). Not through a hidden folder renamed into place: the FUSE FAT
   // driver the tests mount sticks with (fusefat 1.0) loses a renamed folder's contents, and a
   // rename of a file is the one operation every FAT driver gets right.
-  const fs::path dest = library_dir / manifest.set_id;
-  if (!fs::equivalent(set_dir, dest, ec)) {
+  const std::string& id = manifest.set_id;  // valid_set_id: a safe_name
+  const fs::path dest_path = library.path() / id;
+  if (!library.is_same_folder(id, set_dir)) {
+    switch (library.kind(id)) {
+      case EntryKind::kMissing:
+      case EntryKind::kFolder:
+        break;
+      case EntryKind::kLink:
+        fail(dest_path, "add set",
+             "is a symbolic link; the booth does not follow links on a stick: move it away");
+      case EntryKind::kFile:
+      case EntryKind::kOther:
+        fail(dest_path, "add set", "exists and is not a folder; move it away first");
+    }
+    const SafeDir dest = library.open_dir(id, true);
     std::optional<LodManifest> there;
-    if (fs::exists(dest / "manifest.json", ec)) {
+    if (dest.kind("manifest.json") == EntryKind::kFile) {
       try {
-        there = read_manifest(dest);
+        there = manifest_from_text(dest_path / "manifest.json",
+                                   dest.read_file("manifest.json", kMaxJsonBytes));
       } catch (const LodLibraryError&) {
-        // A manifest cut short by a pulled stick, or garbage: this copy is redone below.
+        // Garbage where the manifest goes: this copy is redone below (a manifest cut short cannot
+        // be one: it is written atomically).
       }
-    } else if (fs::exists(dest, ec) && !fs::is_directory(dest, ec)) {
-      fail(dest, "add set", "exists and is not a folder; move it away first");
     }
     if (there && there->manifest_sha256 != manifest.manifest_sha256) {
-      fail(dest, "add set", "the folder holds another set; move it away first");
+      fail(dest_path, "add set", "the folder holds another set; move it away first");
     }
     bool whole = false;
     if (there) {
       try {
-        verify_set(dest, *there);
+        verify_in(dest, *there);
         whole = true;
       } catch (const LodLibraryError&) {
         // A file damaged or missing: copy again.
       }
     }
     if (!whole) {
-      fs::create_directories(dest, ec);
-      if (ec) fail(dest, "add set", "cannot create: " + ec.message());
-      std::error_code rm;
-      fs::remove(dest / "manifest.json", rm);  // incomplete until the manifest is back, last
-      sync_directory(dest);
-      for (const SetFile& f : manifest.files) {
-        copy_file_atomically(set_dir / f.path, dest / f.path);
+      dest.remove_file("manifest.json");  // incomplete until the manifest is back, last
+      dest.sync();
+      for (const SetFile& f : manifest.files) dest.copy_file_atomically(set_dir / f.path, f.path);
+      verify_in(dest, manifest);  // read back from the stick (the written pages were dropped)
+      dest.copy_file_atomically(set_dir / "manifest.json", "manifest.json");
+      if (dest.sha256("manifest.json") != manifest.manifest_sha256) {
+        fail(dest_path, "add set", "the copied manifest differs from the original");
       }
-      verify_set(dest, manifest);  // read back from the stick (file_io drops the written pages)
-      copy_file_atomically(set_dir / "manifest.json", dest / "manifest.json");
-      const LodManifest copied = read_manifest(dest);
-      if (copied.manifest_sha256 != manifest.manifest_sha256) {
-        fail(dest, "add set", "the copied manifest differs from the original");
-      }
-      sync_directory(library_dir);
+      library.sync();
     }
   }
 
@@ -533,8 +586,45 @@ LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
                           : utc_timestamp(std::chrono::duration_cast<std::chrono::seconds>(
                                               std::chrono::system_clock::now().time_since_epoch())
                                               .count());
-  write_index(library_dir, index);
+  write_index(library, index);
   return index;
+}
+
+}  // namespace
+
+LibraryIndex read_index(const fs::path& library_dir) {
+  std::error_code ec;
+  if (!fs::exists(library_dir, ec) && !ec) return {};  // a new library
+  const SafeDir library = SafeDir::open_root(library_dir);
+  return read_index_in(library);
+}
+
+LibraryIndex read_index_beneath(const fs::path& root, const std::string& library) {
+  const SafeDir top = SafeDir::open_root(root);
+  if (top.kind(first_component(library)) == EntryKind::kMissing) return {};
+  return read_index_in(top.open_dir(library, false));
+}
+
+LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
+                     const std::string& now_utc) {
+  const LodManifest manifest = read_manifest(set_dir);
+  verify_set(set_dir, manifest);
+  std::error_code ec;
+  fs::create_directories(library_dir, ec);
+  if (ec) fail(library_dir, "add set", "cannot create the library folder: " + ec.message());
+  return add_set_in(SafeDir::open_root(library_dir), set_dir, manifest, now_utc);
+}
+
+LibraryIndex add_set_beneath(const fs::path& root, const std::string& library,
+                             const fs::path& set_dir, const std::string& now_utc) {
+  const LodManifest manifest = read_manifest(set_dir);
+  verify_set(set_dir, manifest);
+  if (!safe_relative_path(library)) {
+    fail(root, "add set",
+         "the library folder \"" + library + "\" is not a relative path of plain names");
+  }
+  const SafeDir top = SafeDir::open_root(root);
+  return add_set_in(top.open_dir(library, true), set_dir, manifest, now_utc);
 }
 
 }  // namespace booth::core

@@ -10,6 +10,7 @@
 #include "booth/core/sha256.hpp"
 
 #include <openssl/evp.h>
+#include <unistd.h>
 
 #include <array>
 #include <cerrno>
@@ -79,6 +80,22 @@ std::string sha256_file(const std::filesystem::path& path) {
     update(ctx.get(), block.data(), static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) throw FileError(path.string() + ": hash: read failed");
+  return finish(ctx.get());
+}
+
+std::string sha256_fd(int fd, const std::filesystem::path& name) {
+  Ctx ctx = start();
+  std::vector<char> block(1 << 20);
+  for (;;) {
+    const ssize_t n = ::read(fd, block.data(), block.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      throw FileError(name.string() + ": hash: read failed: " + std::strerror(err), err);
+    }
+    if (n == 0) break;
+    update(ctx.get(), block.data(), static_cast<std::size_t>(n));
+  }
   return finish(ctx.get());
 }
 

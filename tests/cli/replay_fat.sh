@@ -9,16 +9,14 @@ booth=$1
 data=$2
 boothd="$(dirname "$booth")/boothd"
 head_mesh="$data/igea-head.ply"
-for tool in mkfs.vfat fusefat fusermount python3; do
-  command -v "$tool" >/dev/null || { echo "skip: $tool not installed (dosfstools, fusefat)"; exit 77; }
-done
-[[ -c /dev/fuse && -w /dev/fuse ]] || { echo "skip: no usable /dev/fuse"; exit 77; }
-[[ $(id -u) == 0 ]] || { echo "skip: fusefat mounts need root here"; exit 77; }
+here=$(dirname "${BASH_SOURCE[0]}")
+source "$here/../support/cli.sh"
+source "$here/../support/stick.sh"
+stick_require_fat
 tmp=$(mktemp -d)
 media="$tmp/media"
-mounted=""
 cleanup() {
-  [[ -n $mounted ]] && fusermount -u "$mounted" 2>/dev/null || true
+  stick_unmount_all
   rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -28,51 +26,15 @@ fail() {
   [[ -f $tmp/log ]] && tail -20 "$tmp/log" >&2
   exit 1
 }
-
-mount_stick() {  # image, mount point
-  mkdir -p "$2"
-  fusefat -o rw+ "$1" "$2" >/dev/null
-  mounted=$2
-  for _ in $(seq 50); do
-    grep -q " $2 " /proc/self/mountinfo && return 0
-    sleep 0.1
-  done
-  fail "fusefat did not mount $1"
-}
-unmount_stick() {
-  fusermount -u "$mounted"
-  mounted=""
-}
-
-# Checks the library on a stick: exactly $2 sets, each complete and matching its manifest, and
-# nothing half-written.
-check_library() {
-  python3 - "$1/booth-avatars" "$2" <<'EOF' || fail "library check failed"
-import hashlib, json, os, sys
-lib, want = sys.argv[1], int(sys.argv[2])
-index = json.load(open(os.path.join(lib, "index.json")))
-ids = [s["set_id"] for s in index["sets"]]
-assert len(ids) == want and len(set(ids)) == want, ids
-folders = [d for d in os.listdir(lib) if os.path.isdir(os.path.join(lib, d))]
-assert sorted(folders) == sorted(ids), (folders, ids)
-for d in folders:
-    m = json.load(open(os.path.join(lib, d, "manifest.json")))
-    for f in m["files"]:
-        p = os.path.join(lib, d, f["path"])
-        assert hashlib.sha256(open(p, "rb").read()).hexdigest() == f["sha256"], p
-for root, dirs, files in os.walk(lib):
-    for n in files + dirs:
-        assert not n.endswith(".tmp") and not n.startswith(".incoming"), os.path.join(root, n)
-EOF
-}
+mount_stick() { stick_mount "$@"; }
+unmount_stick() { stick_unmount "$media/BOOTHSTICK"; }
 
 "$booth" synth "$head_mesh" "$tmp/rec.oni" --frames 180 --resolution 320x240 \
   --degrees-per-frame 2 --seed 1 >/dev/null
 common=(--set camera.width=320 --set camera.height=240 --set "storage.media_root=$media"
   --spool "$tmp/spool")
 
-truncate -s 96M "$tmp/stick.img"
-mkfs.vfat -F 32 -n BOOTHSTICK "$tmp/stick.img" >/dev/null
+stick_make "$tmp/stick.img" 96M 32 BOOTHSTICK
 mount_stick "$tmp/stick.img" "$media/BOOTHSTICK"
 
 # 1. A clean run onto the FAT stick.

@@ -93,6 +93,8 @@ std::string_view error_name(ErrorCode code) {
       return "spool full";
     case ErrorCode::kInternal:
       return "internal error";
+    case ErrorCode::kStickUnusable:
+      return "stick unusable";
   }
   return "unknown";
 }

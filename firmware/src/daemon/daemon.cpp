@@ -490,7 +490,11 @@ State Daemon::failed(const Event& e) {
       if (std::filesystem::exists(store_.job_dir(e.job) / "state.json")) {
         JobState s = store_.load(e.job);
         s.error = e.text;
-        if (state_ == State::kCapturing || s.attempts >= 3) s.failed = true;
+        // A failed export is the stick's fault, never the scan's: the job stays to be exported
+        // to the next stick however often that fails (s.attempts counts processing runs).
+        if (state_ == State::kCapturing || (state_ != State::kExporting && s.attempts >= 3)) {
+          s.failed = true;
+        }
         store_.save(s);
       }
     } catch (const std::exception& x) {
@@ -599,7 +603,9 @@ void Daemon::poll_stick() {
   bool present = false;
   try {
     const std::optional<device::StickInfo> stick = device::find_stick(stick_options_);
-    present = stick && !stick->read_only;
+    // A read-only stick is present: the export tries it and shows why it cannot ("stick
+    // unusable"), rather than the booth asking for a stick that is plugged in.
+    present = stick.has_value();
   } catch (const std::exception& e) {
     spdlog::warn("boothd: {}", e.what());
   }

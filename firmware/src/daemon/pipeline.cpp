@@ -3,6 +3,10 @@
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -451,6 +455,50 @@ Step run_next_step(const JobState& state, const fs::path& dir, const config::Boo
                                                     std::string(step_name(state.done)) + "\"");
 }
 
+namespace {
+
+// What a failed write on the stick means for the person at the booth. The stick's own state is
+// checked first (gone from the mount table: removed); then the errno of the call that failed.
+ui::ErrorCode stick_failure(int err) {
+  switch (err) {
+    case ENOSPC:
+    case EDQUOT:
+    case EFBIG:  // a file larger than the file system takes (FAT: 4 GiB)
+      return ui::ErrorCode::kStickFull;
+    case EROFS:   // mounted read-only, or remounted so after an error
+    case EACCES:  // a folder the booth may not write
+    case EPERM:
+    case ELOOP:    // a symbolic link where the booth reads or writes
+    case ENOTDIR:  // a file where the booth's folder goes
+    case EISDIR:   // a folder where a file goes
+    case EINVAL:   // a name the booth does not use
+    case ENAMETOOLONG:
+    case EUCLEAN:  // "structure needs cleaning": a damaged file system
+      return ui::ErrorCode::kStickUnusable;
+    default:  // EIO, ENOTCONN (its FUSE driver gone), ENODEV, ENXIO, ...: pulled out mid-write
+      return ui::ErrorCode::kStickRemoved;
+  }
+}
+
+// True when the stick is still in the mount table and its root still answers: then an I/O error
+// is the file system's (damaged), not a stick pulled out.
+bool stick_answers(const device::StickOptions& options) {
+  try {
+    const std::optional<device::StickInfo> stick = device::find_stick(options);
+    if (!stick) return false;
+    const int fd = ::open(stick->root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) return false;
+    struct stat info {};
+    const bool ok = ::fstat(fd, &info) == 0 && ::syncfs(fd) == 0;
+    ::close(fd);
+    return ok;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
 ExportResult export_set(const fs::path& set_dir, const device::StickOptions& options,
                         const std::string& library_folder) {
   std::optional<device::StickInfo> stick;
@@ -464,8 +512,9 @@ ExportResult export_set(const fs::path& set_dir, const device::StickOptions& opt
                         "no USB stick under " + options.media_root.string());
   }
   if (stick->read_only) {
-    throw PipelineError(ui::ErrorCode::kStickMissing,
-                        stick->root.string() + ": the stick is read-only");
+    throw PipelineError(ui::ErrorCode::kStickUnusable,
+                        stick->root.string() + ": the stick is read-only (" + stick->fs_type +
+                            "); the scan stays in the spool until a writable stick is inserted");
   }
   const core::LodManifest manifest = core::read_manifest(set_dir);
   std::uint64_t bytes = 0;
@@ -481,20 +530,25 @@ ExportResult export_set(const fs::path& set_dir, const device::StickOptions& opt
   r.library = stick->root / library_folder;
   r.set = r.library / manifest.set_id;
   r.bytes = bytes;
+  // Everything beneath the stick's root is the stick's, so untrusted: add_set_beneath opens the
+  // library folder and all in it by descriptor, never following a link (safe_dir.hpp).
   try {
-    core::add_set(r.library, set_dir);
-  } catch (const std::exception& e) {  // core::FileError, core::LodLibraryError
-    const std::string what = e.what();
-    std::optional<device::StickInfo> still;
-    try {
-      still = device::find_stick(options);
-    } catch (const std::exception&) {
-    }
-    if (!still) throw PipelineError(ui::ErrorCode::kStickRemoved, "export: " + what);
-    if (what.find(std::strerror(ENOSPC)) != std::string::npos) {
-      throw PipelineError(ui::ErrorCode::kStickFull, "export: " + what);
-    }
-    throw PipelineError(ui::ErrorCode::kStickRemoved, "export: " + what);
+    core::add_set_beneath(stick->root, library_folder, set_dir);
+  } catch (const core::FileError& e) {
+    const std::string what = std::string("export: ") + e.what();
+    if (!stick_answers(options)) throw PipelineError(ui::ErrorCode::kStickRemoved, what);
+    const int err = e.error_number();
+    // An I/O error on a stick that still answers: its file system is damaged.
+    if (err == EIO) throw PipelineError(ui::ErrorCode::kStickUnusable, what);
+    throw PipelineError(stick_failure(err), what);
+  } catch (const core::LodLibraryError& e) {
+    // What is on the stick is not the booth's (index.json garbage or a link, a folder holding
+    // another set), or the spool's set failed its check (an internal error, reported as such).
+    const std::string what = std::string("export: ") + e.what();
+    if (!stick_answers(options)) throw PipelineError(ui::ErrorCode::kStickRemoved, what);
+    const bool spool_side = std::string_view(e.what()).starts_with(set_dir.string());
+    throw PipelineError(spool_side ? ui::ErrorCode::kInternal : ui::ErrorCode::kStickUnusable,
+                        what);
   }
   return r;
 }

@@ -76,10 +76,13 @@ struct ExportResult {
   std::uint64_t bytes = 0;
 };
 
-// Copies the job's LOD set to the stick's library (core::add_set: every file under a temporary
-// name, fsynced, renamed, the folder fsynced, read back and compared with the manifest's SHA-256;
-// index.json replaced the same way). Throws PipelineError: kStickMissing (no stick, or read-only),
-// kStickFull (not enough room), kStickRemoved (the stick went away or failed mid-write).
+// Copies the job's LOD set to the stick's library (core::add_set_beneath: every access beneath
+// the stick's root by descriptor, never following a link; every file under a temporary name,
+// fsynced, renamed, the folder fsynced, read back and compared with the manifest's SHA-256;
+// index.json replaced the same way). Throws PipelineError: kStickMissing (no stick), kStickFull
+// (not enough room), kStickRemoved (the stick went away or failed mid-write), kStickUnusable
+// (read-only, a damaged file system, or in the booth's folder something the booth did not make:
+// a link, a garbage index.json, a folder holding another set). The spool is never changed.
 ExportResult export_set(const std::filesystem::path& set_dir, const device::StickOptions& stick,
                         const std::string& library_folder);
 

@@ -13,9 +13,16 @@ namespace booth::core {
 
 // A file could not be read or written. what() reads "<path>: <operation>: <reason>", for example
 // "lod/manifest.json: write: cannot sync lod/manifest.json.tmp: No space left on device".
+// error_number() is the errno of the failed call (ENOSPC, EROFS, ELOOP, ENOTCONN, ...), 0 when the
+// failure was not a system call's (a file that is not regular, too large, a bad name).
 class FileError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit FileError(const std::string& what, int error_number = 0)
+      : std::runtime_error(what), error_number_(error_number) {}
+  [[nodiscard]] int error_number() const { return error_number_; }
+
+ private:
+  int error_number_;
 };
 
 // Writes `bytes` to "<path>.tmp", fsyncs it, renames it over path and fsyncs the folder (the

@@ -22,6 +22,14 @@
 // over the old) whenever a set is added, under an flock(2) on "<library>/.lock" so that two
 // writers cannot lose each other's entry. A set is immutable once in the library: adding the same
 // id again with the same manifest is a no-op, with another manifest an error.
+//
+// Everything in a library is untrusted (it is on a stick someone brought): every access inside the
+// library folder goes through SafeDir (safe_dir.hpp), by descriptor, never following a link; the
+// names read back (index entries, manifest file lists) must be names the booth makes (a valid set
+// id, its folder named by it; plain file names), or the file is refused with the reason. A link
+// where the booth reads or writes (the library folder, a set's folder, index.json, .lock) is
+// refused, never followed; a link or a stale file where a set's file goes is replaced by the
+// rename, never written through.
 
 #include <cstddef>
 #include <cstdint>
@@ -145,8 +153,15 @@ struct LibraryIndex {
 
 // The library's index. A library without index.json (a new one) has an empty index. Throws
 // LodLibraryError "<library>/index.json: read index: <reason>" for an index that is not JSON
-// (garbage, truncated) or not an index (wrong format, a missing or mistyped field), never crashing.
+// (garbage, truncated), not an index (wrong format, a missing or mistyped field, a set id that is
+// not valid, a path that is not the set's id) or a link, never crashing; FileError (file_io.hpp,
+// with its errno) when it cannot be read.
 [[nodiscard]] LibraryIndex read_index(const std::filesystem::path& library_dir);
+
+// The same for the library `library` (a relative path of plain names, e.g. "booth-avatars")
+// beneath the trusted folder `root` (the stick's mount point), no link followed on the way.
+[[nodiscard]] LibraryIndex read_index_beneath(const std::filesystem::path& root,
+                                              const std::string& library);
 
 // Adds the set in `set_dir` to the library (created if missing): verifies the set's hashes,
 // copies it into "<library>/<set id>/" unless it is that folder already (each file atomically,
@@ -158,6 +173,13 @@ struct LibraryIndex {
 // when a file cannot be written.
 LibraryIndex add_set(const std::filesystem::path& library_dir, const std::filesystem::path& set_dir,
                      const std::string& now_utc = {});
+
+// add_set into the library `library` (a relative path of plain names) beneath the trusted folder
+// `root` (the stick's mount point): the library folder is created or opened one name at a time
+// from `root`, refusing a link anywhere. What the export uses. Throws as add_set; FileError carries
+// the errno (ENOSPC full, EROFS read-only, ELOOP a link, ENOTCONN/EIO a stick gone).
+LibraryIndex add_set_beneath(const std::filesystem::path& root, const std::string& library,
+                             const std::filesystem::path& set_dir, const std::string& now_utc = {});
 
 // "YYYY-MM-DDTHH:MM:SSZ" for a time in seconds since 1970 (UTC).
 [[nodiscard]] std::string utc_timestamp(std::int64_t unix_seconds);

@@ -15,4 +15,8 @@ namespace booth::core {
 // (file_io.hpp) naming the file when it cannot be read.
 [[nodiscard]] std::string sha256_file(const std::filesystem::path& path);
 
+// SHA-256 of what is left to read from the open file descriptor `fd`, in 1 MiB blocks, lowercase
+// hex. `name` is for the message of the FileError thrown when a read fails.
+[[nodiscard]] std::string sha256_fd(int fd, const std::filesystem::path& name);
+
 }  // namespace booth::core

@@ -31,9 +31,14 @@ enum class ErrorCode {
   kOverBudget,    // the scan does not fit the memory budget
   kSpoolFull,     // the board's spool has no room for a new scan
   kInternal,      // anything else: see the log
+  // The stick cannot take the set: read-only, a damaged file system, or what is on it is not the
+  // booth's (a link, an index.json that is garbage or names the booth never makes). Last so that
+  // the counts above stay what the booths in the field blink.
+  kStickUnusable,
 };
 
-// The number of red blinks before each pause: the enum's value (kNoCamera 1 ... kInternal 8);
+// The number of red blinks before each pause: the enum's value (kNoCamera 1 ... kInternal 8,
+// kStickUnusable 9);
 // 0 for kNone.
 [[nodiscard]] int blink_count(ErrorCode code);
 [[nodiscard]] std::string_view error_name(ErrorCode code);  // "no camera", "stick full", ...
