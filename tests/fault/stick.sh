@@ -55,8 +55,9 @@ grep -q '"done": "built"' "$tmp/master/$job/state.json" || fail "the job was not
 
 # resume SPOOL-NAME ARGS...: boothd on a fresh copy of the master spool (unless it exists), with
 # the presses in $presses (none by default), exits when idle; the log in $log, the LED changes in
-# $tmp/leds, the exit code in $rc. resume_refused: one press at 6.5 s, after the first full group
-# of error blinks, which acknowledges the error (the booth retries: usable again).
+# $tmp/leds, the exit code in $rc. resume_refused: one press at 8 s, after the first full group
+# of error blinks (9 take 4.5 s, then a 1.5 s pause), which acknowledges the error (the booth
+# retries: usable again).
 presses=""
 resume() {
   local spool=$tmp/$1
@@ -70,7 +71,7 @@ resume() {
   set -e
 }
 resume_refused() {
-  presses="press@6.5s"
+  presses="press@8s"
   resume "$@"
   presses=""
 }
@@ -83,6 +84,7 @@ expect_kept() {
   [[ $rc == 1 ]] || fail "boothd exited $rc, expected 1 (Error)"
   grep -q "boothd: $name: " "$log" || fail "no '$name' in the log"
   grep -q -- "--failed--> Error" "$log" || fail "no Exporting --failed--> Error"
+  grep -q -- "Error --press--> " "$log" || fail "the press did not take the booth out of Error"
   grep -q '"done": "built"' "$spool/$job/state.json" || fail "the job is not kept as built"
   grep -q '"failed": false' "$spool/$job/state.json" || fail "the job was given up"
   local got
