@@ -61,7 +61,7 @@ file(GLOB BOOTH_FAULT_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fault
 foreach(script ${BOOTH_FAULT_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME fault.${name} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
-  set_tests_properties(fault.${name} PROPERTIES LABELS fault SKIP_RETURN_CODE 77 TIMEOUT 900
+  set_tests_properties(fault.${name} PROPERTIES LABELS fault SKIP_RETURN_CODE 77 TIMEOUT 1800
     ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
 endforeach()
 

@@ -177,6 +177,12 @@ for ((i = 0; i < points; i++)); do
   if kill -0 "$stick_pid" 2>/dev/null; then fail "pull $i: fusefat did not exit after the pull"; fi
   stick_mount "$img" "$media/BOOTHSTICK"
   check_no_half_set "$media/BOOTHSTICK"
+  # Where the pull landed: the set's files on the stick, its manifest, the index.
+  set_files=$(find "$media/BOOTHSTICK/booth-avatars/$job" -maxdepth 1 -type f ! -name '*.tmp' \
+    2>/dev/null | wc -l)
+  stage="$set_files files"
+  [[ -f $media/BOOTHSTICK/booth-avatars/$job/manifest.json ]] && stage+=", manifest"
+  [[ -f $media/BOOTHSTICK/booth-avatars/index.json ]] && stage+=", index"
   if [[ -d $tmp/$spool/$job ]]; then
     grep -q '"failed": false' "$tmp/$spool/$job/state.json" || fail "pull $i: the job was given up"
     if [[ $rc == 1 ]]; then
@@ -200,7 +206,7 @@ for ((i = 0; i < points; i++)); do
   stick_mount "$img" "$media/BOOTHSTICK"
   check_library "$media/BOOTHSTICK" 1
   stick_unmount "$media/BOOTHSTICK"
-  echo "stick: pull $i: $how at ${delay}s of ${span}s: $outcome; resumed, exported once"
+  echo "stick: pull $i: $how at ${delay}s of ${span}s: $outcome (on the stick: $stage); resumed, exported once"
   rm -rf "$tmp/$spool"
 done
 note "pulled mid-export ($points points over ${span}s, fusefat SIGKILLed or umount -l): resumed, exported once each, $whole_at_pull whole before the pull"
