@@ -51,6 +51,13 @@ inline double edge_rand(std::uint64_t seed, std::uint32_t a, std::uint32_t b) {
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
+// A face's unit normal (zero for a degenerate face) and twice its area, side by side: the direction
+// cost reads both for every face of a fan.
+struct FaceGeom {
+  Vec3d n;
+  double a2;
+};
+
 // Symmetric 4x4 quadric (Garland-Heckbert), stored as its 10 distinct entries.
 struct Quadric {
   double a[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // xx xy xz xw yy yz yw zz zw ww
@@ -146,7 +153,7 @@ class Simplifier {
     }
   }
 
-  [[nodiscard]] Vec3d pos(std::uint32_t v) const { return P_[v].cast<double>(); }
+  [[nodiscard]] const Vec3d& pos(std::uint32_t v) const { return P_[v]; }
   [[nodiscard]] Vec3d cross_of_face(std::uint32_t f) const {
     const Vec3d a = pos(F_[3 * f]);
     return (pos(F_[3 * f + 1]) - a).cross(pos(F_[3 * f + 2]) - a);
@@ -155,8 +162,8 @@ class Simplifier {
   void refresh_face(std::uint32_t f) {
     const Vec3d c = cross_of_face(f);
     const double len = c.norm();
-    fa_[f] = len;
-    fn_[f] = len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
+    fg_[f].a2 = len;
+    fg_[f].n = len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
   }
 
   // --- costs ----------------------------------------------------------------------------------
@@ -190,7 +197,7 @@ class Simplifier {
   TriMesh& mesh_;
   const SimplifyParams& params_;
 
-  std::vector<Vec3f> P_;  // float storage, double arithmetic (pos())
+  std::vector<Vec3d> P_;  // the input's float positions, held in double for the arithmetic
   std::vector<std::uint32_t> F_;
   std::vector<std::uint32_t> twin_;
   std::vector<std::uint32_t> vout_;
@@ -202,8 +209,7 @@ class Simplifier {
   std::vector<std::uint8_t> vertex_alive_;
   std::vector<std::uint8_t> face_alive_;
   std::vector<Quadric> Q_;
-  std::vector<Vec3d> fn_;   // per face: unit normal (zero for a degenerate face)
-  std::vector<double> fa_;  // per face: twice the area
+  std::vector<FaceGeom> fg_;  // per face: unit normal and twice the area
   std::vector<HeapItem> heap_;
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
@@ -217,12 +223,12 @@ class Simplifier {
 }  // namespace
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
-  // per vertex: position, vout, changed, stamp, alive, quadric (counted even without placement)
+  // per vertex: position (double), vout, changed, stamp, alive, quadric (counted even without
+  // placement)
   return vertices *
-             (sizeof(Vec3f) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+             (sizeof(Vec3d) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
          // per face: corners, twins, alive, cached normal and twice the area
-         faces *
-             (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
+         faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(FaceGeom)) +
          // per halfedge: edge time, direction, heap position; the heap holds at most one item per
          // edge (3F/2 for a closed mesh, at most 3F)
          faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
@@ -236,7 +242,7 @@ void Simplifier::build() {
   const std::size_t nv = mesh_.positions.size();
   const std::size_t nf = mesh_.faces.size();
   P_.resize(nv);
-  P_ = mesh_.positions;
+  for (std::size_t v = 0; v < nv; ++v) P_[v] = mesh_.positions[v].cast<double>();
   F_.resize(3 * nf);
   double area_sum = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
@@ -322,8 +328,7 @@ void Simplifier::build() {
   heap_pos_.assign(3 * nf, kNone);
   stamp_.assign(nv, 0);
   face_alive_.assign(nf, 1);
-  fn_.resize(nf);
-  fa_.resize(nf);
+  fg_.resize(nf);
   for (std::uint32_t f = 0; f < nf; ++f) refresh_face(f);
   alive_faces_ = nf;
 
@@ -345,11 +350,11 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
   // Equation 2: (l/h1 + l/h2)(1 - n1.n2), with l/h_i = l^2 / |c_i| (|c_i| = twice face i's area).
   if (huv == kNone || hvu == kNone) return 0.0;  // a border edge has no dihedral angle
   const std::uint32_t f1 = huv / 3, f2 = hvu / 3;
-  const double n1 = fa_[f1], n2 = fa_[f2];
+  const double n1 = fg_[f1].a2, n2 = fg_[f2].a2;
   if (n1 <= 0.0 || n2 <= 0.0) return 1e6;
   const double l2 = (pos(origin(huv)) - pos(target(huv))).squaredNorm();
   const double beta = std::min(l2 / n1 + l2 / n2, 1e6);
-  return beta * std::max(0.0, 1.0 - fn_[f1].dot(fn_[f2]));
+  return beta * std::max(0.0, 1.0 - fg_[f1].n.dot(fg_[f2].n));
 }
 
 double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
@@ -361,28 +366,35 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
   if (!border_edge && boundary_vertex(u)) return kInf;
 
-  const Vec3d pv = pos(v);
+  // The hot loop of the whole simplifier: one pass over u's fan, each ring vertex loaded once
+  // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
+  const Vec3d pv = P_[v];
   double es = 0.0;
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
   const std::uint32_t h0 = vout_[u];
   std::uint32_t h = h0;
+  Vec3d dp = P_[F_[next_he(h)]] - pv;
+  double dp2 = dp.squaredNorm();
   do {
     const std::uint32_t f = h / 3;
-    const std::uint32_t hp = prev_he(h);
+    const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
+    const Vec3d dq = P_[F_[hp]] - pv;
+    const double dq2 = dq.squaredNorm();
     if (f != fl && f != fr) {
       // Face (u, p, q) becomes (v, p, q).
-      const Vec3d dp = pos(F_[next_he(h)]) - pv;
-      const Vec3d dq = pos(F_[hp]) - pv;
       const Vec3d c_new = dp.cross(dq);
       const double ln = c_new.norm();
-      if (!(ln > 1e-10 * (dp.squaredNorm() + dq.squaredNorm()))) return kInf;  // degenerate
-      const double lo = fa_[f];
-      const double cosang = lo > 0.0 ? fn_[f].dot(c_new) / ln : 1.0;
+      if (!(ln > 1e-10 * (dp2 + dq2))) return kInf;  // degenerate
+      const FaceGeom& g = fg_[f];
+      const double lo = g.a2;
+      const double cosang = lo > 0.0 ? g.n.dot(c_new) / ln : 1.0;
       if (cosang < cos_max_) return kInf;  // the face would turn too far, or flip
       // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
       es += 0.25 * (lo + ln) * (1.0 - cosang);
     }
+    dp = dq;
+    dp2 = dq2;
     h = twin_[hp];
   } while (h != kNone && h != h0);
   double eb = 0.0;
@@ -606,7 +618,8 @@ void Simplifier::try_place(std::uint32_t v) {
       ok = false;
     }
   });
-  if (ok) P_[v] = target_p.cast<float>();
+  // Rounded to the output's float, so that the costs see the position the output will have.
+  if (ok) P_[v] = target_p.cast<float>().cast<double>();
 }
 
 SimplifyReport Simplifier::run() {
@@ -731,7 +744,7 @@ SimplifyReport Simplifier::run() {
   for (std::uint32_t v = 0; v < nv; ++v) {
     if (!vertex_alive_[v]) continue;
     remap[v] = static_cast<std::uint32_t>(positions.size());
-    positions.push_back(P_[v]);
+    positions.push_back(P_[v].cast<float>());
     if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
   }
   std::vector<Face> faces;
