@@ -169,8 +169,10 @@ class Simplifier {
   // --- costs ----------------------------------------------------------------------------------
   // Geometric cost of u -> v (Ec + Es + Eb, see the header), or +inf when the collapse is illegal
   // for reasons other than the link condition (checked when the edge is about to be collapsed).
+  // `bound`: the caller only needs the cost when it is below this (the other direction's); once
+  // the partial sum (every term is >= 0) exceeds it, +inf is returned without the rest of the fan.
   [[nodiscard]] double direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
-                                      std::uint32_t hvu, double ec) const;
+                                      std::uint32_t hvu, double ec, double bound) const;
   [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
   // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
   // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
@@ -232,8 +234,9 @@ std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
          // per halfedge: edge time, direction, heap position; the heap holds at most one item per
          // edge (3F/2 for a closed mesh, at most 3F)
          faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
-         // setup only: the per-vertex outgoing-halfedge lists used to pair twins
-         (vertices + 1 + 3 * faces) * sizeof(std::uint32_t);
+         // setup only: the per-vertex outgoing-halfedge lists (and their targets) used to pair
+         // twins
+         (vertices + 1 + 6 * faces) * sizeof(std::uint32_t);
 }
 
 namespace {
@@ -275,13 +278,17 @@ void Simplifier::build() {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t h = 0; h < 3 * nf; ++h) out[fill[F_[h]]++] = static_cast<std::uint32_t>(h);
   }
+  // The targets of each vertex's outgoing halfedges side by side, so the scans below read one
+  // small array each instead of two halfedge lookups per entry.
+  std::vector<std::uint32_t> out_target(3 * nf);
+  for (std::size_t k = 0; k < 3 * nf; ++k) out_target[k] = target(out[k]);
   twin_.assign(3 * nf, kNone);
   for (std::uint32_t h = 0; h < 3 * nf; ++h) {
     const std::uint32_t a = F_[h], b = F_[next_he(h)];
     std::uint32_t same = 0, found = kNone;
-    for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (target(out[k]) == b);
+    for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (out_target[k] == b);
     for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
-      if (target(out[k]) == a) {
+      if (out_target[k] == a) {
         if (found != kNone) same = 2;
         found = out[k];
       }
@@ -358,7 +365,7 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
 }
 
 double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
-                                  std::uint32_t hvu, double ec) const {
+                                  std::uint32_t hvu, double ec, double bound) const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (!params_.locked.empty() && params_.locked[u] != 0) return kInf;
   const bool border_edge = (huv == kNone || hvu == kNone);
@@ -370,6 +377,11 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
   const Vec3d pv = P_[v];
   double es = 0.0;
+  // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
+  // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
+  // only when its full cost is surely above the bound and the choice is the one the full sums make.
+  const double es_limit =
+      (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
   const std::uint32_t h0 = vout_[u];
@@ -392,6 +404,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
       if (cosang < cos_max_) return kInf;  // the face would turn too far, or flip
       // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
       es += 0.25 * (lo + ln) * (1.0 - cosang);
+      if (es > es_limit) return kInf;  // dearer than the other direction (Eb only adds)
     }
     dp = dq;
     dp2 = dq2;
@@ -422,8 +435,9 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   if (geometric != nullptr) *geometric = kInf;
   if (hyx != kNone && boundary_vertex(x) && boundary_vertex(y)) return kInf;
   const double ec = curvature_cost(hxy, hyx);
-  const double cxy = direction_cost(x, y, hxy, hyx, ec);
-  const double cyx = direction_cost(y, x, hyx, hxy, ec);
+  const double cxy = direction_cost(x, y, hxy, hyx, ec, kInf);
+  // Only needed when cheaper than x -> y: a tie (cxy == cyx) is still computed in full.
+  const double cyx = direction_cost(y, x, hyx, hxy, ec, cxy);
   // The cheaper direction; a tie removes the higher index, for a fixed order.
   const bool forward = cxy < cyx || (cxy == cyx && x > y);
   edge_flip_[e] = forward ? 0 : 1;
