@@ -1,6 +1,6 @@
 #include "booth/core/simplify.hpp"
 
-#include <Eigen/LU>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -71,15 +71,27 @@ struct Quadric {
   void add(const Quadric& o) {
     for (int i = 0; i < 10; ++i) a[i] += o.a[i];
   }
-  // The minimiser, when the 3x3 system is well conditioned relative to its scale.
-  [[nodiscard]] bool minimiser(Vec3d& out) const {
+  // The minimiser nearest p: the quadric's minimum along the directions it constrains, p's own
+  // coordinate along those it does not (eigenvalues below kRank times the largest count as zero;
+  // Lindstrom's truncated pseudo-inverse). On a flat or a cylindrical patch the plain inverse does
+  // not exist, so the vertex would stay where it is; this way it still moves onto the planes'
+  // common line or surface, and never slides along the surface.
+  [[nodiscard]] bool minimiser_near(const Vec3d& p, Vec3d& out) const {
+    constexpr double kRank = 1e-3;
     Eigen::Matrix3d m;
     m << a[0], a[1], a[2], a[1], a[4], a[5], a[2], a[5], a[7];
     const Vec3d b(-a[3], -a[6], -a[8]);
-    const double det = m.determinant();
-    const double scale = m.cwiseAbs().maxCoeff();
-    if (!(std::abs(det) > 1e-10 * scale * scale * scale)) return false;
-    out = m.inverse() * b;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(m);
+    const Vec3d lambda = eig.eigenvalues();  // ascending
+    if (!(lambda(2) > 0.0) || !std::isfinite(lambda(2))) return false;
+    const Vec3d r = b - m * p;
+    out = p;
+    for (int i = 0; i < 3; ++i) {
+      if (lambda(i) <= kRank * lambda(2)) continue;
+      const Vec3d e = eig.eigenvectors().col(i);
+      out += (e.dot(r) / lambda(i)) * e;
+    }
     return std::isfinite(out.x()) && std::isfinite(out.y()) && std::isfinite(out.z());
   }
 };
@@ -613,7 +625,7 @@ void Simplifier::try_place(std::uint32_t v) {
   if (boundary_vertex(v)) return;
   if (!params_.locked.empty() && params_.locked[v] != 0) return;
   Vec3d target_p;
-  if (!Q_[v].minimiser(target_p)) return;
+  if (!Q_[v].minimiser_near(pos(v), target_p)) return;
   // Keep the move local: no further than the longest edge at v.
   double reach2 = 0.0;
   for_each_neighbour(

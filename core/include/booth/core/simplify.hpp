@@ -70,7 +70,9 @@ enum class Placement {
   kHalfedge,  // the kept vertex stays where it is: the paper's method
   kQuadric,   // after the paper's cost chose the edge, the kept vertex moves to the point that
               // minimises the summed plane distances (Garland-Heckbert quadrics) of the faces
-              // around both endpoints, when that moves no face normal beyond the limit
+              // around both endpoints, along the directions those planes constrain (a truncated
+              // pseudo-inverse: on a flat or cylindrical patch it moves onto the planes, not along
+              // them), when that moves no face normal beyond the limit
 };
 
 struct SimplifyParams {
