@@ -582,7 +582,10 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
     heap_remove(canonical(prev_he(h)));
   }
   // Every halfedge leaving u now leaves v (halfedges into u end at v through next()).
-  for_each_out(u, [&](std::uint32_t h) { F_[h] = v; });
+  for_each_out(u, [&](std::uint32_t h) {
+    F_[h] = v;
+    refresh_face(h / 3);  // its other corners are not u's: the face is final (or about to die)
+  });
   std::uint32_t a = kNone, b = kNone, ca0 = kNone, ca1 = kNone, cb0 = kNone, cb1 = kNone;
   std::uint32_t cv0 = kNone, cv1 = kNone;
   auto glue = [&](std::uint32_t x, std::uint32_t y) {
@@ -745,14 +748,22 @@ SimplifyReport Simplifier::run() {
     const std::uint32_t huv = flip ? twin_[e] : e;
     const std::uint32_t hvu = flip ? e : twin_[e];
     if (!link_ok(u, v, huv, hvu)) continue;  // back when a neighbour's collapse re-costs it
-    collapse(u, v, huv, hvu);
+    // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
+    // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
+    // its fan, face for face and point for point (v does not move), so its cached costs stay
+    // exact and it is not marked: fewer stale edges to re-cost. When placement moves v, every
+    // neighbour of v is marked after the move.
+    ++clock_;
+    for_each_neighbour(u, [&](std::uint32_t w) { changed_[w] = clock_; });
+    collapse(u, v, huv, hvu);  // refreshes the faces it gives to v
     ++r.collapses;
     r.max_cost = std::max(r.max_cost, static_cast<double>(top.cost));
-    if (!Q_.empty()) try_place(v);
-    ++clock_;
+    if (!Q_.empty()) {
+      try_place(v);
+      for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
+      for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
+    }
     changed_[v] = clock_;
-    for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
-    for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
     // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
     // any that were illegal before, are costed now.
     for_each_edge(v, [&](std::uint32_t h) {
