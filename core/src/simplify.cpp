@@ -259,6 +259,7 @@ void Simplifier::build() {
   P_.resize(nv);
   for (std::size_t v = 0; v < nv; ++v) P_[v] = mesh_.positions[v].cast<double>();
   F_.resize(3 * nf);
+  fg_.resize(nf);
   double area_sum = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
     const Face& t = mesh_.faces[f];
@@ -274,7 +275,8 @@ void Simplifier::build() {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
                                   " is degenerate (repeats a vertex); run core::repair first");
     }
-    area_sum += 0.5 * cross_of_face(static_cast<std::uint32_t>(f)).norm();
+    refresh_face(static_cast<std::uint32_t>(f));
+    area_sum += 0.5 * fg_[f].a2;
   }
   const double area0 = area_sum / static_cast<double>(nf);
   if (!(area0 > 0.0) || !std::isfinite(area0)) {
@@ -347,8 +349,6 @@ void Simplifier::build() {
   heap_pos_.assign(3 * nf, kNone);
   stamp_.assign(nv, 0);
   face_alive_.assign(nf, 1);
-  fg_.resize(nf);
-  for (std::uint32_t f = 0; f < nf; ++f) refresh_face(f);
   alive_faces_ = nf;
 
   if (params_.placement == Placement::kQuadric) {
