@@ -1,6 +1,6 @@
 #include "booth/core/simplify.hpp"
 
-#include <Eigen/LU>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -51,6 +51,13 @@ inline double edge_rand(std::uint64_t seed, std::uint32_t a, std::uint32_t b) {
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
+// A face's unit normal (zero for a degenerate face) and twice its area, side by side: the direction
+// cost reads both for every face of a fan.
+struct FaceGeom {
+  Vec3d n;
+  double a2;
+};
+
 // Symmetric 4x4 quadric (Garland-Heckbert), stored as its 10 distinct entries.
 struct Quadric {
   double a[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // xx xy xz xw yy yz yw zz zw ww
@@ -64,15 +71,27 @@ struct Quadric {
   void add(const Quadric& o) {
     for (int i = 0; i < 10; ++i) a[i] += o.a[i];
   }
-  // The minimiser, when the 3x3 system is well conditioned relative to its scale.
-  [[nodiscard]] bool minimiser(Vec3d& out) const {
+  // The minimiser nearest p: the quadric's minimum along the directions it constrains, p's own
+  // coordinate along those it does not (eigenvalues below kRank times the largest count as zero;
+  // Lindstrom's truncated pseudo-inverse). On a flat or a cylindrical patch the plain inverse does
+  // not exist, so the vertex would stay where it is; this way it still moves onto the planes'
+  // common line or surface, and never slides along the surface.
+  [[nodiscard]] bool minimiser_near(const Vec3d& p, Vec3d& out) const {
+    constexpr double kRank = 1e-3;
     Eigen::Matrix3d m;
     m << a[0], a[1], a[2], a[1], a[4], a[5], a[2], a[5], a[7];
     const Vec3d b(-a[3], -a[6], -a[8]);
-    const double det = m.determinant();
-    const double scale = m.cwiseAbs().maxCoeff();
-    if (!(std::abs(det) > 1e-10 * scale * scale * scale)) return false;
-    out = m.inverse() * b;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(m);
+    const Vec3d lambda = eig.eigenvalues();  // ascending
+    if (!(lambda(2) > 0.0) || !std::isfinite(lambda(2))) return false;
+    const Vec3d r = b - m * p;
+    out = p;
+    for (int i = 0; i < 3; ++i) {
+      if (lambda(i) <= kRank * lambda(2)) continue;
+      const Vec3d e = eig.eigenvectors().col(i);
+      out += (e.dot(r) / lambda(i)) * e;
+    }
     return std::isfinite(out.x()) && std::isfinite(out.y()) && std::isfinite(out.z());
   }
 };
@@ -146,7 +165,7 @@ class Simplifier {
     }
   }
 
-  [[nodiscard]] Vec3d pos(std::uint32_t v) const { return P_[v].cast<double>(); }
+  [[nodiscard]] const Vec3d& pos(std::uint32_t v) const { return P_[v]; }
   [[nodiscard]] Vec3d cross_of_face(std::uint32_t f) const {
     const Vec3d a = pos(F_[3 * f]);
     return (pos(F_[3 * f + 1]) - a).cross(pos(F_[3 * f + 2]) - a);
@@ -155,15 +174,17 @@ class Simplifier {
   void refresh_face(std::uint32_t f) {
     const Vec3d c = cross_of_face(f);
     const double len = c.norm();
-    fa_[f] = len;
-    fn_[f] = len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
+    fg_[f].a2 = len;
+    fg_[f].n = len > 0.0 ? Vec3d(c / len) : Vec3d::Zero();
   }
 
   // --- costs ----------------------------------------------------------------------------------
   // Geometric cost of u -> v (Ec + Es + Eb, see the header), or +inf when the collapse is illegal
   // for reasons other than the link condition (checked when the edge is about to be collapsed).
+  // `bound`: the caller only needs the cost when it is below this (the other direction's); once
+  // the partial sum (every term is >= 0) exceeds it, +inf is returned without the rest of the fan.
   [[nodiscard]] double direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
-                                      std::uint32_t hvu, double ec) const;
+                                      std::uint32_t hvu, double ec, double bound) const;
   [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
   // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
   // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
@@ -190,7 +211,7 @@ class Simplifier {
   TriMesh& mesh_;
   const SimplifyParams& params_;
 
-  std::vector<Vec3f> P_;  // float storage, double arithmetic (pos())
+  std::vector<Vec3d> P_;  // the input's float positions, held in double for the arithmetic
   std::vector<std::uint32_t> F_;
   std::vector<std::uint32_t> twin_;
   std::vector<std::uint32_t> vout_;
@@ -202,8 +223,7 @@ class Simplifier {
   std::vector<std::uint8_t> vertex_alive_;
   std::vector<std::uint8_t> face_alive_;
   std::vector<Quadric> Q_;
-  std::vector<Vec3d> fn_;   // per face: unit normal (zero for a degenerate face)
-  std::vector<double> fa_;  // per face: twice the area
+  std::vector<FaceGeom> fg_;  // per face: unit normal and twice the area
   std::vector<HeapItem> heap_;
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
@@ -217,17 +237,18 @@ class Simplifier {
 }  // namespace
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
-  // per vertex: position, vout, changed, stamp, alive, quadric (counted even without placement)
+  // per vertex: position (double), vout, changed, stamp, alive, quadric (counted even without
+  // placement)
   return vertices *
-             (sizeof(Vec3f) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+             (sizeof(Vec3d) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
          // per face: corners, twins, alive, cached normal and twice the area
-         faces *
-             (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Vec3d) + sizeof(double)) +
+         faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(FaceGeom)) +
          // per halfedge: edge time, direction, heap position; the heap holds at most one item per
          // edge (3F/2 for a closed mesh, at most 3F)
          faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
-         // setup only: the per-vertex outgoing-halfedge lists used to pair twins
-         (vertices + 1 + 3 * faces) * sizeof(std::uint32_t);
+         // setup only: the per-vertex outgoing-halfedge lists (and their targets) used to pair
+         // twins
+         (vertices + 1 + 6 * faces) * sizeof(std::uint32_t);
 }
 
 namespace {
@@ -236,8 +257,9 @@ void Simplifier::build() {
   const std::size_t nv = mesh_.positions.size();
   const std::size_t nf = mesh_.faces.size();
   P_.resize(nv);
-  P_ = mesh_.positions;
+  for (std::size_t v = 0; v < nv; ++v) P_[v] = mesh_.positions[v].cast<double>();
   F_.resize(3 * nf);
+  fg_.resize(nf);
   double area_sum = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
     const Face& t = mesh_.faces[f];
@@ -253,7 +275,8 @@ void Simplifier::build() {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
                                   " is degenerate (repeats a vertex); run core::repair first");
     }
-    area_sum += 0.5 * cross_of_face(static_cast<std::uint32_t>(f)).norm();
+    refresh_face(static_cast<std::uint32_t>(f));
+    area_sum += 0.5 * fg_[f].a2;
   }
   const double area0 = area_sum / static_cast<double>(nf);
   if (!(area0 > 0.0) || !std::isfinite(area0)) {
@@ -269,13 +292,17 @@ void Simplifier::build() {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t h = 0; h < 3 * nf; ++h) out[fill[F_[h]]++] = static_cast<std::uint32_t>(h);
   }
+  // The targets of each vertex's outgoing halfedges side by side, so the scans below read one
+  // small array each instead of two halfedge lookups per entry.
+  std::vector<std::uint32_t> out_target(3 * nf);
+  for (std::size_t k = 0; k < 3 * nf; ++k) out_target[k] = target(out[k]);
   twin_.assign(3 * nf, kNone);
   for (std::uint32_t h = 0; h < 3 * nf; ++h) {
     const std::uint32_t a = F_[h], b = F_[next_he(h)];
     std::uint32_t same = 0, found = kNone;
-    for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (target(out[k]) == b);
+    for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (out_target[k] == b);
     for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
-      if (target(out[k]) == a) {
+      if (out_target[k] == a) {
         if (found != kNone) same = 2;
         found = out[k];
       }
@@ -322,9 +349,6 @@ void Simplifier::build() {
   heap_pos_.assign(3 * nf, kNone);
   stamp_.assign(nv, 0);
   face_alive_.assign(nf, 1);
-  fn_.resize(nf);
-  fa_.resize(nf);
-  for (std::uint32_t f = 0; f < nf; ++f) refresh_face(f);
   alive_faces_ = nf;
 
   if (params_.placement == Placement::kQuadric) {
@@ -345,15 +369,15 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
   // Equation 2: (l/h1 + l/h2)(1 - n1.n2), with l/h_i = l^2 / |c_i| (|c_i| = twice face i's area).
   if (huv == kNone || hvu == kNone) return 0.0;  // a border edge has no dihedral angle
   const std::uint32_t f1 = huv / 3, f2 = hvu / 3;
-  const double n1 = fa_[f1], n2 = fa_[f2];
+  const double n1 = fg_[f1].a2, n2 = fg_[f2].a2;
   if (n1 <= 0.0 || n2 <= 0.0) return 1e6;
   const double l2 = (pos(origin(huv)) - pos(target(huv))).squaredNorm();
   const double beta = std::min(l2 / n1 + l2 / n2, 1e6);
-  return beta * std::max(0.0, 1.0 - fn_[f1].dot(fn_[f2]));
+  return beta * std::max(0.0, 1.0 - fg_[f1].n.dot(fg_[f2].n));
 }
 
 double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
-                                  std::uint32_t hvu, double ec) const {
+                                  std::uint32_t hvu, double ec, double bound) const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (!params_.locked.empty() && params_.locked[u] != 0) return kInf;
   const bool border_edge = (huv == kNone || hvu == kNone);
@@ -361,28 +385,41 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
   if (!border_edge && boundary_vertex(u)) return kInf;
 
-  const Vec3d pv = pos(v);
+  // The hot loop of the whole simplifier: one pass over u's fan, each ring vertex loaded once
+  // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
+  const Vec3d pv = P_[v];
   double es = 0.0;
+  // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
+  // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
+  // only when its full cost is surely above the bound and the choice is the one the full sums make.
+  const double es_limit =
+      (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
   const std::uint32_t h0 = vout_[u];
   std::uint32_t h = h0;
+  Vec3d dp = P_[F_[next_he(h)]] - pv;
+  double dp2 = dp.squaredNorm();
   do {
     const std::uint32_t f = h / 3;
-    const std::uint32_t hp = prev_he(h);
+    const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
+    const Vec3d dq = P_[F_[hp]] - pv;
+    const double dq2 = dq.squaredNorm();
     if (f != fl && f != fr) {
       // Face (u, p, q) becomes (v, p, q).
-      const Vec3d dp = pos(F_[next_he(h)]) - pv;
-      const Vec3d dq = pos(F_[hp]) - pv;
       const Vec3d c_new = dp.cross(dq);
       const double ln = c_new.norm();
-      if (!(ln > 1e-10 * (dp.squaredNorm() + dq.squaredNorm()))) return kInf;  // degenerate
-      const double lo = fa_[f];
-      const double cosang = lo > 0.0 ? fn_[f].dot(c_new) / ln : 1.0;
+      if (!(ln > 1e-10 * (dp2 + dq2))) return kInf;  // degenerate
+      const FaceGeom& g = fg_[f];
+      const double lo = g.a2;
+      const double cosang = lo > 0.0 ? g.n.dot(c_new) / ln : 1.0;
       if (cosang < cos_max_) return kInf;  // the face would turn too far, or flip
       // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
       es += 0.25 * (lo + ln) * (1.0 - cosang);
+      if (es > es_limit) return kInf;  // dearer than the other direction (Eb only adds)
     }
+    dp = dq;
+    dp2 = dq2;
     h = twin_[hp];
   } while (h != kNone && h != h0);
   double eb = 0.0;
@@ -410,8 +447,9 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   if (geometric != nullptr) *geometric = kInf;
   if (hyx != kNone && boundary_vertex(x) && boundary_vertex(y)) return kInf;
   const double ec = curvature_cost(hxy, hyx);
-  const double cxy = direction_cost(x, y, hxy, hyx, ec);
-  const double cyx = direction_cost(y, x, hyx, hxy, ec);
+  const double cxy = direction_cost(x, y, hxy, hyx, ec, kInf);
+  // Only needed when cheaper than x -> y: a tie (cxy == cyx) is still computed in full.
+  const double cyx = direction_cost(y, x, hyx, hxy, ec, cxy);
   // The cheaper direction; a tie removes the higher index, for a fixed order.
   const bool forward = cxy < cyx || (cxy == cyx && x > y);
   edge_flip_[e] = forward ? 0 : 1;
@@ -544,7 +582,10 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
     heap_remove(canonical(prev_he(h)));
   }
   // Every halfedge leaving u now leaves v (halfedges into u end at v through next()).
-  for_each_out(u, [&](std::uint32_t h) { F_[h] = v; });
+  for_each_out(u, [&](std::uint32_t h) {
+    F_[h] = v;
+    refresh_face(h / 3);  // its other corners are not u's: the face is final (or about to die)
+  });
   std::uint32_t a = kNone, b = kNone, ca0 = kNone, ca1 = kNone, cb0 = kNone, cb1 = kNone;
   std::uint32_t cv0 = kNone, cv1 = kNone;
   auto glue = [&](std::uint32_t x, std::uint32_t y) {
@@ -587,7 +628,7 @@ void Simplifier::try_place(std::uint32_t v) {
   if (boundary_vertex(v)) return;
   if (!params_.locked.empty() && params_.locked[v] != 0) return;
   Vec3d target_p;
-  if (!Q_[v].minimiser(target_p)) return;
+  if (!Q_[v].minimiser_near(pos(v), target_p)) return;
   // Keep the move local: no further than the longest edge at v.
   double reach2 = 0.0;
   for_each_neighbour(
@@ -606,7 +647,8 @@ void Simplifier::try_place(std::uint32_t v) {
       ok = false;
     }
   });
-  if (ok) P_[v] = target_p.cast<float>();
+  // Rounded to the output's float, so that the costs see the position the output will have.
+  if (ok) P_[v] = target_p.cast<float>().cast<double>();
 }
 
 SimplifyReport Simplifier::run() {
@@ -706,14 +748,22 @@ SimplifyReport Simplifier::run() {
     const std::uint32_t huv = flip ? twin_[e] : e;
     const std::uint32_t hvu = flip ? e : twin_[e];
     if (!link_ok(u, v, huv, hvu)) continue;  // back when a neighbour's collapse re-costs it
-    collapse(u, v, huv, hvu);
+    // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
+    // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
+    // its fan, face for face and point for point (v does not move), so its cached costs stay
+    // exact and it is not marked: fewer stale edges to re-cost. When placement moves v, every
+    // neighbour of v is marked after the move.
+    ++clock_;
+    for_each_neighbour(u, [&](std::uint32_t w) { changed_[w] = clock_; });
+    collapse(u, v, huv, hvu);  // refreshes the faces it gives to v
     ++r.collapses;
     r.max_cost = std::max(r.max_cost, static_cast<double>(top.cost));
-    if (!Q_.empty()) try_place(v);
-    ++clock_;
+    if (!Q_.empty()) {
+      try_place(v);
+      for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
+      for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
+    }
     changed_[v] = clock_;
-    for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
-    for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
     // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
     // any that were illegal before, are costed now.
     for_each_edge(v, [&](std::uint32_t h) {
@@ -731,7 +781,7 @@ SimplifyReport Simplifier::run() {
   for (std::uint32_t v = 0; v < nv; ++v) {
     if (!vertex_alive_[v]) continue;
     remap[v] = static_cast<std::uint32_t>(positions.size());
-    positions.push_back(P_[v]);
+    positions.push_back(P_[v].cast<float>());
     if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
   }
   std::vector<Face> faces;
