@@ -7,6 +7,7 @@
 #include <libusb.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdio>
@@ -322,6 +323,62 @@ void sim_set_present(CameraWatch& watch, bool present) {
 
 int sim_reset_count(const CameraWatch& watch) {
   return as_sim(watch, "sim_reset_count").resets();
+}
+
+std::vector<CameraScriptEvent> parse_camera_script(std::string_view script) {
+  std::vector<CameraScriptEvent> events;
+  if (script.find_first_not_of(' ') == std::string_view::npos) return events;
+  std::size_t n = 0;
+  for (std::size_t pos = 0; pos <= script.size();) {
+    const std::size_t comma = std::min(script.find(',', pos), script.size());
+    std::string_view event = script.substr(pos, comma - pos);
+    pos = comma + 1;
+    while (!event.empty() && event.front() == ' ') event.remove_prefix(1);
+    while (!event.empty() && event.back() == ' ') event.remove_suffix(1);
+    ++n;
+    auto fail = [&](const std::string& reason) {
+      return CameraWatchError("camera-sim script \"" + std::string(script) + "\": event " +
+                              std::to_string(n) + " \"" + std::string(event) + "\": " + reason);
+    };
+    if (event.empty()) throw fail("empty event");
+    const std::size_t at = event.find('@');
+    if (at == std::string_view::npos) throw fail("no time (expected ACTION@TIME, e.g. absent@0s)");
+    const std::string_view action = event.substr(0, at);
+    std::string_view time = event.substr(at + 1);
+    CameraScriptEvent e;
+    if (action == "present" || action == "plug") {
+      e.present = true;
+    } else if (action == "absent" || action == "unplug") {
+      e.present = false;
+    } else {
+      throw fail("unknown action (present, plug, absent, unplug)");
+    }
+    double scale = 0.0;
+    if (time.size() > 2 && time.substr(time.size() - 2) == "ms") {
+      scale = 1.0;
+      time.remove_suffix(2);
+    } else if (time.size() > 1 && time.back() == 's') {
+      scale = 1000.0;
+      time.remove_suffix(1);
+    } else {
+      throw fail("the time needs a unit (ms or s)");
+    }
+    const std::string number(time);
+    std::size_t used = 0;
+    double value = -1.0;
+    try {
+      value = std::stod(number, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != number.size() || number.empty() || !(value >= 0.0) || value > 1e9) {
+      throw fail("bad time \"" + number + "\"");
+    }
+    e.at = std::chrono::milliseconds(static_cast<std::int64_t>(value * scale + 0.5));
+    if (!events.empty() && e.at < events.back().at) throw fail("events out of time order");
+    events.push_back(e);
+  }
+  return events;
 }
 
 }  // namespace booth::device

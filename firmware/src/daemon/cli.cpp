@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "booth/config/config_error.hpp"
+#include "booth/device/camera_watch.hpp"
 #include "booth/device/notify.hpp"
 #include "settings.hpp"
 
@@ -61,6 +62,10 @@ void add_common_daemon_options(CLI::App& app, DaemonCli& cli) {
   app.add_option("--media", cli.media,
                  "this folder is the USB stick (replays and tests; no mount needed)")
       ->type_name("DIR");
+  app.add_option("--camera-sim", cli.camera_script,
+                 "a simulated camera hotplug watch: \"absent@0s,present@5s\" (the camera is "
+                 "plugged in before the first event; plug/unplug are synonyms)")
+      ->type_name("SCRIPT");
   app.add_option("--led-log", cli.led_log,
                  "with simulated GPIO: append every LED change to this file")
       ->type_name("FILE");
@@ -95,6 +100,12 @@ int run_daemon_cli(const DaemonCli& cli) {
     std::fprintf(stderr, "boothd: bad settings: %s\n", e.what());
     return kDaemonExitConfig;
   }
+  try {
+    (void)device::parse_camera_script(cli.camera_script);
+  } catch (const device::CameraWatchError& e) {
+    std::fprintf(stderr, "boothd: bad settings: --camera-sim: %s\n", e.what());
+    return kDaemonExitConfig;
+  }
   if (cli.print_config) {
     std::fputs(config::to_toml(o.config).c_str(), stdout);
     return kDaemonExitOk;
@@ -109,6 +120,7 @@ int run_daemon_cli(const DaemonCli& cli) {
   }
   o.replay = cli.replay;
   o.gpio_script = cli.gpio_script;
+  o.camera_script = cli.camera_script;
   o.media = cli.media;
   o.led_log = cli.led_log;
   o.exit_when_idle = cli.exit_when_idle;

@@ -17,6 +17,7 @@ struct DaemonCli {
   bool print_config = false;
   std::filesystem::path replay;
   std::string gpio_script;
+  std::string camera_script;  // non-empty: the sim camera watch with this script
   std::filesystem::path media;
   std::filesystem::path spool;  // shorthand for --set storage.spool=DIR
   std::filesystem::path led_log;
@@ -25,7 +26,7 @@ struct DaemonCli {
   bool verbose = false;
 };
 
-// Adds --config, --set, --print-config, --spool, --media, --led-log to `app`.
+// Adds --config, --set, --print-config, --spool, --media, --led-log, --camera-sim to `app`.
 void add_common_daemon_options(CLI::App& app, DaemonCli& cli);
 
 // Logs through spdlog to stderr: with journald's "<priority>" prefixes when stderr is the journal,

@@ -118,6 +118,11 @@ std::atomic<int> g_signal{0};
 extern "C" void on_signal(int sig) {
   g_signal.store(sig);
 }
+// SIGUSR1: a short press of the button (remote start; the soak test's presses).
+std::atomic<int> g_presses{0};
+extern "C" void on_press_signal(int) {
+  g_presses.fetch_add(1);
+}
 
 std::int64_t unix_now() {
   return std::chrono::duration_cast<std::chrono::seconds>(
@@ -159,10 +164,11 @@ class Daemon {
   State cancelled(const Event&);
   State resume(const Event&);
   State stick_changed(const Event&);
+  State camera_changed(const Event&);
   State acknowledge(const Event&);
   State eject(const Event&);
   State stay(const Event&) { return state_; }
-  State to_idle(const Event&) { return State::kIdle; }
+  State to_idle(const Event&) { return no_camera_or(State::kIdle); }
 
   State next_work(State otherwise);  // process or export what is waiting, else `otherwise`
   State start_processing(const std::string& job);
@@ -172,6 +178,8 @@ class Daemon {
   void enter(State s);
   void run_worker(std::function<void()> task);
   void gpio_loop();
+  void camera_script_loop(std::vector<device::CameraScriptEvent> events);
+  State no_camera_or(State otherwise);
   void poll_stick();
   void update_leds();
   void print_summary() const;
@@ -195,6 +203,8 @@ class Daemon {
   std::unique_ptr<ui::Renderer> renderer_;  // the render thread; null: no thumbnails
   device::ServiceNotifier notifier_;
   std::atomic<bool> camera_present_{true};
+  MemoryNeed need_;
+  bool need_known_ = false;
   bool stick_present_ = false;
 
   std::deque<std::string> to_process_;
@@ -205,6 +215,7 @@ class Daemon {
   std::atomic<bool> busy_{false};  // the worker runs a task
   std::thread worker_;
   std::thread gpio_thread_;
+  std::thread camera_script_thread_;
   double script_end_s_ = 0.0;
 
   struct Timing {
@@ -220,29 +231,31 @@ const std::vector<Daemon::Row>& Daemon::table() {
   using S = State;
   using E = EventKind;
   static const std::vector<Row> rows = {
-      {S::kIdle, E::kStart, &Daemon::resume, "Processing | Exporting | Idle"},
+      {S::kIdle, E::kStart, &Daemon::resume, "Processing | Exporting | Idle | Error"},
       {S::kIdle, E::kPress, &Daemon::start_capture, "Capturing | Error"},
       {S::kIdle, E::kLongPress, &Daemon::eject, "Idle"},
       {S::kIdle, E::kStickChanged, &Daemon::stick_changed, "Exporting | Idle"},
+      {S::kIdle, E::kCameraChanged, &Daemon::camera_changed, "Idle | Error"},
       {S::kCapturing, E::kCaptured, &Daemon::captured, "Processing"},
       {S::kCapturing, E::kPress, &Daemon::cancel, "Capturing (until cancelled)"},
-      {S::kCapturing, E::kCancelled, &Daemon::cancelled, "Idle | Processing | Exporting"},
+      {S::kCapturing, E::kCancelled, &Daemon::cancelled, "Idle | Processing | Exporting | Error"},
       {S::kCapturing, E::kFailed, &Daemon::failed, "Error"},
       {S::kProcessing, E::kProgress, &Daemon::progress, "Processing"},
       {S::kProcessing, E::kProcessed, &Daemon::processed, "Exporting | Processing | Error"},
       {S::kProcessing, E::kPress, &Daemon::cancel, "Processing (until cancelled)"},
-      {S::kProcessing, E::kCancelled, &Daemon::cancelled, "Idle | Processing | Exporting"},
+      {S::kProcessing, E::kCancelled, &Daemon::cancelled, "Idle | Processing | Exporting | Error"},
       {S::kProcessing, E::kFailed, &Daemon::failed, "Error"},
       {S::kExporting, E::kExported, &Daemon::exported, "Done | Processing | Exporting"},
       {S::kExporting, E::kFailed, &Daemon::failed, "Error"},
       {S::kDone, E::kPress, &Daemon::start_capture, "Capturing | Error"},
       {S::kDone, E::kLongPress, &Daemon::eject, "Idle"},
       {S::kDone, E::kStickChanged, &Daemon::stick_changed, "Idle | Exporting"},
-      {S::kDone, E::kTimeout, &Daemon::to_idle, "Idle"},
-      {S::kError, E::kPress, &Daemon::acknowledge, "Idle | Processing | Exporting"},
+      {S::kDone, E::kTimeout, &Daemon::to_idle, "Idle | Error"},
+      {S::kError, E::kPress, &Daemon::acknowledge, "Idle | Processing | Exporting | Error"},
       {S::kError, E::kLongPress, &Daemon::eject, "Idle"},
       {S::kError, E::kStickChanged, &Daemon::stick_changed, "Exporting | Error"},
-      {S::kError, E::kCameraChanged, &Daemon::stay, "Error"},
+      {S::kError, E::kCameraChanged, &Daemon::camera_changed,
+       "Error | Idle | Processing | Exporting"},
   };
   return rows;
 }
@@ -283,16 +296,57 @@ Daemon::Daemon(const DaemonOptions& options)
     spdlog::warn("boothd: no renderer, sets get no thumbnails: {}", e.what());
   }
   // A recording or the virtual Kinect is always "plugged in"; a USB camera is watched.
+  // A --camera-sim script replaces the watch (tests: a camera that never arrives or goes away).
   const bool usb_camera = options_.replay.empty() && cfg_.camera.backend != "oni" &&
                           cfg_.camera.uri.rfind("booth-virtual-kinect", 0) != 0;
-  if (usb_camera) {
+  std::vector<device::CameraScriptEvent> camera_script;
+  if (!options_.camera_script.empty()) {
+    camera_script = device::parse_camera_script(options_.camera_script);
+    camera_watch_ = device::open_camera_watch("sim", true);
+    while (!camera_script.empty() && camera_script.front().at.count() == 0) {
+      device::sim_set_present(*camera_watch_, camera_script.front().present);
+      camera_script.erase(camera_script.begin());
+    }
+  } else if (usb_camera) {
     camera_watch_ = device::open_camera_watch("libusb");
+  }
+  if (camera_watch_) {
     camera_present_ = camera_watch_->presence().present;
+    if (!camera_present_) spdlog::warn("boothd: no depth camera is plugged in");
     camera_watch_->on_change([this](const device::CameraPresence& p) {
       camera_present_ = p.present;
+      if (p.present) {
+        spdlog::info("boothd: camera plugged in: {}", p.description);
+      } else {
+        spdlog::warn("boothd: camera unplugged");
+      }
       queue_.post(Event{
           EventKind::kCameraChanged, {}, 0.0, ui::ErrorCode::kNone, p.description, p.present});
     });
+  }
+  if (!camera_script.empty()) {
+    camera_script_thread_ = std::thread(
+        [this, events = std::move(camera_script)]() mutable { camera_script_loop(events); });
+  }
+  try {
+    need_ = memory_need(cfg_);
+    need_known_ = true;
+    spdlog::info(
+        "boothd: memory budget {} MiB; a scan needs {} MiB (reconstruction {} MiB, LOD "
+        "set {} MiB)",
+        cfg_.memory.budget_mb, (need_.peak() + (1U << 20) - 1) >> 20,
+        (need_.recon_bytes + (1U << 20) - 1) >> 20, (need_.lod_bytes + (1U << 20) - 1) >> 20);
+  } catch (const std::exception& e) {
+    spdlog::warn("boothd: cannot size a scan before it starts: {}", e.what());
+  }
+}
+
+void Daemon::camera_script_loop(std::vector<device::CameraScriptEvent> events) {
+  for (const device::CameraScriptEvent& e : events) {
+    while (!stopping_ && Clock::now() - started_ < e.at)
+      std::this_thread::sleep_for(milliseconds(10));
+    if (stopping_) return;
+    device::sim_set_present(*camera_watch_, e.present);
   }
 }
 
@@ -301,6 +355,7 @@ Daemon::~Daemon() {
   cancel_ = true;
   if (worker_.joinable()) worker_.join();
   if (gpio_thread_.joinable()) gpio_thread_.join();
+  if (camera_script_thread_.joinable()) camera_script_thread_.join();
 }
 
 void Daemon::run_worker(std::function<void()> task) {
@@ -355,7 +410,22 @@ State Daemon::resume(const Event&) {
       to_process_.push_back(j.id);
     }
   }
-  return next_work(State::kIdle);
+  return no_camera_or(next_work(State::kIdle));
+}
+
+// Idle without a camera shows "no camera" (busy states go on: they do not need it).
+State Daemon::no_camera_or(State otherwise) {
+  if (otherwise != State::kIdle || camera_present_) return otherwise;
+  return error(ui::ErrorCode::kNoCamera, "no depth camera is plugged in");
+}
+
+State Daemon::camera_changed(const Event& e) {
+  if (state_ == State::kError) {
+    if (!e.present || indicator_.error != ui::ErrorCode::kNoCamera) return State::kError;
+    indicator_.error = ui::ErrorCode::kNone;
+    return no_camera_or(next_work(State::kIdle));  // recovered
+  }
+  return no_camera_or(State::kIdle);
 }
 
 State Daemon::next_work(State otherwise) {
@@ -378,6 +448,18 @@ State Daemon::next_work(State otherwise) {
 
 State Daemon::start_capture(const Event&) {
   if (!camera_present_) return error(ui::ErrorCode::kNoCamera, "no depth camera is plugged in");
+  const std::size_t budget = static_cast<std::size_t>(cfg_.memory.budget_mb) << 20;
+  if (need_known_ && need_.peak() > budget) {
+    auto mib = [](std::size_t b) { return (b + (std::size_t{1} << 20) - 1) >> 20; };
+    return error(ui::ErrorCode::kOverBudget,
+                 fmt::format("memory.budget_mb = {}: a scan needs {} MiB: the reconstruction {} "
+                             "MiB ({}x{} frames, {}^3 voxels of {} mm), the LOD set's simplifier "
+                             "{} MiB ({} faces); raise the budget or lower camera.width, "
+                             "recon.voxel_mm or pipeline.head_faces",
+                             cfg_.memory.budget_mb, mib(need_.peak()), mib(need_.recon_bytes),
+                             need_.width, need_.height, need_.volume_resolution,
+                             cfg_.recon.voxel_mm, mib(need_.lod_bytes), need_.avatar_faces));
+  }
   const std::uint64_t need = static_cast<std::uint64_t>(cfg_.storage.min_spool_free_mb) << 20;
   if (store_.free_bytes() < need) {
     return error(ui::ErrorCode::kSpoolFull,
@@ -392,8 +474,14 @@ State Daemon::start_capture(const Event&) {
   spdlog::info("boothd: job {}: capturing from {}", job.id, source);
   run_worker([this, job] {
     const std::filesystem::path dir = store_.job_dir(job.id);
-    const CaptureResult r = capture(cfg_, options_.replay, dir / "capture.oni", cancel_,
-                                    [](std::string_view, double) {});
+    CaptureCamera camera;
+    if (camera_watch_) {
+      camera.present = &camera_present_;
+      camera.reset = [this] { return camera_watch_->reset(); };
+    }
+    const CaptureResult r = capture(
+        cfg_, options_.replay, dir / "capture.oni", cancel_, [](std::string_view, double) {},
+        camera);
     JobState s = job;
     s.done = Step::kCaptured;
     s.source = r.source;
@@ -518,7 +606,7 @@ State Daemon::cancelled(const Event&) {
       spdlog::error("boothd: job {}: {}", current_job_, x.what());
     }
   }
-  return next_work(State::kIdle);
+  return no_camera_or(next_work(State::kIdle));
 }
 
 State Daemon::stick_changed(const Event& e) {
@@ -531,7 +619,7 @@ State Daemon::stick_changed(const Event& e) {
 
 State Daemon::acknowledge(const Event&) {
   indicator_.error = ui::ErrorCode::kNone;
-  return next_work(State::kIdle);
+  return no_camera_or(next_work(State::kIdle));
 }
 
 State Daemon::eject(const Event&) {
@@ -626,6 +714,7 @@ bool Daemon::idle_and_finished() const {
 int Daemon::run() {
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
+  std::signal(SIGUSR1, on_press_signal);
   stick_present_ = false;
   enter(State::kIdle);
   update_leds();
@@ -641,6 +730,10 @@ int Daemon::run() {
   const auto watchdog_every = notifier_.watchdog_interval();
   while (g_signal.load() == 0) {
     if (auto e = queue_.wait_for(milliseconds(20))) dispatch(*e);
+    for (int n = g_presses.exchange(0); n > 0; --n) {
+      spdlog::info("boothd: SIGUSR1: a press of the button");
+      dispatch(Event{EventKind::kPress});
+    }
     const Clock::time_point now = Clock::now();
     if (now - last_stick_poll >= milliseconds(500)) {
       last_stick_poll = now;
@@ -666,6 +759,7 @@ int Daemon::run() {
   }
   if (worker_.joinable()) worker_.join();
   if (gpio_thread_.joinable()) gpio_thread_.join();
+  if (camera_script_thread_.joinable()) camera_script_thread_.join();
   if (options_.summary) print_summary();
   return state_ == State::kError ? kDaemonExitError : kDaemonExitOk;
 }

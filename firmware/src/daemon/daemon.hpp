@@ -23,6 +23,7 @@ struct DaemonOptions {
   config::BoothConfig config;     // effective settings, already checked
   std::filesystem::path replay;   // non-empty: the camera is this recording ("oni" backend)
   std::string gpio_script;        // non-empty: the "sim" buttons with this script
+  std::string camera_script;      // non-empty: a "sim" camera watch driven by this script
   std::filesystem::path media;    // non-empty: this folder is the stick
   std::filesystem::path led_log;  // non-empty: sim LEDs log every change here
   // Exit once the button script is over and the booth has nothing left to do (replays, tests).
@@ -31,8 +32,14 @@ struct DaemonOptions {
   bool summary = false;
 };
 
-// Runs the booth until SIGTERM/SIGINT (or, with exit_when_idle, until it is idle). Returns the
-// process exit code: kDaemonExitOk, or kDaemonExitError when a replay ended in Error.
+// Runs the booth until SIGTERM/SIGINT (or, with exit_when_idle, until it is idle). SIGUSR1 is a
+// short press of the button (a remote start, or a cancel while busy: `systemctl kill -s USR1
+// boothd`; the soak test presses it so). Before a capture the memory budget is checked against
+// what the scan will need (the reconstruction's volume and frame maps, the simplifiers' working
+// sets): a budget too small is Error "over memory budget" with the figures, and no job is made.
+// The camera: a USB camera is watched through libusb (camera_script: the sim watch); no camera
+// shows Error "no camera" at once, and the booth returns to Idle when one is plugged in. Returns
+// the process exit code: kDaemonExitOk, or kDaemonExitError when a replay ended in Error.
 int run_daemon(const DaemonOptions& options);
 
 // The last time mentioned in a button script, in seconds ("start@0.5s,long@3s" -> 3.0); 0 when

@@ -1,7 +1,9 @@
 #include "pipeline.hpp"
 
+#include <fcntl.h>
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
@@ -116,6 +118,18 @@ void transform(core::TriMesh& m, double s, const Eigen::Matrix3d& r, const core:
   for (core::Vec3f& p : m.positions) {
     p = (s * (r * p.cast<double>()) + t).cast<float>();
   }
+}
+
+// fsync(2) of a file written by someone else (the Recorder). Throws PipelineError naming it.
+void sync_file(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    throw PipelineError(ui::ErrorCode::kInternal,
+                        "capture: " + path.string() + ": fsync: " + std::strerror(err));
+  }
+  ::close(fd);
 }
 
 void write_json_atomically(const fs::path& path, const nlohmann::json& j) {
@@ -345,7 +359,8 @@ void to_depth_image(const device::DepthFrame& f, core::DepthImage& img) {
 }
 
 CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, const fs::path& out,
-                      const std::atomic<bool>& cancel, const Progress& progress) {
+                      const std::atomic<bool>& cancel, const Progress& progress,
+                      const CaptureCamera& camera) {
   CaptureResult result;
   const bool recording = !replay.empty() || cfg.camera.backend == "oni";
   device::DepthSourceOptions o;
@@ -358,6 +373,8 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     partial.replace_filename("capture.partial.oni");
     o.record_path = partial.string();
   }
+  const std::string kept = o.record_path.empty() ? "none kept: the camera is a recording"
+                                                 : "frames kept in " + o.record_path;
   std::unique_ptr<device::DepthSource> source;
   try {
     source = device::open_depth_source(recording ? "oni" : cfg.camera.backend, o);
@@ -367,9 +384,16 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
   const int fps = source->info().fps > 0 ? source->info().fps : 30;
   const auto wanted = static_cast<std::int64_t>(std::lround(cfg.camera.capture_seconds * fps));
   device::DepthFrame frame;
-  int restarts = 0;
+  int waits = 0;       // timeouts in a row
+  bool reset = false;  // the USB reset was tried for this silence
   while (recording || result.frames < wanted) {
     if (cancel) throw Cancelled();
+    if (camera.present != nullptr && !camera.present->load()) {
+      throw PipelineError(ui::ErrorCode::kNoCamera,
+                          fmt::format("capture: camera lost: the camera was unplugged after {} "
+                                      "frames ({})",
+                                      result.frames, kept));
+    }
     device::FrameStatus st{};
     try {
       st = source->next_frame(frame, std::chrono::milliseconds(cfg.camera.frame_timeout_ms));
@@ -379,16 +403,31 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     }
     if (st == device::FrameStatus::kEnd) break;
     if (st == device::FrameStatus::kTimeout) {
-      if (restarts++ >= cfg.camera.restarts) {
-        throw PipelineError(ui::ErrorCode::kNoCamera,
-                            fmt::format("capture: camera lost: no frame for {} ms after {} frames "
-                                        "(frames kept in {})",
-                                        cfg.camera.frame_timeout_ms, result.frames,
-                                        o.record_path.empty() ? "-" : o.record_path));
+      if (waits++ < cfg.camera.restarts) {
+        spdlog::warn("capture: no frame for {} ms after {} frames; waiting again",
+                     cfg.camera.frame_timeout_ms, result.frames);
+        continue;
       }
-      spdlog::warn("capture: no frame for {} ms; waiting again", cfg.camera.frame_timeout_ms);
-      continue;
+      // Issue 5's order: wait again, then reset the device through libusb, then give up.
+      if (!reset && camera.reset) {
+        reset = true;
+        spdlog::warn(
+            "capture: no frame for {} ms after {} frames; resetting the camera's USB device",
+            cfg.camera.frame_timeout_ms, result.frames);
+        const bool ok = camera.reset();
+        spdlog::warn("capture: USB reset {}; waiting once more",
+                     ok ? "done" : "failed (no known camera, or the reset was refused)");
+        continue;
+      }
+      throw PipelineError(
+          ui::ErrorCode::kNoCamera,
+          fmt::format("capture: camera lost: no frame for {} ms after {} frames, "
+                      "{} wait{}{} ({})",
+                      cfg.camera.frame_timeout_ms, result.frames, waits, waits == 1 ? "" : "s",
+                      reset ? " and a USB reset" : "", kept));
     }
+    waits = 0;
+    reset = false;
     ++result.frames;
     if (result.frames % 30 == 0)
       progress("capturing",
@@ -402,12 +441,30 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     core::copy_file_atomically(o.uri, out);
   } else {
     source.reset();  // closes the recorder: the file is complete
+    // OpenNI2's Recorder does not fsync: without this a power cut after the rename and the
+    // state's "captured" could leave capture.oni short or empty.
+    sync_file(o.record_path);
     std::error_code ec;
     fs::rename(o.record_path, out, ec);
     if (ec) throw PipelineError(ui::ErrorCode::kInternal, "capture: " + ec.message());
     core::sync_directory(out.parent_path());
   }
   return result;
+}
+
+MemoryNeed memory_need(const config::BoothConfig& cfg) {
+  MemoryNeed need;
+  const core::ReconSettings rs = recon_settings(cfg);
+  need.width = cfg.camera.width;
+  need.height = cfg.camera.height;
+  need.volume_resolution = rs.volume_resolution;
+  need.recon_bytes = core::Reconstructor::memory_bytes(rs, need.width, need.height);
+  const core::LoadedTemplate body =
+      core::load_template(config::load_body_template(cfg.pipeline.body_template));
+  need.avatar_faces = static_cast<std::size_t>(cfg.pipeline.head_faces) + body.mesh.face_count();
+  // A closed triangle mesh has about half as many vertices as faces.
+  need.lod_bytes = core::working_set_bytes(need.avatar_faces / 2 + 1, need.avatar_faces);
+  return need;
 }
 
 Step run_next_step(const JobState& state, const fs::path& dir, const config::BoothConfig& cfg,

@@ -5,6 +5,7 @@
 // Each step reads the files of the one before from the job's folder and writes its own atomically,
 // so that a step can be run again after a crash or a kill with the same result.
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -55,13 +56,44 @@ struct CaptureResult {
   std::string source;  // the device URI or the recording
 };
 
+// What the capture knows of the camera beyond its stream: the hotplug watch's view and the USB
+// reset (device/camera_watch.hpp). Both optional.
+struct CaptureCamera {
+  const std::atomic<bool>* present = nullptr;  // null: not watched; false: unplugged
+  std::function<bool()> reset;                 // empty: no reset; true: the reset went through
+};
+
 // Captures one turn into `out_oni` (atomically: nothing at that path until it is whole). With a
 // `replay` recording, the recording is the capture: it is checked frame by frame through the same
-// DepthSource the camera uses and copied. Throws PipelineError (kNoCamera: no camera or a stream
-// that stopped; the frames so far are kept beside the job as capture.partial.oni) or Cancelled.
+// DepthSource the camera uses and copied. A live stream silent for camera.frame_timeout_ms is
+// waited for again camera.restarts times, then the camera's USB device is reset (camera.reset)
+// and waited for once more; a stream still silent, or a camera the watch reports unplugged, is
+// "camera lost". Throws PipelineError (kNoCamera: no camera, a recording that cannot be read, or
+// the camera lost: the frames so far are kept beside the job as capture.partial.oni) or Cancelled.
 CaptureResult capture(const config::BoothConfig& config, const std::filesystem::path& replay,
                       const std::filesystem::path& out_oni, const std::atomic<bool>& cancel,
-                      const Progress& progress);
+                      const Progress& progress, const CaptureCamera& camera = {});
+
+// What a scan will need of the memory budget, known before it starts. The stages run one after
+// the other and each checks its own working set against the whole budget (memory.budget_mb), so a
+// scan needs the largest of them: the reconstruction (its volume, brick mask and frame maps, from
+// the recon and camera settings: core::Reconstructor::memory_bytes) and the LOD set's simplifier
+// on the avatar (the head at pipeline.head_faces plus the body template's faces:
+// core::working_set_bytes). The cleaning's simplifier works on the raw reconstruction, whose size
+// is known only once it is made; it checks the budget when it runs.
+struct MemoryNeed {
+  std::size_t recon_bytes = 0;
+  std::size_t lod_bytes = 0;
+  std::size_t avatar_faces = 0;  // head_faces + the body template's
+  int width = 0;                 // the frame size the reconstruction was sized for
+  int height = 0;
+  int volume_resolution = 0;
+  [[nodiscard]] std::size_t peak() const { return std::max(recon_bytes, lod_bytes); }
+};
+
+// Loads the body template to count its faces. Throws what config::load_body_template and
+// core::load_template throw for an unreadable template.
+[[nodiscard]] MemoryNeed memory_need(const config::BoothConfig& config);
 
 // Runs the step that follows `state.done` in the job's folder, and returns the step it finished.
 // `renderer` (null: none could be opened) draws the set's thumbnails and contact sheet.

@@ -3,6 +3,7 @@
 // <libusb.h> user) of the known USB ids, and a USB port reset for a camera whose stream stopped.
 // A "sim" twin is driven by the tests (plug / unplug).
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -60,5 +61,19 @@ class CameraWatch {
 void sim_set_present(CameraWatch& watch, bool present);
 // "sim" only: how many times reset() was called (reset() returns whether the camera is present).
 [[nodiscard]] int sim_reset_count(const CameraWatch& watch);
+
+// One change of a scripted sim camera: at `at` after the start, the camera is plugged in
+// (present) or unplugged.
+struct CameraScriptEvent {
+  std::chrono::milliseconds at{0};
+  bool present = true;
+};
+
+// A script for the sim camera (boothd --camera-sim), comma-separated events on the time since
+// boothd started: "absent@0s" (or "unplug@0s"): no camera from the start; "present@3s" (or
+// "plug@3s"): plugged in at 3 s. Times take the suffixes ms and s; events must be in time order.
+// The camera is present before the first event. Throws CameraWatchError
+// "camera-sim script \"SCRIPT\": event N \"EVENT\": REASON". An empty script has no events.
+[[nodiscard]] std::vector<CameraScriptEvent> parse_camera_script(std::string_view script);
 
 }  // namespace booth::device
