@@ -124,6 +124,13 @@ extern "C" void on_press_signal(int) {
   g_presses.fetch_add(1);
 }
 
+// A job is given up (kept in the spool, not retried) when one step failed this many times, or was
+// started this many times without finishing: boothd killed (a crash, a power cut) in it each time.
+// The second limit is higher: a booth at an event may lose its power twice in one step, but a
+// step that crashes boothd would otherwise crash it again at every restart.
+constexpr int kMaxStepFailures = 3;
+constexpr int kMaxStepStarts = 5;
+
 std::int64_t unix_now() {
   return std::chrono::duration_cast<std::chrono::seconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -505,9 +512,11 @@ State Daemon::start_processing(const std::string& id) {
     JobState s = store_.load(id);
     s.attempts += 1;
     store_.save(s);
-    if (s.attempts > 3) {
+    if (s.attempts > kMaxStepStarts) {
       throw PipelineError(ui::ErrorCode::kInternal,
-                          "job " + id + " failed 3 times; kept in the spool, not retried");
+                          fmt::format("job {}: the step after \"{}\" was started {} times without "
+                                      "finishing; kept in the spool, not retried",
+                                      id, step_name(s.done), kMaxStepStarts));
     }
     auto report = [this](std::string_view stage, double p) {
       queue_.post(Event{EventKind::kProgress, {}, p, ui::ErrorCode::kNone, std::string(stage)});
@@ -516,6 +525,7 @@ State Daemon::start_processing(const std::string& id) {
       if (cancel_) throw Cancelled();
       s.done = run_next_step(s, dir, cfg_, cancel_, report, renderer_.get());
       s.error.clear();
+      s.attempts = 1;  // the next step's first start (a finished step is progress)
       store_.save(s);
       spdlog::info("boothd: job {}: step \"{}\" done", id, step_name(s.done));
     }
@@ -578,7 +588,7 @@ State Daemon::failed(const Event& e) {
       if (std::filesystem::exists(store_.job_dir(e.job) / "state.json")) {
         JobState s = store_.load(e.job);
         s.error = e.text;
-        if (state_ == State::kCapturing || s.attempts >= 3) s.failed = true;
+        if (state_ == State::kCapturing || s.attempts >= kMaxStepFailures) s.failed = true;
         store_.save(s);
       }
     } catch (const std::exception& x) {

@@ -52,7 +52,8 @@ struct JobState {
   std::string created_utc;  // ISO 8601
   std::string source;       // where the capture came from (device URI or recording path)
   Step done = Step::kNone;
-  int attempts = 0;         // processing attempts (a job failing again and again is given up)
+  int attempts = 0;         // starts of the step after `done` (one failing or crashing again
+                            // and again is given up: daemon.cpp)
   std::string error;        // the last failure, "" when none
   bool failed = false;      // given up: kept in the spool, not retried, reported
   std::string exported_to;  // the stick's library folder, once exported
