@@ -51,9 +51,19 @@ file(GLOB BOOTH_CLI_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.s
 foreach(script ${BOOTH_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
-  set_tests_properties(cli.${name} PROPERTIES LABELS cli SKIP_RETURN_CODE 77
+  # tests/cli/fault_*.sh are issue 7's fault matrix: `ctest -L fault` runs them alone.
+  set(labels cli)
+  if(name MATCHES "^fault_")
+    set(labels "cli;fault")
+  endif()
+  set_tests_properties(cli.${name} PROPERTIES LABELS "${labels}" SKIP_RETURN_CODE 77
     ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
 endforeach()
+
+# The soak (tests/soak/run N: N scans through one boothd, RSS and descriptors flat). CI runs 20
+# scans; `tests/soak/run 200` is the issue's full soak.
+add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 20 --build "${CMAKE_BINARY_DIR}")
+set_tests_properties(soak.ci PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 if(BOOTH_BUILD_BENCH)
   add_subdirectory(bench)

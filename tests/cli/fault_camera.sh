@@ -80,7 +80,7 @@ log=$(expect_exit 1 "$boothd" --set camera.backend=openni2 \
 grep -q "capture: no frame for 400 ms after 45 frames; waiting again" <<<"$log" || fail "3: no wait: $log"
 grep -q "resetting the camera's USB device" <<<"$log" || fail "3: no USB reset: $log"
 grep -q "capture: USB reset done; waiting once more" <<<"$log" || fail "3: reset result: $log"
-grep -q "no camera: capture: camera lost: no frame for 400 ms after 45 frames, 2 waits and a USB reset (frames kept in" <<<"$log" ||
+grep -q "no camera: capture: camera lost: no frame after 45 frames in 3 waits of 400 ms, the last after a USB reset (frames kept in" <<<"$log" ||
   fail "3: no 'camera lost': $log"
 [[ -s $(echo "$tmp"/s3/spool/scan-*/capture.partial.oni) ]] || fail "3: the 45 frames were not kept"
 

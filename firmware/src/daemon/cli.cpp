@@ -12,6 +12,7 @@
 
 #include "booth/config/config_error.hpp"
 #include "booth/device/camera_watch.hpp"
+#include "booth/device/gpio.hpp"
 #include "booth/device/notify.hpp"
 #include "settings.hpp"
 
@@ -102,8 +103,9 @@ int run_daemon_cli(const DaemonCli& cli) {
   }
   try {
     (void)device::parse_camera_script(cli.camera_script);
-  } catch (const device::CameraWatchError& e) {
-    std::fprintf(stderr, "boothd: bad settings: --camera-sim: %s\n", e.what());
+    (void)device::parse_press_script(cli.gpio_script);
+  } catch (const std::runtime_error& e) {  // CameraWatchError, GpioError
+    std::fprintf(stderr, "boothd: bad settings: %s\n", e.what());
     return kDaemonExitConfig;
   }
   if (cli.print_config) {

@@ -421,10 +421,9 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
       }
       throw PipelineError(
           ui::ErrorCode::kNoCamera,
-          fmt::format("capture: camera lost: no frame for {} ms after {} frames, "
-                      "{} wait{}{} ({})",
-                      cfg.camera.frame_timeout_ms, result.frames, waits, waits == 1 ? "" : "s",
-                      reset ? " and a USB reset" : "", kept));
+          fmt::format("capture: camera lost: no frame after {} frames in {} wait{} of {} ms{} ({})",
+                      result.frames, waits, waits == 1 ? "" : "s", cfg.camera.frame_timeout_ms,
+                      reset ? ", the last after a USB reset" : "", kept));
     }
     waits = 0;
     reset = false;

@@ -2,6 +2,10 @@
 
 #include <unistd.h>
 
+#include "booth/config/body_template.hpp"
+#include "booth/config/lod_ladder.hpp"
+#include "booth/config/mask_file.hpp"
+
 #include <array>
 #include <system_error>
 
@@ -35,6 +39,18 @@ config::BoothConfig load_settings(const std::filesystem::path& file,
     config::apply_booth_override(c, o, std::filesystem::current_path());
   }
   config::check_booth_config(c);
+  // The presets are parsed now too (check_booth_config sees only that they exist): a damaged
+  // ladder, mask preset or body template is refused before any device is opened, not after a scan.
+  auto preset = [](const char* key, const std::filesystem::path& path, auto load) {
+    try {
+      (void)load(path);
+    } catch (const config::ConfigError& e) {
+      throw config::ConfigError(std::string(key) + " = \"" + path.string() + "\": " + e.what());
+    }
+  };
+  preset("pipeline.ladder", c.pipeline.ladder, config::load_lod_ladder);
+  preset("pipeline.mask_preset", c.pipeline.mask_preset, config::load_mask_file);
+  preset("pipeline.body_template", c.pipeline.body_template, config::load_body_template);
   return c;
 }
 

@@ -18,8 +18,9 @@ namespace booth::firmware {
 // The default config file: /etc/booth/booth.toml when it exists, else none (code defaults).
 [[nodiscard]] std::filesystem::path default_config_file();
 
-// Defaults, then `file` (when not empty), then each of `overrides`, then check_booth_config.
-// Throws config::ConfigError naming the file, the key and the reason.
+// Defaults, then `file` (when not empty), then each of `overrides`, then check_booth_config, then
+// the presets it names (ladder, mask preset, body template) parsed. Throws config::ConfigError
+// naming the file, the key and the reason.
 [[nodiscard]] config::BoothConfig load_settings(const std::filesystem::path& file,
                                                 const std::vector<std::string>& overrides);
 
