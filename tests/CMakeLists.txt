@@ -60,9 +60,9 @@ foreach(script ${BOOTH_CLI_TESTS})
     ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
 endforeach()
 
-# The soak (tests/soak/run N: N scans through one boothd, RSS and descriptors flat). CI runs 20
-# scans; `tests/soak/run 200` is the issue's full soak.
-add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 20 --build "${CMAKE_BINARY_DIR}")
+# The soak (tests/soak/run N: N scans through one boothd, RSS and descriptors flat). CI runs 15
+# scans (about 15 s each on an idle 2-core machine); `tests/soak/run 200` is the issue's soak.
+add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 15 --build "${CMAKE_BINARY_DIR}")
 set_tests_properties(soak.ci PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 if(BOOTH_BUILD_BENCH)

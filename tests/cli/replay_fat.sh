@@ -23,6 +23,8 @@ cleanup() {
 }
 trap cleanup EXIT
 
+source "$(dirname "${BASH_SOURCE[0]}")/../support/boothd.sh"  # check_library, kill_boothd_at
+
 fail() {
   echo "FAIL: $*" >&2
   [[ -f $tmp/log ]] && tail -20 "$tmp/log" >&2
@@ -44,28 +46,6 @@ unmount_stick() {
   mounted=""
 }
 
-# Checks the library on a stick: exactly $2 sets, each complete and matching its manifest, and
-# nothing half-written.
-check_library() {
-  python3 - "$1/booth-avatars" "$2" <<'EOF' || fail "library check failed"
-import hashlib, json, os, sys
-lib, want = sys.argv[1], int(sys.argv[2])
-index = json.load(open(os.path.join(lib, "index.json")))
-ids = [s["set_id"] for s in index["sets"]]
-assert len(ids) == want and len(set(ids)) == want, ids
-folders = [d for d in os.listdir(lib) if os.path.isdir(os.path.join(lib, d))]
-assert sorted(folders) == sorted(ids), (folders, ids)
-for d in folders:
-    m = json.load(open(os.path.join(lib, d, "manifest.json")))
-    for f in m["files"]:
-        p = os.path.join(lib, d, f["path"])
-        assert hashlib.sha256(open(p, "rb").read()).hexdigest() == f["sha256"], p
-for root, dirs, files in os.walk(lib):
-    for n in files + dirs:
-        assert not n.endswith(".tmp") and not n.startswith(".incoming"), os.path.join(root, n)
-EOF
-}
-
 "$booth" synth "$head_mesh" "$tmp/rec.oni" --frames 180 --resolution 320x240 \
   --degrees-per-frame 2 --seed 1 >/dev/null
 common=(--set camera.width=320 --set camera.height=240 --set "storage.media_root=$media"
@@ -81,33 +61,21 @@ mount_stick "$tmp/stick.img" "$media/BOOTHSTICK"
 grep -q "Exporting --exported--> Done" "$tmp/log" || fail "not exported"
 unmount_stick
 mount_stick "$tmp/stick.img" "$media/BOOTHSTICK"  # read back through a fresh mount
-check_library "$media/BOOTHSTICK" 1
+check_library "$media/BOOTHSTICK" 1 >/dev/null
 
 # 2. SIGKILL at several points, then restart until the job is on the stick: exactly once.
 kill_at() {  # pattern in the log at which boothd is killed
-  local pattern=$1
-  "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --exit-when-idle "${common[@]}" \
-    >"$tmp/log" 2>&1 &
-  local pid=$!
-  for _ in $(seq 1200); do
-    if grep -q -- "$pattern" "$tmp/log"; then
-      kill -9 "$pid" 2>/dev/null || true
-      wait "$pid" 2>/dev/null || true
-      return 0
-    fi
-    kill -0 "$pid" 2>/dev/null || break
-    sleep 0.05
-  done
-  wait "$pid" 2>/dev/null || true
-  fail "boothd never logged '$pattern'"
+  kill_boothd_at "$tmp/log" "log:$1" -- "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" \
+    --exit-when-idle "${common[@]}" >/dev/null || fail "boothd never logged '$1'"
 }
 points=('capturing from' 'step "reconstructed" done' 'step "cleaned" done' 'step "fused" done'
   'step "masked" done' 'Processing --processed--> Exporting')
 expected=1
 for point in "${points[@]}"; do
   kill_at "$point"
-  # Restart without a press: boothd resumes what the spool holds.
-  "$boothd" --set gpio.backend=sim --exit-when-idle "${common[@]}" >"$tmp/log" 2>&1 ||
+  # Restart without a press (the same camera, the recording): boothd resumes what the spool holds.
+  "$boothd" --replay "$tmp/rec.oni" --gpio-sim "" --set gpio.backend=sim --exit-when-idle \
+    "${common[@]}" >"$tmp/log" 2>&1 ||
     fail "restart after a kill at '$point' exited $?"
   # (only the first restart after the cut says it this way; later ones list it as "given up")
   if grep -Eq "job scan-[0-9-]+: the capture was interrupted" "$tmp/log"; then
@@ -118,9 +86,9 @@ for point in "${points[@]}"; do
     expected=$((expected + 1))
     grep -q "exported to" "$tmp/log" || fail "restart after '$point' did not export"
   fi
-  check_library "$media/BOOTHSTICK" "$expected"
+  check_library "$media/BOOTHSTICK" "$expected" >/dev/null
 done
 unmount_stick
 mount_stick "$tmp/stick.img" "$media/BOOTHSTICK"
-check_library "$media/BOOTHSTICK" "$expected"
+check_library "$media/BOOTHSTICK" "$expected" >/dev/null
 echo "replay_fat: ok ($expected sets, killed at ${#points[@]} points)"

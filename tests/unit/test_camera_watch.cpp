@@ -102,5 +102,46 @@ TEST(CameraWatchLibusb, KnownCameraIsPresentAndResets) {
   EXPECT_TRUE(w->reset()) << p.description;
 }
 
+TEST(CameraScript, EventsInOrderWithTheirTimes) {
+  EXPECT_TRUE(parse_camera_script("").empty());
+  EXPECT_TRUE(parse_camera_script("  ").empty());
+  const auto e = parse_camera_script("absent@0s, present@2.5s,unplug@3000ms,plug@4s");
+  ASSERT_EQ(e.size(), 4U);
+  EXPECT_FALSE(e[0].present);
+  EXPECT_EQ(e[0].at, milliseconds(0));
+  EXPECT_TRUE(e[1].present);
+  EXPECT_EQ(e[1].at, milliseconds(2500));
+  EXPECT_FALSE(e[2].present);
+  EXPECT_EQ(e[2].at, milliseconds(3000));
+  EXPECT_TRUE(e[3].present);
+  EXPECT_EQ(e[3].at, milliseconds(4000));
+}
+
+TEST(CameraScript, BadScriptsNameTheEventAndTheReason) {
+  auto message = [](const char* script) -> std::string {
+    try {
+      (void)parse_camera_script(script);
+    } catch (const CameraWatchError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(
+      message("absent@x"),
+      "camera-sim script \"absent@x\": event 1 \"absent@x\": the time needs a unit (ms or s)");
+  EXPECT_EQ(message("present@1s,gone@2s"),
+            "camera-sim script \"present@1s,gone@2s\": event 2 \"gone@2s\": unknown action "
+            "(present, plug, absent, unplug)");
+  EXPECT_EQ(message("present@2s,absent@1s"),
+            "camera-sim script \"present@2s,absent@1s\": event 2 \"absent@1s\": events out of "
+            "time order");
+  EXPECT_EQ(message("present@1s,"), "camera-sim script \"present@1s,\": event 2 \"\": empty event");
+  EXPECT_EQ(message("present"),
+            "camera-sim script \"present\": event 1 \"present\": no time (expected ACTION@TIME, "
+            "e.g. absent@0s)");
+  EXPECT_EQ(message("absent@-1s"),
+            "camera-sim script \"absent@-1s\": event 1 \"absent@-1s\": bad time \"-1\"");
+}
+
 }  // namespace
 }  // namespace booth::device
