@@ -124,8 +124,9 @@ extern "C" void on_press_signal(int) {
   g_presses.fetch_add(1);
 }
 
-// A job is given up (kept in the spool, not retried) when one step failed this many times, or was
-// started this many times without finishing: boothd killed (a crash, a power cut) in it each time.
+// A job is given up (kept in the spool, not retried) when a step fails on its kMaxStepFailures-th
+// start or later (JobState::attempts counts the starts of the step under way, killed ones too), or
+// is started more than kMaxStepStarts times: boothd killed (a crash, a power cut) in it each time.
 // The second limit is higher: a booth at an event may lose its power twice in one step, but a
 // step that crashes boothd would otherwise crash it again at every restart.
 constexpr int kMaxStepFailures = 3;
