@@ -46,6 +46,11 @@ foreach(src ${BOOTH_UNIT_TESTS})
   endif()
 endforeach()
 
+# test_fusion checks the fused meshes for self-intersections with CGAL's Polygon Mesh Processing
+# (header-only; libcgal-dev), as the issue allows the tests to.
+find_package(CGAL REQUIRED)
+target_link_libraries(test_fusion PRIVATE CGAL::CGAL)
+
 # Command-line end-to-end checks (tests/cli/*.sh), run against the built booth binary.
 file(GLOB BOOTH_CLI_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh")
 foreach(script ${BOOTH_CLI_TESTS})

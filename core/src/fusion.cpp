@@ -1,25 +1,41 @@
 #include "booth/core/fusion.hpp"
 
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <optional>
+#include <queue>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
+#include <utility>
 
-#include "booth/core/cut.hpp"
 #include "booth/core/topology.hpp"
 
 namespace booth::core {
 namespace {
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-constexpr int kSmoothPasses = 8;
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kOverlap = 0.05;  // e of the header: how far each map reaches past the other
+constexpr double kSeam = 0.5;      // the improved variant's middle line
+
+double wrap(double a) {
+  return std::remainder(a, kTwoPi);
+}  // into [-pi, pi]
+// x moved by whole turns to within half a turn of r.
+double near_to(double x, double r) {
+  return x + kTwoPi * std::round((r - x) / kTwoPi);
+}
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+  return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+}
 
 std::vector<std::uint32_t> sorted(std::vector<std::uint32_t> v) {
   std::sort(v.begin(), v.end());
@@ -46,21 +62,22 @@ void check_input(const TriMesh& mesh, const BoundaryLoop& loop, const char* name
   }
 }
 
-// One side after its band is removed.
-struct Side {
-  TriMesh mesh;
-  std::vector<std::uint32_t> old_to_new;
-  BoundaryLoop rim;
-  std::size_t rings = 0, removed_vertices = 0, removed_faces = 0;
-  bool by_plane = false;
+// ---------------------------------------------------------------------------------------------
+// Step 1: the band next to a loop.
+
+struct Band {
+  std::vector<Face> kept, faces;         // input indexing
+  std::vector<std::uint32_t> rim, loop;  // the band's two boundary loops (A or B; the loop)
+  std::size_t rings = 0;
 };
 
-// Ring distance of every vertex from the loop (breadth first over the faces' edges).
 std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
   std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
   for (const Face& f : mesh.faces) {
-    for (int i = 0; i < 3; ++i)
-      adj[f[static_cast<std::size_t>(i)]].push_back(f[static_cast<std::size_t>((i + 1) % 3)]);
+    for (std::size_t i = 0; i < 3; ++i) {
+      adj[f[i]].push_back(f[(i + 1) % 3]);
+      adj[f[(i + 1) % 3]].push_back(f[i]);
+    }
   }
   std::vector<std::size_t> d(mesh.vertex_count(), std::numeric_limits<std::size_t>::max());
   std::deque<std::uint32_t> queue;
@@ -71,8 +88,6 @@ std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& 
   while (!queue.empty()) {
     const std::uint32_t v = queue.front();
     queue.pop_front();
-    // Edges are directed in adj; a manifold's interior edges appear both ways, the rim's one way,
-    // which is enough for a breadth-first distance over a connected surface.
     for (std::uint32_t w : adj[v]) {
       if (d[w] == std::numeric_limits<std::size_t>::max()) {
         d[w] = d[v] + 1;
@@ -83,198 +98,800 @@ std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& 
   return d;
 }
 
-// Removes the faces touching a vertex closer than `rings` to the loop; where the rim would not
-// stay one simple loop of a clean single-component mesh, tries one ring fewer.
-Side remove_band(const TriMesh& mesh, const BoundaryLoop& loop, std::size_t rings) {
-  const std::vector<std::size_t> d = ring_distance(mesh, loop);
-  for (std::size_t k = rings; k > 0; --k) {
-    Side s;
-    s.mesh.positions = mesh.positions;
-    for (const Face& f : mesh.faces) {
-      if (d[f[0]] >= k && d[f[1]] >= k && d[f[2]] >= k) s.mesh.faces.push_back(f);
-    }
-    if (s.mesh.faces.empty()) continue;
-    const TopologyReport topo = check_topology(s.mesh);
-    if (!topo.clean() || topo.components != 1 || topo.boundary_loops != 1) continue;
-    s.removed_faces = mesh.face_count() - s.mesh.face_count();
-    s.old_to_new = remove_unreferenced_vertices(s.mesh);
-    s.removed_vertices = mesh.vertex_count() - s.mesh.vertex_count();
-    s.rim = boundary_loops(s.mesh)[0];
-    s.rings = k;
-    return s;
-  }
-  Side s;
-  s.mesh = mesh;
-  s.old_to_new.resize(mesh.vertex_count());
-  for (std::size_t i = 0; i < mesh.vertex_count(); ++i)
-    s.old_to_new[i] = static_cast<std::uint32_t>(i);
-  s.rim = loop;
-  return s;
-}
-
-// The band as the part within `width` of the loop's plane: a cut parallel to it (cut.hpp splits
-// the faces it crosses), so the rim is a planar curve rather than the zig-zag of a ring of faces,
-// which the zipper would fold across. nullopt when the cut is refused or leaves more than the one
-// rim. Vertices are matched back by position for old_to_new (a vertex the cut snapped onto the
-// plane, or added, has no old index).
-std::optional<Side> remove_band_by_plane(const TriMesh& mesh, const BoundaryLoop& loop,
-                                         double width) {
-  const LoopShape shape = measure_loop(mesh, loop);
-  if (shape.normal.isZero()) return std::nullopt;
-  Side s;
-  s.mesh = mesh;
-  CutReport cut;
-  try {
-    cut = cut_by_plane(s.mesh, Plane{shape.centroid - width * shape.normal, shape.normal});
-  } catch (const CutError&) {
-    return std::nullopt;
-  }
-  const TopologyReport topo = check_topology(s.mesh);
-  if (!topo.clean() || topo.components != 1 || topo.boundary_loops != 1) return std::nullopt;
-  auto key = [](const Vec3f& p) { return std::array<float, 3>{p.x(), p.y(), p.z()}; };
-  std::map<std::array<float, 3>, std::uint32_t> at;
-  for (std::size_t v = 0; v < s.mesh.vertex_count(); ++v) {
-    at.emplace(key(s.mesh.positions[v]), static_cast<std::uint32_t>(v));
-  }
-  s.old_to_new.assign(mesh.vertex_count(), kNone);
-  std::size_t matched = 0;
-  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-    const auto it = at.find(key(mesh.positions[v]));
-    if (it != at.end()) {
-      s.old_to_new[v] = it->second;
-      ++matched;
+// Distance from the loop along the edges (Dijkstra), mesh units.
+std::vector<double> edge_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
+  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
+  for (const Face& f : mesh.faces) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      adj[f[i]].push_back(f[(i + 1) % 3]);
+      adj[f[(i + 1) % 3]].push_back(f[i]);
     }
   }
-  s.removed_vertices = mesh.vertex_count() - matched;
-  s.removed_faces = cut.faces_split + mesh.face_count() - cut.output_faces;
-  s.rim = cut.loop;
-  s.by_plane = true;
-  return s;
-}
-
-// For each rim vertex, the unit direction in which the surface leaves it: the mean over its two
-// rim edges u->v of (v - u) x n, n the edge's face normal, which points away from that face.
-std::vector<Vec3d> rim_directions(const TriMesh& mesh, const BoundaryLoop& rim) {
-  const std::size_t n = rim.vertices.size();
-  std::unordered_map<std::uint32_t, std::size_t> at;
-  for (std::size_t i = 0; i < n; ++i) at.emplace(rim.vertices[i], i);
-  std::vector<Vec3d> dir(n, Vec3d::Zero());
-  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-    const Face& face = mesh.faces[f];
-    for (std::size_t e = 0; e < 3; ++e) {
-      const std::uint32_t u = face[e];
-      const std::uint32_t v = face[(e + 1) % 3];
-      const auto it = at.find(u);
-      if (it == at.end() || rim.vertices[(it->second + 1) % n] != v) continue;
-      const Vec3d edge = (mesh.positions[v] - mesh.positions[u]).cast<double>();
-      const Vec3d out = edge.cross(face_cross(mesh, f)).normalized();
-      dir[it->second] += out;
-      dir[(it->second + 1) % n] += out;
-    }
+  std::vector<double> d(mesh.vertex_count(), std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (std::uint32_t v : loop.vertices) {
+    d[v] = 0.0;
+    queue.emplace(0.0, v);
   }
-  for (Vec3d& d : dir) d.normalize();
-  return dir;
-}
-
-// A closed polyline with per-vertex directions, sampled by normalised arc length.
-struct Curve {
-  std::vector<Vec3d> p, d;
-  std::vector<double> t;  // t[i]: arc length to vertex i over the perimeter; t.size() = n + 1
-  // By the angle about the axis through c along n where the curve winds once around it (so
-  // that the two rims' columns face each other across the gap even where a rim is jagged or its
-  // vertices uneven), made monotonic; by arc length otherwise.
-  void build(const Vec3d& c, const Vec3d& n_axis) {
-    const std::size_t n = p.size();
-    t.assign(n + 1, 0.0);
-    const Vec3d e1 = n_axis.unitOrthogonal();
-    const Vec3d e2 = n_axis.cross(e1);
-    auto angle = [&](const Vec3d& x) { return std::atan2((x - c).dot(e2), (x - c).dot(e1)); };
-    double prev = angle(p[0]);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double next = angle(p[(i + 1) % n]);
-      double step = next - prev;
-      step = std::remainder(step, 2.0 * std::numbers::pi);
-      t[i + 1] = t[i] + step;
-      prev = next;
-    }
-    const double total = t[n];
-    if (std::abs(total) > std::numbers::pi) {
-      for (std::size_t i = 1; i <= n; ++i) t[i] = std::max(t[i] / total, t[i - 1]);
-      t[n] = 1.0;
-      return;
-    }
-    for (std::size_t i = 0; i < n; ++i) t[i + 1] = t[i] + (p[(i + 1) % n] - p[i]).norm();
-    for (double& x : t) x /= t[n];
-  }
-  // Taubin's lambda|mu smoothing (SIGGRAPH 1995) of the positions and averaging of the
-  // directions along the curve, `passes` times: the rows between the rims follow the rims'
-  // course, not the zig-zag a ring of faces leaves (the zipper joins the exact rims to the first
-  // and last rows), and, unlike plain averaging, a coarse rim does not shrink.
-  void smooth(int passes) {
-    const std::size_t n = p.size();
-    auto step = [&](double w) {
-      std::vector<Vec3d> np(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        np[i] = p[i] + w * (0.5 * (p[(i + n - 1) % n] + p[(i + 1) % n]) - p[i]);
+  while (!queue.empty()) {
+    const auto [dv, v] = queue.top();
+    queue.pop();
+    if (dv > d[v]) continue;
+    for (std::uint32_t w : adj[v]) {
+      const double dw = dv + (mesh.positions[w] - mesh.positions[v]).cast<double>().norm();
+      if (dw < d[w]) {
+        d[w] = dw;
+        queue.emplace(dw, w);
       }
-      p = std::move(np);
-    };
-    for (int k = 0; k < passes; ++k) {
-      step(0.5);
-      step(-0.53);
-      std::vector<Vec3d> nd(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        nd[i] = (0.25 * d[(i + n - 1) % n] + 0.5 * d[i] + 0.25 * d[(i + 1) % n]).normalized();
-      }
-      d = std::move(nd);
     }
   }
-  void sample(double u, Vec3d& pos, Vec3d& dir) const {
-    const std::size_t n = p.size();
-    const auto it = std::upper_bound(t.begin(), t.end(), u);
-    std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - t.begin() - 1, 0));
-    i = std::min(i, n - 1);
-    const double span = t[i + 1] - t[i];
-    const double a = span > 0.0 ? (u - t[i]) / span : 0.0;
-    pos = (1.0 - a) * p[i] + a * p[(i + 1) % n];
-    dir = ((1.0 - a) * d[i] + a * d[(i + 1) % n]).normalized();
+  return d;
+}
+
+// The band of faces with a vertex whose `dist` is below `limit`, when it is an annulus whose
+// boundaries have no chord (an edge between two of a boundary's vertices that is not on it: it
+// would lie along a side of the strip) and what is left is one clean piece with one loop.
+std::optional<Band> make_band(const TriMesh& mesh, const BoundaryLoop& loop,
+                              const std::vector<double>& dist, double limit,
+                              const std::vector<std::size_t>& rings) {
+  Band b;
+  for (const Face& f : mesh.faces) {
+    const bool in = dist[f[0]] < limit || dist[f[1]] < limit || dist[f[2]] < limit;
+    (in ? b.faces : b.kept).push_back(f);
+  }
+  if (b.kept.empty()) return std::nullopt;
+  const TriMesh band{mesh.positions, b.faces};
+  const TriMesh kept{mesh.positions, b.kept};
+  const TopologyReport tb = check_topology(band);
+  const TopologyReport tk = check_topology(kept);
+  if (!tb.clean() || tb.components != 1 || tb.boundary_loops != 2) return std::nullopt;
+  if (tb.vertices + tb.faces != tb.edges) return std::nullopt;  // Euler characteristic 0
+  if (!tk.clean() || tk.components != 1 || tk.boundary_loops != 1) return std::nullopt;
+  const std::vector<BoundaryLoop> loops = boundary_loops(band);
+  const std::uint32_t first = loop.vertices[0];
+  const bool first_is_loop = std::find(loops[0].vertices.begin(), loops[0].vertices.end(), first) !=
+                             loops[0].vertices.end();
+  b.loop = loops[first_is_loop ? 0 : 1].vertices;
+  b.rim = loops[first_is_loop ? 1 : 0].vertices;
+  std::vector<std::uint8_t> side(mesh.vertex_count(), 0);
+  for (std::uint32_t v : b.loop) side[v] = 1;
+  for (std::uint32_t v : b.rim) side[v] = 2;
+  std::unordered_set<std::uint64_t> directed;
+  for (const Face& f : b.faces) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      directed.insert((static_cast<std::uint64_t>(f[i]) << 32) | f[(i + 1) % 3]);
+    }
+  }
+  for (const Face& f : b.faces) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::uint32_t u = f[i], v = f[(i + 1) % 3];
+      if (side[u] == 0 || side[u] != side[v]) continue;
+      if (directed.count((static_cast<std::uint64_t>(v) << 32) | u) != 0) return std::nullopt;
+    }
+  }
+  for (const Face& f : b.faces) {
+    b.rings = std::max(b.rings, std::min({rings[f[0]], rings[f[1]], rings[f[2]]}) + 1);
+  }
+  return b;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Step 2: a band on the strip.
+
+struct Axis {
+  Vec3d c, e1, e2;
+  [[nodiscard]] double angle(const Vec3d& x) const {
+    return std::atan2((x - c).dot(e2), (x - c).dot(e1));
   }
 };
 
-Vec3d vector_area(const std::vector<Vec3d>& p) {
+struct Strip {
+  std::vector<std::uint32_t> global;  // local -> input vertex
+  std::vector<Vec3d> pos;
+  std::vector<double> th, y, psi;
+  std::vector<Face> faces;                               // local
+  std::vector<std::uint8_t> side;                        // 0 interior, 1 loop, 2 rim
+  std::vector<std::array<std::uint32_t, 2>> edges;       // (u < v)
+  std::vector<std::array<std::uint32_t, 3>> face_edges;  // edge of (f[i], f[i+1])
+  std::unordered_map<std::uint64_t, std::uint32_t> edge_id;
+  int sigma = 1;  // orientation of the faces in (th, y)
+
+  [[nodiscard]] double jump(std::uint32_t u, std::uint32_t v) const {
+    return kTwoPi * std::round((psi[v] - psi[u]) / kTwoPi);
+  }
+  // Vertex v's angle seen from u across their edge.
+  [[nodiscard]] double th_from(std::uint32_t u, std::uint32_t v) const {
+    return th[v] - jump(u, v);
+  }
+  [[nodiscard]] std::array<Eigen::Vector2d, 3> corners(std::size_t f) const {
+    const Face& t = faces[f];
+    return {Eigen::Vector2d(th[t[0]], y[t[0]]), Eigen::Vector2d(th_from(t[0], t[1]), y[t[1]]),
+            Eigen::Vector2d(th_from(t[0], t[2]), y[t[2]])};
+  }
+};
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  return (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x());
+}
+
+// A loop's angles, strictly monotonic, increasing with the angle about the axis: the unwrapped
+// angle, made non-decreasing (a jagged rim turns back locally) and blended with a fifth of the
+// arc length so that no two vertices share an angle; one whole turn from the first vertex.
+std::vector<double> loop_angles(const std::vector<Vec3d>& p, const Axis& axis, const char* what) {
+  const std::size_t n = p.size();
+  std::vector<double> c(n + 1, 0.0), arc(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    c[k + 1] = c[k] + wrap(axis.angle(p[(k + 1) % n]) - axis.angle(p[k]));
+    arc[k + 1] = arc[k] + (p[(k + 1) % n] - p[k]).norm();
+  }
+  if (std::abs(std::abs(c[n]) - kTwoPi) > 1e-6) {
+    throw FusionError(std::string("fuse: ") + what +
+                      " does not wind once around the body's neck axis: align the head first");
+  }
+  const double dir = c[n] > 0.0 ? 1.0 : -1.0;
+  std::vector<double> th(n);
+  double run = 0.0;
+  const double phi0 = axis.angle(p[0]);
+  for (std::size_t k = 0; k < n; ++k) {
+    run = std::clamp(std::max(run, dir * c[k]), 0.0, kTwoPi);
+    th[k] = phi0 + dir * (0.8 * run + 0.2 * kTwoPi * arc[k] / arc[n]);
+  }
+  return th;
+}
+
+// Floater's mean value map of the band onto the strip; nullopt if a triangle folds.
+std::optional<Strip> map_band(const TriMesh& mesh, const Band& band, const Axis& axis, double y_rim,
+                              double y_loop, const char* what) {
+  Strip s;
+  std::vector<std::uint32_t> local(mesh.vertex_count(), kNone);
+  auto add = [&](std::uint32_t g) {
+    if (local[g] == kNone) {
+      local[g] = static_cast<std::uint32_t>(s.global.size());
+      s.global.push_back(g);
+      s.pos.push_back(mesh.positions[g].cast<double>());
+    }
+    return local[g];
+  };
+  for (const Face& f : band.faces) s.faces.push_back({add(f[0]), add(f[1]), add(f[2])});
+  const std::size_t n = s.global.size();
+  s.th.assign(n, 0.0);
+  s.y.assign(n, 0.0);
+  s.psi.assign(n, 0.0);
+  s.side.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) s.psi[i] = axis.angle(s.pos[i]);
+  auto boundary = [&](const std::vector<std::uint32_t>& loop, std::uint8_t side, double yv,
+                      const char* name) {
+    std::vector<Vec3d> p;
+    for (std::uint32_t g : loop) p.push_back(mesh.positions[g].cast<double>());
+    const std::vector<double> th = loop_angles(p, axis, name);
+    for (std::size_t k = 0; k < loop.size(); ++k) {
+      const std::uint32_t v = local[loop[k]];
+      s.side[v] = side;
+      s.th[v] = wrap(th[k]);  // th and psi agree on the boundary: the jumps are psi's
+      s.psi[v] = s.th[v];
+      s.y[v] = yv;
+    }
+  };
+  const std::string rim_name = std::string(what) + "'s band rim";
+  const std::string loop_name = std::string(what) + "'s loop";
+  boundary(band.rim, 2, y_rim, rim_name.c_str());
+  boundary(band.loop, 1, y_loop, loop_name.c_str());
+
+  // Mean value weights w_ij = (tan(a/2) + tan(b/2)) / |x_i - x_j| (Floater 2003), the angles
+  // at i of the two faces beside edge ij: positive, so the map of a disc is an embedding.
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> w(n);
+  auto add_w = [&](std::uint32_t i, std::uint32_t j, double x) {
+    for (auto& [k, v] : w[i]) {
+      if (k == j) {
+        v += x;
+        return;
+      }
+    }
+    w[i].emplace_back(j, x);
+  };
+  for (const Face& f : s.faces) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t i = f[c], j = f[(c + 1) % 3], k = f[(c + 2) % 3];
+      const Vec3d a = s.pos[j] - s.pos[i], b = s.pos[k] - s.pos[i];
+      const double la = a.norm(), lb = b.norm();
+      if (!(la > 0.0) || !(lb > 0.0)) return std::nullopt;
+      const double angle = std::atan2(a.cross(b).norm(), a.dot(b));
+      const double t = std::tan(0.5 * angle);
+      add_w(i, j, t / la);
+      add_w(i, k, t / lb);
+    }
+  }
+  std::vector<std::uint32_t> unknown(n, kNone);
+  std::uint32_t m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s.side[i] == 0) unknown[i] = m++;
+  }
+  if (m > 0) {
+    std::vector<Eigen::Triplet<double>> trip;
+    Eigen::VectorXd bt = Eigen::VectorXd::Zero(m), by = Eigen::VectorXd::Zero(m);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (unknown[i] == kNone) continue;
+      const auto r = static_cast<Eigen::Index>(unknown[i]);
+      double sum = 0.0;
+      for (const auto& [j, x] : w[i]) {
+        sum += x;
+        const double jump = s.jump(static_cast<std::uint32_t>(i), j);
+        bt[r] -= x * jump;
+        if (unknown[j] == kNone) {
+          bt[r] += x * s.th[j];
+          by[r] += x * s.y[j];
+        } else {
+          trip.emplace_back(r, static_cast<Eigen::Index>(unknown[j]), -x);
+        }
+      }
+      trip.emplace_back(r, r, sum);
+    }
+    Eigen::SparseMatrix<double> a(m, m);
+    a.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+    lu.compute(a);
+    if (lu.info() != Eigen::Success) return std::nullopt;
+    const Eigen::VectorXd xt = lu.solve(bt);
+    const Eigen::VectorXd xy = lu.solve(by);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (unknown[i] == kNone) continue;
+      s.th[i] = xt[static_cast<Eigen::Index>(unknown[i])];
+      s.y[i] = xy[static_cast<Eigen::Index>(unknown[i])];
+    }
+  }
+  // Embedding check: every triangle the same way round, none flat, and the jumps a closed
+  // one-form (each triangle spans less than half a turn).
+  int pos = 0, neg = 0;
+  for (std::size_t f = 0; f < s.faces.size(); ++f) {
+    const Face& t = s.faces[f];
+    if (s.jump(t[0], t[1]) + s.jump(t[1], t[2]) + s.jump(t[2], t[0]) != 0.0) return std::nullopt;
+    const auto c = s.corners(f);
+    const double area = cross2(c[0], c[1], c[2]);
+    if (area > 1e-14) {
+      ++pos;
+    } else if (area < -1e-14) {
+      ++neg;
+    } else {
+      return std::nullopt;
+    }
+  }
+  if (pos > 0 && neg > 0) return std::nullopt;
+  s.sigma = pos > 0 ? 1 : -1;
+  for (std::size_t f = 0; f < s.faces.size(); ++f) {
+    std::array<std::uint32_t, 3> fe{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::uint32_t u = s.faces[f][i], v = s.faces[f][(i + 1) % 3];
+      const auto [it, fresh] =
+          s.edge_id.emplace(edge_key(u, v), static_cast<std::uint32_t>(s.edges.size()));
+      if (fresh) s.edges.push_back({std::min(u, v), std::max(u, v)});
+      fe[i] = it->second;
+    }
+    s.face_edges.push_back(fe);
+  }
+  return s;
+}
+
+// Triangles of a strip bucketed by their bounding boxes.
+struct Grid {
+  int nx = 1, ny = 1;
+  double y0 = 0.0, y1 = 1.0;
+  std::vector<std::vector<std::uint32_t>> cells;
+  std::vector<std::uint32_t> stamp;
+  std::uint32_t now = 0;
+
+  void build(const Strip& s) {
+    const auto f = static_cast<double>(s.faces.size());
+    nx = std::max(8, static_cast<int>(std::sqrt(f * 16.0)));
+    ny = std::max(2, static_cast<int>(f / nx) + 1);
+    y0 = *std::min_element(s.y.begin(), s.y.end());
+    y1 = *std::max_element(s.y.begin(), s.y.end()) + 1e-9;
+    cells.assign(static_cast<std::size_t>(nx * ny), {});
+    stamp.assign(s.faces.size(), 0);
+    for (std::size_t t = 0; t < s.faces.size(); ++t) {
+      const auto c = s.corners(t);
+      visit_box(c, [&](std::size_t cell) { cells[cell].push_back(static_cast<std::uint32_t>(t)); });
+    }
+  }
+  template <class F>
+  void visit_box(const std::array<Eigen::Vector2d, 3>& c, F&& f) const {
+    const double lo = std::min({c[0].x(), c[1].x(), c[2].x()});
+    const double hi = std::max({c[0].x(), c[1].x(), c[2].x()});
+    const double ylo = std::min({c[0].y(), c[1].y(), c[2].y()});
+    const double yhi = std::max({c[0].y(), c[1].y(), c[2].y()});
+    visit(lo, hi, ylo, yhi, f);
+  }
+  template <class F>
+  void visit(double lo, double hi, double ylo, double yhi, F&& f) const {
+    const double shift = wrap(lo) - lo;
+    const double cw = kTwoPi / nx;
+    const auto ix0 = static_cast<long>(std::floor((lo + shift + std::numbers::pi) / cw));
+    const auto ix1 =
+        std::min(ix0 + nx - 1, static_cast<long>(std::floor((hi + shift + std::numbers::pi) / cw)));
+    const double ch = (y1 - y0) / ny;
+    const int iy0 = std::clamp(static_cast<int>(std::floor((ylo - y0) / ch)), 0, ny - 1);
+    const int iy1 = std::clamp(static_cast<int>(std::floor((yhi - y0) / ch)), 0, ny - 1);
+    for (long ix = ix0; ix <= ix1; ++ix) {
+      const long cx = ((ix % nx) + nx) % nx;
+      for (int iy = iy0; iy <= iy1; ++iy) f(static_cast<std::size_t>(cx * ny + iy));
+    }
+  }
+  // Each triangle near the box once.
+  template <class F>
+  void triangles(double lo, double hi, double ylo, double yhi, F&& f) {
+    ++now;
+    visit(lo, hi, ylo, yhi, [&](std::size_t cell) {
+      for (std::uint32_t t : cells[cell]) {
+        if (stamp[t] != now) {
+          stamp[t] = now;
+          f(t);
+        }
+      }
+    });
+  }
+};
+
+Eigen::Vector3d barycentric(const std::array<Eigen::Vector2d, 3>& c, const Eigen::Vector2d& p) {
+  const double area = cross2(c[0], c[1], c[2]);
+  return {cross2(c[1], c[2], p) / area, cross2(c[2], c[0], p) / area, cross2(c[0], c[1], p) / area};
+}
+
+// The 3D point of a strip at (th, y): in the triangle that holds it (the best one if rounding
+// leaves it just outside all of them), barycentric clamped to it.
+Vec3d locate(const Strip& s, Grid& g, double th, double y) {
+  double best = -std::numeric_limits<double>::infinity();
+  Vec3d at = Vec3d::Zero();
+  auto test = [&](std::uint32_t t) {
+    auto c = s.corners(t);
+    const Eigen::Vector2d p(near_to(th, c[0].x()), y);
+    Eigen::Vector3d b = barycentric(c, p);
+    const double score = b.minCoeff();
+    if (score > best) {
+      best = score;
+      b = b.cwiseMax(0.0);
+      b /= b.sum();
+      const Face& f = s.faces[t];
+      at = b[0] * s.pos[f[0]] + b[1] * s.pos[f[1]] + b[2] * s.pos[f[2]];
+    }
+  };
+  const double d = 1e-9;
+  g.triangles(th - d, th + d, y - d, y + d, test);
+  if (best < -1e-6) {
+    for (std::uint32_t t = 0; t < s.faces.size(); ++t) test(t);
+  }
+  return at;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Step 3: the merge.
+
+enum class Kind : std::uint8_t { kH1, kH2, kCross, kSeam1, kSeam2 };
+
+struct HcVertex {
+  Kind kind = Kind::kH1;
+  std::uint32_t src = kNone;  // local vertex of H1 / H2 for kH1 / kH2
+  double th = 0.0, y = 0.0;
+  Vec3d v1 = Vec3d::Zero(), v2 = Vec3d::Zero();
+  // For a point on an edge of H1 (kCross, kSeam1) or of H2 (kCross, kSeam2): the edge and the
+  // parameter along it from its smaller end.
+  std::uint32_t e1 = kNone, e2 = kNone;
+  double t1 = 0.0;
+  bool dead = false;  // merged into another vertex
+  bool both = false;  // has both positions already
+};
+
+struct Hc {
+  std::vector<HcVertex> v;
+  std::vector<Face> faces;
+};
+
+// The side of the canonical edge (u < v) of strip m on which point p of strip q lies: +1 left or
+// on it, -1 right. Always computed the same way for the same edge and point, so every test that
+// uses it agrees (a point is in exactly one of two triangles sharing an edge).
+int side_of(const Strip& m, std::uint32_t u, std::uint32_t v, const Strip& q, std::uint32_t p) {
+  const Eigen::Vector2d a(m.th[u], m.y[u]);
+  const Eigen::Vector2d b(m.th_from(u, v), m.y[v]);
+  const Eigen::Vector2d x(near_to(q.th[p], a.x()), q.y[p]);
+  return cross2(a, b, x) >= 0.0 ? 1 : -1;
+}
+// Left of the directed edge a -> b of m.
+int left_of(const Strip& m, std::uint32_t a, std::uint32_t b, const Strip& q, std::uint32_t p) {
+  return a < b ? side_of(m, a, b, q, p) : -side_of(m, b, a, q, p);
+}
+bool inside(const Strip& m, std::size_t t, const Strip& q, std::uint32_t p) {
+  const Face& f = m.faces[t];
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (left_of(m, f[i], f[(i + 1) % 3], q, p) != m.sigma) return false;
+  }
+  return true;
+}
+
+// A cell of the overlay (a convex polygon, its points sorted round it, several of them possibly
+// on one line: the rim, a shared edge), triangulated by clipping its largest ear each time, so no
+// triangle is flat.
+void triangulate_cell(std::vector<std::pair<double, std::uint32_t>>& pts,
+                      std::vector<Eigen::Vector2d>& at, int sigma, std::vector<Face>& out) {
+  std::vector<std::size_t> order(pts.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return pts[a] < pts[b]; });
+  if (sigma < 0) std::reverse(order.begin(), order.end());
+  while (order.size() >= 3) {
+    const std::size_t n = order.size();
+    std::size_t best = 0;
+    double best_area = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double area =
+          sigma * cross2(at[order[(i + n - 1) % n]], at[order[i]], at[order[(i + 1) % n]]);
+      if (area > best_area) {
+        best_area = area;
+        best = i;
+      }
+    }
+    if (!(best_area > 0.0)) return;  // what is left is flat
+    out.push_back({pts[order[(best + n - 1) % n]].second, pts[order[best]].second,
+                   pts[order[(best + 1) % n]].second});
+    order.erase(order.begin() + static_cast<std::ptrdiff_t>(best));
+  }
+}
+
+Hc overlay(const Strip& h1, const Strip& h2, Grid& g1, Grid& g2) {
+  Hc hc;
+  std::vector<std::uint32_t> id1(h1.global.size(), kNone), id2(h2.global.size(), kNone);
+  std::unordered_map<std::uint64_t, std::uint32_t> idx;
+  auto bary_pos = [](const Strip& s, std::size_t t, double th, double y) {
+    const auto c = s.corners(t);
+    const Eigen::Vector3d b = barycentric(c, Eigen::Vector2d(near_to(th, c[0].x()), y));
+    const Face& f = s.faces[t];
+    return Vec3d(b[0] * s.pos[f[0]] + b[1] * s.pos[f[1]] + b[2] * s.pos[f[2]]);
+  };
+  auto vertex1 = [&](std::uint32_t a, std::size_t t2) {
+    if (id1[a] == kNone) {
+      id1[a] = static_cast<std::uint32_t>(hc.v.size());
+      HcVertex x{Kind::kH1, a, h1.th[a], h1.y[a], h1.pos[a], Vec3d::Zero()};
+      x.v2 = bary_pos(h2, t2, x.th, x.y);
+      hc.v.push_back(x);
+    }
+    return id1[a];
+  };
+  auto vertex2 = [&](std::uint32_t b, std::size_t t1) {
+    if (id2[b] == kNone) {
+      id2[b] = static_cast<std::uint32_t>(hc.v.size());
+      HcVertex x{Kind::kH2, b, h2.th[b], h2.y[b], Vec3d::Zero(), h2.pos[b]};
+      x.v1 = bary_pos(h1, t1, x.th, x.y);
+      hc.v.push_back(x);
+    }
+    return id2[b];
+  };
+  auto crossing = [&](std::uint32_t e1, std::uint32_t e2) -> std::uint32_t {
+    const std::array<std::uint32_t, 2> a = h1.edges[e1], b = h2.edges[e2];
+    if (side_of(h1, a[0], a[1], h2, b[0]) == side_of(h1, a[0], a[1], h2, b[1])) return kNone;
+    if (side_of(h2, b[0], b[1], h1, a[0]) == side_of(h2, b[0], b[1], h1, a[1])) return kNone;
+    const std::uint64_t key = (static_cast<std::uint64_t>(e1) << 32) | e2;
+    const auto it = idx.find(key);
+    if (it != idx.end()) return it->second;
+    const Eigen::Vector2d p(h1.th[a[0]], h1.y[a[0]]), q(h1.th_from(a[0], a[1]), h1.y[a[1]]);
+    const Eigen::Vector2d r(near_to(h2.th[b[0]], p.x()), h2.y[b[0]]);
+    const Eigen::Vector2d u(r.x() + h2.th_from(b[0], b[1]) - h2.th[b[0]], h2.y[b[1]]);
+    const double dp = cross2(r, u, p), dq = cross2(r, u, q);
+    const double t = std::clamp(dp / (dp - dq), 0.0, 1.0);
+    const double dr = cross2(p, q, r), du = cross2(p, q, u);
+    const double t2 = std::clamp(dr / (dr - du), 0.0, 1.0);
+    HcVertex x;
+    x.kind = Kind::kCross;
+    x.th = p.x() + t * (q.x() - p.x());
+    x.y = p.y() + t * (q.y() - p.y());
+    x.v1 = (1.0 - t) * h1.pos[a[0]] + t * h1.pos[a[1]];
+    x.v2 = (1.0 - t2) * h2.pos[b[0]] + t2 * h2.pos[b[1]];
+    x.e1 = e1;
+    x.e2 = e2;
+    x.t1 = t;
+    const auto id = static_cast<std::uint32_t>(hc.v.size());
+    hc.v.push_back(x);
+    idx.emplace(key, id);
+    return id;
+  };
+  (void)g1;
+  std::vector<std::pair<double, std::uint32_t>> pts;
+  for (std::size_t t1 = 0; t1 < h1.faces.size(); ++t1) {
+    const auto c1 = h1.corners(t1);
+    const double lo = std::min({c1[0].x(), c1[1].x(), c1[2].x()});
+    const double hi = std::max({c1[0].x(), c1[1].x(), c1[2].x()});
+    const double ylo = std::min({c1[0].y(), c1[1].y(), c1[2].y()});
+    const double yhi = std::max({c1[0].y(), c1[1].y(), c1[2].y()});
+    g2.triangles(lo, hi, ylo, yhi, [&](std::uint32_t t2) {
+      std::vector<std::uint32_t> ids;
+      for (std::uint32_t a : h1.faces[t1]) {
+        if (inside(h2, t2, h1, a)) ids.push_back(vertex1(a, t2));
+      }
+      for (std::uint32_t b : h2.faces[t2]) {
+        if (inside(h1, t1, h2, b)) ids.push_back(vertex2(b, t1));
+      }
+      for (std::uint32_t e1 : h1.face_edges[t1]) {
+        for (std::uint32_t e2 : h2.face_edges[t2]) {
+          const std::uint32_t x = crossing(e1, e2);
+          if (x != kNone) ids.push_back(x);
+        }
+      }
+      if (ids.size() < 3) return;
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      std::vector<Eigen::Vector2d> at;
+      for (std::uint32_t id : ids) {
+        at.emplace_back(near_to(hc.v[id].th, c1[0].x()), hc.v[id].y);
+        centre += at.back();
+      }
+      centre /= static_cast<double>(ids.size());
+      pts.clear();
+      for (std::size_t k = 0; k < ids.size(); ++k) {
+        pts.emplace_back(std::atan2(at[k].y() - centre.y(), at[k].x() - centre.x()), ids[k]);
+      }
+      triangulate_cell(pts, at, h1.sigma, hc.faces);
+    });
+  }
+  return hc;
+}
+
+// The improved variant: H1 below the seam, H2 above it, the two rows of seam crossings merged.
+Hc seam_merge(const Strip& h1, const Strip& h2, Grid& g1, Grid& g2) {
+  Hc hc;
+  struct Part {
+    const Strip* s;
+    bool lower;
+    Kind vk, sk;
+    std::vector<std::uint32_t> vid, sid;  // Hc id of a vertex / of an edge's seam point
+  };
+  Part parts[2] = {{&h1, true, Kind::kH1, Kind::kSeam1, {}, {}},
+                   {&h2, false, Kind::kH2, Kind::kSeam2, {}, {}}};
+  auto kept = [](const Part& p, std::uint32_t v) { return (p.s->y[v] <= kSeam) == p.lower; };
+  // Seam points first (both parts need them to fill their seam edges), sorted by angle.
+  std::vector<std::pair<double, std::uint32_t>> seam[2];
+  for (int k = 0; k < 2; ++k) {
+    Part& p = parts[k];
+    const Strip& s = *p.s;
+    p.vid.assign(s.global.size(), kNone);
+    p.sid.assign(s.edges.size(), kNone);
+    for (std::size_t e = 0; e < s.edges.size(); ++e) {
+      const auto [u, v] = s.edges[e];
+      if (kept(p, u) == kept(p, v)) continue;
+      const double t = (kSeam - s.y[u]) / (s.y[v] - s.y[u]);
+      HcVertex x;
+      x.kind = p.sk;
+      x.th = wrap(s.th[u] + t * (s.th_from(u, v) - s.th[u]));
+      x.y = kSeam;
+      (k == 0 ? x.v1 : x.v2) = (1.0 - t) * s.pos[u] + t * s.pos[v];
+      (k == 0 ? x.e1 : x.e2) = static_cast<std::uint32_t>(e);
+      x.t1 = t;
+      p.sid[e] = static_cast<std::uint32_t>(hc.v.size());
+      seam[k].emplace_back(x.th, p.sid[e]);
+      hc.v.push_back(x);
+    }
+    std::sort(seam[k].begin(), seam[k].end());
+  }
+  // A seam point of H2 at (within rounding) the angle of one of H1's is the same point: it
+  // takes H1's (and gives it its position on F2), so no sliver is made between the two.
+  constexpr double kSame = 1e-9;
+  std::vector<std::pair<double, std::uint32_t>> rest;
+  for (const auto& [th, id] : seam[1]) {
+    auto it = std::lower_bound(seam[0].begin(), seam[0].end(), std::make_pair(th - kSame, 0u));
+    if (it == seam[0].end() && !seam[0].empty() &&
+        std::abs(wrap(seam[0].front().first - th)) < kSame) {
+      it = seam[0].begin();
+    }
+    if (it != seam[0].end() && std::abs(wrap(it->first - th)) < kSame) {
+      for (std::uint32_t& sid : parts[1].sid) {
+        if (sid == id) sid = it->second;
+      }
+      hc.v[it->second].v2 = hc.v[id].v2;
+      hc.v[it->second].both = true;
+      hc.v[id].dead = true;
+    } else {
+      rest.emplace_back(th, id);
+    }
+  }
+  seam[1] = std::move(rest);
+  // The other part's seam points strictly between angles a and b (a -> b the short way round),
+  // in that order.
+  auto between = [&](int other, double a, double b) {
+    std::vector<std::pair<double, std::uint32_t>> r;
+    const double span = wrap(b - a);
+    for (const auto& [th, id] : seam[other]) {
+      const double d = wrap(th - a);
+      if (span > 0.0 ? (d > 0.0 && d < span) : (d < 0.0 && d > span))
+        r.emplace_back(std::abs(d), id);
+    }
+    std::sort(r.begin(), r.end());
+    return r;
+  };
+  for (int k = 0; k < 2; ++k) {
+    Part& p = parts[k];
+    const Strip& s = *p.s;
+    for (std::size_t t = 0; t < s.faces.size(); ++t) {
+      const Face& f = s.faces[t];
+      std::vector<std::uint32_t> poly;  // Hc ids, in the face's order (Sutherland-Hodgman)
+      std::vector<std::uint8_t> on_seam;
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::uint32_t u = f[i], v = f[(i + 1) % 3];
+        if (kept(p, u)) {
+          if (p.vid[u] == kNone) {
+            p.vid[u] = static_cast<std::uint32_t>(hc.v.size());
+            HcVertex x;
+            x.kind = p.vk;
+            x.src = u;
+            x.th = s.th[u];
+            x.y = s.y[u];
+            (k == 0 ? x.v1 : x.v2) = s.pos[u];
+            hc.v.push_back(x);
+          }
+          poly.push_back(p.vid[u]);
+          on_seam.push_back(0);
+        }
+        if (kept(p, u) != kept(p, v)) {
+          poly.push_back(p.sid[s.face_edges[t][i]]);
+          on_seam.push_back(1);
+        }
+      }
+      if (poly.size() < 3) continue;
+      // Fill the seam edge (two consecutive seam points) with the other part's seam points.
+      std::vector<std::uint32_t> full;
+      std::size_t apex = 0;
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        full.push_back(poly[i]);
+        const std::size_t j = (i + 1) % poly.size();
+        if (on_seam[i] != 0 && on_seam[j] != 0) {
+          for (const auto& [d, id] : between(1 - k, hc.v[poly[i]].th, hc.v[poly[j]].th)) {
+            (void)d;
+            full.push_back(id);
+          }
+        }
+      }
+      for (std::size_t i = 0; i < full.size(); ++i) {
+        const Kind kd = hc.v[full[i]].kind;
+        if (kd == Kind::kH1 || kd == Kind::kH2) {
+          apex = i;
+          break;
+        }
+      }
+      std::rotate(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(apex), full.end());
+      for (std::size_t i = 1; i + 1 < full.size(); ++i) {
+        hc.faces.push_back({full[0], full[i], full[i + 1]});
+      }
+    }
+  }
+  // The other side's position of every Hc vertex.
+  for (HcVertex& x : hc.v) {
+    const bool on1 = x.kind == Kind::kH1 || x.kind == Kind::kSeam1;
+    if (x.dead || x.both) continue;
+    if (on1) {
+      x.v2 = locate(h2, g2, x.th, x.y);
+    } else {
+      x.v1 = locate(h1, g1, x.th, x.y);
+    }
+  }
+  return hc;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Assembly helpers.
+
+// A face whose edges carry extra points (collinear with them): a convex polygon, triangulated by
+// clipping its largest ear until a triangle is left.
+void triangulate_polygon(std::vector<std::uint32_t> poly, const std::vector<Vec3f>& pos,
+                         const Vec3d& normal, std::vector<Face>& out) {
+  while (poly.size() > 3) {
+    std::size_t best = 0;
+    double best_area = -1.0;
+    const std::size_t n = poly.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3d a = pos[poly[(i + n - 1) % n]].cast<double>();
+      const Vec3d b = pos[poly[i]].cast<double>();
+      const Vec3d c = pos[poly[(i + 1) % n]].cast<double>();
+      const double area = (b - a).cross(c - a).dot(normal);
+      if (area > best_area) {
+        best_area = area;
+        best = i;
+      }
+    }
+    out.push_back({poly[(best + n - 1) % n], poly[best], poly[(best + 1) % n]});
+    poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(best));
+  }
+  out.push_back({poly[0], poly[1], poly[2]});
+}
+
+// Largest angle between the normals of the two faces across any of the given edges, degrees.
+double max_angle_across(const TriMesh& m, const std::unordered_set<std::uint64_t>& edges) {
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> faces;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::uint64_t k = edge_key(m.faces[f][i], m.faces[f][(i + 1) % 3]);
+      if (edges.count(k) != 0) faces[k].push_back(f);
+    }
+  }
+  double worst = 0.0;
+  for (const auto& [k, fs] : faces) {
+    if (fs.size() != 2) continue;
+    const Vec3d a = face_cross(m, fs[0]).normalized(), b = face_cross(m, fs[1]).normalized();
+    worst = std::max(worst, std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / std::numbers::pi);
+  }
+  return worst;
+}
+
+std::unordered_set<std::uint64_t> loop_edges(const std::vector<std::uint32_t>& loop,
+                                             std::uint32_t offset = 0) {
+  std::unordered_set<std::uint64_t> e;
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    e.insert(edge_key(loop[i] + offset, loop[(i + 1) % loop.size()] + offset));
+  }
+  return e;
+}
+
+Vec3d vector_area(const TriMesh& m, const std::vector<std::uint32_t>& loop) {
   Vec3d a = Vec3d::Zero();
-  for (std::size_t i = 0; i < p.size(); ++i) a += p[i].cross(p[(i + 1) % p.size()]);
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    a += m.positions[loop[i]].cast<double>().cross(
+        m.positions[loop[(i + 1) % loop.size()]].cast<double>());
+  }
   return a;
 }
 
-// Joins two closed rows (x toward the head, y toward the body, starting at matching points and
-// running the same way) with triangles, always taking the shorter diagonal.
-void zip(const std::vector<std::uint32_t>& x, const std::vector<std::uint32_t>& y,
-         const std::vector<Vec3f>& pos, std::vector<Face>& out) {
-  const std::size_t nx = x.size();
-  const std::size_t ny = y.size();
-  std::size_t i = 0;
-  std::size_t j = 0;
-  while (i < nx || j < ny) {
-    const std::uint32_t xi = x[i % nx], xn = x[(i + 1) % nx];
-    const std::uint32_t yj = y[j % ny], yn = y[(j + 1) % ny];
-    const bool advance_x = j == ny || (i < nx && (pos[xn] - pos[yj]).squaredNorm() <=
-                                                     (pos[yn] - pos[xi]).squaredNorm());
-    if (advance_x) {
-      out.push_back({xi, xn, yj});
-      ++i;
-    } else {
-      out.push_back({yn, yj, xi});
-      ++j;
-    }
+// The band for `params`, the first one (of the sizes tried) that is an annulus and maps onto
+// the strip without folding.
+std::pair<Band, Strip> band_and_map(const TriMesh& mesh, const BoundaryLoop& loop,
+                                    const FusionParams& params, const Axis& axis, double y_rim,
+                                    double y_loop, const char* what) {
+  const std::vector<std::size_t> rings = ring_distance(mesh, loop);
+  std::vector<double> ring_d(rings.size());
+  for (std::size_t i = 0; i < rings.size(); ++i) ring_d[i] = static_cast<double>(rings[i]);
+  std::vector<std::pair<const std::vector<double>*, double>> tries;
+  std::vector<double> length_d;
+  if (params.band_width > 0.0) {
+    length_d = edge_distance(mesh, loop);
+    for (double f : {1.0, 0.75, 0.5, 0.25}) tries.emplace_back(&length_d, f * params.band_width);
+    for (double k : {1.0, 2.0, 3.0}) tries.emplace_back(&ring_d, k);
+  } else {
+    const auto k = static_cast<double>(params.band_rings);
+    for (double r = k; r >= 1.0; r -= 1.0) tries.emplace_back(&ring_d, r);
+    for (double r = k + 1.0; r <= k + 3.0; r += 1.0) tries.emplace_back(&ring_d, r);
   }
+  for (const auto& [d, limit] : tries) {
+    std::optional<Band> band = make_band(mesh, loop, *d, limit, rings);
+    if (!band) continue;
+    std::optional<Strip> strip = map_band(mesh, *band, axis, y_rim, y_loop, what);
+    if (strip) return {std::move(*band), std::move(*strip)};
+  }
+  throw FusionError(std::string("fuse: the ") + what +
+                    ": no band next to its loop (of the widths tried) is an annulus that maps "
+                    "onto a strip without folding: is the loop's neighbourhood pinched?");
 }
 
 }  // namespace
 
+const char* to_string(FusionVariant v) {
+  return v == FusionVariant::kOriginal ? "original" : "improved";
+}
+
+FusionVariant parse_fusion_variant(const std::string& text) {
+  if (text == "original") return FusionVariant::kOriginal;
+  if (text == "improved") return FusionVariant::kImproved;
+  throw FusionError("fuse: fusion variant \"" + text + "\": must be original or improved");
+}
+
 double fusion_blend(double s) {
+  // de Boor's algorithm on the clamped knots (0, 0, 0, 0, 1/2, 1, 1, 1, 1).
+  constexpr std::array<double, 9> knots{0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 1.0};
+  constexpr std::array<double, 5> control{0.0, 0.0, 0.5, 1.0, 1.0};
+  constexpr std::size_t p = 3;
   s = std::clamp(s, 0.0, 1.0);
-  return s * s * (3.0 - 2.0 * s);
+  const std::size_t k = s < 0.5 ? 3 : 4;  // knots[k] <= s < knots[k + 1] (s = 1: the last span)
+  std::array<double, 4> d{};
+  for (std::size_t j = 0; j <= p; ++j) d[j] = control[j + k - p];
+  for (std::size_t r = 1; r <= p; ++r) {
+    for (std::size_t j = p; j >= r; --j) {
+      const std::size_t i = j + k - p;
+      const double alpha = (s - knots[i]) / (knots[i + 1 + p - r] - knots[i]);
+      d[j] = (1.0 - alpha) * d[j - 1] + alpha * d[j];
+    }
+  }
+  return d[p];
 }
 
 FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriMesh& body,
@@ -285,144 +902,203 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
     throw FusionError("fuse: " + std::to_string(head_flags.size()) + " head flags for " +
                       std::to_string(head.vertex_count()) + " head vertices");
   }
-  if (params.max_rows < 1) throw FusionError("fuse: max_rows = 0: must be at least 1");
+  if (params.band_width == 0.0 && params.band_rings < 1) {
+    throw FusionError("fuse: band_rings = 0: must be at least 1 (or give a band_width)");
+  }
   if (!(params.band_width >= 0.0)) throw FusionError("fuse: band_width must be >= 0");
   check_input(head, head_loop, "head");
   check_input(body, body_loop, "body");
-
-  auto band = [&](const TriMesh& m, const BoundaryLoop& loop) {
-    if (params.band_width > 0.0) {
-      if (std::optional<Side> s = remove_band_by_plane(m, loop, params.band_width)) return *s;
-      return remove_band(m, loop, 0);
-    }
-    return remove_band(m, loop, params.band_rings);
-  };
-  const Side h = band(head, head_loop);
-  const Side b = band(body, body_loop);
-
-  FusionResult result;
-  TriMesh& out = result.mesh;
-  out.positions = h.mesh.positions;
-  out.faces = h.mesh.faces;
-  const auto offset = static_cast<std::uint32_t>(out.positions.size());
-  out.positions.insert(out.positions.end(), b.mesh.positions.begin(), b.mesh.positions.end());
-  for (Face f : b.mesh.faces) out.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
-  result.flags.assign(out.positions.size(), 0);
-  if (!head_flags.empty()) {
-    for (std::size_t v = 0; v < head.vertex_count(); ++v) {
-      if (h.old_to_new[v] != kNone) result.flags[h.old_to_new[v]] = head_flags[v];
-    }
-  }
-
-  // P: the head's rim against its boundary order; Q: the body's rim in order, from the vertex
-  // nearest P's start (see the header on orientation).
-  const std::vector<Vec3d> hdir = rim_directions(h.mesh, h.rim);
-  const std::vector<Vec3d> bdir = rim_directions(b.mesh, b.rim);
-  const std::size_t np = h.rim.vertices.size();
-  const std::size_t nq = b.rim.vertices.size();
-  std::vector<std::uint32_t> p(np), q(nq);
-  Curve cp, cq;
-  for (std::size_t k = 0; k < np; ++k) {
-    const std::size_t i = (np - k) % np;
-    p[k] = h.rim.vertices[i];
-    cp.p.push_back(out.positions[p[k]].cast<double>());
-    cp.d.push_back(hdir[i]);
-  }
-  // The start: the body rim's vertex nearest in angle about the body rim's axis.
-  const LoopShape axis = measure_loop(b.mesh, b.rim);
-  const Vec3d e1 = axis.normal.unitOrthogonal();
-  const Vec3d e2 = axis.normal.cross(e1);
-  auto angle = [&](const Vec3d& x) {
-    return std::atan2((x - axis.centroid).dot(e2), (x - axis.centroid).dot(e1));
-  };
-  const double a0 = angle(cp.p[0]);
-  std::size_t start = 0;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t j = 0; j < nq; ++j) {
-    const double dist = std::abs(std::remainder(
-        angle(b.mesh.positions[b.rim.vertices[j]].cast<double>()) - a0, 2.0 * std::numbers::pi));
-    if (dist < best) {
-      best = dist;
-      start = j;
-    }
-  }
-  for (std::size_t k = 0; k < nq; ++k) {
-    const std::size_t j = (start + k) % nq;
-    q[k] = b.rim.vertices[j] + offset;
-    cq.p.push_back(out.positions[q[k]].cast<double>());
-    cq.d.push_back(bdir[j]);
-  }
-  if (vector_area(cp.p).dot(vector_area(cq.p)) <= 0.0) {
+  // The head's loop runs one way round seen from outside, the body's hole the other: facing
+  // each other, their vector areas (of the head's reversed) point the same way.
+  if (-vector_area(head, head_loop.vertices).dot(vector_area(body, body_loop.vertices)) <= 0.0) {
     throw FusionError(
         "fuse: the head's neck loop and the body's neck hole do not face each other (their "
         "rims wind the same way seen from the head): align the head first");
   }
-  cp.build(axis.centroid, axis.normal);
-  cq.build(axis.centroid, axis.normal);
-  cp.smooth(kSmoothPasses);
-  cq.smooth(kSmoothPasses);
+  const LoopShape shape = measure_loop(body, body_loop);
+  Axis axis;
+  axis.c = shape.centroid;
+  axis.e1 = shape.normal.unitOrthogonal();
+  axis.e2 = shape.normal.cross(axis.e1);
 
-  // Rows: the rims' mean gap over their mean edge length.
-  const std::size_t n = std::min(np, nq);  // the coarser rim: few vertices added
-  std::vector<Vec3d> a(n), da(n), bb(n), db(n);
-  double gap_sum = 0.0;
-  for (std::size_t j = 0; j < n; ++j) {
-    const double u = static_cast<double>(j) / static_cast<double>(n);
-    cp.sample(u, a[j], da[j]);
-    cq.sample(u, bb[j], db[j]);
-    const double gap = (bb[j] - a[j]).norm();
-    gap_sum += gap;
-    result.report.max_gap = std::max(result.report.max_gap, gap);
+  auto [band1, h1] = band_and_map(head, head_loop, params, axis, 0.0, 1.0 + kOverlap, "head");
+  auto [band2, h2_base] = band_and_map(body, body_loop, params, axis, 1.0, -kOverlap, "body");
+  if (h1.sigma != h2_base.sigma) {
+    throw FusionError(
+        "fuse: the head's band and the body's band map onto the strip with opposite "
+        "orientations (the loops do not face each other): align the head first");
   }
-  const double edge =
-      (measure_loop(h.mesh, h.rim).perimeter + measure_loop(b.mesh, b.rim).perimeter) /
-      static_cast<double>(np + nq);
-  const double rows_wanted = std::round(gap_sum / static_cast<double>(n) / edge);
-  const std::size_t rows = std::clamp<std::size_t>(
-      rows_wanted < 1.0 ? 1 : static_cast<std::size_t>(rows_wanted), 1, params.max_rows);
+  // H1 and H2 in special position (a vertex of one exactly on an edge of the other, as with two
+  // regular meshes of the same symmetry) make cells the overlay cannot tell apart: then H2 is
+  // turned by a small fraction of a turn and the merge done again.
+  std::string failure;
+  auto attempt = [&](const Strip& h2) -> std::optional<FusionResult> {
+    Grid g1, g2;
+    g1.build(h1);
+    g2.build(h2);
+    Hc hc = params.variant == FusionVariant::kOriginal ? overlay(h1, h2, g1, g2)
+                                                       : seam_merge(h1, h2, g1, g2);
 
-  const std::size_t faces_before = out.faces.size();
-  std::vector<std::uint32_t> prev = p;
-  for (std::size_t r = 1; r < rows; ++r) {
-    const double frac = static_cast<double>(r) / static_cast<double>(rows);
-    const double s = 1.0 - frac;  // s = 1 - l / L
-    const double f = fusion_blend(s);
-    std::vector<std::uint32_t> row(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const double big_l = (bb[j] - a[j]).norm();
-      const double l = frac * big_l;
-      const Vec3d v1 = a[j] + l * da[j];
-      const Vec3d v2 = bb[j] + (big_l - l) * db[j];
-      row[j] = static_cast<std::uint32_t>(out.positions.size());
-      out.positions.push_back((f * v1 + (1.0 - f) * v2).cast<float>());  // eq. 6
-      result.flags.push_back(0);
+    // Output: the kept head, the kept body, then Fc's own vertices.
+    FusionResult result;
+    FusionReport& rep = result.report;
+    rep.variant = params.variant;
+    TriMesh& out = result.mesh;
+    out.positions = head.positions;
+    const auto offset = static_cast<std::uint32_t>(head.vertex_count());
+    out.positions.insert(out.positions.end(), body.positions.begin(), body.positions.end());
+    std::vector<std::uint8_t> flags(out.positions.size(), 0);
+    if (!head_flags.empty()) std::copy(head_flags.begin(), head_flags.end(), flags.begin());
+    std::vector<std::uint32_t> at(hc.v.size(), kNone);
+    std::size_t dead = 0;
+    for (std::size_t i = 0; i < hc.v.size(); ++i) {
+      const HcVertex& x = hc.v[i];
+      if (x.dead) {
+        ++dead;
+        continue;
+      }
+      if (x.kind == Kind::kH1) {
+        ++rep.inherited_f1;
+        if (h1.side[x.src] == 2) {
+          at[i] = h1.global[x.src];
+          continue;
+        }
+      } else if (x.kind == Kind::kH2) {
+        ++rep.inherited_f2;
+        if (h2.side[x.src] == 2) {
+          at[i] = h2.global[x.src] + offset;
+          continue;
+        }
+      } else {
+        ++rep.vertices_added;
+      }
+      const double f = fusion_blend(1.0 - x.y);  // eq. 6, s = 1 - l / L
+      at[i] = static_cast<std::uint32_t>(out.positions.size());
+      out.positions.push_back((f * x.v1 + (1.0 - f) * x.v2).cast<float>());
+      flags.push_back(x.kind == Kind::kH1 && !head_flags.empty() ? head_flags[h1.global[x.src]]
+                                                                 : 0);
     }
-    zip(prev, row, out.positions, out.faces);
-    prev = std::move(row);
-  }
-  zip(prev, q, out.positions, out.faces);
+    // Crossings on A and B: the kept faces along them get those points on their rim edge.
+    std::unordered_map<std::uint64_t, std::vector<std::pair<double, std::uint32_t>>> splits;
+    for (std::size_t i = 0; i < hc.v.size(); ++i) {
+      const HcVertex& x = hc.v[i];
+      if (x.kind != Kind::kCross) continue;
+      const auto [a, b] = h1.edges[x.e1];
+      if (h1.side[a] == 2 && h1.side[b] == 2) {
+        splits[edge_key(h1.global[a], h1.global[b])].emplace_back(
+            h1.global[a] < h1.global[b] ? x.t1 : 1.0 - x.t1, at[i]);
+      }
+      const auto [c, d] = h2.edges[x.e2];
+      if (h2.side[c] == 2 && h2.side[d] == 2) {
+        // Its parameter along the H2 edge, from the 3D point.
+        const Vec3d pc = h2.pos[c], pd = h2.pos[d];
+        const double t = std::clamp((x.v2 - pc).dot(pd - pc) / (pd - pc).squaredNorm(), 0.0, 1.0);
+        const std::uint32_t gc = h2.global[c] + offset, gd = h2.global[d] + offset;
+        splits[edge_key(gc, gd)].emplace_back(gc < gd ? t : 1.0 - t, at[i]);
+      }
+    }
+    for (auto& [k, v] : splits) std::sort(v.begin(), v.end());
+    auto add_kept = [&](const std::vector<Face>& faces, std::uint32_t off) {
+      for (Face f : faces) {
+        for (std::uint32_t& v : f) v += off;
+        bool split = false;
+        std::vector<std::uint32_t> poly;
+        for (std::size_t i = 0; i < 3; ++i) {
+          const std::uint32_t u = f[i], v = f[(i + 1) % 3];
+          poly.push_back(u);
+          const auto it = splits.find(edge_key(u, v));
+          if (it == splits.end()) continue;
+          split = true;
+          if (u < v) {
+            for (const auto& pt : it->second) poly.push_back(pt.second);
+          } else {
+            for (auto r = it->second.rbegin(); r != it->second.rend(); ++r)
+              poly.push_back(r->second);
+          }
+        }
+        if (!split) {
+          out.faces.push_back(f);
+          continue;
+        }
+        ++rep.rim_faces_split;
+        const Vec3d n = (out.positions[f[1]] - out.positions[f[0]])
+                            .cast<double>()
+                            .cross((out.positions[f[2]] - out.positions[f[0]]).cast<double>());
+        triangulate_polygon(poly, out.positions, n, out.faces);
+      }
+    };
+    add_kept(band1.kept, 0);
+    add_kept(band2.kept, offset);
+    const std::size_t fc_start = out.faces.size();
+    for (const Face& f : hc.faces) {
+      const Face g{at[f[0]], at[f[1]], at[f[2]]};
+      if (g[0] == g[1] || g[1] == g[2] || g[0] == g[2]) continue;
+      out.faces.push_back(g);
+    }
 
+    // Table 1 and the rest of the report.
+    rep.f1_vertices = h1.global.size();
+    rep.f1_faces = h1.faces.size();
+    rep.f2_vertices = h2.global.size();
+    rep.f2_faces = h2.faces.size();
+    rep.fc_vertices = hc.v.size() - dead;
+    rep.fc_faces = out.faces.size() - fc_start;
+    rep.head_rings = band1.rings;
+    rep.body_rings = band2.rings;
+    {
+      std::unordered_set<std::uint64_t> rim_in = loop_edges(band1.rim);
+      rep.input_rim_angle_deg = max_angle_across(head, rim_in);
+      rep.input_rim_angle_deg =
+          std::max(rep.input_rim_angle_deg, max_angle_across(body, loop_edges(band2.rim)));
+    }
+    const std::vector<std::uint32_t> old_to_new = remove_unreferenced_vertices(out);
+    result.flags.assign(out.vertex_count(), 0);
+    for (std::size_t v = 0; v < old_to_new.size(); ++v) {
+      if (old_to_new[v] != kNone) result.flags[old_to_new[v]] = flags[v];
+    }
+    {
+      // The rims in the output: A and B, and the points split onto them.
+      std::vector<std::uint8_t> rim(out.vertex_count(), 0);
+      auto mark = [&](std::uint32_t old) {
+        if (old_to_new[old] != kNone) rim[old_to_new[old]] = 1;
+      };
+      for (std::uint32_t v : band1.rim) mark(v);
+      for (std::uint32_t v : band2.rim) mark(v + offset);
+      for (const auto& [k, v] : splits) {
+        for (const auto& pt : v) mark(pt.second);
+      }
+      std::unordered_set<std::uint64_t> edges;
+      for (const Face& f : out.faces) {
+        for (std::size_t i = 0; i < 3; ++i) {
+          if (rim[f[i]] != 0 && rim[f[(i + 1) % 3]] != 0)
+            edges.insert(edge_key(f[i], f[(i + 1) % 3]));
+        }
+      }
+      rep.rim_angle_deg = max_angle_across(out, edges);
+    }
+    rep.output_vertices = out.vertex_count();
+    rep.output_faces = out.face_count();
+    rep.vertex_change = static_cast<std::ptrdiff_t>(out.vertex_count()) -
+                        static_cast<std::ptrdiff_t>(head.vertex_count() + body.vertex_count());
+
+    const TopologyReport topo = check_topology(out);
+    if (!topo.clean() || topo.boundary_edges != 0 || topo.components != 1) {
+      failure = std::string("fuse: the fused mesh (") + to_string(params.variant) +
+                ") is not closed, clean and in one piece: " + topo.summary();
+      return std::nullopt;
+    }
+    return result;
+  };
+  std::optional<FusionResult> done;
+  for (const double turn : {0.0, 1e-6, 3.1e-5, 7.3e-4}) {
+    Strip h2t = h2_base;
+    for (double& t : h2t.th) t += kTwoPi * turn;
+    done = attempt(h2t);
+    if (done) break;
+  }
+  if (!done) throw FusionError(failure);
+  FusionResult result = std::move(*done);
   FusionReport& rep = result.report;
-  rep.f1_vertices = h.removed_vertices;
-  rep.f1_faces = h.removed_faces;
-  rep.f2_vertices = b.removed_vertices;
-  rep.f2_faces = b.removed_faces;
-  rep.head_rings = h.rings;
-  rep.body_rings = b.rings;
-  rep.head_band_cut = h.by_plane;
-  rep.body_band_cut = b.by_plane;
-  rep.rows = rows;
-  rep.vertices_added = (rows - 1) * n;
-  rep.fc_vertices = np + nq + rep.vertices_added;
-  rep.fc_faces = out.faces.size() - faces_before;
-  rep.output_vertices = out.vertex_count();
-  rep.output_faces = out.face_count();
-
-  const TopologyReport topo = check_topology(out);
-  if (!topo.clean() || topo.boundary_edges != 0 || topo.components != 1) {
-    throw FusionError("fuse: the fused mesh is not closed, clean and in one piece: " +
-                      topo.summary());
-  }
   rep.fuse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return result;

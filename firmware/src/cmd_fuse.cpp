@@ -42,7 +42,7 @@ struct FuseOptions {
   double height = 0.0;  // 0: keep the head's size
   std::size_t band_rings = core::FusionParams{}.band_rings;
   double band_width = core::FusionParams{}.band_width;
-  std::size_t max_rows = core::FusionParams{}.max_rows;
+  std::string fusion = core::to_string(core::FusionParams{}.variant);
   std::filesystem::path report;
 };
 
@@ -53,7 +53,7 @@ void run_fuse(const FuseOptions& o) {
     throw CLI::ValidationError("--neck-fraction",
                                fmt::format("{}: must be in (0, 1)", o.neck_fraction));
   }
-  if (o.max_rows < 1) throw CLI::ValidationError("--max-rows", "must be at least 1");
+  if (o.band_rings < 1) throw CLI::ValidationError("--band-rings", "must be at least 1");
   if (!(o.band_width >= 0.0)) throw CLI::ValidationError("--band-width", "must be at least 0");
   const config::LengthUnit units = *config::parse_length_unit(o.units);
   const config::Axis up = *config::parse_axis(o.up);
@@ -97,7 +97,7 @@ void run_fuse(const FuseOptions& o) {
     core::FusionParams params;
     params.band_rings = o.band_rings;
     params.band_width = o.band_width;
-    params.max_rows = o.max_rows;
+    params.variant = core::parse_fusion_variant(o.fusion);
     const core::FusionResult fused = core::fuse(head, neck, body.mesh, body.neck_loop, params);
     core::write_mesh(o.output, fused.mesh);
     const core::FusionReport& r = fused.report;
@@ -107,16 +107,23 @@ void run_fuse(const FuseOptions& o) {
     fmt::print("{} + {} -> {}\n", o.head.string(), o.tpl.string(), o.output.string());
     fmt::print("  head:   {} faces; {}; scale {:.4g}{}\n", head_faces_in, prep_text, align.scale,
                align.clamped ? " (clamped)" : "");
-    auto how = [&](bool cut, std::size_t rings) {
-      return cut ? fmt::format("plane cut {:.4g} m from the loop", o.band_width)
-                 : fmt::format("{} ring{}", rings, rings == 1 ? "" : "s");
+    auto band = [&](std::size_t rings) {
+      return o.band_width > 0.0 ? fmt::format("within {:.4g} m of the loop: {} ring{}",
+                                              o.band_width, rings, rings == 1 ? "" : "s")
+                                : fmt::format("{} ring{}", rings, rings == 1 ? "" : "s");
     };
     fmt::print("  F1:     {} vertices, {} faces ({})\n", r.f1_vertices, r.f1_faces,
-               how(r.head_band_cut, r.head_rings));
+               band(r.head_rings));
     fmt::print("  F2:     {} vertices, {} faces ({})\n", r.f2_vertices, r.f2_faces,
-               how(r.body_band_cut, r.body_rings));
-    fmt::print("  Fc:     {} vertices, {} faces ({} rows, {} vertices added, gap {:.4g} m)\n",
-               r.fc_vertices, r.fc_faces, r.rows, r.vertices_added, r.max_gap);
+               band(r.body_rings));
+    fmt::print(
+        "  Fc:     {} vertices, {} faces ({} fusion: {} of F1, {} of F2, {} added at crossings; "
+        "{} rim faces split)\n",
+        r.fc_vertices, r.fc_faces, core::to_string(r.variant), r.inherited_f1, r.inherited_f2,
+        r.vertices_added, r.rim_faces_split);
+    fmt::print(
+        "  rims:   largest normal angle across A and B {:.1f} deg (inputs there {:.1f} deg)\n",
+        r.rim_angle_deg, r.input_rim_angle_deg);
     fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
                topo.summary());
     fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
@@ -128,19 +135,19 @@ void run_fuse(const FuseOptions& o) {
           {"output", o.output.string()},
           {"scale", align.scale},
           {"scale_clamped", align.clamped},
-          {"F1",
-           {{"vertices", r.f1_vertices},
-            {"faces", r.f1_faces},
-            {"rings", r.head_rings},
-            {"plane_cut", r.head_band_cut}}},
-          {"F2",
-           {{"vertices", r.f2_vertices},
-            {"faces", r.f2_faces},
-            {"rings", r.body_rings},
-            {"plane_cut", r.body_band_cut}}},
-          {"Fc", {{"vertices", r.fc_vertices}, {"faces", r.fc_faces}, {"rows", r.rows}}},
+          {"fusion", core::to_string(r.variant)},
+          {"F1", {{"vertices", r.f1_vertices}, {"faces", r.f1_faces}, {"rings", r.head_rings}}},
+          {"F2", {{"vertices", r.f2_vertices}, {"faces", r.f2_faces}, {"rings", r.body_rings}}},
+          {"Fc",
+           {{"vertices", r.fc_vertices},
+            {"faces", r.fc_faces},
+            {"inherited_f1", r.inherited_f1},
+            {"inherited_f2", r.inherited_f2}}},
           {"vertices_added", r.vertices_added},
-          {"max_gap", r.max_gap},
+          {"vertex_change", r.vertex_change},
+          {"rim_faces_split", r.rim_faces_split},
+          {"rim_angle_deg", r.rim_angle_deg},
+          {"input_rim_angle_deg", r.input_rim_angle_deg},
           {"output_vertices", r.output_vertices},
           {"output_faces", r.output_faces},
           {"boundary_edges", topo.boundary_edges},
@@ -172,8 +179,8 @@ void add_fuse_command(CLI::App& app) {
       "fuse",
       "Fuse a scanned head onto a body template: cut the head at its neck (unless it has one "
       "boundary loop already), fill its other holes, align its neck loop to the template's neck "
-      "hole, replace the bands next to both loops by a blended transition (the paper's "
-      "improved FCF, eq. 6) and write one closed manifold mesh in the booth's frame.");
+      "hole, replace the bands next to both loops by their FCF fusion (the paper's 2.3, "
+      "eq. 6) and write one closed manifold mesh in the booth's frame.");
   sub->add_option("HEAD", opt->head, "head mesh (.ply, .obj or .off)")
       ->required()
       ->type_name("FILE");
@@ -201,15 +208,19 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--neck-fraction", opt->neck_fraction,
                   "cut a closed head at this fraction of its height from the bottom (default 0.2)")
       ->type_name("F");
+  sub->add_option("--fusion", opt->fusion,
+                  "original (Kanai's overlay: every vertex of both bands and every edge "
+                  "crossing) or improved (the head's band below the middle, the body's above: "
+                  "crossings on one seam only); default improved")
+      ->check(CLI::IsMember({"original", "improved"}))
+      ->type_name("VARIANT");
   sub->add_option("--band-rings", opt->band_rings,
-                  "with --band-width 0: rings of faces removed next to each loop (default 0)")
+                  "width of each fusion band in rings of faces next to its loop (default 2)")
       ->type_name("N");
   sub->add_option("--band-width", opt->band_width,
-                  "width of each band in metres, removed by a plane cut (default 0.005; 0: use "
+                  "width of each band in metres along the edges from its loop (default 0: use "
                   "--band-rings)")
       ->type_name("M");
-  sub->add_option("--max-rows", opt->max_rows, "rows of the transition at most (default 4)")
-      ->type_name("N");
   sub->add_option("--report", opt->report, "also write a JSON report to this file")
       ->type_name("FILE.json");
   sub->callback([opt] { run_fuse(*opt); });

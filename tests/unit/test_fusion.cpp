@@ -2,16 +2,22 @@
 // (open cylinders of radius 1 closed at the far end by a fan), whose counts follow from how they
 // are built; the large one is the Igea head on the shipped MakeHuman template.
 
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "booth/config/body_template.hpp"
@@ -45,13 +51,14 @@ double signed_volume(const TriMesh& m) {
 // A cylinder of radius 1 with n segments and `rings` rows of quads from y_open (the open end) to
 // y_closed, closed there by a fan to a centre vertex: n (rings + 1) + 1 vertices,
 // n (2 rings + 1) faces, one boundary loop of n vertices, oriented outward.
-TriMesh cup(std::uint32_t n, std::uint32_t rings, float y_open, float y_closed) {
+TriMesh cup(std::uint32_t n, std::uint32_t rings, float y_open, float y_closed,
+            double phase = 0.0) {
   TriMesh m;
   for (std::uint32_t k = 0; k <= rings; ++k) {
     const float y =
         y_open + (y_closed - y_open) * static_cast<float>(k) / static_cast<float>(rings);
     for (std::uint32_t i = 0; i < n; ++i) {
-      const double a = 2.0 * kPi * i / n;
+      const double a = 2.0 * kPi * i / n + phase;
       m.positions.emplace_back(static_cast<float>(std::cos(a)), y, static_cast<float>(std::sin(a)));
     }
   }
@@ -83,117 +90,154 @@ core::BoundaryLoop only_loop(const TriMesh& m) {
   return loops.at(0);
 }
 
-TEST(Fusion, BlendIsACubicWithFlatEnds) {
+// The B-spline of eq. 6 is the cubic 3 s^2 - 2 s^3 (fusion.hpp: its control values are that
+// cubic's Bezier form with the knot 1/2 inserted): the reference, with its flat ends.
+TEST(Fusion, BlendIsTheCubicBSplineWithFlatEnds) {
+  for (int i = 0; i <= 64; ++i) {
+    const double s = i / 64.0;
+    EXPECT_NEAR(core::fusion_blend(s), s * s * (3.0 - 2.0 * s), 1e-15) << s;
+    EXPECT_NEAR(core::fusion_blend(1.0 - s), 1.0 - core::fusion_blend(s), 1e-15) << s;
+  }
   EXPECT_EQ(core::fusion_blend(0.0), 0.0);
   EXPECT_EQ(core::fusion_blend(1.0), 1.0);
-  EXPECT_EQ(core::fusion_blend(0.5), 0.5);
   EXPECT_NEAR((core::fusion_blend(1e-4) - core::fusion_blend(0.0)) / 1e-4, 0.0, 1e-3);
   EXPECT_NEAR((core::fusion_blend(1.0) - core::fusion_blend(1.0 - 1e-4)) / 1e-4, 0.0, 1e-3);
   EXPECT_EQ(core::fusion_blend(-1.0), 0.0);
   EXPECT_EQ(core::fusion_blend(2.0), 1.0);
 }
 
-// Head: 16 segments from y = 0 (open) up to 1; body: 24 segments from y = -0.3 (open) down to
-// -1.3, both 4 rows. Bands as rings of faces (band_width 0, band_rings 1): one ring removed each
-// side takes each rim 0.25 away from its loop: a gap of 0.8 over a mean rim edge of about 2 pi / 20
-// = 0.31 gives round(2.55) = 3 rows, so 2 rows of min(16, 24) = 16 vertices (the coarser rim) are
-// added. The two surfaces are the same cylinder, and both continue straight along it, so every new
-// vertex lies on it (within the 16-gon's chord sag).
-TEST(Fusion, TwoCupsMakeOneClosedCylinder) {
-  const TriMesh head = cup(16, 4, 0.0f, 1.0f);
-  const TriMesh body = cup(24, 4, -0.3f, -1.3f);
-  ASSERT_EQ(head.vertex_count(), 16u * 5 + 1);
-  ASSERT_EQ(head.face_count(), 16u * 9);
-  std::vector<std::uint8_t> flags(head.vertex_count(), 0);
-  for (std::size_t v = 0; v < head.vertex_count(); ++v) flags[v] = head.positions[v].y() > 0.6f;
-  const auto flagged = static_cast<std::size_t>(std::count(flags.begin(), flags.end(), 1));
+TEST(Fusion, VariantNames) {
+  EXPECT_EQ(core::parse_fusion_variant("original"), core::FusionVariant::kOriginal);
+  EXPECT_EQ(core::parse_fusion_variant("improved"), core::FusionVariant::kImproved);
+  EXPECT_STREQ(core::to_string(core::FusionVariant::kOriginal), "original");
+  try {
+    (void)core::parse_fusion_variant("zipper");
+    ADD_FAILURE() << "no error";
+  } catch (const FusionError& e) {
+    EXPECT_STREQ(e.what(), "fuse: fusion variant \"zipper\": must be original or improved");
+  }
+}
 
-  core::FusionParams params;
-  params.band_width = 0.0;
-  params.band_rings = 1;
-  const core::FusionResult r =
-      core::fuse(head, only_loop(head), body, only_loop(body), params, flags);
+// Pairs of faces that intersect other than along their shared vertices or edge, by CGAL's
+// Polygon Mesh Processing on the float positions as they are.
+std::size_t self_intersections(const TriMesh& m) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  Mesh sm;
+  std::vector<Mesh::Vertex_index> vs;
+  for (const core::Vec3f& p : m.positions) vs.push_back(sm.add_vertex({p.x(), p.y(), p.z()}));
+  for (const core::Face& f : m.faces) {
+    if (sm.add_face(vs[f[0]], vs[f[1]], vs[f[2]]) == Mesh::null_face()) return m.face_count();
+  }
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
+  return pairs.size();
+}
+
+// Largest angle between the normals of the two faces across an edge whose ends both satisfy
+// `on`, degrees: how sharply the surface bends across a line of the mesh.
+template <class Pred>
+double max_angle_across(const TriMesh& m, Pred on) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::size_t>> faces;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::uint32_t a = m.faces[f][i], b = m.faces[f][(i + 1) % 3];
+      if (on(m.positions[a]) && on(m.positions[b]))
+        faces[{std::min(a, b), std::max(a, b)}].push_back(f);
+    }
+  }
+  double worst = 0.0;
+  for (const auto& [e, fs] : faces) {
+    if (fs.size() != 2) continue;
+    const core::Vec3d a = core::face_cross(m, fs[0]).normalized();
+    const core::Vec3d b = core::face_cross(m, fs[1]).normalized();
+    worst = std::max(worst, std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / kPi);
+  }
+  return worst;
+}
+
+void expect_closed_manifold(const core::FusionResult& r) {
   const core::TopologyReport topo = core::check_topology(r.mesh);
   EXPECT_TRUE(topo.clean()) << topo.summary();
   EXPECT_EQ(topo.boundary_edges, 0u);
   EXPECT_EQ(topo.components, 1u);
   EXPECT_EQ(r.mesh.face_count(), 2 * r.mesh.vertex_count() - 4);  // Euler: a closed sphere
   EXPECT_GT(signed_volume(r.mesh), 0.0);                          // outward
-
-  EXPECT_EQ(r.report.f1_vertices, 16u);
-  EXPECT_EQ(r.report.f1_faces, 32u);
-  EXPECT_EQ(r.report.f2_vertices, 24u);
-  EXPECT_EQ(r.report.f2_faces, 48u);
-  EXPECT_EQ(r.report.rows, 3u);
-  EXPECT_EQ(r.report.vertices_added, 32u);
-  EXPECT_EQ(r.mesh.vertex_count(), head.vertex_count() - 16 + body.vertex_count() - 24 + 32);
-  EXPECT_EQ(r.report.fc_vertices, 16u + 24u + 32u);
-  EXPECT_NEAR(r.report.max_gap, 0.8, 1e-3);
-
+  EXPECT_EQ(self_intersections(r.mesh), 0u);
   ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
-  EXPECT_EQ(static_cast<std::size_t>(std::count(r.flags.begin(), r.flags.end(), 1)), flagged);
-
-  const double sag = std::cos(kPi / 16.0);
-  for (std::size_t v = r.mesh.vertex_count() - 32; v < r.mesh.vertex_count(); ++v) {
-    const core::Vec3f p = r.mesh.positions[v];
-    const double radius = std::hypot(p.x(), p.z());
-    EXPECT_GE(radius, sag - 1e-4) << v;
-    EXPECT_LE(radius, 1.01) << v;  // Taubin smoothing of the 16-gon grows it by 0.6%
-    EXPECT_GT(p.y(), -0.55f) << v;
-    EXPECT_LT(p.y(), 0.25f) << v;
-  }
 }
 
-// max_rows = 1 zips the rims directly: no vertex added; band 0 keeps the inputs whole.
-TEST(Fusion, ZipperOnlyAddsNoVertex) {
+// Head: 16 segments from y = 0 (open) up to 1; body: 24 segments from y = -0.3 (open) down to
+// -1.3 turned by 0.1 rad (so that no vertex of one band maps exactly onto an edge of the other:
+// special position the overlay does not resolve), both 4 rows of quads 0.25 high. Two rings each:
+// F1 is the head's first two rows (3 x 16 vertices, 64 faces), its rim A the circle y = 0.5; F2 the
+// body's (3 x 24, 96 faces), B at y = -0.8. Both bands lie on the same cylinder, so the fused
+// surface must stay on it (within the 16-gon's chord sag) and meet A and B without a crease.
+TEST(Fusion, TwoCupsMakeOneClosedCylinderInBothVariants) {
+  const TriMesh head = cup(16, 4, 0.0f, 1.0f);
+  const TriMesh body = cup(24, 4, -0.3f, -1.3f, 0.1);
+  ASSERT_EQ(head.vertex_count(), 16u * 5 + 1);
+  ASSERT_EQ(head.face_count(), 16u * 9);
+  std::vector<std::uint8_t> flags(head.vertex_count(), 0);
+  for (std::size_t v = 0; v < head.vertex_count(); ++v) flags[v] = head.positions[v].y() > 0.6f;
+  const auto flagged = static_cast<std::size_t>(std::count(flags.begin(), flags.end(), 1));
+
+  std::size_t fc[2] = {0, 0};
+  for (const core::FusionVariant variant :
+       {core::FusionVariant::kOriginal, core::FusionVariant::kImproved}) {
+    SCOPED_TRACE(core::to_string(variant));
+    core::FusionParams params;
+    params.variant = variant;
+    const core::FusionResult r =
+        core::fuse(head, only_loop(head), body, only_loop(body), params, flags);
+    expect_closed_manifold(r);
+    EXPECT_EQ(r.report.f1_vertices, 48u);
+    EXPECT_EQ(r.report.f1_faces, 64u);
+    EXPECT_EQ(r.report.f2_vertices, 72u);
+    EXPECT_EQ(r.report.f2_faces, 96u);
+    EXPECT_EQ(r.report.head_rings, 2u);
+    EXPECT_EQ(r.report.body_rings, 2u);
+    EXPECT_EQ(r.report.fc_vertices,
+              r.report.inherited_f1 + r.report.inherited_f2 + r.report.vertices_added);
+    EXPECT_EQ(static_cast<std::size_t>(std::count(r.flags.begin(), r.flags.end(), 1)), flagged);
+    fc[variant == core::FusionVariant::kImproved ? 1 : 0] = r.report.fc_vertices;
+
+    const double sag = std::cos(kPi / 16.0);
+    for (const core::Vec3f& p : r.mesh.positions) {
+      if (p.y() > 0.51f || p.y() < -0.81f) continue;  // the transition (the apexes are elsewhere)
+      const double radius = std::hypot(p.x(), p.z());
+      EXPECT_GE(radius, sag - 1e-3) << p.transpose();
+      EXPECT_LE(radius, 1.0 + 1e-4) << p.transpose();
+    }
+    // Across A and B: the input's faces there are coplanar (one cylinder column); the fused
+    // surface bends across them no more than a 16-gon's column turns (22.5 degrees) would.
+    auto at = [](float y0) {
+      return [y0](const core::Vec3f& p) { return std::abs(p.y() - y0) < 1e-4f; };
+    };
+    EXPECT_LT(max_angle_across(r.mesh, at(0.5f)), 5.0);
+    EXPECT_LT(max_angle_across(r.mesh, at(-0.8f)), 5.0);
+    EXPECT_LT(r.report.rim_angle_deg, 5.0);
+  }
+  EXPECT_LT(fc[1], fc[0]);  // the improved transition has fewer vertices
+}
+
+// Rings: one ring of faces per side when asked; a band given in mesh units is the faces with a
+// vertex nearer than that along the edges (0.3: the first row of the head, 0.25 high, and the
+// loop's next ring, whose vertices are 0.25 away; the 24-gon's rim edges are shorter).
+TEST(Fusion, BandWidthInRingsOrUnits) {
   const TriMesh head = cup(16, 4, 0.0f, 1.0f);
   const TriMesh body = cup(24, 4, -0.3f, -1.3f);
   core::FusionParams p;
-  p.band_width = 0.0;
-  p.band_rings = 0;
-  p.max_rows = 1;
-  const core::FusionResult r = core::fuse(head, only_loop(head), body, only_loop(body), p);
-  EXPECT_EQ(r.report.vertices_added, 0u);
-  EXPECT_EQ(r.report.f1_faces + r.report.f2_faces, 0u);
-  EXPECT_EQ(r.mesh.vertex_count(), head.vertex_count() + body.vertex_count());
-  EXPECT_EQ(r.report.fc_faces, 16u + 24u);  // a strip between loops of n and m takes n + m
-  const core::TopologyReport topo = core::check_topology(r.mesh);
-  EXPECT_TRUE(topo.clean()) << topo.summary();
-  EXPECT_EQ(topo.boundary_edges, 0u);
-}
-
-// The default band: a plane cut. With a width of 0.1 the head's rim is the circle at y = 0.1 (a
-// cut through the first row of quads, crossing each quad's two sides and its diagonal: 32 rim
-// vertices, the 16 below dropped) and the body's at y = -0.4 (48 rim vertices), a gap of 0.5
-// (0.502 at the 16-gon's chords) over a mean rim edge of about 2 pi / 40 = 0.157: round(3.2) = 3
-// rows, 2 of min(32, 48) = 32 vertices added, at y = 0.1 - 0.5 / 3 and 0.1 - 1.0 / 3, on the
-// cylinder.
-TEST(Fusion, BandByPlaneCut) {
-  const TriMesh head = cup(16, 4, 0.0f, 1.0f);
-  const TriMesh body = cup(24, 4, -0.3f, -1.3f);
-  core::FusionParams p;
-  p.band_width = 0.1;
-  const std::vector<std::uint8_t> flags(head.vertex_count(), 1);  // all the head's vertices
-  const core::FusionResult r = core::fuse(head, only_loop(head), body, only_loop(body), p, flags);
-  // The flags survive the cut on the 65 head vertices above it (the 32 it adds have none).
-  EXPECT_EQ(static_cast<std::size_t>(std::count(r.flags.begin(), r.flags.end(), 1)), 65u);
-  EXPECT_TRUE(r.report.head_band_cut);
-  EXPECT_TRUE(r.report.body_band_cut);
-  EXPECT_EQ(r.report.f1_vertices, 16u);
-  EXPECT_EQ(r.report.f2_vertices, 24u);
-  EXPECT_NEAR(r.report.max_gap, 0.5, 3e-3);
-  EXPECT_EQ(r.report.rows, 3u);
-  EXPECT_EQ(r.report.vertices_added, 64u);
-  const core::TopologyReport topo = core::check_topology(r.mesh);
-  EXPECT_TRUE(topo.clean()) << topo.summary();
-  EXPECT_EQ(topo.boundary_edges, 0u);
-  EXPECT_EQ(topo.components, 1u);
-  for (std::size_t v = r.mesh.vertex_count() - 64; v < r.mesh.vertex_count(); ++v) {
-    const core::Vec3f q = r.mesh.positions[v];
-    EXPECT_NEAR(std::hypot(q.x(), q.z()), 1.0, 0.03) << v;
-    const float row_y = v < r.mesh.vertex_count() - 32 ? 0.1f - 0.5f / 3 : 0.1f - 1.0f / 3;
-    EXPECT_NEAR(q.y(), row_y, 0.01f) << v;
-  }
+  p.band_rings = 1;
+  core::FusionResult r = core::fuse(head, only_loop(head), body, only_loop(body), p);
+  expect_closed_manifold(r);
+  EXPECT_EQ(r.report.f1_faces, 32u);
+  EXPECT_EQ(r.report.f2_faces, 48u);
+  p.band_width = 0.3;
+  r = core::fuse(head, only_loop(head), body, only_loop(body), p);
+  expect_closed_manifold(r);
+  EXPECT_EQ(r.report.head_rings, 2u);
+  EXPECT_EQ(r.report.body_rings, 2u);
 }
 
 // The first boundary loop, or none when there is none or boundary_loops refuses the mesh (as
@@ -244,7 +288,10 @@ TEST(Fusion, BadInputsAreRefused) {
 
   const TriMesh head = cup(16, 4, 0.0f, 1.0f);
   core::FusionParams p;
-  p.max_rows = 0;
+  p.band_rings = 0;
+  EXPECT_THROW((void)core::fuse(head, only_loop(head), body, only_loop(body), p), FusionError);
+  p.band_rings = 2;
+  p.band_width = -1.0;
   EXPECT_THROW((void)core::fuse(head, only_loop(head), body, only_loop(body), p), FusionError);
   const std::vector<std::uint8_t> short_flags(3, 0);
   EXPECT_THROW((void)core::fuse(head, only_loop(head), body, only_loop(body), {}, short_flags),
@@ -252,9 +299,11 @@ TEST(Fusion, BadInputsAreRefused) {
 }
 
 // The Igea head, decimated to 20k faces, cut at its neck, aligned onto the shipped MakeHuman
-// template and fused: closed and clean, few vertices added, and every transition vertex within
-// the largest rim gap of a vertex of one of the inputs (the blend stays between them).
-TEST(Fusion, IgeaOnTheShippedTemplate) {
+// template and fused in both variants: closed, clean, free of self-intersections; the improved
+// transition smaller than the original and adding at most 5% of the head's vertices (the
+// issue's target); the fused surface no more creased across A and B than the inputs are there
+// plus 10 degrees; every new vertex near the inputs.
+TEST(Fusion, IgeaOnTheShippedTemplateInBothVariants) {
   const core::LoadedTemplate tpl = core::load_template(
       config::load_body_template(test::data_path("../../config/bodies/makehuman/makehuman.toml")));
   TriMesh head = core::read_mesh(test::data_path("igea-head.ply"));
@@ -264,23 +313,33 @@ TEST(Fusion, IgeaOnTheShippedTemplate) {
   const core::PrepareReport prep = core::prepare_head(head, core::head_neck_plane(head));
   (void)core::align_head_to_template(head, prep.neck, tpl.neck);
 
-  const core::FusionResult r = core::fuse(head, prep.neck, tpl.mesh, tpl.neck_loop);
-  const core::TopologyReport topo = core::check_topology(r.mesh);
-  EXPECT_TRUE(topo.clean()) << topo.summary();
-  EXPECT_EQ(topo.boundary_edges, 0u);
-  EXPECT_EQ(topo.components, 1u);
-  EXPECT_LE(r.report.vertices_added, head.vertex_count() / 20);
-  EXPECT_GT(r.report.f1_faces, 0u);
-  EXPECT_GT(r.report.f2_faces, 0u);
-
-  for (std::size_t v = r.mesh.vertex_count() - r.report.vertices_added; v < r.mesh.vertex_count();
-       ++v) {
-    const core::Vec3f p = r.mesh.positions[v];
-    float nearest = std::numeric_limits<float>::infinity();
-    for (const core::Vec3f& q : head.positions) nearest = std::min(nearest, (q - p).norm());
-    for (const core::Vec3f& q : tpl.mesh.positions) nearest = std::min(nearest, (q - p).norm());
-    EXPECT_LE(nearest, r.report.max_gap) << v;
+  std::size_t fc[2] = {0, 0};
+  for (const core::FusionVariant variant :
+       {core::FusionVariant::kOriginal, core::FusionVariant::kImproved}) {
+    SCOPED_TRACE(core::to_string(variant));
+    core::FusionParams params;
+    params.variant = variant;
+    const core::FusionResult r = core::fuse(head, prep.neck, tpl.mesh, tpl.neck_loop, params);
+    expect_closed_manifold(r);
+    EXPECT_GT(r.report.f1_faces, 0u);
+    EXPECT_GT(r.report.f2_faces, 0u);
+    EXPECT_LE(r.report.rim_angle_deg, r.report.input_rim_angle_deg + 10.0);
+    fc[variant == core::FusionVariant::kImproved ? 1 : 0] = r.report.fc_vertices;
+    if (variant == core::FusionVariant::kImproved) {
+      EXPECT_LE(r.report.vertices_added, head.vertex_count() / 20);
+    }
+    // Fc's own vertices come last (after the kept head's and body's): within 3 cm of an input
+    // vertex (two rings of the template's neck are about 3 cm).
+    const std::size_t tail = std::min(r.report.fc_vertices, r.mesh.vertex_count());
+    for (std::size_t v = r.mesh.vertex_count() - tail; v < r.mesh.vertex_count(); ++v) {
+      const core::Vec3f p = r.mesh.positions[v];
+      float nearest = std::numeric_limits<float>::infinity();
+      for (const core::Vec3f& q : head.positions) nearest = std::min(nearest, (q - p).norm());
+      for (const core::Vec3f& q : tpl.mesh.positions) nearest = std::min(nearest, (q - p).norm());
+      EXPECT_LE(nearest, 0.03f) << v;
+    }
   }
+  EXPECT_LT(fc[1], fc[0]);
 }
 
 }  // namespace

@@ -1,43 +1,50 @@
 #pragma once
-// Fusion of an aligned head with a body template (issue 3, section 3; the paper's 2.3, eq. 6).
+// Fusion of an aligned head with a body template: the FCF fusion of the paper's 2.3 (eq. 6), in
+// Kanai's original form and in the paper's improved form (issue 3, section 3).
 //
-// What is built here, and how it differs from the paper's Hc. This is the simplest correct
-// version of the improved FCF fusion, a "zipper" between the two bands' inner boundaries:
-//   1. F1, F2: the bands next to the head's neck loop and the body's neck hole (the paper's
-//      Fig. 5) are removed, by a plane cut `band_width` from each loop or as `band_rings` rings
-//      of faces (see FusionParams). Their inner boundaries A (head) and B (body) are the new
-//      rims. Where removing a ring would pinch the rim (no longer one simple loop), fewer rings
-//      are removed on that side (down to none).
-//   2. H1, H2: each rim is parameterised by t in [0, 1): its angle about the body rim's axis
-//      (normal through its centroid), made monotonic, or normalised arc length for a rim that
-//      does not wind once about that axis; the body's start is its rim vertex nearest in angle
-//      to the head's start. For sampling, the rims are Taubin-smoothed (8 lambda|mu passes); a
-//      column t has a point A(t), B(t) and the direction dA(t), dB(t) in which each surface
-//      leaves its rim (in its tangent plane, away from its faces: where the removed band went).
-//   3. Fc: rows r = 1 .. R-1 of N = min(|A|, |B|) columns between the rims, R from the rims' gap
-//      over the mean edge length (at most max_rows). A row at l = r L / R (L = |B(t) - A(t)|)
-//      has s = 1 - l / L and, as in eq. 6,
-//          v = f(s) v1 + (1 - f(s)) v2,  v1 = A(t) + l dA(t),  v2 = B(t) + (L - l) dB(t),
-//      each vi the point at that distance on the surface i continued straight across its rim,
-//      and f(s) = 3 s^2 - 2 s^3 (a cubic with the end conditions the paper asks of its
-//      non-uniform cubic B-spline: f(0) = 0, f(1) = 1, f'(0) = f'(1) = 0), so Fc leaves each rim
-//      along that surface's own tangent. Consecutive rows, and the rims with the first and last
-//      rows, are joined by a greedy shortest-diagonal zipper (rows of unequal size are fine).
-//      On the Igea head onto the MakeHuman template: R = 4, 348 vertices added (0.3% of the
-//      head's), no transition edge sharper than 120 degrees.
-// Not the paper's Hc: the two bands are not mapped onto a common 2D domain and intersected (no
-// edge-crossing vertices); the transition's vertices are the rows above, and its positions on F1
-// and F2 are the surfaces' first-order continuations, not points of the removed bands. So there
-// is one variant only (no `original|improved` switch). Self-intersections are not checked.
-//
-// Orientation: the head's rim is walked against its boundary order and the body's with it, so
-// every strip face uses each rim edge opposite to the face it meets: the result is oriented
-// like the inputs (counter-clockwise seen from outside).
+// The steps, as in the paper's Fig. 5:
+//   1. F1, F2: the fusion regions are bands next to the head's neck loop and the body's neck
+//      hole, the faces within `band_rings` rings of the loop (or within `band_width` of it along
+//      the edges). Each band must be an annulus (one piece, two boundary loops: the loop and an
+//      inner rim A on the head, B on the body, no edge across one of its boundaries); where a
+//      band is not, fewer (then more) rings are tried.
+//   2. H1, H2: each band is mapped onto the strip S = [angle, 2 pi periodic] x [y], its rim at
+//      one side and its loop at the other, by Floater's mean value mapping (a Tutte embedding
+//      with mean value weights, solved as two sparse linear systems): the angle is fixed on both
+//      boundaries (the angle about the body hole's axis, made strictly monotonic) and carried
+//      across the band as a harmonic one-form (so it winds once around), y is harmonic with
+//      y = 0 on A and y = 1 + e on the head's loop (H1), y = -e on the body's hole and y = 1 on B
+//      (H2), e = 0.05: the two maps overlap on [0, 1] and their boundaries never coincide.
+//      Why this map and not "arc length x normalised distance": a distance field over a zig-zag
+//      band folds (two vertices at the same place of S), and the overlay below needs an embedding;
+//      a Tutte map onto a strip with straight, monotonically parameterised sides is one (every
+//      triangle keeps its orientation; fuse() checks it and refuses a band that folds).
+//   3. Hc, the merge, in two variants (FusionVariant):
+//      - kOriginal (Kanai et al. 1999): the overlay of H1 and H2 over y in [0, 1]: every vertex of
+//        both, plus a new vertex at every crossing of an H1 edge with an H2 edge, each cell (a
+//        convex polygon, the intersection of two triangles) fanned into triangles. Crossings on
+//        A and B split the kept faces along the rims (fans), so the mesh stays conforming.
+//      - kImproved: the paper says only that its transition needs far fewer vertices (Table 1,
+//        about half); it does not say how. Here: H1 is kept below the middle line y = 1/2 and H2
+//        above it, so the transition inherits the head band's vertices on the head's side and the
+//        body band's on the body's side, and the only new vertices are those where the edges of
+//        either cross the middle line (the two rows of crossings merged into one seam). No kept
+//        face is split: A and B stay as they are.
+//   4. Fc: each vertex of Hc has a position v1 on F1 and v2 on F2 (its own, or the point of S
+//      located in the other map, barycentric in the triangle that holds it), and by eq. 6
+//          v = f(s) v1 + (1 - f(s)) v2,   s = 1 - l / L = 1 - y,
+//      f the non-uniform cubic B-spline fusion_blend(): at A (y = 0) v = v1, at B v = v2, and
+//      f' = 0 at both ends, so Fc leaves each rim along its own surface.
+// The result is checked to be closed, 2-manifold, consistently oriented and one piece
+// (FusionError otherwise). Self-intersection is not checked here (the tests check it with CGAL).
+// Orientation: H1 and H2 must have the same orientation in S, which is what "the loops face each
+// other" means; Hc's faces take it, so the result is oriented like the inputs.
 
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "booth/core/holes.hpp"
@@ -45,62 +52,78 @@
 
 namespace booth::core {
 
-// Bad fusion input (not one loop, not manifold, loops that do not face each other) or a result
-// that would not be closed and manifold. what() starts with "fuse: " and names the mesh.
+// Bad fusion input (not one loop, not manifold, loops that do not face each other, a band that
+// is no annulus) or a result that would not be closed and manifold. what() starts with "fuse: "
+// and names the mesh.
 class FusionError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
 
+enum class FusionVariant {
+  kOriginal,  // Kanai's overlay: all vertices of both bands and all edge crossings
+  kImproved,  // the head's band below the middle, the body's above: crossings on one seam only
+};
+
+// "original" or "improved".
+[[nodiscard]] const char* to_string(FusionVariant v);
+// Parses "original" / "improved"; throws FusionError naming the text otherwise.
+[[nodiscard]] FusionVariant parse_fusion_variant(const std::string& text);
+
 struct FusionParams {
-  // Width of each band F1, F2, in mesh units (metres in the booth's frame), >= 0: the band is
-  // the part of the surface within this distance of its loop's plane, removed by a plane cut
-  // parallel to that plane (cut.hpp), so its rim is a clean planar curve. Where that cut is
-  // refused (it would cross the surface elsewhere, or leave more than one rim) no band is
-  // removed on that side. The default is 5 mm: about half the neck above the cut on a head
-  // scaled to the shipped template, and one to two rings of its body's neck.
-  double band_width = 0.005;
-  // Used when band_width is 0: the band is the faces within this many rings of the loop (0: no
-  // band). A ring boundary zig-zags, and the transition's first row then folds along it (on the
-  // Igea head, about 120 of 3600 transition edges sharper than 120 degrees at 1 ring, none with
-  // the plane cut): prefer band_width.
-  std::size_t band_rings = 0;
-  // Rows of the transition at most (>= 1; 1: the rims are zipped directly, no vertex added).
-  std::size_t max_rows = 4;
+  FusionVariant variant = FusionVariant::kImproved;
+  // Width of each band in rings of faces next to its loop, >= 1 (used when band_width is 0).
+  // Two rings: the MakeHuman template's neck ring is coarse (2 rings are about 3 cm), the
+  // scanned head's fine (2 rings are a few millimetres).
+  std::size_t band_rings = 2;
+  // When > 0: the band is the faces with a vertex closer than this to its loop along the edges
+  // (Dijkstra), in mesh units (metres in the booth), at least one ring.
+  double band_width = 0.0;
 };
 
 struct FusionReport {
-  // The paper's Table 1: vertices and faces of F1 (head band), F2 (body band), Fc (transition).
+  FusionVariant variant = FusionVariant::kImproved;
+  // The paper's Table 1: vertices and faces of F1 (head band), F2 (body band), Fc (transition,
+  // with its boundary vertices on A and B).
   std::size_t f1_vertices = 0, f1_faces = 0;
   std::size_t f2_vertices = 0, f2_faces = 0;
-  std::size_t fc_vertices = 0, fc_faces = 0;          // fc_vertices counts the rims' vertices too
-  std::size_t head_rings = 0, body_rings = 0;         // rings actually removed on each side
-  bool head_band_cut = false, body_band_cut = false;  // band removed by the plane cut
-  std::size_t rows = 0;                               // R
-  std::size_t vertices_added = 0;                     // (R - 1) N
+  std::size_t fc_vertices = 0, fc_faces = 0;
+  std::size_t head_rings = 0, body_rings = 0;      // rings the bands actually have
+  std::size_t inherited_f1 = 0, inherited_f2 = 0;  // Fc vertices that are F1's, F2's vertices
+  std::size_t vertices_added = 0;    // new vertices at edge crossings (the rest of fc_vertices)
+  std::size_t rim_faces_split = 0;   // kept faces along A and B split at crossings (original)
+  std::ptrdiff_t vertex_change = 0;  // output vertices - (head + body vertices)
   std::size_t output_vertices = 0, output_faces = 0;
-  double max_gap = 0.0;  // largest L, mesh units
+  // Largest angle between the normals of the two faces across a rim edge (A or B): after the
+  // fusion, and in the inputs between the kept face and the band face (the surface's own).
+  double rim_angle_deg = 0.0, input_rim_angle_deg = 0.0;
   double fuse_ms = 0.0;
 };
 
 struct FusionResult {
-  TriMesh mesh;  // head vertices first (in order, band vertices dropped), then body, then Fc
-  // One per output vertex: the head's flag for head vertices, 0 for body and transition.
+  TriMesh mesh;  // head's kept vertices first (in order), then the body's, then Fc's own
+  // One per output vertex: the head's flag for head vertices (also those of F1 kept in Fc), 0
+  // for body and new vertices.
   std::vector<std::uint8_t> flags;
   FusionReport report;
 };
 
 // Fuses `head` (whose only boundary loop is `head_loop`) and `body` (whose only boundary loop is
-// `body_loop`), both clean 2-manifolds of one component each, already aligned (head.hpp). The
-// result is closed, 2-manifold, consistently oriented and one component (checked; FusionError
-// otherwise). head_flags is empty or one per head vertex. Throws FusionError for bad input.
-// O((V + F) log F).
+// `body_loop`), both clean 2-manifolds of one component each, already aligned (head.hpp): the
+// loops about the same place, facing each other. head_flags is empty or one per head vertex.
+// Throws FusionError for bad input and for a result that is not closed, clean and one piece.
+// O((V + F) log F) plus the sparse solves over the bands and, for kOriginal, the overlay
+// O(F1 + F2 + crossings).
 [[nodiscard]] FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop,
                                 const TriMesh& body, const BoundaryLoop& body_loop,
                                 const FusionParams& params = {},
                                 std::span<const std::uint8_t> head_flags = {});
 
-// The blend f(s) = 3 s^2 - 2 s^3 for s clamped to [0, 1].
+// The fusion control function f(s) of eq. 6: the clamped non-uniform cubic B-spline with knots
+// (0, 0, 0, 0, 1/2, 1, 1, 1, 1) and control values (0, 0, 1/2, 1, 1), for s clamped to [0, 1]:
+// f(0) = 0, f(1) = 1, f'(0) = f'(1) = 0, monotonic, f(1 - s) = 1 - f(s). These control values
+// are the Bezier form (0, 0, 1, 1) with the knot 1/2 inserted, so f is the cubic 3 s^2 - 2 s^3
+// (the tests check it against that): the one cubic with those end conditions.
 [[nodiscard]] double fusion_blend(double s);
 
 }  // namespace booth::core
