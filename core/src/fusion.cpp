@@ -507,8 +507,7 @@ bool inside(const Strip& m, std::size_t t, const Strip& q, std::uint32_t p) {
 }
 
 // A cell of the overlay (a convex polygon, its points sorted round it, several of them possibly
-// on one line: the rim, a shared edge), triangulated by clipping its largest ear each time, so no
-// triangle is flat.
+// on one line: the rim, a shared edge), triangulated by clipping ears, none of them flat.
 void triangulate_cell(std::vector<std::pair<double, std::uint32_t>>& pts,
                       std::vector<Eigen::Vector2d>& at, int sigma, std::vector<Face>& out) {
   std::vector<std::size_t> order(pts.size());
@@ -518,17 +517,19 @@ void triangulate_cell(std::vector<std::pair<double, std::uint32_t>>& pts,
   if (sigma < 0) std::reverse(order.begin(), order.end());
   while (order.size() >= 3) {
     const std::size_t n = order.size();
-    std::size_t best = 0;
-    double best_area = 0.0;
+    std::vector<double> area(n);
+    double largest = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      const double area =
-          sigma * cross2(at[order[(i + n - 1) % n]], at[order[i]], at[order[(i + 1) % n]]);
-      if (area > best_area) {
-        best_area = area;
-        best = i;
-      }
+      area[i] = sigma * cross2(at[order[(i + n - 1) % n]], at[order[i]], at[order[(i + 1) % n]]);
+      largest = std::max(largest, area[i]);
     }
-    if (!(best_area > 0.0)) return;  // what is left is flat
+    if (!(largest > 0.0)) return;  // what is left is flat
+    // The smallest ear that is not flat: clipping a large one first could leave only points on
+    // one line.
+    std::size_t best = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (area[i] > 1e-9 * largest && (best == n || area[i] < area[best])) best = i;
+    }
     out.push_back({pts[order[(best + n - 1) % n]].second, pts[order[best]].second,
                    pts[order[(best + 1) % n]].second});
     order.erase(order.begin() + static_cast<std::ptrdiff_t>(best));
@@ -667,26 +668,38 @@ Hc seam_merge(const Strip& h1, const Strip& h2, Grid& g1, Grid& g2) {
     }
     std::sort(seam[k].begin(), seam[k].end());
   }
-  // A seam point of H2 at (within rounding) the angle of one of H1's is the same point: it
-  // takes H1's (and gives it its position on F2), so no sliver is made between the two.
-  constexpr double kSame = 1e-9;
+  // A seam point of H2 close to one of H1's (closer than a quarter of the spacing of either row
+  // there) becomes that point: it takes H1's id and gives it its position on F2, so no sliver is
+  // made between the two. Each point of H1 takes at most one; the order along the seam stays.
   std::vector<std::pair<double, std::uint32_t>> rest;
-  for (const auto& [th, id] : seam[1]) {
-    auto it = std::lower_bound(seam[0].begin(), seam[0].end(), std::make_pair(th - kSame, 0u));
-    if (it == seam[0].end() && !seam[0].empty() &&
-        std::abs(wrap(seam[0].front().first - th)) < kSame) {
-      it = seam[0].begin();
-    }
-    if (it != seam[0].end() && std::abs(wrap(it->first - th)) < kSame) {
-      for (std::uint32_t& sid : parts[1].sid) {
-        if (sid == id) sid = it->second;
+  std::vector<std::uint8_t> taken(seam[0].size(), 0);
+  const std::size_t n1 = seam[0].size(), n2 = seam[1].size();
+  for (std::size_t k = 0; k < n2; ++k) {
+    const auto [th, id] = seam[1][k];
+    bool merged = false;
+    if (n1 >= 2 && n2 >= 2) {
+      const auto it = std::lower_bound(seam[0].begin(), seam[0].end(), std::make_pair(th, 0u));
+      const std::size_t hi = static_cast<std::size_t>(it - seam[0].begin()) % n1;
+      const std::size_t lo = (hi + n1 - 1) % n1;
+      const double d_lo = std::abs(wrap(th - seam[0][lo].first));
+      const double d_hi = std::abs(wrap(seam[0][hi].first - th));
+      const double gap2 = std::min(std::abs(wrap(th - seam[1][(k + n2 - 1) % n2].first)),
+                                   std::abs(wrap(seam[1][(k + 1) % n2].first - th)));
+      const double tol = 0.25 * std::min(d_lo + d_hi, 2.0 * gap2);
+      const std::size_t j = d_lo <= d_hi ? lo : hi;
+      if (std::min(d_lo, d_hi) < tol && taken[j] == 0) {
+        taken[j] = 1;
+        const std::uint32_t to = seam[0][j].second;
+        for (std::uint32_t& sid : parts[1].sid) {
+          if (sid == id) sid = to;
+        }
+        hc.v[to].v2 = hc.v[id].v2;
+        hc.v[to].both = true;
+        hc.v[id].dead = true;
+        merged = true;
       }
-      hc.v[it->second].v2 = hc.v[id].v2;
-      hc.v[it->second].both = true;
-      hc.v[id].dead = true;
-    } else {
-      rest.emplace_back(th, id);
     }
+    if (!merged) rest.emplace_back(th, id);
   }
   seam[1] = std::move(rest);
   // The other part's seam points strictly between angles a and b (a -> b the short way round),
@@ -774,21 +787,27 @@ Hc seam_merge(const Strip& h1, const Strip& h2, Grid& g1, Grid& g2) {
 // Assembly helpers.
 
 // A face whose edges carry extra points (collinear with them): a convex polygon, triangulated by
-// clipping its largest ear until a triangle is left.
+// clipping ears until a triangle is left.
 void triangulate_polygon(std::vector<std::uint32_t> poly, const std::vector<Vec3f>& pos,
                          const Vec3d& normal, std::vector<Face>& out) {
   while (poly.size() > 3) {
-    std::size_t best = 0;
-    double best_area = -1.0;
     const std::size_t n = poly.size();
+    std::vector<double> area(n);
+    double largest = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3d a = pos[poly[(i + n - 1) % n]].cast<double>();
       const Vec3d b = pos[poly[i]].cast<double>();
       const Vec3d c = pos[poly[(i + 1) % n]].cast<double>();
-      const double area = (b - a).cross(c - a).dot(normal);
-      if (area > best_area) {
-        best_area = area;
+      area[i] = (b - a).cross(c - a).dot(normal);
+      largest = std::max(largest, area[i]);
+    }
+    // The smallest ear that is not flat (see triangulate_cell).
+    std::size_t best = 0;
+    bool found = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (area[i] > 1e-9 * largest && (!found || area[i] < area[best])) {
         best = i;
+        found = true;
       }
     }
     out.push_back({poly[(best + n - 1) % n], poly[best], poly[(best + 1) % n]});

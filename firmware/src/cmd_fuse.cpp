@@ -53,7 +53,9 @@ void run_fuse(const FuseOptions& o) {
     throw CLI::ValidationError("--neck-fraction",
                                fmt::format("{}: must be in (0, 1)", o.neck_fraction));
   }
-  if (o.band_rings < 1) throw CLI::ValidationError("--band-rings", "must be at least 1");
+  if (o.band_width == 0.0 && o.band_rings < 1) {
+    throw CLI::ValidationError("--band-rings", "must be at least 1");
+  }
   if (!(o.band_width >= 0.0)) throw CLI::ValidationError("--band-width", "must be at least 0");
   const config::LengthUnit units = *config::parse_length_unit(o.units);
   const config::Axis up = *config::parse_axis(o.up);
@@ -215,11 +217,12 @@ void add_fuse_command(CLI::App& app) {
       ->check(CLI::IsMember({"original", "improved"}))
       ->type_name("VARIANT");
   sub->add_option("--band-rings", opt->band_rings,
-                  "width of each fusion band in rings of faces next to its loop (default 2)")
+                  "with --band-width 0: width of each fusion band in rings of faces next to its "
+                  "loop (default 2)")
       ->type_name("N");
   sub->add_option("--band-width", opt->band_width,
-                  "width of each band in metres along the edges from its loop (default 0: use "
-                  "--band-rings)")
+                  "width of each fusion band in metres along the edges from its loop (default "
+                  "0.03; 0: use --band-rings)")
       ->type_name("M");
   sub->add_option("--report", opt->report, "also write a JSON report to this file")
       ->type_name("FILE.json");

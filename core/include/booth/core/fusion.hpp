@@ -4,10 +4,10 @@
 //
 // The steps, as in the paper's Fig. 5:
 //   1. F1, F2: the fusion regions are bands next to the head's neck loop and the body's neck
-//      hole, the faces within `band_rings` rings of the loop (or within `band_width` of it along
-//      the edges). Each band must be an annulus (one piece, two boundary loops: the loop and an
-//      inner rim A on the head, B on the body, no edge across one of its boundaries); where a
-//      band is not, fewer (then more) rings are tried.
+//      hole, the faces within `band_width` of the loop along the edges (or `band_rings` rings).
+//      Each band must be an annulus (one piece, two boundary loops: the loop and an inner rim A on
+//      the head, B on the body, no edge across one of its boundaries); where a band is not, fewer
+//      (then more) rings are tried.
 //   2. H1, H2: each band is mapped onto the strip S = [angle, 2 pi periodic] x [y], its rim at
 //      one side and its loop at the other, by Floater's mean value mapping (a Tutte embedding
 //      with mean value weights, solved as two sparse linear systems): the angle is fixed on both
@@ -72,13 +72,14 @@ enum class FusionVariant {
 
 struct FusionParams {
   FusionVariant variant = FusionVariant::kImproved;
-  // Width of each band in rings of faces next to its loop, >= 1 (used when band_width is 0).
-  // Two rings: the MakeHuman template's neck ring is coarse (2 rings are about 3 cm), the
-  // scanned head's fine (2 rings are a few millimetres).
-  std::size_t band_rings = 2;
   // When > 0: the band is the faces with a vertex closer than this to its loop along the edges
-  // (Dijkstra), in mesh units (metres in the booth), at least one ring.
-  double band_width = 0.0;
+  // (Dijkstra), in mesh units (metres in the booth), at least one ring. The default, 3 cm, is
+  // about 14 rings of a 20,000-face head scaled onto the MakeHuman template and 4 of the
+  // template's neck: wide enough that the blend bends across A and B no more than the inputs
+  // do there (on that pair 39 degrees at most, the inputs 42; at 1 cm it is 90, at 2 rings 108).
+  double band_width = 0.03;
+  // Used when band_width is 0: each band is the faces within this many rings of its loop, >= 1.
+  std::size_t band_rings = 2;
 };
 
 struct FusionReport {
