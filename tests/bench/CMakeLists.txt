@@ -62,3 +62,10 @@ target_link_libraries(bench_simplify PRIVATE
   booth_warnings booth::config booth::core
   CGAL::CGAL CGAL::Eigen3_support meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
   CLI11::CLI11 Threads::Threads)
+
+# bench_fusion: the paper's Table 1 (original and improved FCF fusion) on the bundled head and the
+# default template, the fusion time and a whole LOD set's time; see bench_fusion.cpp.
+add_executable(bench_fusion bench_fusion.cpp)
+target_compile_definitions(bench_fusion PRIVATE BOOTH_SOURCE_DIR="${BOOTH_BENCH_SOURCE_ROOT}")
+target_link_libraries(bench_fusion PRIVATE booth_warnings booth::config booth::core CGAL::CGAL
+  CLI11::CLI11 spdlog::spdlog)

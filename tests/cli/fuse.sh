@@ -15,7 +15,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q fuse <<<"$help" || fail "booth --help does not list fuse"
 "$booth" fuse --help > "$tmp/help.txt" || fail "booth fuse --help failed"
-for flag in --up --front --units --height --neck-fraction --band-rings --band-width --max-rows --report; do
+for flag in --up --front --units --height --neck-fraction --fusion --band-rings --band-width --report; do
   grep -q -- "$flag" "$tmp/help.txt" || fail "booth fuse --help does not document $flag"
 done
 
@@ -27,6 +27,17 @@ for want in '"boundary_edges": 0' '"components": 1' '"clean": true' '"F1"' '"F2"
     '"vertices_added"' '"fuse_ms"'; do
   grep -q "$want" "$tmp/fused.json" || fail "report lacks $want"
 done
+
+grep -q '"fusion": "improved"' "$tmp/fused.json" || fail "the default fusion is not improved"
+
+# Both variants of Table 1: the original (Kanai's overlay) keeps more vertices in Fc.
+"$booth" fuse "$head" "$tpl" "$tmp/orig.ply" --fusion original --report "$tmp/orig.json" > "$tmp/out.txt" 2> "$tmp/err.txt"
+grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "--fusion original: $(cat "$tmp/out.txt")"
+fc() { sed -n '/"Fc"/,/}/s/.*"vertices": \([0-9]*\).*/\1/p' "$1"; }
+fc_o=$(fc "$tmp/orig.json")
+fc_i=$(fc "$tmp/fused.json")
+[ -n "$fc_o" ] && [ -n "$fc_i" ] || fail "no Fc vertex counts: '$fc_o' '$fc_i'"
+[ "$fc_i" -lt "$fc_o" ] || fail "improved Fc has $fc_i vertices, original $fc_o"
 
 # Igea is in its own units (0.099 tall): scaled to an adult head's 0.23 m it fuses cleanly too.
 "$booth" fuse "$head" "$tpl" "$tmp/fused-h.ply" --height 0.23 > "$tmp/out.txt" 2> "$tmp/err.txt"
@@ -50,4 +61,5 @@ expect 3 "missing.toml" "$head" "$tmp/missing.toml" "$tmp/x.ply"
 expect 2 "must be in (0, 1)" "$head" "$tpl" "$tmp/x.ply" --neck-fraction 1.5
 expect 2 "must be m, dm, cm or mm" "$head" "$tpl" "$tmp/x.ply" --units inch
 expect 2 "must be on another axis than --up" "$head" "$tpl" "$tmp/x.ply" --up y --front -y
+expect 2 "zipper not in" "$head" "$tpl" "$tmp/x.ply" --fusion zipper
 echo "cli fuse: ok"
