@@ -12,6 +12,7 @@ add_library(booth_core
   src/frame.cpp
   src/head.cpp
   src/fusion.cpp
+  src/fusion_zipper.cpp
   src/surface_distance.cpp
   src/lod.cpp
   src/lod_library.cpp

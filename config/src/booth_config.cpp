@@ -303,6 +303,9 @@ const std::vector<Field>& fields() {
           "pipeline", "done_timeout_s",
           [](BoothConfig& c) -> int& { return c.pipeline.done_timeout_s; }, 1, 3600,
           "Done goes back to Idle after this long"),
+      string_field(
+          "pipeline", "fusion", [](BoothConfig& c) -> std::string& { return c.pipeline.fusion; },
+          {"improved", "original"}, false, "FCF fusion variant: improved or original"),
       // memory
       int_field(
           "memory", "budget_mb", [](BoothConfig& c) -> int& { return c.memory.budget_mb; }, 16,

@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "booth/core/topology.hpp"
+#include "fusion_zipper.hpp"
 
 namespace booth::core {
 namespace {
@@ -136,19 +137,114 @@ std::optional<Band> make_band(const TriMesh& mesh, const BoundaryLoop& loop,
                               const std::vector<double>& dist, double limit,
                               const std::vector<std::size_t>& rings) {
   Band b;
-  for (const Face& f : mesh.faces) {
-    const bool in = dist[f[0]] < limit || dist[f[1]] < limit || dist[f[2]] < limit;
-    (in ? b.faces : b.kept).push_back(f);
+  const std::size_t nf = mesh.face_count();
+  std::vector<std::uint8_t> in(nf, 0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Face& t = mesh.faces[f];
+    in[f] = dist[t[0]] < limit || dist[t[1]] < limit || dist[t[2]] < limit;
   }
+  // On a noisy scan such a band pinches (its rim touches itself at a vertex) or leaves islands
+  // of kept faces inside it: grown over them until neither is left (a few rounds).
+  std::unordered_map<std::uint64_t, std::array<std::uint32_t, 2>> edge_faces;
+  edge_faces.reserve(nf * 2);
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto [it, fresh] =
+          edge_faces.try_emplace(edge_key(mesh.faces[f][i], mesh.faces[f][(i + 1) % 3]),
+                                 std::array<std::uint32_t, 2>{kNone, kNone});
+      it->second[it->second[0] == kNone ? 0 : 1] = static_cast<std::uint32_t>(f);
+    }
+  }
+  std::vector<std::vector<std::uint32_t>> vertex_faces(mesh.vertex_count());
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::uint32_t v : mesh.faces[f]) vertex_faces[v].push_back(static_cast<std::uint32_t>(f));
+  }
+  for (int round = 0; round < 16; ++round) {
+    bool changed = false;
+    std::vector<std::uint8_t> rim_edges(mesh.vertex_count(), 0);
+    for (const auto& [key, fs] : edge_faces) {
+      const bool a = fs[0] != kNone && in[fs[0]] != 0;
+      const bool c = fs[1] != kNone && in[fs[1]] != 0;
+      if (a == c) continue;
+      for (const std::uint32_t v :
+           {static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key & 0xffffffffu)}) {
+        rim_edges[v] = static_cast<std::uint8_t>(std::min(rim_edges[v] + 1, 255));
+      }
+    }
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+      if (rim_edges[v] <= 2) continue;
+      for (std::uint32_t f : vertex_faces[v]) {
+        if (in[f] == 0) {
+          in[f] = 1;
+          changed = true;
+        }
+      }
+    }
+    // Kept faces not connected (across edges) to the largest kept piece join the band.
+    std::vector<std::uint32_t> comp(nf, kNone);
+    std::vector<std::size_t> sizes;
+    for (std::size_t f0 = 0; f0 < nf; ++f0) {
+      if (in[f0] != 0 || comp[f0] != kNone) continue;
+      const auto c = static_cast<std::uint32_t>(sizes.size());
+      std::size_t count = 0;
+      std::vector<std::uint32_t> stack{static_cast<std::uint32_t>(f0)};
+      comp[f0] = c;
+      while (!stack.empty()) {
+        const std::uint32_t f = stack.back();
+        stack.pop_back();
+        ++count;
+        for (std::size_t i = 0; i < 3; ++i) {
+          const auto& fs = edge_faces[edge_key(mesh.faces[f][i], mesh.faces[f][(i + 1) % 3])];
+          for (std::uint32_t g : fs) {
+            if (g != kNone && in[g] == 0 && comp[g] == kNone) {
+              comp[g] = c;
+              stack.push_back(g);
+            }
+          }
+        }
+      }
+      sizes.push_back(count);
+    }
+    if (sizes.empty()) return std::nullopt;
+    const auto big =
+        static_cast<std::uint32_t>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (in[f] == 0 && comp[f] != big) {
+        in[f] = 1;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  for (std::size_t f = 0; f < nf; ++f) (in[f] != 0 ? b.faces : b.kept).push_back(mesh.faces[f]);
   if (b.kept.empty()) return std::nullopt;
-  const TriMesh band{mesh.positions, b.faces};
-  const TriMesh kept{mesh.positions, b.kept};
+  // The kept part needs no check of its own: the input is a clean manifold in one piece, so the
+  // faces round each vertex of the rim form one fan, the band's a part of it and the kept faces
+  // the rest; one simple rim loop then joins all of the kept faces that touch it, and every kept
+  // face reaches the rim: the kept part is one clean piece whose only boundary is the rim.
+  TriMesh band;
+  band.faces = b.faces;
+  std::vector<std::uint32_t> to_band(mesh.vertex_count(), kNone);
+  for (Face& f : band.faces) {
+    for (std::uint32_t& v : f) {
+      if (to_band[v] == kNone) {
+        to_band[v] = static_cast<std::uint32_t>(band.positions.size());
+        band.positions.push_back(mesh.positions[v]);
+      }
+      v = to_band[v];
+    }
+  }
   const TopologyReport tb = check_topology(band);
-  const TopologyReport tk = check_topology(kept);
   if (!tb.clean() || tb.components != 1 || tb.boundary_loops != 2) return std::nullopt;
   if (tb.vertices + tb.faces != tb.edges) return std::nullopt;  // Euler characteristic 0
-  if (!tk.clean() || tk.components != 1 || tk.boundary_loops != 1) return std::nullopt;
-  const std::vector<BoundaryLoop> loops = boundary_loops(band);
+  std::vector<std::uint32_t> from_band(band.positions.size());
+  for (std::size_t v = 0; v < to_band.size(); ++v) {
+    if (to_band[v] != kNone) from_band[to_band[v]] = static_cast<std::uint32_t>(v);
+  }
+  std::vector<BoundaryLoop> loops = boundary_loops(band);
+  for (BoundaryLoop& l : loops) {
+    for (std::uint32_t& v : l.vertices) v = from_band[v];
+  }
   const std::uint32_t first = loop.vertices[0];
   const bool first_is_loop = std::find(loops[0].vertices.begin(), loops[0].vertices.end(), first) !=
                              loops[0].vertices.end();
@@ -940,8 +1036,21 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
   axis.e1 = shape.normal.unitOrthogonal();
   axis.e2 = shape.normal.cross(axis.e1);
 
-  auto [band1, h1] = band_and_map(head, head_loop, params, axis, 0.0, 1.0 + kOverlap, "head");
-  auto [band2, h2_base] = band_and_map(body, body_loop, params, axis, 1.0, -kOverlap, "body");
+  std::optional<std::pair<Band, Strip>> side1, side2;
+  try {
+    side1 = band_and_map(head, head_loop, params, axis, 0.0, 1.0 + kOverlap, "head");
+    side2 = band_and_map(body, body_loop, params, axis, 1.0, -kOverlap, "body");
+  } catch (const FusionError& e) {
+    // No band maps (a handle in a noisy neck, a pinched rim): the zipper, which needs none.
+    FusionResult z = fuse_zipper(head, head_loop, body, body_loop, head_flags);
+    z.report.variant = params.variant;
+    z.report.fallback += std::string("; because ") + e.what();
+    z.report.fuse_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return z;
+  }
+  auto& [band1, h1] = *side1;
+  auto& [band2, h2_base] = *side2;
   if (h1.sigma != h2_base.sigma) {
     throw FusionError(
         "fuse: the head's band and the body's band map onto the strip with opposite "

@@ -126,6 +126,7 @@ void run_fuse(const FuseOptions& o) {
     fmt::print(
         "  rims:   largest normal angle across A and B {:.1f} deg (inputs there {:.1f} deg)\n",
         r.rim_angle_deg, r.input_rim_angle_deg);
+    if (!r.fallback.empty()) spdlog::warn("fuse: no FCF fusion, fell back to the {}", r.fallback);
     fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
                topo.summary());
     fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
@@ -148,6 +149,7 @@ void run_fuse(const FuseOptions& o) {
           {"vertices_added", r.vertices_added},
           {"vertex_change", r.vertex_change},
           {"rim_faces_split", r.rim_faces_split},
+          {"fallback", r.fallback},
           {"rim_angle_deg", r.rim_angle_deg},
           {"input_rim_angle_deg", r.input_rim_angle_deg},
           {"output_vertices", r.output_vertices},

@@ -266,8 +266,12 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
   const core::AlignReport align = core::align_head_to_template(head, prep.neck, body.neck);
   if (align.clamped) spdlog::warn("pipeline: {}", align.reason);
   frame = transform(frame, align.scale, align.rotation, align.translation);
-  const core::FusionResult fused =
-      core::fuse(head, prep.neck, body.mesh, body.neck_loop, core::FusionParams{});
+  core::FusionParams fusion;
+  fusion.variant = core::parse_fusion_variant(cfg.pipeline.fusion);
+  const core::FusionResult fused = core::fuse(head, prep.neck, body.mesh, body.neck_loop, fusion);
+  if (!fused.report.fallback.empty()) {
+    spdlog::warn("pipeline: no FCF fusion, fell back to the {}", fused.report.fallback);
+  }
   write_json_atomically(dir / "frame.json", frame_json(frame));
   core::write_mesh(dir / "avatar.ply", fused.mesh);
   spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", align.scale,

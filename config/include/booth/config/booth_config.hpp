@@ -9,7 +9,8 @@
 //   [gpio]     backend, chip, button, leds, active_low, debounce_ms, long_press_ms
 //   [storage]  spool, media_root, library, min_spool_free_mb, formats
 //   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads
-//   [pipeline] mask_preset, body_template, ladder, head_height_m, head_faces, done_timeout_s
+//   [pipeline] mask_preset, body_template, ladder, head_height_m, head_faces, done_timeout_s,
+//              fusion
 //   [memory]   budget_mb
 //
 // Units are in the key names (_mm, _m, _ms, _s, _mb). Relative paths in the file are taken
@@ -83,6 +84,8 @@ struct PipelineSettings {
   // can show, and every later step is linear or worse in it.
   int head_faces = 150000;
   int done_timeout_s = 60;  // Done returns to Idle after this long (or when the stick goes)
+  // The FCF fusion's variant (core/fusion.hpp): "improved" (the paper's) or "original" (Kanai's).
+  std::string fusion = "improved";
   bool operator==(const PipelineSettings&) const = default;
 };
 

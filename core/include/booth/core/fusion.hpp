@@ -36,9 +36,12 @@
 //      f the non-uniform cubic B-spline fusion_blend(): at A (y = 0) v = v1, at B v = v2, and
 //      f' = 0 at both ends, so Fc leaves each rim along its own surface.
 // The result is checked to be closed, 2-manifold, consistently oriented and one piece
-// (FusionError otherwise). Self-intersection is not checked here (the tests check it with CGAL).
-// Orientation: H1 and H2 must have the same orientation in S, which is what "the loops face each
-// other" means; Hc's faces take it, so the result is oriented like the inputs.
+// (FusionError otherwise). Where no band of the head or the body is an annulus that maps without
+// folding (a reconstruction's neck can hold a small handle: seen on the replay test's head), the
+// booth's earlier zipper fuses instead and FusionReport::fallback says why. Self-intersection is
+// not checked here (the tests check it with CGAL). Orientation: H1 and H2 must have the same
+// orientation in S, which is what "the loops face each other" means; Hc's faces take it, so the
+// result is oriented like the inputs.
 
 #include <cstddef>
 #include <cstdint>
@@ -99,6 +102,9 @@ struct FusionReport {
   // fusion, and in the inputs between the kept face and the band face (the surface's own).
   double rim_angle_deg = 0.0, input_rim_angle_deg = 0.0;
   double fuse_ms = 0.0;
+  // Empty, or why the FCF fusion was not possible and the zipper (fusion_zipper.cpp: plane cuts
+  // 5 mm from both loops, up to 4 rows of eq. 6 zipped to the rims) fused the meshes instead.
+  std::string fallback;
 };
 
 struct FusionResult {
