@@ -47,9 +47,17 @@ foreach(src ${BOOTH_UNIT_TESTS})
 endforeach()
 
 # test_fusion checks the fused meshes for self-intersections with CGAL's Polygon Mesh Processing
-# (header-only; libcgal-dev), as the issue allows the tests to.
-find_package(CGAL REQUIRED)
-target_link_libraries(test_fusion PRIVATE CGAL::CGAL)
+# (header-only; libcgal-dev), as the issue allows the tests to. A cross build does without it
+# (cross-arm64 installs no benchmark peer for the target): the check then says it did not run.
+if(CMAKE_CROSSCOMPILING)
+  find_package(CGAL QUIET)
+else()
+  find_package(CGAL REQUIRED)
+endif()
+if(CGAL_FOUND)
+  target_link_libraries(test_fusion PRIVATE CGAL::CGAL)
+  target_compile_definitions(test_fusion PRIVATE BOOTH_TEST_HAVE_CGAL=1)
+endif()
 
 # Command-line end-to-end checks (tests/cli/*.sh), run against the built booth binary.
 file(GLOB BOOTH_CLI_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh")

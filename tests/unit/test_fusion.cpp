@@ -2,19 +2,23 @@
 // (open cylinders of radius 1 closed at the far end by a fan), whose counts follow from how they
 // are built; the large one is the Igea head on the shipped MakeHuman template.
 
+#if BOOTH_TEST_HAVE_CGAL
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
+#endif
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <iostream>
 #include <iterator>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -119,8 +123,19 @@ TEST(Fusion, VariantNames) {
 }
 
 // Pairs of faces that intersect other than along their shared vertices or edge, by CGAL's
-// Polygon Mesh Processing on the float positions as they are.
-std::size_t self_intersections(const TriMesh& m) {
+// Polygon Mesh Processing on the float positions as they are; std::nullopt in a build without
+// CGAL (a cross build), which says so once.
+std::optional<std::size_t> self_intersections(const TriMesh& m) {
+#if !BOOTH_TEST_HAVE_CGAL
+  static const bool said = [] {
+    std::cerr << "test_fusion: self-intersections not checked: no CGAL in this build (the native "
+                 "build checks them)\n";
+    return true;
+  }();
+  (void)said;
+  (void)m;
+  return std::nullopt;
+#else
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
   Mesh sm;
@@ -132,6 +147,7 @@ std::size_t self_intersections(const TriMesh& m) {
   std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
   CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
   return pairs.size();
+#endif
 }
 
 // Largest angle between the normals of the two faces across an edge whose ends both satisfy
@@ -163,7 +179,9 @@ void expect_closed_manifold(const core::FusionResult& r) {
   EXPECT_EQ(topo.components, 1u);
   EXPECT_EQ(r.mesh.face_count(), 2 * r.mesh.vertex_count() - 4);  // Euler: a closed sphere
   EXPECT_GT(signed_volume(r.mesh), 0.0);                          // outward
-  EXPECT_EQ(self_intersections(r.mesh), 0u);
+  if (const auto n = self_intersections(r.mesh)) {
+    EXPECT_EQ(*n, 0u);
+  }
   ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
 }
 
