@@ -65,7 +65,9 @@ resume() {
   [[ -d $spool ]] || cp -a "$tmp/master" "$spool"
   rm -f "$tmp/leds"
   set +e
-  "$boothd" --spool "$spool" --gpio-sim "$presses" --set gpio.backend=sim --exit-when-idle \
+  # --replay: a camera that is always there (without one boothd with no work ends in "no camera").
+  "$boothd" --replay "$tmp/rec.oni" --spool "$spool" --gpio-sim "$presses" --set gpio.backend=sim \
+    --exit-when-idle \
     --led-log "$tmp/leds" "${small[@]}" "$@" >"$log" 2>&1
   rc=$?
   set -e
@@ -150,7 +152,8 @@ for ((i = 0; i < points; i++)); do
   stick_make "$img" 64M 32 BOOTHSTICK
   stick_mount "$img" "$media/BOOTHSTICK"
   cp -a "$tmp/master" "$tmp/$spool"
-  "$boothd" --spool "$tmp/$spool" --gpio-sim "" --set gpio.backend=sim --exit-when-idle \
+  "$boothd" --replay "$tmp/rec.oni" --spool "$tmp/$spool" --gpio-sim "" --set gpio.backend=sim \
+    --exit-when-idle \
     "${small[@]}" --set "storage.media_root=$media" >"$log" 2>&1 &
   pid=$!
   for _ in $(seq 400); do
