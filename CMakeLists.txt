@@ -22,6 +22,41 @@ option(BOOTH_WERROR "Treat warnings as errors" OFF)
 option(BOOTH_BUILD_TESTS "Build the tests" ON)
 option(BOOTH_BUILD_BENCH "Build the benchmarks (needs CGAL and meshoptimizer)" ON)
 
+# Sanitizers (firmware/scripts/sanitize, tests/fuzz/README.md): BOOTH_SANITIZE instruments every
+# target of the project, ours and the tests, with -fsanitize=<list>; the vendor libraries stay as
+# Debian built them (uninstrumented), which is why the asan and tsan runs carry suppression files.
+# BOOTH_FUZZ builds the libFuzzer targets in tests/fuzz/ (clang only: g++ has no libFuzzer) with
+# every target instrumented for coverage, address and undefined behaviour.
+set(BOOTH_SANITIZE "" CACHE STRING "Sanitizers for every target: empty, address,undefined or thread")
+set_property(CACHE BOOTH_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
+option(BOOTH_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only)" OFF)
+if(BOOTH_SANITIZE AND NOT BOOTH_SANITIZE MATCHES "^(address|undefined|address,undefined|thread)$")
+  message(FATAL_ERROR "BOOTH_SANITIZE=${BOOTH_SANITIZE}: must be empty, address,undefined or thread")
+endif()
+if(BOOTH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BOOTH_FUZZ=ON needs clang (libFuzzer is part of clang's runtime; this is "
+      "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER}): configure with -DCMAKE_CXX_COMPILER=clang++ "
+      "(Debian: clang and libclang-rt-14-dev), as firmware/scripts/fuzz does")
+  endif()
+  if(BOOTH_SANITIZE AND NOT BOOTH_SANITIZE STREQUAL "address,undefined")
+    message(FATAL_ERROR "BOOTH_FUZZ=ON builds with address,undefined; BOOTH_SANITIZE=${BOOTH_SANITIZE} cannot be added")
+  endif()
+  # Coverage instrumentation everywhere; -fsanitize=fuzzer (libFuzzer's main) only on the fuzz
+  # targets (tests/fuzz/CMakeLists.txt).
+  set(BOOTH_SANITIZE "address,undefined")
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(BOOTH_SANITIZE)
+  # Every undefined-behaviour report is an error (no recovery: the test fails at the first one).
+  set(booth_sanitize_flags -fsanitize=${BOOTH_SANITIZE} -fno-omit-frame-pointer)
+  if(BOOTH_SANITIZE MATCHES "undefined")
+    list(APPEND booth_sanitize_flags -fno-sanitize-recover=undefined)
+  endif()
+  add_compile_options(${booth_sanitize_flags})
+  add_link_options(-fsanitize=${BOOTH_SANITIZE})
+endif()
+
 # Warnings on for the project's own code (not for vendor headers, which come in as SYSTEM).
 add_library(booth_warnings INTERFACE)
 target_compile_options(booth_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

@@ -55,6 +55,10 @@ foreach(script ${BOOTH_CLI_TESTS})
     ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
 endforeach()
 
+# The fuzz targets: libFuzzer programs with BOOTH_FUZZ=ON, else replays of their corpus and crash
+# inputs as the ctests fuzz.* (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)
+
 if(BOOTH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

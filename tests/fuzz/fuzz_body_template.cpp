@@ -1,11 +1,9 @@
 // libFuzzer target for the body template parser: any input must either parse into a template that
 // keeps the contract of body_template.hpp (and reads back the same through its own formatter) or
 // throw config::ConfigError naming the source; anything else (a crash, another exception, a
-// contract broken on success) is a finding. Not built by CMake; e.g.
-//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iconfig/include \
-//     -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 tests/fuzz/fuzz_body_template.cpp \
-//     config/src/body_template.cpp -ltomlplusplus -o fuzz_body_template &&
-//   ./fuzz_body_template -max_len=4096 config/bodies/makehuman
+// contract broken on success) is a finding.
+// Built and run by firmware/scripts/fuzz (tests/fuzz/README.md); its corpus and crash inputs
+// are replayed in every build by the ctest fuzz.fuzz_body_template.
 
 #include <array>
 #include <cmath>

@@ -1,12 +1,8 @@
 // libFuzzer target for the LOD ladder parser: any input must either parse into a ladder that keeps
 // the contract of lod_ladder.hpp or throw config::ConfigError naming the source; anything else (a
-// crash, another exception, a contract broken on success) is a finding. Not built by CMake; e.g.
-//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iconfig/include \
-//     -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 tests/fuzz/fuzz_lod_ladder.cpp \
-//     config/src/lod_ladder.cpp -ltomlplusplus -o fuzz_lod_ladder
-//   mkdir -p /tmp/ladders && cp config/ladders/*.toml /tmp/ladders
-//   ./fuzz_lod_ladder -max_len=4096 /tmp/ladders
-// (libFuzzer adds what it finds to the first corpus folder: seed a scratch copy, not config/.)
+// crash, another exception, a contract broken on success) is a finding.
+// Built and run by firmware/scripts/fuzz (tests/fuzz/README.md); its corpus and crash inputs
+// are replayed in every build by the ctest fuzz.fuzz_lod_ladder.
 
 #include <cmath>
 #include <cstddef>

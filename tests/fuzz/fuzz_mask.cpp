@@ -1,11 +1,8 @@
 // libFuzzer target for the mask file parser: any input must either parse into regions that keep
 // the contract of mask_file.hpp or throw config::ConfigError naming the source; anything else (a
-// crash, another exception, a contract broken on success) is a finding. Not built by CMake; e.g.
-//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Iconfig/include \
-//     -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 tests/fuzz/fuzz_mask.cpp config/src/mask_file.cpp \
-//     -ltomlplusplus -o fuzz_mask
-//   mkdir -p /tmp/mask-corpus && cp config/masks/*.toml /tmp/mask-corpus/
-//   ./fuzz_mask -max_len=4096 /tmp/mask-corpus   # a scratch corpus: libFuzzer writes into it
+// crash, another exception, a contract broken on success) is a finding.
+// Built and run by firmware/scripts/fuzz (tests/fuzz/README.md); its corpus and crash inputs
+// are replayed in every build by the ctest fuzz.fuzz_mask.
 
 #include <cmath>
 #include <cstddef>

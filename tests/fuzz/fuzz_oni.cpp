@@ -2,11 +2,9 @@
 // open and play every frame, or fail with DepthSourceError (at open, or at the frame that is
 // damaged, after which the source is at its end); anything else (a crash, a hang, another
 // exception, a frame of the wrong size) is a finding. The first input byte also drives the
-// decoders directly. Not built by CMake; e.g.
-//   clang++ -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -Idevice/include -Idevice/src \
-//     -Icore/include -Iconfig/include -isystem /usr/include/eigen3 tests/fuzz/fuzz_oni.cpp \
-//     device/src/oni_reader.cpp -o fuzz_oni && ./fuzz_oni -max_len=65536 CORPUS
-// with a few recordings from `booth synth ... --resolution 320x240 --frames 3` in CORPUS.
+// decoders directly.
+// Built and run by firmware/scripts/fuzz (tests/fuzz/README.md); its corpus and crash inputs
+// are replayed in every build by the ctest fuzz.fuzz_oni.
 
 #include <unistd.h>
 
