@@ -107,7 +107,13 @@ set(BOOTH_FAKENECT_DIR "${BOOTH_FAKENECT_DIR}/fakenect" PARENT_SCOPE)
 add_library(booth_virtual_kinect SHARED src/virtual_kinect_driver.cpp)
 target_link_libraries(booth_virtual_kinect PRIVATE booth_warnings booth_device_sim Threads::Threads)
 target_include_directories(booth_virtual_kinect SYSTEM PRIVATE "${OPENNI2_INCLUDE_DIR}")
-target_link_options(booth_virtual_kinect PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined")
+target_link_options(booth_virtual_kinect PRIVATE "LINKER:--exclude-libs,ALL")
+# Every symbol resolved at link time, except under clang's sanitizers (BOOTH_SANITIZE, BOOTH_FUZZ):
+# clang links their runtime into the executable only, which provides it to the driver when
+# OpenNI2 loads it (g++ links libasan/libtsan.so into the shared object itself).
+if(NOT (BOOTH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang"))
+  target_link_options(booth_virtual_kinect PRIVATE "LINKER:--no-undefined")
+endif()
 set_target_properties(booth_virtual_kinect PROPERTIES
   OUTPUT_NAME BoothVirtualKinect
   VERSION 0

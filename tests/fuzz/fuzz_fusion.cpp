@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <numbers>
 #include <string_view>
@@ -86,6 +87,9 @@ booth::core::BoundaryLoop loop_of(const TriMesh& m, Bytes& in) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  // BOOTH_FUZZ_VERBOSE=1: one line per input saying what became of it (to see how much of a
+  // corpus gets past the input checks).
+  static const bool verbose = std::getenv("BOOTH_FUZZ_VERBOSE") != nullptr;
   Bytes in(data, size);
   const float gap = in.grid(-0.5f, 1.0f);
   const TriMesh head = cup(in, 0.0f, in.grid(0.3f, 2.0f));
@@ -112,7 +116,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     r = booth::core::fuse(head, head_loop, body, body_loop, params, flags);
   } catch (const booth::core::FusionError& e) {
     if (std::string_view(e.what()).substr(0, 6) != "fuse: ") std::abort();
+    if (verbose) std::fprintf(stderr, "  refused: %s\n", e.what());
     return 0;
+  }
+  if (verbose) {
+    std::fprintf(stderr, "  fused: %zu faces, %zu rows\n", r.mesh.faces.size(), r.report.rows);
   }
   const auto topo = booth::core::check_topology(r.mesh);
   if (!topo.clean() || topo.boundary_edges != 0 || topo.components != 1) std::abort();

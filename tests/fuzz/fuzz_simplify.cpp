@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string_view>
@@ -68,6 +69,9 @@ TriMesh triangle_soup(Bytes& in) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  // BOOTH_FUZZ_VERBOSE=1: one line per input saying what became of it (to see how much of a
+  // corpus reaches the simplifier with a clean mesh).
+  static const bool verbose = std::getenv("BOOTH_FUZZ_VERBOSE") != nullptr;
   Bytes in(data, size);
   const unsigned mode = in.u8() % 3;
   TriMesh mesh = mode == 0 ? height_field(in) : triangle_soup(in);
@@ -109,10 +113,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       report = booth::core::simplify(mesh, params);
     } catch (const std::invalid_argument& e) {
       if (std::string_view(e.what()).substr(0, 10) != "simplify: ") std::abort();
+      if (verbose) std::fprintf(stderr, "  unclean input refused: %s\n", e.what());
+      return 0;
     }
+    if (verbose) std::fprintf(stderr, "  unclean input simplified\n");
     return 0;
   }
   report = booth::core::simplify(mesh, params);
+  if (verbose) {
+    std::fprintf(stderr, "  clean input: %zu -> %zu faces%s\n", input_faces, mesh.faces.size(),
+                 report.stopped_early ? " (stopped early)" : "");
+  }
   const auto after = booth::core::check_topology(mesh);
   if (!after.clean()) std::abort();
   if (after.boundary_edges > before.boundary_edges) std::abort();
