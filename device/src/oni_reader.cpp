@@ -429,7 +429,7 @@ void decode_depth(Codec codec, std::span<const std::uint8_t> in, std::span<std::
         throw std::runtime_error(std::to_string(in.size()) + " bytes for a frame of " +
                                  std::to_string(out.size()) + " 16-bit pixels");
       }
-      std::memcpy(out.data(), in.data(), in.size());
+      if (!in.empty()) std::memcpy(out.data(), in.data(), in.size());  // (null data() when empty)
       return;
     case Codec::k16z:
       decode_16z(in, out, {}, false);
@@ -443,7 +443,9 @@ void decode_depth(Codec codec, std::span<const std::uint8_t> in, std::span<std::
         throw std::runtime_error("shorter than its value table");
       }
       std::vector<std::uint16_t> table(entries);
-      std::memcpy(table.data(), in.data() + 2, 2 * entries);
+      // An empty table is legal (every value then comes as a delta); memcpy into its null data()
+      // would not be, even for 0 bytes (found by tests/fuzz/fuzz_oni under UBSan).
+      if (entries > 0) std::memcpy(table.data(), in.data() + 2, 2 * entries);
       decode_16z(in.subspan(2 + 2 * entries), out, table, true);
       return;
     }

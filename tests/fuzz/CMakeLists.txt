@@ -20,9 +20,13 @@ function(booth_fuzz_target name source)
   target_compile_definitions(${name} PRIVATE ${arg_DEFINES})
   target_include_directories(${name} PRIVATE ${arg_INCLUDES})
   if(BOOTH_FUZZ)
-    # libFuzzer's own replay: -runs=0 runs the corpus once and stops (it refuses a missing folder,
-    # so the crashes are replayed by the normal build's test).
-    add_test(NAME fuzz.${name} COMMAND ${name} -runs=0 "${BOOTH_FUZZ_DIR}/corpus/${name}")
+    # libFuzzer's own replay: -runs=0 runs the corpus (and the crashes) once and stops. It
+    # refuses a missing folder: crashes/<target>/ is given when it exists at configure time.
+    set(crashes)
+    if(EXISTS "${BOOTH_FUZZ_DIR}/crashes/${name}")
+      set(crashes "${BOOTH_FUZZ_DIR}/crashes/${name}")
+    endif()
+    add_test(NAME fuzz.${name} COMMAND ${name} -runs=0 "${BOOTH_FUZZ_DIR}/corpus/${name}" ${crashes})
   else()
     add_test(NAME fuzz.${name} COMMAND ${name} "${BOOTH_FUZZ_DIR}/corpus/${name}"
       "${BOOTH_FUZZ_DIR}/crashes/${name}")

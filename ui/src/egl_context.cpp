@@ -122,7 +122,10 @@ EglContext::EglContext() : impl_(std::make_unique<Impl>()) {
   }
 
   std::string tried;
-  for (const auto& [name, platform] : candidates) {
+  for (const auto& candidate : candidates) {
+    // Not a structured binding: clang 14 (Debian 12) cannot capture one in a lambda.
+    const auto& name = candidate.first;
+    const auto& platform = candidate.second;
     const auto note = [&](const std::string& why) {
       tried += (tried.empty() ? "" : "; ") + name + ": " + why;
     };
