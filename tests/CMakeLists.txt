@@ -88,6 +88,10 @@ endforeach()
 add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 15 --build "${CMAKE_BINARY_DIR}")
 set_tests_properties(soak.ci PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
+# The fuzz targets: libFuzzer programs with BOOTH_FUZZ=ON, else replays of their corpus and crash
+# inputs as the ctests fuzz.* (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)
+
 if(BOOTH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
