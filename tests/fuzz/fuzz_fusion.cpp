@@ -104,7 +104,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else {
     params.band_width = in.grid(0.0f, 0.5f);
   }
-  params.max_rows = in.range(1, 8);
+  params.variant =
+      in.bit() ? booth::core::FusionVariant::kOriginal : booth::core::FusionVariant::kImproved;
   std::vector<std::uint8_t> flags;
   if (in.bit()) {
     for (std::size_t v = 0; v < head.positions.size(); ++v)
@@ -120,7 +121,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   if (verbose) {
-    std::fprintf(stderr, "  fused: %zu faces, %zu rows\n", r.mesh.faces.size(), r.report.rows);
+    std::fprintf(stderr, "  fused: %zu faces, Fc %zu vertices%s%s\n", r.mesh.faces.size(),
+                 r.report.fc_vertices,
+                 r.report.fallback.empty() ? "" : ", fell back: ", r.report.fallback.c_str());
   }
   const auto topo = booth::core::check_topology(r.mesh);
   if (!topo.clean() || topo.boundary_edges != 0 || topo.components != 1) std::abort();
