@@ -1049,8 +1049,12 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return z;
   }
-  auto& [band1, h1] = *side1;
-  auto& [band2, h2_base] = *side2;
+  // Plain references, not structured bindings: lambdas below use them, and clang 14 (the fuzz
+  // build) does not capture a structured binding.
+  Band& band1 = side1->first;
+  Strip& h1 = side1->second;
+  Band& band2 = side2->first;
+  Strip& h2_base = side2->second;
   if (h1.sigma != h2_base.sigma) {
     throw FusionError(
         "fuse: the head's band and the body's band map onto the strip with opposite "
