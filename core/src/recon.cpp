@@ -5,7 +5,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -33,23 +35,28 @@ double rad(double d) {
   return d * std::numbers::pi / 180.0;
 }
 
-// Runs f(chunk) for chunk in [0, chunks) on `threads` threads (the caller's plus threads - 1
-// started here and joined before returning). Chunk c goes to thread c % threads.
+// Runs f(chunk) for chunk in [0, chunks) on `threads` threads: the caller's plus threads - 1,
+// from `run` when the caller gave one (ReconSettings::run_parallel), else started here and
+// joined before returning. Chunk c goes to thread c % threads.
 template <class F>
-void parallel_chunks(int threads, int chunks, const F& f) {
+void parallel_chunks(const ReconSettings::ParallelRunner& run, int threads, int chunks,
+                     const F& f) {
   threads = std::clamp(threads, 1, chunks);
   if (threads == 1) {
     for (int c = 0; c < chunks; ++c) f(c);
     return;
   }
+  auto part = [&f, threads, chunks](int t) {
+    for (int c = t; c < chunks; c += threads) f(c);
+  };
+  if (run) {
+    run(threads, part);
+    return;
+  }
   std::vector<std::thread> pool;
   pool.reserve(static_cast<std::size_t>(threads - 1));
-  for (int t = 1; t < threads; ++t) {
-    pool.emplace_back([&f, t, threads, chunks] {
-      for (int c = t; c < chunks; c += threads) f(c);
-    });
-  }
-  for (int c = 0; c < chunks; c += threads) f(c);
+  for (int t = 1; t < threads; ++t) pool.emplace_back([&part, t] { part(t); });
+  part(0);
   for (auto& th : pool) th.join();
 }
 
@@ -290,7 +297,7 @@ struct Reconstructor::Impl {
     const double zmin = s.min_depth_m, zmax = s.max_depth_m;
     const Eigen::Vector3d cc = s.crop_center_m;
     const double r2 = s.crop_radius_m * s.crop_radius_m;
-    parallel_chunks(s.threads, kChunks, [&](int c) {
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int c) {
       const auto [v0, v1] = chunk_rows(c, full.height);
       for (int v = v0; v < v1; ++v) {
         for (int u = 0; u < full.width; ++u) {
@@ -321,7 +328,7 @@ struct Reconstructor::Impl {
     const int r = s.bilateral_radius_px;
     const int w = track.width, h = track.height;
     const auto range_n = static_cast<int>(range_lut.size());
-    parallel_chunks(s.threads, kChunks, [&](int c) {
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int c) {
       const auto [v0, v1] = chunk_rows(c, h);
       for (int v = v0; v < v1; ++v) {
         for (int u = 0; u < w; ++u) {
@@ -460,7 +467,7 @@ struct Reconstructor::Impl {
     const Eigen::Vector3d o = pose.translation();
     const Eigen::Matrix3d rot = pose.linear();
     const Eigen::Vector3d lo = origin, hi = origin + Eigen::Vector3d::Constant(n * vs);
-    parallel_chunks(s.threads, kChunks, [&](int ch) {
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int ch) {
       const auto [v0, v1] = chunk_rows(ch, c.height);
       for (int v = v0; v < v1; ++v) {
         for (int u = 0; u < c.width; ++u) {
@@ -588,7 +595,7 @@ struct Reconstructor::Impl {
         const Eigen::Isometry3d rel = tinv * pose;  // source camera -> target camera
         const Eigen::Matrix3f rr = rel.linear().cast<float>();
         const Eigen::Vector3f rt = rel.translation().cast<float>();
-        parallel_chunks(s.threads, kChunks, [&](int ch) {
+        parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int ch) {
           Acc& a = acc[static_cast<std::size_t>(ch)];
           // Accumulate in float per row, in double per chunk.
           const auto [v0, v1] = chunk_rows(ch, sm.cam.height);
@@ -694,7 +701,7 @@ struct Reconstructor::Impl {
     const Eigen::Vector3d tra = inv.translation();
     const int maxw = s.max_weight;
     const auto nbricks = static_cast<int>(brick_list.size());
-    parallel_chunks(s.threads, kChunks, [&](int ch) {
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int ch) {
       const int b0 = nbricks * ch / kChunks, b1 = nbricks * (ch + 1) / kChunks;
       for (int bi = b0; bi < b1; ++bi) {
         const std::uint32_t b = brick_list[static_cast<std::size_t>(bi)];

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <system_error>
@@ -35,6 +36,7 @@
 #include "booth/core/simplify.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/ui/contact_sheet.hpp"
+#include "workers.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -62,6 +64,9 @@ core::ReconSettings recon_settings(const config::BoothConfig& c) {
   s.max_depth_m = c.recon.crop_far_m;
   s.threads = c.recon.threads;
   s.memory_budget_bytes = budget_bytes(c);
+  // The process's workers, started once (workers.hpp says why).
+  static Workers workers;
+  s.run_parallel = [](int n, const std::function<void(int)>& job) { workers.run(n, job); };
   return s;
 }
 

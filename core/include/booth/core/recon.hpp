@@ -65,8 +65,9 @@
 // MemoryBudgetError in the constructor, before anything is allocated.
 //
 // Threads: core has no long-lived threads. Inside a call, the per-pixel and per-brick loops run as
-// a parallel-for over `threads` std::threads (the caller's plus threads - 1 started and joined
-// before the call returns). The work is cut into a fixed number of chunks independent of
+// a parallel-for over `threads` threads: the caller's plus threads - 1 from the caller's runner
+// (ReconSettings::run_parallel: boothd keeps its workers for the process's life), else started
+// and joined before the call returns. The work is cut into a fixed number of chunks independent of
 // `threads`, and reductions are summed chunk by chunk in order, so results are bit-identical for
 // any thread count.
 //
@@ -77,6 +78,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -153,6 +155,13 @@ struct ReconSettings {
   double loop_closure_deg = 330.0;
 
   int threads = 2;  // >= 1
+  // Runs job(t) for every t in [0, n), t = 0 on the calling thread, and returns when all have
+  // finished. Empty: each loop starts n - 1 std::threads and joins them. A scan runs some ten
+  // thousand loops; boothd passes long-lived workers (firmware/src/daemon/workers.hpp), because a
+  // thread start per loop cost little natively but, under qemu-user, left the emulator about
+  // 128 MiB resident every few starts (a whole scan's qemu process at 1.6 GiB instead of 0.2).
+  using ParallelRunner = std::function<void(int n, const std::function<void(int)>& job)>;
+  ParallelRunner run_parallel = {};
 };
 
 struct FrameResult {
