@@ -16,10 +16,13 @@ set(BOOTH_NPM_DIR "${CMAKE_BINARY_DIR}/npm")
 if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   list(JOIN CMAKE_CROSSCOMPILING_EMULATOR "\" \"" BOOTH_EMULATOR_WORDS)
   # (CONTENT before FILE_PERMISSIONS: the other order makes CMake 3.25 throw std::bad_alloc.)
-  file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/emulated/booth"
-    CONTENT "#!/bin/sh\n# The cross-built booth under emulation (tests/CMakeLists.txt).\nexec \"${BOOTH_EMULATOR_WORDS}\" \"$<TARGET_FILE:booth>\" \"$@\"\n"
-    FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
-      WORLD_EXECUTE)
+  # boothd beside it: the replay tests run $(dirname booth)/boothd.
+  foreach(program booth boothd)
+    file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/emulated/${program}"
+      CONTENT "#!/bin/sh\n# The cross-built ${program} under emulation (tests/CMakeLists.txt).\nexec \"${BOOTH_EMULATOR_WORDS}\" \"$<TARGET_FILE:${program}>\" \"$@\"\n"
+      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
+        WORLD_EXECUTE)
+  endforeach()
   set(BOOTH_TEST_CLI "${CMAKE_BINARY_DIR}/emulated/booth")
 else()
   set(BOOTH_TEST_CLI "$<TARGET_FILE:booth>")
