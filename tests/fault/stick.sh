@@ -8,7 +8,9 @@
 #   - pulled mid-export: fusefat killed (SIGKILL) or the mount detached (umount -l) at spread
 #     points of the export, then the image mounted again: no set or index that looks whole but is
 #     not, the job still in the spool unless its set is whole on the stick, then the export resumed
-#     and completed exactly once;
+#     and completed exactly once (where fusefat's own damage from the kill makes the resume fail,
+#     the booth must say so and keep the job, fsck.vfat must find the damage, and the export goes
+#     through once the image is repaired: see the comment at the resume);
 #   - a full stick (1.5 MiB FAT12 almost filled), a read-only stick (mounted ro), a corrupt file
 #     system (random bytes over the FAT), a garbage index.json, links where the booth writes (the
 #     library folder, a set's folder, index.json, .lock) and hostile names beside them: the reason
@@ -201,6 +203,28 @@ for ((i = 0; i < points; i++)); do
     outcome="done before the pull"
   fi
   resume "$spool" --set "storage.media_root=$media"
+  if [[ $rc == 1 && $how == kill ]]; then
+    # fusefat killed mid-write leaves the volume dirty with a stale FSInfo (free count, next free
+    # cluster), and fusefat, unlike the kernel's vfat, trusts it: on the next mount it hands out
+    # clusters that files already use, or refuses writes (EPERM). The booth must then report the
+    # stick and keep the job: it does not repair sticks (systemd/README.md, --fsck=no). Accepted
+    # only when fsck.vfat finds the damage; then the stick is repaired (fsck.vfat -a, as its owner
+    # would) and the export must go through, once.
+    grep -Eq "boothd: stick (unusable|removed|full): " "$log" ||
+      fail "pull $i ($how at ${delay}s): the resumed export failed without a stick error"
+    [[ -d $tmp/$spool/$job ]] || fail "pull $i: the resumed export failed, yet the job left the spool"
+    grep -q '"failed": false' "$tmp/$spool/$job/state.json" || fail "pull $i: the job was given up"
+    why=$(grep -Eo "boothd: stick [a-z]+: .{0,160}" "$log" | head -1)
+    stick_unmount "$media/BOOTHSTICK"
+    if fsck.vfat -n "$img" >"$tmp/fsck.log" 2>&1; then
+      fail "pull $i ($how at ${delay}s): the export failed on a FAT fsck.vfat finds clean: $why"
+    fi
+    fsck.vfat -a "$img" >/dev/null 2>&1 || true
+    fsck.vfat -n "$img" >/dev/null 2>&1 || fail "pull $i: fsck.vfat -a did not repair the image"
+    stick_mount "$img" "$media/BOOTHSTICK"
+    outcome+="; the resume refused the damaged FAT ($why), fsck.vfat -a repaired it"
+    resume "$spool" --set "storage.media_root=$media"
+  fi
   [[ $rc == 0 ]] || fail "pull $i ($how at ${delay}s): the resumed export exited $rc"
   check_library "$media/BOOTHSTICK" 1
   [[ ! -d $tmp/$spool/$job ]] || fail "pull $i: the job is still in the spool after the resume"

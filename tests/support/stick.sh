@@ -7,7 +7,7 @@ stick_mounts=()
 # Exit 77 (skip) unless mkfs.vfat, fusefat, a usable /dev/fuse and root are here.
 stick_require_fat() {
   local tool
-  for tool in mkfs.vfat fusefat fusermount python3; do
+  for tool in mkfs.vfat fsck.vfat fusefat fusermount python3; do
     command -v "$tool" >/dev/null || { echo "skip: $tool not installed (dosfstools, fusefat)"; exit 77; }
   done
   [[ -c /dev/fuse && -w /dev/fuse ]] || { echo "skip: no usable /dev/fuse"; exit 77; }
