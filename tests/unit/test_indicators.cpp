@@ -76,11 +76,13 @@ TEST(Indicators, ProgressIsTheBlinkRate) {
   EXPECT_EQ(last, 12);
 }
 
-TEST(Indicators, ExportingIsNearlySolid) {
-  const IndicatorState s{Indication::kExporting, 0.0};
-  int lit = 0;
-  for (std::int64_t t = 0; t < 1600; ++t) lit += at(s, t)[booth::ui::kBusyLed] ? 1 : 0;
-  EXPECT_EQ(lit, 1360);  // 85 % of 1600 ms
+TEST(Indicators, ExportingIsSolidBusyWhateverItsProgress) {
+  for (const double p : {0.0, 0.5, 1.0}) {
+    const IndicatorState s{Indication::kExporting, p};
+    for (std::int64_t t = 0; t < 4000; t += 7) {
+      EXPECT_EQ(at(s, t), (LedLevels{false, true, false})) << "progress " << p << " at " << t;
+    }
+  }
 }
 
 TEST(Indicators, DoneIsSolidGreen) {

@@ -16,8 +16,9 @@ constexpr Rgb kAmber{255, 160, 0};
 
 // Idle's slow blink stands in for the "breathing" of ARCHITECTURE.md on LEDs that are only on or
 // off: slow enough not to read as activity. Capturing is faster than anything else so that "hold
-// still, turning" is unmistakable. Exporting is nearly solid (a short dark gap) and speeds up with
-// its progress like Processing.
+// still, turning" is unmistakable. Exporting is solid, as ARCHITECTURE.md says: "writing, do not
+// remove the stick" must not look like any blinking state, and an export takes seconds, so a rate
+// would tell nothing.
 constexpr LedPattern kPatterns[] = {
     {Indication::kIdle, kReadyLed, milliseconds{2000}, milliseconds{2000}, 0.5, kGreen,
      "ready: press the button to scan"},
@@ -25,14 +26,14 @@ constexpr LedPattern kPatterns[] = {
      "capturing: turn slowly once; press to cancel"},
     {Indication::kProcessing, kBusyLed, milliseconds{1600}, milliseconds{400}, 0.5, kAmber,
      "processing: blinks faster as it progresses; press to cancel"},
-    {Indication::kExporting, kBusyLed, milliseconds{1600}, milliseconds{400}, 0.85, kAmber,
+    {Indication::kExporting, kBusyLed, milliseconds{0}, milliseconds{0}, 1.0, kAmber,
      "writing to the stick: do not remove it"},
     {Indication::kDone, kReadyLed, milliseconds{0}, milliseconds{0}, 1.0, kGreen,
      "done: take the stick"},
 };
 
 bool has_progress(Indication i) {
-  return i == Indication::kProcessing || i == Indication::kExporting;
+  return i == Indication::kProcessing;
 }
 
 // Lit for the first `duty` of each period; integer arithmetic on nanoseconds so that a fake clock

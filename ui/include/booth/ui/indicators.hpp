@@ -82,8 +82,7 @@ inline constexpr Rgb kErrorColour{255, 0, 0};
 
 struct IndicatorState {
   Indication indication = Indication::kIdle;
-  double progress =
-      0.0;  // 0..1 (clamped), Processing and Exporting only: faster blinking as it grows
+  double progress = 0.0;  // 0..1 (clamped), Processing only: faster blinking as it grows
   ErrorCode error = ErrorCode::kNone;  // kError only; kError with kNone blinks as kInternal
 };
 
