@@ -6,6 +6,7 @@
 #   booth           the command-line tool; `booth replay` runs the same daemon code
 add_library(booth_firmware STATIC
   src/daemon/job_store.cpp
+  src/daemon/live_recon.cpp
   src/daemon/pipeline.cpp
   src/daemon/daemon.cpp
   src/daemon/settings.cpp

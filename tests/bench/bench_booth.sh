@@ -3,20 +3,28 @@
 #   - from the end of a 12-second capture (360 frames) to a verified LOD set on the stick: <= 20 s
 #   - boothd's peak resident memory with the default budget: <= 256 MiB
 #   - boothd idle: under 1% of a core
-# Each scan is the bundled head on the virtual Kinect (booth synth), replayed through boothd with
-# a simulated press; times are medians over --runs runs. The machine is shared: read the ratios.
+# Each scan is the bundled head turning on the virtual Kinect, through boothd with a simulated
+# press. --source live (the default) is the booth as it runs: the virtual Kinect as the live
+# OpenNI2 camera, 30 frames a second for camera.capture_seconds = 12, recorded into the spool while
+# the reconstruction runs beside the capture (firmware/src/daemon/live_recon.hpp). --source replay
+# replays the same turn from a recording (booth synth) as fast as it reads, so that all of the
+# reconstruction comes after the capture. Times are medians over --runs runs; the CPU time of
+# boothd from the capture's end is printed beside them, since the machine is shared.
 # Usage: bench_booth.sh BUILD_DIR [--runs N] [--resolution 640x480|320x240] [--idle-seconds S]
+#                      [--source live|replay]
 set -euo pipefail
 build=${1:?usage: bench_booth.sh BUILD_DIR [--runs N] [--resolution WxH] [--idle-seconds S]}
 shift
 runs=3
 resolution=640x480
 idle_s=20
+source=live
 while [[ $# -gt 0 ]]; do
   case $1 in
     --runs) runs=$2; shift 2 ;;
     --resolution) resolution=$2; shift 2 ;;
     --idle-seconds) idle_s=$2; shift 2 ;;
+    --source) source=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -28,16 +36,22 @@ trap 'rm -rf "$tmp"' EXIT
 w=${resolution%x*}
 h=${resolution#*x}
 
-echo "recording: 360 frames at $resolution (12 s at 30 fps, 1 degree a frame)" >&2
+echo "$source: 360 frames at $resolution (12 s at 30 fps, 1 degree a frame)" >&2
 "$booth" synth "$root/tests/data/igea-head.ply" "$tmp/scan.oni" --resolution "$resolution" \
-  --frames 360 --seed 1 >/dev/null
+  --frames 360 --seed 1 --camera-config "$tmp/vk.cfg" >/dev/null
+case $source in
+  live) camera=(--set camera.backend=openni2 --set "camera.uri=booth-virtual-kinect:$tmp/vk.cfg"
+    --set camera.capture_seconds=12) ;;
+  replay) camera=(--replay "$tmp/scan.oni") ;;
+  *) echo "--source is live or replay, not $source" >&2; exit 2 ;;
+esac
 
 median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
 for i in $(seq "$runs"); do
   rm -rf "$tmp/spool" "$tmp/stick"
   mkdir -p "$tmp/stick"
-  /usr/bin/time -f "%M" -o "$tmp/rss.$i" "$boothd" --replay "$tmp/scan.oni" --gpio-sim "start@0.5s" \
+  /usr/bin/time -f "%M" -o "$tmp/rss.$i" "$boothd" "${camera[@]}" --gpio-sim "start@0.5s" \
     --media "$tmp/stick" --spool "$tmp/spool" --exit-when-idle --summary \
     --set camera.width="$w" --set camera.height="$h" >"$tmp/out.$i" 2>"$tmp/log.$i" || {
     echo "run $i failed:" >&2
@@ -46,6 +60,10 @@ for i in $(seq "$runs"); do
   }
   sed -n 's/.*capture end -> set built \([0-9.]*\) s, -> verified on the stick \([0-9.]*\) s.*/\1 \2/p' \
     "$tmp/out.$i" >"$tmp/t.$i"
+  sed -n 's/.*capture end -> verified: \([0-9.]*\) s of CPU.*/\1/p' "$tmp/out.$i" >"$tmp/cpu.$i"
+  sed -n 's/.*reconstruction: \([0-9]*\) frames integrated during the capture.*/\1/p' \
+    "$tmp/log.$i" >"$tmp/live.$i"
+  [[ -s $tmp/live.$i ]] || echo 0 >"$tmp/live.$i"
   # Per-step times from the log's timestamps: the step's "done" line minus the previous one.
   python3 - "$tmp/log.$i" >"$tmp/steps.$i" <<'EOF'
 import re, sys, datetime
@@ -64,6 +82,9 @@ done
 built=$(for i in $(seq "$runs"); do cut -d' ' -f1 "$tmp/t.$i"; done | median)
 verified=$(for i in $(seq "$runs"); do cut -d' ' -f2 "$tmp/t.$i"; done | median)
 rss_kb=$(cat "$tmp"/rss.* | median)
+cpu=$(cat "$tmp"/cpu.* | median)
+live=$(cat "$tmp"/live.* | median)
+load=$(cut -d' ' -f1-3 /proc/loadavg)
 
 # Idle: boothd started with nothing to do, CPU time over idle_s seconds of wall time.
 rm -rf "$tmp/spool"
@@ -80,16 +101,20 @@ hz=$(getconf CLK_TCK)
 idle_pct=$(awk -v a="$t0" -v b="$t1" -v hz="$hz" -v s="$idle_s" 'BEGIN {printf "%.2f", 100 * (b - a) / hz / s}')
 
 echo
-echo "| step (median of $runs, $resolution) | seconds |"
+echo "| step (median of $runs, $resolution, $source) | seconds |"
 echo "|---|---|"
 for step in reconstructed cleaned fused masked built export; do
   v=$(for i in $(seq "$runs"); do awk -v s="$step" '$1 == s {print $2}' "$tmp/steps.$i"; done | median)
   echo "| $step | $v |"
 done
 echo
+echo "load average at the end: $load on $(nproc) cores (wall times stretch with it; the CPU time does not)"
+echo
 echo "| measure | value | target | met |"
 echo "|---|---|---|---|"
 awk -v v="$verified" 'BEGIN {printf "| capture end -> verified LOD set on the stick | %.1f s | <= 20 s | %s |\n", v, (v <= 20 ? "yes" : "no")}'
 awk -v v="$built" 'BEGIN {printf "| capture end -> LOD set built (thumbnails included) | %.1f s | | |\n", v}'
+awk -v v="$cpu" 'BEGIN {printf "| capture end -> verified, CPU time of boothd (all threads) | %.1f s | | |\n", v}'
+echo "| frames reconstructed during the capture (of 360) | $live | | |"
 awk -v v="$rss_kb" 'BEGIN {printf "| boothd peak resident memory | %.0f MiB | <= 256 MiB | %s |\n", v / 1024, (v / 1024 <= 256 ? "yes" : "no")}'
 awk -v v="$idle_pct" 'BEGIN {printf "| boothd idle CPU | %.2f %% of a core | < 1 %% | %s |\n", v, (v < 1 ? "yes" : "no")}'

@@ -65,6 +65,11 @@ seq=$(states "$log")
 [[ $seq == "Idle>Capturing Capturing>Error Error>Idle Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
   fail "2: state sequence '$seq'"
 check_library "$tmp/s2/stick" 1 >/dev/null
+# The second, whole capture was reconstructed beside the capture (live_recon.hpp), then went on
+# from its recording: every frame of the recording in the volume once, whatever the live part
+# reached on this machine.
+grep -Eq "pipeline: reconstruction: [0-9]+ frames integrated during the capture, [0-9]+ after it" <<<"$log" ||
+  fail "2: no reconstruction beside the live capture: $log"
 lost=$(spool_jobs "$tmp/s2/spool")
 [[ $(wc -w <<<"$lost") == 1 ]] || fail "2: expected the lost capture kept in the spool: '$lost'"
 [[ -s $tmp/s2/spool/$lost/capture.partial.oni ]] || fail "2: the frames were not kept"

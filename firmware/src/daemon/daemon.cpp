@@ -2,6 +2,7 @@
 
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
 #include <array>
 #include <atomic>
@@ -31,10 +32,19 @@
 #include "booth/ui/renderer.hpp"
 #include "event_queue.hpp"
 #include "job_store.hpp"
+#include "live_recon.hpp"
 #include "pipeline.hpp"
 
 namespace booth::firmware {
 namespace {
+
+// User plus system time of the whole process (every thread) so far.
+double process_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  auto s = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return s(u.ru_utime) + s(u.ru_stime);
+}
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
@@ -228,9 +238,15 @@ class Daemon {
 
   struct Timing {
     Clock::time_point captured, processed, exported;
+    double captured_cpu_s = 0.0, exported_cpu_s = 0.0;  // the process's CPU time (all threads)
     std::string set;
   };
   std::map<std::string, Timing> timings_;
+  // The reconstruction that ran beside a capture (live_recon.hpp), from the capture's worker to
+  // the processing's.
+  std::mutex live_m_;
+  std::string live_job_;
+  std::unique_ptr<LiveReconstruction> live_;
   std::vector<std::string> exported_jobs_;
   int jobs_failed_ = 0;
 };
@@ -490,9 +506,20 @@ State Daemon::start_capture(const Event&) {
       camera.present = &camera_present_;
       camera.reset = [this] { return camera_watch_->reset(); };
     }
+    std::unique_ptr<LiveReconstruction> live;
+    try {
+      live = start_live_reconstruction(cfg_);
+    } catch (const std::exception& e) {
+      spdlog::warn("boothd: job {}: no reconstruction during the capture: {}", job.id, e.what());
+    }
     const CaptureResult r = capture(
         cfg_, options_.replay, dir / "capture.oni", cancel_, [](std::string_view, double) {},
-        camera);
+        camera, live.get());
+    {
+      const std::lock_guard<std::mutex> lock(live_m_);
+      live_job_ = job.id;
+      live_ = std::move(live);
+    }
     JobState s = job;
     s.done = Step::kCaptured;
     s.source = r.source;
@@ -505,6 +532,7 @@ State Daemon::start_capture(const Event&) {
 
 State Daemon::captured(const Event& e) {
   timings_[e.job].captured = Clock::now();
+  timings_[e.job].captured_cpu_s = process_cpu_seconds();
   return start_processing(e.job);
 }
 
@@ -525,9 +553,18 @@ State Daemon::start_processing(const std::string& id) {
     auto report = [this](std::string_view stage, double p) {
       queue_.post(Event{EventKind::kProgress, {}, p, ui::ErrorCode::kNone, std::string(stage)});
     };
+    std::unique_ptr<LiveReconstruction> live;
+    {
+      const std::lock_guard<std::mutex> lock(live_m_);
+      if (live_job_ == id) live = std::move(live_);
+      live_.reset();  // another job's (its processing never came): its memory goes now
+      live_job_.clear();
+    }
     while (s.done < Step::kBuilt) {
       if (cancel_) throw Cancelled();
-      s.done = run_next_step(s, dir, cfg_, cancel_, report, renderer_.get());
+      s.done = run_next_step(s, dir, cfg_, cancel_, report, renderer_.get(),
+                             s.done == Step::kCaptured ? live.get() : nullptr);
+      live.reset();  // the reconstruction's volume is not needed after its step
       s.error.clear();
       s.attempts = 1;  // the next step's first start (a finished step is progress)
       store_.save(s);
@@ -578,6 +615,7 @@ State Daemon::start_export(const std::string& id) {
 
 State Daemon::exported(const Event& e) {
   timings_[e.job].exported = Clock::now();
+  timings_[e.job].exported_cpu_s = process_cpu_seconds();
   timings_[e.job].set = e.text;
   exported_jobs_.push_back(e.job);
   to_export_.erase(std::remove(to_export_.begin(), to_export_.end(), e.job), to_export_.end());
@@ -808,6 +846,10 @@ void Daemon::print_summary() const {
     if (t.captured.time_since_epoch().count() != 0) {
       fmt::print("  capture end -> set built {:.1f} s, -> verified on the stick {:.1f} s\n",
                  secs(t.captured, t.processed), secs(t.captured, t.exported));
+      // CPU time does not depend on what else the machine runs: with nothing else on it, the wall
+      // time above is about this divided by the cores the reconstruction keeps busy.
+      fmt::print("  capture end -> verified: {:.1f} s of CPU (all of boothd's threads)\n",
+                 t.exported_cpu_s - t.captured_cpu_s);
     }
   }
 }

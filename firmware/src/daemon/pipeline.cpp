@@ -36,6 +36,7 @@
 #include "booth/core/simplify.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/ui/contact_sheet.hpp"
+#include "live_recon.hpp"
 #include "workers.hpp"
 
 namespace booth::firmware {
@@ -147,42 +148,57 @@ void write_json_atomically(const fs::path& path, const nlohmann::json& j) {
 
 // --- the steps -------------------------------------------------------------------------------
 
-void reconstruct(const fs::path& dir, const config::BoothConfig& cfg,
-                 const std::atomic<bool>& cancel, const Progress& progress) {
+std::unique_ptr<device::DepthSource> open_capture(const fs::path& dir) {
   device::DepthSourceOptions o;
   o.uri = (dir / "capture.oni").string();
   o.min_frames = 30;
-  std::unique_ptr<device::DepthSource> source;
   try {
-    source = device::open_depth_source("oni", o);
+    return device::open_depth_source("oni", o);
   } catch (const device::DepthSourceError& e) {
     throw PipelineError(ui::ErrorCode::kInternal, std::string("reconstruct: ") + e.what());
   }
-  const std::int64_t total = source->info().frame_count.value_or(0);
-  std::optional<core::Reconstructor> recon;
-  device::DepthFrame frame;
-  core::DepthImage image;
-  try {
-    recon.emplace(recon_settings(cfg));
-  } catch (const core::MemoryBudgetError& e) {
-    throw PipelineError(ui::ErrorCode::kOverBudget, std::string("reconstruct: ") + e.what());
-  }
-  for (;;) {
+}
+
+void reconstruct(const fs::path& dir, const config::BoothConfig& cfg,
+                 const std::atomic<bool>& cancel, const Progress& progress,
+                 LiveReconstruction* live) {
+  std::unique_ptr<core::Reconstructor> recon;
+  bool done = false;
+  if (live != nullptr) {
+    auto open = open_capture(dir);
+    const std::int64_t total = open->info().frame_count.value_or(0);
+    LiveReconstruction::Handover h = live->finish(cancel, [&](std::int64_t n) {
+      if (total > 0) {
+        progress("reconstructing", kProgressRecon * static_cast<double>(std::min(n, total)) /
+                                       static_cast<double>(total));
+      }
+    });
     if (cancel) throw Cancelled();
-    device::FrameStatus st{};
+    open.reset();
+    if (h.recon) {
+      recon = std::move(h.recon);
+      done = integrate_recording(*open_capture(dir), *recon, &h.hashes, cancel, progress);
+      if (!done) {
+        spdlog::warn(
+            "pipeline: reconstruction: the recording does not hold the {} frames integrated "
+            "during the capture in their order; starting over from the recording",
+            h.hashes.size());
+        recon.reset();
+      }
+    } else if (!h.error.empty()) {
+      spdlog::warn(
+          "pipeline: reconstruction during the capture failed ({}); starting over from "
+          "the recording",
+          h.error);
+    }
+  }
+  if (!done) {
     try {
-      st = source->next_frame(frame, std::chrono::milliseconds(0));
-    } catch (const device::DepthSourceError& e) {
-      throw PipelineError(ui::ErrorCode::kInternal, std::string("reconstruct: ") + e.what());
+      recon = std::make_unique<core::Reconstructor>(recon_settings(cfg));
+    } catch (const core::MemoryBudgetError& e) {
+      throw PipelineError(ui::ErrorCode::kOverBudget, std::string("reconstruct: ") + e.what());
     }
-    if (st == device::FrameStatus::kEnd) break;
-    if (st != device::FrameStatus::kFrame) continue;
-    to_depth_image(frame, image);
-    recon->add_frame(image);
-    if (total > 0 && frame.index % 10 == 0) {
-      progress("reconstructing",
-               kProgressRecon * static_cast<double>(frame.index + 1) / static_cast<double>(total));
-    }
+    integrate_recording(*open_capture(dir), *recon, nullptr, cancel, progress);
   }
   const core::ReconReport r = recon->report();
   const double lost =
@@ -373,9 +389,71 @@ void to_depth_image(const device::DepthFrame& f, core::DepthImage& img) {
   img.timestamp_us = f.timestamp_us;
 }
 
+bool integrate_recording(device::DepthSource& source, core::Reconstructor& recon,
+                         const std::vector<std::uint64_t>* live, const std::atomic<bool>& cancel,
+                         const Progress& progress) {
+  const std::int64_t total = source.info().frame_count.value_or(0);
+  device::DepthFrame frame;
+  core::DepthImage image;
+  std::size_t matched = 0;  // of *live
+  std::int64_t added = 0;
+  for (;;) {
+    if (cancel) throw Cancelled();
+    device::FrameStatus st{};
+    try {
+      st = source.next_frame(frame, std::chrono::milliseconds(0));
+    } catch (const device::DepthSourceError& e) {
+      throw PipelineError(ui::ErrorCode::kInternal, std::string("reconstruct: ") + e.what());
+    }
+    if (st == device::FrameStatus::kEnd) break;
+    if (st != device::FrameStatus::kFrame) continue;
+    if (live != nullptr && matched < live->size()) {
+      // Integrated live already, or a frame the capture loop missed (the recorder kept it): left
+      // out, as a dropped frame is.
+      if (frame_hash(frame.depth_mm) == (*live)[matched]) ++matched;
+      continue;
+    }
+    to_depth_image(frame, image);
+    recon.add_frame(image);
+    ++added;
+    if (progress && total > 0 && frame.index % 10 == 0) {
+      progress("reconstructing",
+               kProgressRecon * static_cast<double>(frame.index + 1) / static_cast<double>(total));
+    }
+  }
+  if (live != nullptr) {
+    if (matched < live->size()) return false;
+    spdlog::info(
+        "pipeline: reconstruction: {} frames integrated during the capture, {} after it from the "
+        "recording",
+        live->size(), added);
+  }
+  return true;
+}
+
+std::size_t live_queue_frames(const config::BoothConfig& cfg) {
+  const std::size_t recon =
+      core::Reconstructor::memory_bytes(recon_settings(cfg), cfg.camera.width, cfg.camera.height);
+  const std::size_t budget = budget_bytes(cfg);
+  const std::size_t room = budget > recon ? std::min(budget - recon, kLiveQueueMaxBytes) : 0;
+  const std::size_t frame =
+      LiveReconstruction::buffer_bytes(1, cfg.camera.width, cfg.camera.height);
+  const auto capture_frames =
+      static_cast<std::size_t>(std::max(0.0, std::ceil(cfg.camera.capture_seconds * 30.0)));
+  const std::size_t n = std::min(frame > 0 ? room / frame : 0, capture_frames);
+  return n >= 2 ? n : 0;
+}
+
+std::unique_ptr<LiveReconstruction> start_live_reconstruction(const config::BoothConfig& cfg) {
+  const std::size_t frames = live_queue_frames(cfg);
+  if (frames == 0) return nullptr;
+  return std::make_unique<LiveReconstruction>(recon_settings(cfg), frames, cfg.camera.width,
+                                              cfg.camera.height);
+}
+
 CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, const fs::path& out,
                       const std::atomic<bool>& cancel, const Progress& progress,
-                      const CaptureCamera& camera) {
+                      const CaptureCamera& camera, LiveReconstruction* live) {
   CaptureResult result;
   const bool recording = !replay.empty() || cfg.camera.backend == "oni";
   device::DepthSourceOptions o;
@@ -443,6 +521,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     waits = 0;
     reset = false;
     ++result.frames;
+    if (live != nullptr) live->offer(frame);
     if (result.frames % 30 == 0)
       progress("capturing",
                std::min(1.0, static_cast<double>(result.frames) / static_cast<double>(wanted)));
@@ -472,7 +551,9 @@ MemoryNeed memory_need(const config::BoothConfig& cfg) {
   need.width = cfg.camera.width;
   need.height = cfg.camera.height;
   need.volume_resolution = rs.volume_resolution;
-  need.recon_bytes = core::Reconstructor::memory_bytes(rs, need.width, need.height);
+  need.recon_bytes =
+      core::Reconstructor::memory_bytes(rs, need.width, need.height) +
+      LiveReconstruction::buffer_bytes(live_queue_frames(cfg), need.width, need.height);
   const core::LoadedTemplate body =
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
   need.avatar_faces = static_cast<std::size_t>(cfg.pipeline.head_faces) + body.mesh.face_count();
@@ -483,11 +564,11 @@ MemoryNeed memory_need(const config::BoothConfig& cfg) {
 
 Step run_next_step(const JobState& state, const fs::path& dir, const config::BoothConfig& cfg,
                    const std::atomic<bool>& cancel, const Progress& progress,
-                   ui::Renderer* renderer) {
+                   ui::Renderer* renderer, LiveReconstruction* live) {
   try {
     switch (state.done) {
       case Step::kCaptured:
-        reconstruct(dir, cfg, cancel, progress);
+        reconstruct(dir, cfg, cancel, progress, live);
         return Step::kReconstructed;
       case Step::kReconstructed:
         clean(dir, cfg);

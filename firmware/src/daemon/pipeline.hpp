@@ -10,9 +10,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "booth/config/booth_config.hpp"
 #include "booth/device/depth_source.hpp"
@@ -23,9 +25,12 @@
 
 namespace booth::core {
 struct DepthImage;
-}
+class Reconstructor;
+}  // namespace booth::core
 
 namespace booth::firmware {
+
+class LiveReconstruction;  // live_recon.hpp
 
 // Copies a camera's frame into the reconstruction's input, reusing `image`'s buffer (no
 // allocation once it has the frame's size).
@@ -70,17 +75,48 @@ struct CaptureCamera {
 // and waited for once more; a stream still silent, or a camera the watch reports unplugged, is
 // "camera lost". Throws PipelineError (kNoCamera: no camera, a recording that cannot be read, or
 // the camera lost: the frames so far are kept beside the job as capture.partial.oni) or Cancelled.
+// Every frame read is also offered to `live` (null: none), without waiting for it.
 CaptureResult capture(const config::BoothConfig& config, const std::filesystem::path& replay,
                       const std::filesystem::path& out_oni, const std::atomic<bool>& cancel,
-                      const Progress& progress, const CaptureCamera& camera = {});
+                      const Progress& progress, const CaptureCamera& camera = {},
+                      LiveReconstruction* live = nullptr);
+
+// The frame buffers of the reconstruction beside the capture (live_recon.hpp) take at most this,
+// and at most what the memory budget leaves beside the reconstruction's volume, and no more
+// than the capture's frames: 48 MiB is 1.6 s at 640x480 and 30 fps, and a whole 12 s turn at
+// 320x240. A reconstruction slower than the camera falls that far behind before the rest waits
+// for the end of the capture.
+inline constexpr std::size_t kLiveQueueMaxBytes = std::size_t{48} << 20;
+
+// The recording's frames integrated into `recon`, in order, with progress as the reconstruct
+// step's. With `live` (the hashes of the frames the reconstruction beside the capture integrated,
+// in order: live_recon.hpp), the recording's frames are matched against those in order, those
+// before the last match are left out (integrated already, or missed by the capture loop though
+// the recorder kept them), and only the frames after it are integrated. Returns false when the
+// recording does not hold all of `live` in that order (what was integrated then is not to be
+// trusted: start over). Throws PipelineError (a damaged recording) or Cancelled.
+bool integrate_recording(device::DepthSource& source, core::Reconstructor& recon,
+                         const std::vector<std::uint64_t>* live, const std::atomic<bool>& cancel,
+                         const Progress& progress);
+
+// How many frame buffers the reconstruction beside the capture gets (see kLiveQueueMaxBytes);
+// 0 when not even two fit: then there is none.
+[[nodiscard]] std::size_t live_queue_frames(const config::BoothConfig& config);
+
+// The reconstruction beside the capture for a scan with these settings, or null when
+// live_queue_frames is 0. Throws core::MemoryBudgetError when the settings' volume does not fit
+// the budget.
+[[nodiscard]] std::unique_ptr<LiveReconstruction> start_live_reconstruction(
+    const config::BoothConfig& config);
 
 // What a scan will need of the memory budget, known before it starts. The stages run one after
 // the other and each checks its own working set against the whole budget (memory.budget_mb), so a
 // scan needs the largest of them: the reconstruction (its volume, brick mask and frame maps, from
 // the recon and camera settings: core::Reconstructor::memory_bytes) and the LOD set's simplifier
 // on the avatar (the head at pipeline.head_faces plus the body template's faces:
-// core::working_set_bytes). The cleaning's simplifier works on the raw reconstruction, whose size
-// is known only once it is made; it checks the budget when it runs.
+// core::working_set_bytes); the reconstruction's share includes the frame buffers it has beside
+// the capture (live_queue_frames). The cleaning's simplifier works on the raw reconstruction, whose
+// size is known only once it is made; it checks the budget when it runs.
 struct MemoryNeed {
   std::size_t recon_bytes = 0;
   std::size_t lod_bytes = 0;
@@ -96,11 +132,14 @@ struct MemoryNeed {
 [[nodiscard]] MemoryNeed memory_need(const config::BoothConfig& config);
 
 // Runs the step that follows `state.done` in the job's folder, and returns the step it finished.
-// `renderer` (null: none could be opened) draws the set's thumbnails and contact sheet.
-// Precondition: kCaptured <= state.done < kBuilt. Throws PipelineError or Cancelled.
+// `renderer` (null: none could be opened) draws the set's thumbnails and contact sheet. `live`
+// (null: none) is the reconstruction that ran beside this job's capture: the reconstruct step
+// takes it over (LiveReconstruction::finish) and integrates only the recording's frames it did
+// not reach. Precondition: kCaptured <= state.done < kBuilt. Throws PipelineError or Cancelled.
 Step run_next_step(const JobState& state, const std::filesystem::path& job_dir,
                    const config::BoothConfig& config, const std::atomic<bool>& cancel,
-                   const Progress& progress, ui::Renderer* renderer);
+                   const Progress& progress, ui::Renderer* renderer,
+                   LiveReconstruction* live = nullptr);
 
 struct ExportResult {
   std::filesystem::path library;  // <stick>/<library folder>
