@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <string>
 #include <unordered_map>
@@ -303,6 +304,78 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
   r.output_vertices = out.vertex_count();
   mesh = std::move(out);
   return r;
+}
+
+double SectionCurve::roundness() const {
+  return perimeter > 0.0 ? 4.0 * std::numbers::pi * area / (perimeter * perimeter) : 0.0;
+}
+
+std::vector<SectionCurve> plane_section(const TriMesh& mesh, const Plane& plane) {
+  const double len = plane.normal.norm();
+  if (!std::isfinite(len) || len == 0.0 || !plane.point.allFinite()) {
+    throw CutError("plane_section: plane through " + vec(plane.point) + " with normal " +
+                   vec(plane.normal) +
+                   ": the normal must be finite and not zero, the point finite");
+  }
+  const Vec3d n = plane.normal / len;
+  std::vector<double> h(mesh.positions.size());
+  for (std::size_t v = 0; v < h.size(); ++v) h[v] = n.dot(mesh.positions[v].cast<double>());
+  const double y = n.dot(plane.point);
+  // Each crossed face's segment, oriented along n x (face normal) so that the segments of one
+  // curve run one way round it; the curves are the classes of segments sharing a crossed edge.
+  struct Segment {
+    Vec3d a, b;
+    std::uint32_t e0, e1;
+  };
+  std::vector<Segment> segs;
+  std::unordered_map<std::uint64_t, std::uint32_t> edge_index;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    Vec3d a;
+    Vec3d b;
+    std::uint64_t k0 = 0;
+    std::uint64_t k1 = 0;
+    if (!section_segment(mesh, h, f, y, a, b, &k0, &k1)) continue;
+    if ((b - a).dot(n.cross(face_cross(mesh, f))) < 0.0) {
+      std::swap(a, b);
+      std::swap(k0, k1);
+    }
+    const auto i0 = edge_index.try_emplace(k0, static_cast<std::uint32_t>(edge_index.size()));
+    const auto i1 = edge_index.try_emplace(k1, static_cast<std::uint32_t>(edge_index.size()));
+    segs.push_back({a, b, i0.first->second, i1.first->second});
+  }
+  DisjointSets sets(edge_index.size());
+  std::vector<std::uint8_t> uses(edge_index.size(), 0);
+  for (const Segment& s : segs) {
+    sets.unite(s.e0, s.e1);
+    ++uses[s.e0];
+    ++uses[s.e1];
+  }
+  std::unordered_map<std::uint32_t, std::size_t> curve_of;
+  std::vector<SectionCurve> curves;
+  std::vector<double> signed_area;
+  for (const Segment& s : segs) {
+    const auto [it, fresh] = curve_of.try_emplace(sets.find(s.e0), curves.size());
+    if (fresh) {
+      curves.emplace_back();
+      signed_area.push_back(0.0);
+    }
+    SectionCurve& c = curves[it->second];
+    // An edge crossed by one face only is a boundary edge: the curve runs into a hole there.
+    if (uses[s.e0] != 2 || uses[s.e1] != 2) c.closed = false;
+    const double l = (s.b - s.a).norm();
+    c.perimeter += l;
+    c.centroid += 0.5 * l * (s.a + s.b);
+    ++c.segments;
+    // Green's theorem in the plane: the area is half the sum of a x b along the curve.
+    signed_area[it->second] += 0.5 * n.dot(s.a.cross(s.b));
+  }
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    curves[i].area = std::abs(signed_area[i]);
+    if (curves[i].perimeter > 0.0) curves[i].centroid /= curves[i].perimeter;
+  }
+  std::sort(curves.begin(), curves.end(),
+            [](const SectionCurve& p, const SectionCurve& q) { return p.area > q.area; });
+  return curves;
 }
 
 SectionFit fit_narrowest_section(const TriMesh& mesh, const SectionSearch& search) {

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <utility>
 #include <vector>
 
+#include "booth/core/clean.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
@@ -121,23 +124,135 @@ Plane head_neck_plane(const TriMesh& head, double fraction, const Vec3d& up) {
   return Plane{u * (lo + fraction * (hi - lo)), -u};
 }
 
-PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const PrepareParams& params) {
+namespace {
+
+void add_fill(FillReport& to, const FillReport& r) {
+  to.loops_filled += r.loops_filled;
+  to.faces_added += r.faces_added;
+  to.vertices_added += r.vertices_added;
+  to.largest_loop = std::max(to.largest_loop, r.largest_loop);
+  to.max_dihedral_deg = std::max(to.max_dihedral_deg, r.max_dihedral_deg);
+  to.area_added += r.area_added;
+}
+
+// The plane of prepare_head's search (see head.hpp) on `head` as it is, or nullopt when no height
+// qualifies; sets the report's shift, roundness and sections tried.
+std::optional<Plane> search_neck_plane(const TriMesh& head, const Plane& plane,
+                                       const PrepareParams& params, PrepareReport& r) {
+  const Vec3d n = plane.normal.normalized();
+  struct Sample {
+    double shift = 0.0, area = 0.0, roundness = 0.0;
+    bool one = false;  // one closed curve
+  };
+  std::vector<Sample> samples(params.neck_samples);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    Sample& s = samples[i];
+    s.shift = params.neck_search * static_cast<double>(i) / static_cast<double>(samples.size() - 1);
+    const std::vector<SectionCurve> curves =
+        plane_section(head, Plane{plane.point - s.shift * n, plane.normal});
+    s.one = curves.size() == 1 && curves[0].closed;
+    if (s.one) {
+      s.area = curves[0].area;
+      s.roundness = curves[0].roundness();
+      largest = std::max(largest, s.area);
+    }
+  }
+  r.sections_tried += samples.size();
+  // One curve around most of the neck: not a bump of the end cap, not the neck crossed by noise
+  // or by a hole.
+  auto eligible = [&](const Sample& s) { return s.one && s.area >= 0.5 * largest; };
+  double best = 0.0;
+  for (const Sample& s : samples) {
+    if (eligible(s)) best = std::max(best, s.roundness);
+  }
+  for (const Sample& s : samples) {
+    if (eligible(s) && s.roundness >= 0.9 * best) {
+      r.neck_shift = s.shift;
+      r.neck_roundness = s.roundness;
+      return Plane{plane.point - s.shift * n, plane.normal};
+    }
+  }
+  return std::nullopt;
+}
+
+PrepareReport prepare_once(TriMesh& head, const Plane& neck_plane, const PrepareParams& params) {
   TriMesh work = head;
   PrepareReport r;
+  std::optional<Plane> plane;
+  if (params.neck_search > 0.0) plane = search_neck_plane(work, neck_plane, params, r);
+  if (!plane) {
+    // No height whose section is one closed curve (or no search): every hole reaching the kept
+    // side is filled first, so that the cut crosses patches, not rims, and the search is made
+    // again on the filled head.
+    const Vec3d n = neck_plane.normal.normalized();
+    std::vector<BoundaryLoop> before;
+    for (BoundaryLoop& loop : boundary_loops(work)) {
+      const bool kept =
+          std::any_of(loop.vertices.begin(), loop.vertices.end(), [&](std::uint32_t v) {
+            return n.dot(work.positions[v].cast<double>() - neck_plane.point) < 0.0;
+          });
+      if (kept) before.push_back(std::move(loop));
+    }
+    r.fill = fill_holes(work, before, params.fill);
+    if (params.neck_search > 0.0) plane = search_neck_plane(work, neck_plane, params, r);
+  }
+  if (!plane) {
+    plane = neck_plane;
+    const std::vector<SectionCurve> curves = plane_section(work, *plane);
+    if (!curves.empty()) r.neck_roundness = curves[0].roundness();
+    r.sections_tried += 1;
+  }
   CutParams cut = params.cut;
   cut.require_one_loop = true;
-  r.cut = cut_by_plane(work, neck_plane, cut);
-  const std::vector<BoundaryLoop> loops = boundary_loops(work);
+  r.cut = cut_by_plane(work, *plane, cut);
   std::vector<BoundaryLoop> holes;
-  for (const BoundaryLoop& loop : loops) {
+  for (const BoundaryLoop& loop : boundary_loops(work)) {
     // Loops start at their smallest vertex, so the neck is the loop that starts where it does.
     if (loop.vertices.front() != r.cut.loop.vertices.front()) holes.push_back(loop);
   }
-  r.fill = fill_holes(work, holes, params.fill);
+  add_fill(r.fill, fill_holes(work, holes, params.fill));
   r.neck = r.cut.loop;
   r.neck_shape = measure_loop(work, r.neck);
   head = std::move(work);
   return r;
+}
+
+}  // namespace
+
+PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const PrepareParams& params) {
+  const double len = neck_plane.normal.norm();
+  if (!std::isfinite(len) || len == 0.0 || !neck_plane.point.allFinite()) {
+    throw CutError("prepare_head: neck plane through " + vec(neck_plane.point) + " with normal " +
+                   vec(neck_plane.normal) + ": the normal must be finite and not zero");
+  }
+  if (!(params.neck_search >= 0.0 && std::isfinite(params.neck_search)) ||
+      (params.neck_search > 0.0 && params.neck_samples < 2)) {
+    throw CutError("prepare_head: neck_search = " + num(params.neck_search) +
+                   ", neck_samples = " + std::to_string(params.neck_samples) +
+                   ": the search must be finite and >= 0, with at least 2 samples");
+  }
+  TriMesh work = head;
+  for (int round = 0;; ++round) {
+    try {
+      PrepareReport r = prepare_once(work, neck_plane, params);
+      r.reopened = round;
+      head = std::move(work);
+      return r;
+    } catch (const HoleError&) {
+      if (round >= params.reopen_rounds) throw;
+      std::vector<std::uint8_t> border(work.positions.size(), 0);
+      for (const BoundaryLoop& loop : boundary_loops(work)) {
+        for (const std::uint32_t v : loop.vertices) border[v] = 1;
+      }
+      std::erase_if(work.faces, [&](const Face& f) {
+        return border[f[0]] != 0 || border[f[1]] != 0 || border[f[2]] != 0;
+      });
+      (void)remove_unreferenced_vertices(work);
+      (void)repair(work);
+      (void)remove_fragments(work);
+    }
+  }
 }
 
 AlignReport align_head_to_template(TriMesh& head, const BoundaryLoop& neck, const TemplateNeck& tpl,

@@ -385,6 +385,108 @@ TEST(Section, FindsTheNarrowestRing) {
   EXPECT_DOUBLE_EQ(core::fit_narrowest_section(vase, s).height, 0.5);
 }
 
+// The section between rings 2 and 3 of the 16-sided cylinder is the regular 16-gon (see
+// CylinderBetweenRingsGivesTheRegularPolygon): one curve, perimeter 2 n sin(pi / n), area
+// (n / 2) sin(2 pi / n), roundness 4 pi area / perimeter^2 = 0.987, centred on the axis. The
+// plane's normal may point either way.
+TEST(Section, CylinderSectionIsTheRegularPolygon) {
+  const TriMesh c = cylinder(16, 4);
+  for (const double nz : {1.0, -1.0}) {
+    const std::vector<core::SectionCurve> s =
+        core::plane_section(c, Plane{Vec3d(0, 0, 2.5), Vec3d(0, 0, nz)});
+    ASSERT_EQ(s.size(), 1u);
+    const double perimeter = 32.0 * std::sin(kPi / 16);
+    const double area = 8.0 * std::sin(2.0 * kPi / 16);
+    EXPECT_NEAR(s[0].perimeter, perimeter, 1e-5);
+    EXPECT_NEAR(s[0].area, area, 1e-5);
+    EXPECT_NEAR(s[0].roundness(), 4.0 * kPi * area / (perimeter * perimeter), 1e-5);
+    EXPECT_NEAR(s[0].roundness(), 0.987, 1e-3);
+    EXPECT_NEAR((s[0].centroid - Vec3d(0, 0, 2.5)).norm(), 0.0, 1e-6);
+    EXPECT_EQ(s[0].segments, 32u);  // each quad crossed on both triangles (see the cut test)
+  }
+  // A plane beside the mesh crosses nothing.
+  EXPECT_TRUE(core::plane_section(c, Plane{Vec3d(0, 0, 9), Vec3d(0, 0, 1)}).empty());
+  EXPECT_THROW((void)core::plane_section(c, Plane{Vec3d(0, 0, 1), Vec3d::Zero()}), CutError);
+}
+
+// A torus around +z (major radius 3, minor 1) crossed just above its equator: two curves, the
+// outer one (radius about 4) first, then the inner one (about 2), both round and centred.
+TEST(Section, CurvesComeLargestFirst) {
+  const TriMesh t = torus(48, 24, 3.0, 1.0);
+  const std::vector<core::SectionCurve> s =
+      core::plane_section(t, Plane{Vec3d(0, 0, 0.01), Vec3d(0, 0, 1)});
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_NEAR(std::sqrt(s[0].area / kPi), 4.0, 0.02);
+  EXPECT_NEAR(std::sqrt(s[1].area / kPi), 2.0, 0.02);
+  EXPECT_GT(s[0].roundness(), 0.99);
+  EXPECT_GT(s[1].roundness(), 0.99);
+  EXPECT_NEAR(s[0].centroid.head<2>().norm(), 0.0, 1e-6);
+}
+
+// ---------------------------------------------------------------------------------------------
+// prepare_head on a neck (the cylinder's axis is +z here, so "up" is +z and the neck plane's
+// normal -z).
+
+// A hole the neck plane crosses (one quad of the band from z = 1 to 2 taken away) is filled
+// before the cut: the neck loop is the section of the closed surface, every vertex on the plane
+// and its perimeter the 16-gon's (the quad is planar, so the patch's diagonal crosses on the
+// chord). Cut first, the plane would have met the hole and the loop run round its rim.
+TEST(PrepareHead, AHoleTheNeckPlaneCrossesIsFilledFirst) {
+  TriMesh neck = cylinder(16, 4);
+  // Band j = 1 (z from 1 to 2) holds faces 32..63: quad i = 0 is faces 32 and 33.
+  neck.faces.erase(neck.faces.begin() + 32, neck.faces.begin() + 34);
+  ASSERT_EQ(core::check_topology(neck).boundary_loops, 1u);
+  const Plane plane{Vec3d(0, 0, 1.5), Vec3d(0, 0, -1)};
+  const core::PrepareReport r = core::prepare_head(neck, plane);
+  EXPECT_EQ(r.fill.loops_filled, 1u);
+  EXPECT_EQ(r.cut.other_loops, 0u);
+  EXPECT_EQ(core::check_topology(neck).boundary_loops, 1u);
+  EXPECT_LE(loop_distance_max(neck, r.neck, plane), 1e-6);
+  EXPECT_NEAR(r.neck_shape.perimeter, 32.0 * std::sin(kPi / 16), 1e-5);
+  EXPECT_NEAR(r.neck_roundness, 0.987, 1e-3);
+}
+
+// A neck that ends in a ragged rim: its lowest ring (z = 0.5) is a star (radii 1 and 0.3 in
+// turn), the rings above it round, closed by the caps. At the plane given (z = 0.55) the section
+// is nearly the star; the search (up to 1.5 into the head, 31 heights) moves the cut up to where
+// the section is round: within 10% of the best roundness (the 16-gon's, 0.987 from z = 1 up),
+// and the lowest such height, so below z = 1 + the step.
+TEST(PrepareHead, TheSearchMovesTheCutAboveARaggedEnd) {
+  std::vector<double> h{0.0, 0.5, 1.0, 2.0, 3.0};
+  TriMesh neck = tube(16, h, {1.0, 1.0, 1.0, 1.0, 1.0});
+  for (int i = 0; i < 16; i += 2) {
+    core::Vec3f& p = neck.positions[static_cast<std::size_t>(16 + i)];  // ring 1
+    p.x() *= 0.3f;
+    p.y() *= 0.3f;
+  }
+  const Plane plane{Vec3d(0, 0, 0.55), Vec3d(0, 0, -1)};
+  TriMesh as_given = neck;
+  const core::PrepareReport given = core::prepare_head(as_given, plane);
+  EXPECT_LT(given.neck_roundness, 0.8);
+  EXPECT_EQ(given.sections_tried, 1u);
+
+  core::PrepareParams params;
+  params.neck_search = 1.5;
+  params.neck_samples = 31;  // every 0.05
+  const core::PrepareReport r = core::prepare_head(neck, plane, params);
+  EXPECT_EQ(r.sections_tried, 31u);
+  EXPECT_GE(r.neck_roundness, 0.9 * 0.987);
+  EXPECT_GT(r.neck_shift, 0.0);
+  EXPECT_LE(r.neck_shift, 1.0 - 0.55 + 0.05 + 1e-9);
+  EXPECT_EQ(core::check_topology(neck).boundary_loops, 1u);
+  const Plane cut{plane.point + Vec3d(0, 0, r.neck_shift), plane.normal};
+  EXPECT_LE(loop_distance_max(neck, r.neck, cut), 1e-5);
+
+  EXPECT_THROW((void)core::prepare_head(neck, plane,
+                                        [] {
+                                          core::PrepareParams p;
+                                          p.neck_search = 1.0;
+                                          p.neck_samples = 1;
+                                          return p;
+                                        }()),
+               CutError);
+}
+
 TEST(Section, WindowThatMissesTheMeshIsAnError) {
   core::SectionSearch s;
   s.up = Vec3d(0, 0, 1);

@@ -9,6 +9,8 @@
 #endif
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,6 +29,7 @@
 #include "booth/config/body_template.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
+#include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -367,6 +370,71 @@ TEST(Fusion, IgeaOnTheShippedTemplateInBothVariants) {
     }
   }
   EXPECT_LT(fc[1], fc[0]);
+}
+
+// A real reconstruction (tests/data/igea-recon-30k.ply: booth synth, reconstruct, clean,
+// simplify to 30k faces; tests/data/README.md) through the appliance's own steps (pipeline.cpp's
+// fuse step, with its parameters): head frame, into the booth's frame, neck cut with the search
+// and the crown filled, aligned onto the shipped template, fused. Its neck ends 2 cm below the
+// chin in a noisy cap with holes; cut there before the holes were filled, the neck loop ran
+// round them (378 vertices, 0.70 m round a disc of radius 3.5 cm) and no band beside it mapped:
+// the fusion fell back to the zipper. Now it must be the FCF fusion in both variants, closed,
+// manifold, outward, the improved one adding no self-intersection and at most 5% of the head's
+// vertices.
+TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
+  const core::LoadedTemplate tpl = core::load_template(
+      config::load_body_template(test::data_path("../../config/bodies/makehuman/makehuman.toml")));
+  TriMesh head = core::read_mesh(test::data_path("igea-recon-30k.ply"));
+  const core::HeadFrameReport hf = core::head_frame(head);
+  ASSERT_TRUE(hf.neck_clamped);  // the case: the mesh ends above the wanted neck plane
+  Eigen::Matrix3d r0;
+  r0.row(0) = hf.frame.left.transpose();
+  r0.row(1) = hf.frame.up.transpose();
+  r0.row(2) = hf.frame.front.transpose();
+  for (core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
+  const core::Plane neck_plane{r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal};
+  core::PrepareParams prepare;
+  prepare.fill.max_loop_vertices = 8192;
+  prepare.fill.refine = true;
+  prepare.neck_search = 0.75 * (r0 * (hf.frame.chin - hf.frame.neck.point)).y();
+  prepare.reopen_rounds = 3;
+  const core::PrepareReport prep = core::prepare_head(head, neck_plane, prepare);
+  EXPECT_GT(prep.neck_roundness, 0.6);
+  const core::LoopShape& neck = prep.neck_shape;
+  EXPECT_LT(neck.perimeter, 1.5 * 2.0 * kPi * neck.radius) << neck.vertices << " vertices";
+  (void)core::align_head_to_template(head, prep.neck, tpl.neck);
+  const std::size_t head_pairs = self_intersections(head).value_or(0);
+
+  for (const core::FusionVariant variant :
+       {core::FusionVariant::kImproved, core::FusionVariant::kOriginal}) {
+    SCOPED_TRACE(core::to_string(variant));
+    core::FusionParams params;
+    params.variant = variant;
+    const core::FusionResult r = core::fuse(head, prep.neck, tpl.mesh, tpl.neck_loop, params);
+    EXPECT_EQ(r.report.fallback, "");
+    EXPECT_GT(r.report.f1_faces, 0u);
+    EXPECT_GT(r.report.head_rings, 1u);
+    const core::TopologyReport topo = core::check_topology(r.mesh);
+    EXPECT_TRUE(topo.clean()) << topo.summary();
+    EXPECT_EQ(topo.boundary_edges, 0u);
+    EXPECT_EQ(topo.components, 1u);
+    EXPECT_EQ(r.mesh.face_count(), 2 * r.mesh.vertex_count() - 4);  // Euler: a closed sphere
+    EXPECT_GT(signed_volume(r.mesh), 0.0);
+    ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
+    // Self-intersections: the head brings some (head_pairs: the reconstruction's own, and
+    // where its hole patches, faired, cross its surface: about 200 pairs, most under the chin,
+    // inside the band); the improved fusion must add none. (The original's overlay cells along
+    // the rims include slivers: see IgeaOnTheShippedTemplateInBothVariants.)
+    if (variant == core::FusionVariant::kImproved) {
+      if (const auto n = self_intersections(r.mesh)) {
+        EXPECT_LE(*n, head_pairs);
+      }
+    }
+    if (variant == core::FusionVariant::kImproved) {
+      EXPECT_LE(r.report.vertices_added, head.vertex_count() / 20);
+      EXPECT_LE(r.report.rim_angle_deg, r.report.input_rim_angle_deg + 10.0);
+    }
+  }
 }
 
 }  // namespace

@@ -263,7 +263,8 @@ TEST(FillHoles, LoneTriangleCannotBeFilled) {
 // Head preparation.
 
 // A sphere with a small hole near its top, cut near its bottom: the neck loop stays, the hole is
-// filled, so exactly one boundary loop is left, the neck.
+// filled (before the cut: the cut sees no other loop), so exactly one boundary loop is left, the
+// neck.
 TEST(PrepareHead, CutsAtTheNeckAndFillsTheRest) {
   TriMesh head = test::icosphere(3);
   // A hole at the top: the faces around the vertex nearest +y.
@@ -277,8 +278,10 @@ TEST(PrepareHead, CutsAtTheNeckAndFillsTheRest) {
   EXPECT_NEAR(neck.point.y(), box.min.y() + 0.15 * (box.max.y() - box.min.y()), 1e-6);
   const core::PrepareReport r = core::prepare_head(head, neck);
   EXPECT_EQ(r.cut.loops_on_plane, 1u);
-  EXPECT_EQ(r.cut.other_loops, 1u);
+  EXPECT_EQ(r.cut.other_loops, 0u);
   EXPECT_EQ(r.fill.loops_filled, 1u);
+  EXPECT_EQ(r.sections_tried, 1u);
+  EXPECT_EQ(r.neck_shift, 0.0);
   const core::TopologyReport t = core::check_topology(head);
   EXPECT_TRUE(t.clean()) << t.summary();
   EXPECT_EQ(t.boundary_loops, 1u);

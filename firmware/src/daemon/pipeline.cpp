@@ -257,32 +257,25 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
   core::PrepareParams prepare;
   prepare.fill.max_loop_vertices = 8192;
   prepare.fill.refine = true;
-  core::PrepareReport prep;
+  // A reconstruction's neck often ends within a few centimetres of the chin (the head frame then
+  // puts the plane 2% of the height above the mesh's end: HeadFrameReport::neck_clamped), in a
+  // noisy cap that a plane there crosses many times. The cut may move up to three quarters of
+  // the way to the chin, to the cleanest section (core/head.hpp); below the chin either way.
+  prepare.neck_search = std::max(0.0, 0.75 * (frame.chin - frame.neck.point).dot(frame.up));
   // A few of a reconstruction's small holes pinch (the loop touches itself across an existing
-  // edge) and have no manifold patch over their own vertices. Then the faces along every
-  // boundary are taken away (one ring) and the head repaired, which opens such a pinch into a
-  // plain loop, and the preparation is tried again.
-  for (int round = 0;; ++round) {
-    core::TriMesh attempt = head;
-    try {
-      prep = core::prepare_head(attempt, frame.neck, prepare);
-      head = std::move(attempt);
-      break;
-    } catch (const core::HoleError& e) {
-      if (round == 3) throw;
-      spdlog::warn("pipeline: {}; opening the boundaries by one ring and trying again", e.what());
-      std::vector<std::uint8_t> border(head.positions.size(), 0);
-      for (const core::BoundaryLoop& loop : core::boundary_loops(head)) {
-        for (const std::uint32_t v : loop.vertices) border[v] = 1;
-      }
-      std::erase_if(head.faces, [&](const core::Face& f) {
-        return border[f[0]] != 0 || border[f[1]] != 0 || border[f[2]] != 0;
-      });
-      (void)core::remove_unreferenced_vertices(head);
-      (void)core::repair(head);
-      (void)core::remove_fragments(head);
-    }
+  // edge) and have no manifold patch over their own vertices: their boundaries are opened by a
+  // ring and the preparation tried again (up to 3 times).
+  prepare.reopen_rounds = 3;
+  const core::PrepareReport prep = core::prepare_head(head, frame.neck, prepare);
+  if (prep.reopened > 0) {
+    spdlog::warn("pipeline: {} round{} of opening pinched holes by a ring", prep.reopened,
+                 prep.reopened == 1 ? "" : "s");
   }
+  spdlog::info(
+      "pipeline: neck cut {:.1f} mm above the head frame's plane ({} heights tried): one loop of "
+      "{} vertices, radius {:.1f} mm, roundness {:.2f}",
+      prep.neck_shift * 1e3, prep.sections_tried, prep.neck.vertices.size(),
+      prep.neck_shape.radius * 1e3, prep.neck_roundness);
   if (prep.fill.loops_filled > 0) {
     spdlog::info("pipeline: {} hole{} filled (largest {} vertices, {:.1f} cm^2)",
                  prep.fill.loops_filled, prep.fill.loops_filled == 1 ? "" : "s",

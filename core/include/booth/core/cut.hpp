@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <stdexcept>
+#include <vector>
 
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
@@ -113,5 +114,26 @@ struct SectionFit {
 // the sum (and cut_by_plane will then refuse the several loops). Throws CutError for a zero
 // normal, a negative search, or a window that misses the mesh. O(samples * F).
 [[nodiscard]] SectionFit fit_narrowest_section(const TriMesh& mesh, const SectionSearch& search);
+
+// One closed curve of a mesh's section by a plane (plane_section).
+struct SectionCurve {
+  double perimeter = 0.0;  // mesh units
+  // Area enclosed, projected along the plane's normal (exact: the curve lies in the plane),
+  // mesh units squared, >= 0.
+  double area = 0.0;
+  Vec3d centroid = Vec3d::Zero();  // of the curve's segments, weighted by length
+  std::size_t segments = 0;        // faces crossed
+  bool closed = true;              // false: the curve runs into a hole of the mesh (its ends)
+  // 4 pi area / perimeter^2: 1 for a circle, 0.785 for a square, towards 0 for a curve that
+  // zig-zags (noise adds perimeter, not area). 0 for a curve with no perimeter.
+  [[nodiscard]] double roundness() const;
+};
+
+// The curves in which the plane crosses the mesh, largest area first (a vertex exactly on the
+// plane counts as on the side its normal points to, so every face crossed gives one segment; on
+// a closed manifold each curve is closed; a curve that runs into a hole is counted as it is, with
+// closed = false, and its area is then not meaningful). Throws CutError for a zero or non-finite
+// normal or point. O(F) plus the crossed faces.
+[[nodiscard]] std::vector<SectionCurve> plane_section(const TriMesh& mesh, const Plane& plane);
 
 }  // namespace booth::core

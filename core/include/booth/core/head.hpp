@@ -79,19 +79,47 @@ struct LoadedTemplate {
 struct PrepareParams {
   CutParams cut;  // keep defaults to the largest component: the head, not a stray fragment
   FillParams fill;
+  // When > 0: the neck plane may move up to this far into the head (along -normal, mesh units),
+  // to the height where the section is cleanest (see prepare_head). 0 cuts at the plane given.
+  double neck_search = 0.0;
+  std::size_t neck_samples = 48;  // heights sampled across [0, neck_search], >= 2
+  // A hole whose rim pinches (touches itself across an edge) has no manifold patch over its own
+  // vertices. With rounds > 0, on such a HoleError the faces along every boundary are taken away
+  // (one ring; the mesh is then repaired and its fragments removed), which opens a pinch into a
+  // plain loop, and the preparation is tried again, up to this many times.
+  int reopen_rounds = 0;
 };
 
 struct PrepareReport {
   CutReport cut;
-  FillReport fill;    // the holes other than the neck
+  FillReport fill;    // every hole but the neck: before the cut, and any left after it
   BoundaryLoop neck;  // the head's one boundary loop
   LoopShape neck_shape;
+  double neck_shift = 0.0;         // how far the plane moved into the head, mesh units
+  double neck_roundness = 0.0;     // 4 pi area / perimeter^2 of the section cut (SectionCurve)
+  std::size_t sections_tried = 0;  // sections measured (1 without a search)
+  int reopened = 0;                // rounds of reopen_rounds used
 };
 
 // Cuts the head at the neck plane (normal pointing away from the head) and fills every other
-// hole, so that the head has exactly one boundary loop, the neck. Throws CutError (see
-// cut_by_plane: the plane misses, several loops on the plane, ...) or HoleError (a hole too
-// large to fill); on a throw the head is unchanged. O(F log F + holes).
+// hole, so that the head has exactly one boundary loop, the neck.
+//
+// A plane through a hole would join the hole's rim to the neck loop: on a reconstruction, whose
+// neck ends in a noisy cap riddled with holes, that gave a "neck loop" four times as long as a
+// circle of its area, whose band is no annulus. So when the plane (or, with neck_search, every
+// height tried) crosses a hole, the holes with a vertex on the kept side are filled before the
+// cut, and the cut crosses their patches.
+//
+// With neck_search, heights from the plane up to neck_search into the head are sampled; of those
+// whose section is one closed curve enclosing at least half the largest such section's area (not
+// a bump of the end cap), the lowest whose roundness is within 10% of the best is cut (a neck
+// crossed by noise has several curves, or one zig-zag curve; the neck itself is round). The head
+// as it is is searched first, then, if no height qualifies, the head with its holes filled; where
+// none qualifies either, the plane given is cut.
+//
+// Throws CutError (see cut_by_plane: the plane misses, several loops on the plane, ...) or
+// HoleError (a hole too large to fill, or pinched after reopen_rounds); on a throw the head is
+// unchanged. O(F log F + holes + neck_samples F).
 PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane,
                            const PrepareParams& params = {});
 
