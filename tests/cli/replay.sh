@@ -59,6 +59,12 @@ seq=$(printf '%s\n' "$log" | sed -n 's/.*boothd: \([A-Za-z]*\) --\([a-z-]*\)--> 
   awk -F'>' '$1 != $2' | tr '\n' ' ')
 [[ $seq == "Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
   fail "state sequence: '$seq'"
+# The fuse step used the FCF fusion, not the zipper it falls back to (issue 3: the neck loop of
+# the reconstructed head ran round the holes of its end cap, and no band beside it mapped).
+grep -q "pipeline: neck cut" <<<"$log" || fail "no neck cut logged: $log"
+if grep -q "no FCF fusion" <<<"$log"; then
+  fail "the fusion fell back: $(grep "no FCF fusion" <<<"$log")"
+fi
 # LEDs: the log has changes; the error LED (2) never came on in a good run; busy (1) blinked.
 [[ -s $tmp/leds2.log ]] || fail "no LED changes logged"
 [[ -z $(awk '$2 == 2 && $3 == 1' "$tmp/leds2.log") ]] || fail "error LED on in a good run"
