@@ -13,6 +13,7 @@ add_library(booth_core
   src/head.cpp
   src/fusion.cpp
   src/fusion_zipper.cpp
+  src/intersect.cpp
   src/surface_distance.cpp
   src/lod.cpp
   src/lod_library.cpp

@@ -15,6 +15,7 @@
 #include <unordered_set>
 #include <utility>
 
+#include "booth/core/intersect.hpp"
 #include "booth/core/topology.hpp"
 #include "fusion_zipper.hpp"
 
@@ -978,6 +979,18 @@ std::pair<Band, Strip> band_and_map(const TriMesh& mesh, const BoundaryLoop& loo
                     "onto a strip without folding: is the loop's neighbourhood pinched?");
 }
 
+// The seam's self-intersections into the report: Fc is the output's last fc_faces faces.
+void check_seam(FusionResult& r) {
+  const std::size_t nf = r.mesh.face_count();
+  std::vector<std::uint32_t> seam;
+  for (std::size_t f = nf - std::min(r.report.fc_faces, nf); f < nf; ++f) {
+    seam.push_back(static_cast<std::uint32_t>(f));
+  }
+  const IntersectionReport x = self_intersections(r.mesh, seam);
+  r.report.seam_intersections = x.pairs;
+  r.report.seam_check_ms = x.ms;
+}
+
 }  // namespace
 
 const char* to_string(FusionVariant v) {
@@ -1045,6 +1058,7 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
     FusionResult z = fuse_zipper(head, head_loop, body, body_loop, head_flags);
     z.report.variant = params.variant;
     z.report.fallback += std::string("; because ") + e.what();
+    check_seam(z);
     z.report.fuse_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return z;
@@ -1230,6 +1244,7 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
   }
   if (!done) throw FusionError(failure);
   FusionResult result = std::move(*done);
+  check_seam(result);
   FusionReport& rep = result.report;
   rep.fuse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

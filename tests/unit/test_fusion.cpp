@@ -153,6 +153,29 @@ std::optional<std::size_t> self_intersections(const TriMesh& m) {
 #endif
 }
 
+// CGAL's count of intersecting face pairs with a face from `first` on in one of them (the seam:
+// Fc's faces are the output's last), to compare with FusionReport::seam_intersections;
+// std::nullopt without CGAL.
+std::optional<std::size_t> cgal_pairs_from(const TriMesh& m, std::size_t first) {
+#if !BOOTH_TEST_HAVE_CGAL
+  (void)m;
+  (void)first;
+  return std::nullopt;
+#else
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  Mesh sm;
+  std::vector<Mesh::Vertex_index> vs;
+  for (const core::Vec3f& p : m.positions) vs.push_back(sm.add_vertex({p.x(), p.y(), p.z()}));
+  for (const core::Face& f : m.faces) (void)sm.add_face(vs[f[0]], vs[f[1]], vs[f[2]]);
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
+  std::size_t n = 0;
+  for (const auto& [a, b] : pairs) n += a.idx() >= first || b.idx() >= first ? 1 : 0;
+  return n;
+#endif
+}
+
 // Largest angle between the normals of the two faces across an edge whose ends both satisfy
 // `on`, degrees: how sharply the surface bends across a line of the mesh.
 template <class Pred>
@@ -185,6 +208,7 @@ void expect_closed_manifold(const core::FusionResult& r) {
   if (const auto n = self_intersections(r.mesh)) {
     EXPECT_EQ(*n, 0u);
   }
+  EXPECT_EQ(r.report.seam_intersections, 0u);  // the product's own check agrees
   ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
 }
 
@@ -429,6 +453,11 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
       if (const auto n = self_intersections(r.mesh)) {
         EXPECT_LE(*n, head_pairs);
       }
+    }
+    // The product's seam check (core/intersect.hpp) finds what CGAL finds there: the pairs with
+    // a transition face, which are those of the head's band it inherits.
+    if (const auto n = cgal_pairs_from(r.mesh, r.mesh.face_count() - r.report.fc_faces)) {
+      EXPECT_EQ(r.report.seam_intersections, *n);
     }
     if (variant == core::FusionVariant::kImproved) {
       EXPECT_LE(r.report.vertices_added, head.vertex_count() / 20);

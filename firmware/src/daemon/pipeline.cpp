@@ -290,6 +290,13 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
   if (!fused.report.fallback.empty()) {
     spdlog::warn("pipeline: no FCF fusion, fell back to the {}", fused.report.fallback);
   }
+  if (fused.report.seam_intersections > 0) {
+    spdlog::warn(
+        "pipeline: the fused seam self-intersects: {} face pair{} ({} transition faces checked "
+        "in {:.0f} ms)",
+        fused.report.seam_intersections, fused.report.seam_intersections == 1 ? "" : "s",
+        fused.report.fc_faces, fused.report.seam_check_ms);
+  }
   write_json_atomically(dir / "frame.json", frame_json(frame));
   core::write_mesh(dir / "avatar.ply", fused.mesh);
   spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", align.scale,

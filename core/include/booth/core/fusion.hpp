@@ -38,8 +38,10 @@
 // The result is checked to be closed, 2-manifold, consistently oriented and one piece
 // (FusionError otherwise). Where no band of the head or the body is an annulus that maps without
 // folding (a reconstruction's neck can hold a small handle: seen on the replay test's head), the
-// booth's earlier zipper fuses instead and FusionReport::fallback says why. Self-intersection is
-// not checked here (the tests check it with CGAL). Orientation: H1 and H2 must have the same
+// booth's earlier zipper fuses instead and FusionReport::fallback says why. The seam is checked
+// for self-intersections (intersect.hpp: Fc's faces against each other and their neighbourhood)
+// and the count reported, not refused: a head's own band may bring some (a reconstruction's
+// faired hole patches). Orientation: H1 and H2 must have the same
 // orientation in S, which is what "the loops face each other" means; Hc's faces take it, so the
 // result is oriented like the inputs.
 
@@ -101,7 +103,11 @@ struct FusionReport {
   // Largest angle between the normals of the two faces across a rim edge (A or B): after the
   // fusion, and in the inputs between the kept face and the band face (the surface's own).
   double rim_angle_deg = 0.0, input_rim_angle_deg = 0.0;
-  double fuse_ms = 0.0;
+  double fuse_ms = 0.0;  // including the seam check
+  // Face pairs that intersect (intersect.hpp) with a face of the transition (Fc: the last
+  // fc_faces faces of the output, in either path) in one of them, and the check's time.
+  std::size_t seam_intersections = 0;
+  double seam_check_ms = 0.0;
   // Empty, or why the FCF fusion was not possible and the zipper (fusion_zipper.cpp: plane cuts
   // 5 mm from both loops, up to 4 rows of eq. 6 zipped to the rims) fused the meshes instead.
   std::string fallback;
