@@ -127,6 +127,8 @@ void run_fuse(const FuseOptions& o) {
         "  rims:   largest normal angle across A and B {:.1f} deg (inputs there {:.1f} deg)\n",
         r.rim_angle_deg, r.input_rim_angle_deg);
     if (!r.fallback.empty()) spdlog::warn("fuse: no FCF fusion, fell back to the {}", r.fallback);
+    fmt::print("  seam:   {} self-intersecting face pair{} ({:.1f} ms)\n", r.seam_intersections,
+               r.seam_intersections == 1 ? "" : "s", r.seam_check_ms);
     fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
                topo.summary());
     fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
@@ -152,6 +154,8 @@ void run_fuse(const FuseOptions& o) {
           {"fallback", r.fallback},
           {"rim_angle_deg", r.rim_angle_deg},
           {"input_rim_angle_deg", r.input_rim_angle_deg},
+          {"seam_intersections", r.seam_intersections},
+          {"seam_check_ms", r.seam_check_ms},
           {"output_vertices", r.output_vertices},
           {"output_faces", r.output_faces},
           {"boundary_edges", topo.boundary_edges},

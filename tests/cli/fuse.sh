@@ -24,7 +24,7 @@ done
 grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "summary: $(cat "$tmp/out.txt")"
 grep -q "scale clamped\|clamped" "$tmp/err.txt" || fail "no warning about the clamped scale"
 for want in '"boundary_edges": 0' '"components": 1' '"clean": true' '"F1"' '"F2"' '"Fc"' \
-    '"vertices_added"' '"fuse_ms"'; do
+    '"vertices_added"' '"fuse_ms"' '"seam_intersections": 0'; do
   grep -q "$want" "$tmp/fused.json" || fail "report lacks $want"
 done
 
