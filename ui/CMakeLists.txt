@@ -24,6 +24,7 @@ add_library(booth_ui
   src/egl_context.cpp
   src/render_thread.cpp
   src/renderer.cpp
+  src/draw_order.cpp
   src/contact_sheet.cpp
   src/crowd.cpp
 )

@@ -45,10 +45,10 @@ int run_crowd_command(const CrowdCommandOptions& o) {
     std::printf("crowd: %zu agents from %zu set%s, %zu frames of %dx%d, %s\n", o.agents,
                 sets.size(), sets.size() == 1 ? "" : "s", o.frames, o.width, o.height,
                 renderer.description().c_str());
-    std::printf("  %-5s %8s %9s %12s %9s  %s\n", "lod", "fps", "ms/frame", "triangles", "drawn",
-                "agents per level (mean per frame)");
+    std::printf("  %-5s %8s %9s %9s %12s %9s  %s\n", "lod", "fps", "ms/frame", "cpu ms",
+                "triangles", "drawn", "agents per level (mean per frame)");
     nlohmann::json runs = nlohmann::json::array();
-    std::vector<double> fps;
+    std::vector<double> fps, cpu;
     for (const ui::LodMode mode : {ui::LodMode::kAuto, ui::LodMode::kFine}) {
       const bool is_auto = mode == ui::LodMode::kAuto;
       if (o.lod != "both" && (o.lod == "auto") != is_auto) continue;
@@ -71,14 +71,18 @@ int run_crowd_command(const CrowdCommandOptions& o) {
                       r.mean_agents_per_level[l]);
         levels += buf;
       }
-      std::printf("  %-5s %8.2f %9.1f %12.0f %9.0f  %s\n", is_auto ? "auto" : "fine", r.fps,
-                  1000.0 / std::max(r.fps, 1e-9), r.mean_triangles, r.mean_drawn_agents,
+      const double cpu_ms =
+          1000.0 * r.render_cpu_seconds / double(std::max<std::size_t>(1, r.frames));
+      std::printf("  %-5s %8.2f %9.1f %9.1f %12.0f %9.0f  %s\n", is_auto ? "auto" : "fine", r.fps,
+                  1000.0 / std::max(r.fps, 1e-9), cpu_ms, r.mean_triangles, r.mean_drawn_agents,
                   levels.c_str());
       fps.push_back(r.fps);
+      cpu.push_back(cpu_ms);
       runs.push_back({{"lod", is_auto ? "auto" : "fine"},
                       {"frames", r.frames},
                       {"fps", r.fps},
                       {"render_seconds", r.render_seconds},
+                      {"render_cpu_seconds", r.render_cpu_seconds},
                       {"simulate_ms_per_frame", r.simulate_ms_per_frame},
                       {"mean_triangles", r.mean_triangles},
                       {"mean_drawn_agents", r.mean_drawn_agents},
@@ -86,8 +90,10 @@ int run_crowd_command(const CrowdCommandOptions& o) {
                       {"exited", r.exited}});
     }
     if (fps.size() == 2 && fps[1] > 0) {
-      std::printf("  LOD / all fine: %.2f times the frame rate (the paper: 22 / 7.5 = 2.9)\n",
-                  fps[0] / fps[1]);
+      std::printf(
+          "  LOD / all fine: %.2f times the frame rate (the paper: 22 / 7.5 = 2.9), %.2f times "
+          "less CPU time a frame\n",
+          fps[0] / fps[1], cpu[0] > 0 ? cpu[1] / cpu[0] : 0.0);
     }
     // The switches: an agent at each switch distance with either adjacent level.
     const std::vector<ui::SwitchCheck> checks =
@@ -107,20 +113,23 @@ int run_crowd_command(const CrowdCommandOptions& o) {
                           {"ssim", c.ssim}});
     }
     if (!o.report.empty()) {
-      write_json_report(o.report, {{"agents", o.agents},
-                                   {"frames", o.frames},
-                                   {"width", o.width},
-                                   {"height", o.height},
-                                   {"fov_y_deg", o.fov},
-                                   {"camera_height_m", o.camera_height},
-                                   {"camera_offset_m", o.camera_offset},
-                                   {"renderer", renderer.description()},
-                                   {"runs", runs},
-                                   {"lod_over_fine", fps.size() == 2 && fps[1] > 0
-                                                         ? nlohmann::json(fps[0] / fps[1])
-                                                         : nlohmann::json(nullptr)},
-                                   {"switches", switches},
-                                   {"ssim_threshold", o.ssim_threshold}});
+      write_json_report(
+          o.report,
+          {{"agents", o.agents},
+           {"frames", o.frames},
+           {"width", o.width},
+           {"height", o.height},
+           {"fov_y_deg", o.fov},
+           {"camera_height_m", o.camera_height},
+           {"camera_offset_m", o.camera_offset},
+           {"renderer", renderer.description()},
+           {"runs", runs},
+           {"lod_over_fine", fps.size() == 2 && fps[1] > 0 ? nlohmann::json(fps[0] / fps[1])
+                                                           : nlohmann::json(nullptr)},
+           {"lod_over_fine_cpu", cpu.size() == 2 && cpu[0] > 0 ? nlohmann::json(cpu[1] / cpu[0])
+                                                               : nlohmann::json(nullptr)},
+           {"switches", switches},
+           {"ssim_threshold", o.ssim_threshold}});
     }
     return invisible ? kExitOk : kExitTarget;
   } catch (const ui::RenderError& e) {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <utility>
 
 #include "booth/ui/crowd.hpp"
 #include "booth/ui/image.hpp"
@@ -140,6 +142,53 @@ TEST(CrowdRender, RunsAndChecksSwitches) {
     EXPECT_GT(c.ssim, 0.5);
     EXPECT_LE(c.ssim, 1.0);
   }
+}
+
+// Back-face culling (draw_order.hpp) changes no pixel of a closed mesh seen from outside, whichever
+// way it is wound: the inverted sphere culls its front faces, and draws the same picture.
+TEST(CrowdRender, CullingShowsClosedMeshesWhicheverWayTheyAreWound) {
+  std::unique_ptr<booth::ui::Renderer> r;
+  try {
+    r = std::make_unique<booth::ui::Renderer>();
+  } catch (const booth::ui::RenderError& e) {
+    GTEST_SKIP() << "no EGL display: " << e.what();
+  }
+  booth::core::TriMesh sphere = booth::test::icosphere(3);
+  booth::core::TriMesh inverted = sphere;
+  for (auto& f : inverted.faces) std::swap(f[1], f[2]);
+  booth::core::TriMesh open = sphere;  // not culled: a hole
+  open.faces.pop_back();
+  booth::ui::Scene scene;
+  scene.eye = {0.0f, 2.0f, 6.0f};
+  scene.target = {0.0f, 1.0f, 0.0f};
+  booth::ui::Image img[3];
+  const booth::core::TriMesh* meshes[3] = {&sphere, &inverted, &open};
+  for (int k = 0; k < 3; ++k) {
+    const booth::ui::MeshId id = r->upload_mesh(*meshes[k]);
+    scene.batches = {{id, {{-1.2f, 0.0f, 0.0f, 1.0f}, {1.2f, 0.0f, 0.7f, 1.0f}}, {200, 190, 180}}};
+    (void)r->draw_scene(scene, 160, 120, &img[k]);
+    r->release_mesh(id);
+  }
+  std::size_t lit = 0, differ = 0;
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      lit += img[0].pixel(x, y)[0] != scene.background.r ? 1 : 0;
+      for (int c = 0; c < 3; ++c) {
+        differ += std::abs(int(img[0].pixel(x, y)[c]) - int(img[1].pixel(x, y)[c])) > 2 ? 1 : 0;
+      }
+    }
+  }
+  // Two spheres of radius 1 about 6.4 m away, 104 px focal length: about 2 x 850 pixels.
+  EXPECT_GT(lit, 1500u);
+  EXPECT_EQ(differ, 0u);
+  // The open sphere (not culled) differs only around its one missing face.
+  std::size_t open_differ = 0;
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      open_differ += img[0].pixel(x, y)[1] != img[2].pixel(x, y)[1] ? 1 : 0;
+    }
+  }
+  EXPECT_LT(open_differ, 200u);
 }
 
 }  // namespace

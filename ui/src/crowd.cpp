@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <limits>
 #include <queue>
 #include <stdexcept>
@@ -390,24 +391,24 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
   Scene scene;
   scene.fov_y_deg = o.fov_y_deg;
   scene.far_m = 400.0;
-  for (std::size_t f = 0; f < o.frames; ++f) {
-    const auto t0 = Clock::now();
-    sim.step(static_cast<float>(o.dt));
-    const auto t1 = Clock::now();
+  // One frame's scene: every agent in the view frustum at the level its distance calls for,
+  // nearest level first and the building last (front to back: the floor's pixels under the
+  // agents then fail the depth test instead of being shaded twice).
+  std::vector<std::vector<Batch>> per(sets.size());
+  std::vector<double> per_level(max_levels);
+  const auto build_scene = [&](std::size_t f) {
     const CameraPose pose = crowd_camera(o.frames > 1 ? double(f) / double(o.frames - 1) : 0.0,
                                          o.camera_height_m, o.camera_offset_m);
     scene.eye = pose.eye;
     scene.target = pose.target;
     const Frustum view = frustum(pose, o.fov_y_deg, double(o.width) / double(o.height));
-    scene.batches.clear();
-    scene.batches.push_back({floor, {Instance{}}, Rgb{92, 96, 104}});
-    scene.batches.push_back({walls, {Instance{}}, Rgb{150, 140, 128}});
-    std::vector<std::vector<Batch>> per(sets.size());
     for (std::size_t s = 0; s < sets.size(); ++s) {
+      per[s].clear();
       for (std::size_t l = 0; l < sets[s].levels.size(); ++l) {
         per[s].push_back({ids[s][l], {}, kPalette[s % std::size(kPalette)]});
       }
     }
+    std::fill(per_level.begin(), per_level.end(), 0.0);
     for (const Agent& a : sim.agents()) {
       if (a.out) continue;
       const Eigen::Vector3f centre(a.x, mid_height[a.type], a.z);
@@ -415,15 +416,33 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
       const double d = (centre - pose.eye).norm();
       const std::size_t level = choose_level(sets[a.type].switch_m, d, o.mode);
       per[a.type][level].instances.push_back({a.x, a.z, a.heading, 1.0f});
-      report.mean_agents_per_level[level] += 1.0;
+      per_level[level] += 1.0;
     }
-    for (auto& batches : per) {
-      for (Batch& b : batches) scene.batches.push_back(std::move(b));
+    scene.batches.clear();
+    for (std::size_t l = 0; l < max_levels; ++l) {
+      for (auto& batches : per) {
+        if (l < batches.size()) scene.batches.push_back(std::move(batches[l]));
+      }
     }
+    scene.batches.push_back({walls, {Instance{}}, Rgb{150, 140, 128}});
+    scene.batches.push_back({floor, {Instance{}}, Rgb{92, 96, 104}});
+  };
+  // An untimed first frame: llvmpipe compiles the shaders' code for the state at the first draw
+  // (tens of milliseconds), which would otherwise count against whichever mode runs first.
+  build_scene(0);
+  (void)renderer.draw_scene(scene, o.width, o.height, nullptr);
+  std::clock_t cpu_time = 0;
+  for (std::size_t f = 0; f < o.frames; ++f) {
+    const auto t0 = Clock::now();
+    sim.step(static_cast<float>(o.dt));
+    const auto t1 = Clock::now();
+    const std::clock_t c1 = std::clock();
+    build_scene(f);
     Image frame;
     const SceneStats stats =
         renderer.draw_scene(scene, o.width, o.height, o.out_dir.empty() ? nullptr : &frame);
     const auto t2 = Clock::now();
+    cpu_time += std::clock() - c1;
     if (!o.out_dir.empty()) {
       char name[32];
       std::snprintf(name, sizeof name, "frame-%04zu.png", f);
@@ -431,6 +450,7 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
     }
     simulate_time += t1 - t0;
     render_time += t2 - t1;
+    for (std::size_t l = 0; l < max_levels; ++l) report.mean_agents_per_level[l] += per_level[l];
     report.mean_triangles += double(stats.triangles);
     report.mean_drawn_agents += double(stats.instances - 2);  // less the floor and the walls
   }
@@ -442,6 +462,7 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
   const double frames = double(std::max<std::size_t>(1, o.frames));
   report.frames = o.frames;
   report.render_seconds = std::chrono::duration<double>(render_time).count();
+  report.render_cpu_seconds = double(cpu_time) / double(CLOCKS_PER_SEC);
   report.fps = report.render_seconds > 0 ? double(o.frames) / report.render_seconds : 0.0;
   report.simulate_ms_per_frame =
       std::chrono::duration<double, std::milli>(simulate_time).count() / frames;

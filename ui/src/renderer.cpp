@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "booth/core/gltf_writer.hpp"
+#include "booth/ui/draw_order.hpp"
 #include "egl_context.hpp"
 #include "gl_objects.hpp"
 #include "render_thread.hpp"
@@ -117,6 +118,7 @@ void main() {
 )";
 
 constexpr int kSamples = 4;
+constexpr std::size_t kVertexCache = 16;  // vertices; what Tipsify orders faces for
 constexpr double kFovYDeg = 30.0;
 constexpr double kMargin = 0.04;
 
@@ -212,6 +214,7 @@ struct GpuMesh {
   gl::VertexArray vao;
   gl::Buffer vertices, indices, instances;
   std::size_t faces = 0;
+  GLenum cull = GL_NONE;  // the faces that cannot be seen: GL_BACK, GL_FRONT or none
 };
 
 // The multisampled framebuffer and its resolve target, kept while the size stays.
@@ -377,13 +380,21 @@ struct GlState {
     m->indices = gl::make_buffer();
     m->instances = gl::make_buffer();
     m->faces = mesh.faces.size();
+    const HiddenFaces hidden = hidden_faces(mesh);
+    m->cull = hidden == HiddenFaces::kBack    ? GL_BACK
+              : hidden == HiddenFaces::kFront ? GL_FRONT
+                                              : GL_NONE;
+    // Scanned and simplified meshes come in no useful face order (about 1.3 vertex transforms
+    // per face); reordered, every instance costs the vertex stage about half as much.
+    const std::vector<core::Face> faces =
+        cache_ordered_faces(mesh.faces, mesh.positions.size(), kVertexCache);
     glBindVertexArray(m->vao.get());
     glBindBuffer(GL_ARRAY_BUFFER, m->vertices.get());
     glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(float)),
                  vertices.data(), GL_STATIC_DRAW);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m->indices.get());
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(mesh.faces.size() * sizeof(core::Face)), mesh.faces.data(),
+                 static_cast<GLsizeiptr>(faces.size() * sizeof(core::Face)), faces.data(),
                  GL_STATIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
@@ -432,9 +443,19 @@ struct GlState {
     glUniformMatrix4fv(i_view_projection, 1, GL_FALSE, cam.view_projection.data());
     glUniformMatrix3fv(i_view_rotation, 1, GL_FALSE, cam.rotation.data());
     SceneStats stats;
+    GLenum culling = GL_NONE;  // as set above
     for (const Batch& b : scene.batches) {
       if (b.instances.empty()) continue;
       GpuMesh& m = mesh_of(b.mesh);
+      if (m.cull != culling) {
+        if (m.cull == GL_NONE) {
+          glDisable(GL_CULL_FACE);
+        } else {
+          glEnable(GL_CULL_FACE);
+          glCullFace(m.cull);
+        }
+        culling = m.cull;
+      }
       glBindVertexArray(m.vao.get());
       glBindBuffer(GL_ARRAY_BUFFER, m.instances.get());
       glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(b.instances.size() * sizeof(Instance)),

@@ -13,9 +13,11 @@
 // (1.1-1.5 m/s, time constant 0.5 s), is pushed apart from agents closer than 0.7 m, and slides
 // along walls. An agent that reaches an exit leaves the scene.
 //
-// Drawing: one instanced draw call per (set, level) each frame; each agent's level chosen per
-// frame from its distance to the camera and its set's switch distances (or always LOD0 for
-// "fine"); agents outside the view frustum are culled in both modes alike.
+// Drawing: one instanced draw call per (set, level) each frame, one instance buffer upload each,
+// nearest level first and the building last; each agent's level chosen per frame from its
+// distance to the camera and its set's switch distances (or always LOD0 for "fine"); agents
+// outside the view frustum are culled in both modes alike, and so are the back faces of closed
+// levels (draw_order.hpp). Nothing is read back unless frames are written.
 
 #include <cstddef>
 #include <cstdint>
@@ -128,6 +130,10 @@ struct CrowdRunReport {
   std::size_t frames = 0;
   double render_seconds = 0;  // culling, batching, drawing and glFinish, all frames
   double fps = 0;             // frames / render_seconds
+  // The process's CPU time over the same spans (the render thread and llvmpipe's rasteriser
+  // threads, all frames): the work a frame takes, which other programs on the machine do not
+  // change the way they change render_seconds.
+  double render_cpu_seconds = 0;
   double simulate_ms_per_frame = 0;
   double mean_triangles = 0;                  // submitted per frame
   double mean_drawn_agents = 0;               // after culling, per frame
