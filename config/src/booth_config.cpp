@@ -314,6 +314,14 @@ const std::vector<Field>& fields() {
       int_field(
           "memory", "budget_mb", [](BoothConfig& c) -> int& { return c.memory.budget_mb; }, 16,
           1 << 16, "working memory of the whole chain"),
+      // display
+      string_field(
+          "display", "enabled", [](BoothConfig& c) -> std::string& { return c.display.enabled; },
+          {"auto", "on", "off"}, false,
+          "an attached screen through KMS: auto (when one is connected), on or off"),
+      string_field(
+          "display", "device", [](BoothConfig& c) -> std::string& { return c.display.device; }, {},
+          true, "DRM card, e.g. /dev/dri/card0; empty: the first with a connected screen"),
   };
   return table;
 }
@@ -459,6 +467,10 @@ void check_booth_config(const BoothConfig& c) {
   }
   if (c.camera.backend == "oni" && c.camera.uri.empty()) {
     throw ConfigError("camera.uri = \"\": the oni backend needs the recording's path");
+  }
+  if (!c.display.device.empty() && c.display.device.rfind("/dev/dri/card", 0) != 0) {
+    throw ConfigError("display.device = " + echo_string(c.display.device) +
+                      ": must be a DRM card, /dev/dri/cardN, or empty for the first connected one");
   }
   std::error_code ec;
   for (const auto& [key, path] : {std::pair<std::string, std::filesystem::path>{

@@ -118,11 +118,38 @@ TEST(BoothConfig, RelationsAndPresetFilesAreChecked) {
   }
 }
 
+TEST(BoothConfig, DisplayIsAutoByDefaultAndChecked) {
+  BoothConfig c = default_booth_config(kData);
+  EXPECT_EQ(c.display.enabled, "auto");
+  EXPECT_EQ(c.display.device, "");
+  apply_booth_config_text(c, "[display]\nenabled = \"on\"\ndevice = \"/dev/dri/card1\"\n",
+                          "booth.toml", "/etc/booth");
+  EXPECT_EQ(c.display.enabled, "on");
+  EXPECT_EQ(c.display.device, "/dev/dri/card1");
+  EXPECT_NO_THROW(check_booth_config(c));
+  apply_booth_override(c, "display.enabled=off", "/");
+  EXPECT_EQ(c.display.enabled, "off");
+  EXPECT_EQ(error_of("[display]\nenabled = true\n"),
+            "booth.toml:2:11: display.enabled = true: must be a string");
+  EXPECT_EQ(error_of("[display]\nenabled = \"yes\"\n"),
+            "booth.toml:2:11: display.enabled = \"yes\": must be one of auto, on, off");
+  c.display.device = "/dev/fb0";
+  try {
+    check_booth_config(c);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(),
+                 "display.device = \"/dev/fb0\": must be a DRM card, /dev/dri/cardN, or empty for "
+                 "the first connected one");
+  }
+}
+
 TEST(BoothConfig, PrintedSettingsReadBackToTheSame) {
   BoothConfig c = default_booth_config(kData);
   apply_booth_override(c, "camera.width=320", "/");
   apply_booth_override(c, "camera.height=240", "/");
   apply_booth_override(c, "gpio.button=17", "/");
+  apply_booth_override(c, "display.device=/dev/dri/card2", "/");
   const std::string text = to_toml(c);
   BoothConfig back = default_booth_config("/elsewhere");
   apply_booth_config_text(back, text, "printed.toml", "/");

@@ -181,4 +181,78 @@ EglContext::~EglContext() {
   eglReleaseThread();
 }
 
+struct EglWindow::Impl {
+  EGLDisplay display = EGL_NO_DISPLAY;
+  EGLContext context = EGL_NO_CONTEXT;
+  EGLSurface surface = EGL_NO_SURFACE;
+};
+
+EglWindow::EglWindow(void* gbm_device, void* gbm_surface, int gbm_format)
+    : impl_(std::make_unique<Impl>()) {
+  const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+      eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  if (get_platform_display == nullptr || !has_extension(client, "EGL_KHR_platform_gbm")) {
+    throw RenderError("open EGL display on GBM: libEGL has no EGL_KHR_platform_gbm");
+  }
+  EGLDisplay d = get_platform_display(EGL_PLATFORM_GBM_KHR, gbm_device, nullptr);
+  EGLint major = 0, minor = 0;
+  if (d == EGL_NO_DISPLAY || eglInitialize(d, &major, &minor) != EGL_TRUE) {
+    throw RenderError("open EGL display on GBM: " + egl_error_name(eglGetError()));
+  }
+  retain(d);
+  impl_->display = d;
+  const auto fail = [&](const std::string& what) {
+    const std::string why = egl_error_name(eglGetError());
+    if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(d, impl_->context);
+    if (impl_->surface != EGL_NO_SURFACE) eglDestroySurface(d, impl_->surface);
+    if (release(d)) eglTerminate(d);
+    throw RenderError("EGL on GBM: " + what + ": " + why);
+  };
+  if (eglBindAPI(EGL_OPENGL_ES_API) != EGL_TRUE) fail("eglBindAPI");
+  const EGLint config_attributes[] = {
+      EGL_SURFACE_TYPE,    EGL_WINDOW_BIT,     EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
+      EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_NONE};
+  EGLint count = 0;
+  if (eglChooseConfig(d, config_attributes, nullptr, 0, &count) != EGL_TRUE || count <= 0) {
+    fail("no window config");
+  }
+  std::vector<EGLConfig> configs(static_cast<std::size_t>(count));
+  eglChooseConfig(d, config_attributes, configs.data(), count, &count);
+  // The config must render in the surface's format: its native visual is the GBM format.
+  EGLConfig config = nullptr;
+  for (EGLint i = 0; i < count && config == nullptr; ++i) {
+    EGLint visual = 0;
+    if (eglGetConfigAttrib(d, configs[std::size_t(i)], EGL_NATIVE_VISUAL_ID, &visual) == EGL_TRUE &&
+        visual == gbm_format) {
+      config = configs[std::size_t(i)];
+    }
+  }
+  if (config == nullptr) fail("no config whose native visual is the scan-out format");
+  impl_->surface = eglCreateWindowSurface(
+      d, config, reinterpret_cast<EGLNativeWindowType>(gbm_surface), nullptr);
+  if (impl_->surface == EGL_NO_SURFACE) fail("eglCreateWindowSurface");
+  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 0,
+                                       EGL_NONE};
+  impl_->context = eglCreateContext(d, config, EGL_NO_CONTEXT, context_attributes);
+  if (impl_->context == EGL_NO_CONTEXT) fail("no OpenGL ES 3.0 context");
+  if (eglMakeCurrent(d, impl_->surface, impl_->surface, impl_->context) != EGL_TRUE) {
+    fail("eglMakeCurrent");
+  }
+}
+
+EglWindow::~EglWindow() {
+  eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  eglDestroyContext(impl_->display, impl_->context);
+  eglDestroySurface(impl_->display, impl_->surface);
+  if (release(impl_->display)) eglTerminate(impl_->display);
+  eglReleaseThread();
+}
+
+void EglWindow::swap() {
+  if (eglSwapBuffers(impl_->display, impl_->surface) != EGL_TRUE) {
+    throw RenderError("EGL on GBM: eglSwapBuffers: " + egl_error_name(eglGetError()));
+  }
+}
+
 }  // namespace booth::ui

@@ -86,6 +86,11 @@ inline Renderbuffer make_renderbuffer() {
   glGenRenderbuffers(1, &id);
   return Renderbuffer(id);
 }
+inline Texture make_texture() {
+  GLuint id = 0;
+  glGenTextures(1, &id);
+  return Texture(id);
+}
 
 // Throws RenderError "<what>: GL error 0x0505 (GL_OUT_OF_MEMORY)" when GL has an error pending.
 void check(const char* what);

@@ -12,6 +12,7 @@
 //   [pipeline] mask_preset, body_template, ladder, head_height_m, head_faces, done_timeout_s,
 //              fusion
 //   [memory]   budget_mb
+//   [display]  enabled, device
 //
 // Units are in the key names (_mm, _m, _ms, _s, _mb). Relative paths in the file are taken
 // relative to the file's folder, in code defaults relative to the booth's data folder (data_dir
@@ -98,6 +99,17 @@ struct MemorySettings {
   bool operator==(const MemorySettings&) const = default;
 };
 
+// An attached screen (ui/display.hpp), optional: the live depth preview while capturing and the
+// contact sheet when done, through KMS.
+struct DisplaySettings {
+  // auto: use a display when a /dev/dri card has a connected connector, else nothing (logged
+  // once); on: the same, but no display is logged as an error; off: never open one.
+  std::string enabled = "auto";
+  // A DRM card ("/dev/dri/card1"); empty: the first /dev/dri/card* with a connected connector.
+  std::string device;
+  bool operator==(const DisplaySettings&) const = default;
+};
+
 struct BoothConfig {
   std::string log_level = "info";
   CameraSettings camera;
@@ -106,6 +118,7 @@ struct BoothConfig {
   ReconSettings recon;
   PipelineSettings pipeline;
   MemorySettings memory;
+  DisplaySettings display;
   bool operator==(const BoothConfig&) const = default;
 };
 
