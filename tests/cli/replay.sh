@@ -59,6 +59,14 @@ seq=$(printf '%s\n' "$log" | sed -n 's/.*boothd: \([A-Za-z]*\) --\([a-z-]*\)--> 
   awk -F'>' '$1 != $2' | tr '\n' ' ')
 [[ $seq == "Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
   fail "state sequence: '$seq'"
+# The attached display (display.enabled = auto): boothd says once whether it drives one; where no
+# /dev/dri card has a connected screen (CI, this machine) that is "no display", and nothing more.
+shown=$(grep -cE "boothd: (no display|display /dev/dri)" <<<"$log" || true)
+[[ $shown == 1 ]] || fail "boothd said $shown times whether it has a display, not once"
+if ! grep -q "boothd: display /dev/dri" <<<"$log"; then
+  grep -q "boothd: no display (no /dev/dri card with a connected connector" <<<"$log" ||
+    fail "no display, and boothd did not say why: $(grep -i display <<<"$log")"
+fi
 # LEDs: the log has changes; the error LED (2) never came on in a good run; busy (1) blinked.
 [[ -s $tmp/leds2.log ]] || fail "no LED changes logged"
 [[ -z $(awk '$2 == 2 && $3 == 1' "$tmp/leds2.log") ]] || fail "error LED on in a good run"

@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <deque>
@@ -26,7 +27,9 @@
 #include "booth/device/gpio.hpp"
 #include "booth/device/notify.hpp"
 #include "booth/device/storage.hpp"
+#include "booth/ui/display.hpp"
 #include "booth/ui/gestures.hpp"
+#include "booth/ui/image.hpp"
 #include "booth/ui/indicators.hpp"
 #include "booth/ui/renderer.hpp"
 #include "event_queue.hpp"
@@ -190,6 +193,8 @@ class Daemon {
   State no_camera_or(State otherwise);
   void poll_stick();
   void update_leds();
+  void open_display();
+  void show_on_display(State s);
   void print_summary() const;
   [[nodiscard]] bool idle_and_finished() const;
 
@@ -209,6 +214,8 @@ class Daemon {
   std::unique_ptr<device::Leds> leds_;
   std::unique_ptr<device::CameraWatch> camera_watch_;
   std::unique_ptr<ui::Renderer> renderer_;  // the render thread; null: no thumbnails
+  std::unique_ptr<ui::Display> display_;    // the attached screen; null: none (display.enabled)
+  std::filesystem::path last_set_;          // the set last exported: its contact sheet when Done
   device::ServiceNotifier notifier_;
   std::atomic<bool> camera_present_{true};
   MemoryNeed need_;
@@ -306,6 +313,7 @@ Daemon::Daemon(const DaemonOptions& options)
   } catch (const ui::RenderError& e) {
     spdlog::warn("boothd: no renderer, sets get no thumbnails: {}", e.what());
   }
+  open_display();
   // A recording or the virtual Kinect is always "plugged in"; a USB camera is watched.
   // A --camera-sim script replaces the watch (tests: a camera that never arrives or goes away).
   const bool usb_camera = options_.replay.empty() && cfg_.camera.backend != "oni" &&
@@ -490,6 +498,16 @@ State Daemon::start_capture(const Event&) {
       camera.present = &camera_present_;
       camera.reset = [this] { return camera_watch_->reset(); };
     }
+    if (display_) {
+      // The live depth preview: the subject's crop depths white to grey, the room black; about
+      // 10 pictures a second (the display keeps only the latest anyway).
+      const int near_mm = static_cast<int>(std::lround(cfg_.recon.crop_near_m * 1000.0));
+      const int far_mm = static_cast<int>(std::lround(cfg_.recon.crop_far_m * 1000.0));
+      camera.preview = [this, near_mm, far_mm](const device::DepthFrame& f) {
+        if (f.index % 3 != 0 || f.width <= 0 || f.height <= 0) return;
+        display_->show(ui::depth_preview(f.depth_mm, f.width, f.height, near_mm, far_mm));
+      };
+    }
     const CaptureResult r = capture(
         cfg_, options_.replay, dir / "capture.oni", cancel_, [](std::string_view, double) {},
         camera);
@@ -579,6 +597,7 @@ State Daemon::start_export(const std::string& id) {
 State Daemon::exported(const Event& e) {
   timings_[e.job].exported = Clock::now();
   timings_[e.job].set = e.text;
+  last_set_ = e.text;
   exported_jobs_.push_back(e.job);
   to_export_.erase(std::remove(to_export_.begin(), to_export_.end(), e.job), to_export_.end());
   const State next = next_work(State::kDone);
@@ -655,7 +674,53 @@ State Daemon::eject(const Event&) {
   return State::kIdle;
 }
 
+void Daemon::open_display() {
+  const std::string& enabled = cfg_.display.enabled;
+  if (enabled == "off") {
+    spdlog::info("boothd: display.enabled = \"off\": no attached display");
+    return;
+  }
+  const std::vector<ui::CardInfo> cards = ui::probe_cards();
+  const std::optional<std::size_t> card = ui::choose_card(cards, cfg_.display.device);
+  if (!card) {
+    const std::string why =
+        (cfg_.display.device.empty() ? "" : "display.device = " + cfg_.display.device + ": ") +
+        ui::describe_cards(cards);
+    // Said once, here: absent a display the booth shows nothing and says nothing more of it.
+    if (enabled == "on") {
+      spdlog::error("boothd: display.enabled = \"on\", but {}: no preview", why);
+    } else {
+      spdlog::info("boothd: no display ({}): no preview", why);
+    }
+    return;
+  }
+  try {
+    display_ = std::make_unique<ui::Display>(cards[*card]);
+    spdlog::info("boothd: display {}: the depth preview while capturing, the result when done",
+                 display_->description());
+  } catch (const ui::DisplayError& e) {
+    spdlog::log(enabled == "on" ? spdlog::level::err : spdlog::level::warn,
+                "boothd: no display: {}", e.what());
+  }
+}
+
+// What the screen shows in each state: the preview frames while capturing (posted by the
+// capture), the contact sheet of the set just exported when done, black otherwise.
+void Daemon::show_on_display(State s) {
+  if (!display_ || s == State::kCapturing) return;
+  ui::Image picture;
+  if (s == State::kDone && !last_set_.empty()) {
+    try {
+      picture = ui::read_png(last_set_ / "sheet.png");
+    } catch (const std::exception& e) {
+      spdlog::warn("boothd: display: no contact sheet to show: {}", e.what());
+    }
+  }
+  display_->show(std::move(picture));
+}
+
 void Daemon::enter(State s) {
+  show_on_display(s);
   if (s != State::kError) indicator_.error = ui::ErrorCode::kNone;
   if (s != State::kProcessing && s != State::kExporting) indicator_.progress = 0.0;
   state_ = s;

@@ -443,6 +443,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     waits = 0;
     reset = false;
     ++result.frames;
+    if (camera.preview) camera.preview(frame);
     if (result.frames % 30 == 0)
       progress("capturing",
                std::min(1.0, static_cast<double>(result.frames) / static_cast<double>(wanted)));

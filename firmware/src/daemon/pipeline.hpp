@@ -61,6 +61,9 @@ struct CaptureResult {
 struct CaptureCamera {
   const std::atomic<bool>* present = nullptr;  // null: not watched; false: unplugged
   std::function<bool()> reset;                 // empty: no reset; true: the reset went through
+  // Called with every frame the capture takes, on the capture's thread (the attached display's
+  // live preview); empty: none. Must return quickly: the camera does not wait.
+  std::function<void(const device::DepthFrame&)> preview;
 };
 
 // Captures one turn into `out_oni` (atomically: nothing at that path until it is whole). With a
