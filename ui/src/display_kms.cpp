@@ -227,10 +227,12 @@ struct Scanout {
     vao.reset();
     program.reset();
     egl.reset();
-    if (saved) {
+    if (saved && saved->buffer_id != 0 && saved->mode_valid) {
       std::uint32_t c = connector;
       drmModeSetCrtc(fd.get(), saved->crtc_id, saved->buffer_id, saved->x, saved->y, &c, 1,
                      &saved->mode);
+    } else if (modeset) {
+      drmModeSetCrtc(fd.get(), crtc, 0, 0, 0, nullptr, 0, nullptr);  // it was off: off again
     }
     if (front != nullptr) gbm_surface_release_buffer(surface.get(), front);
   }
