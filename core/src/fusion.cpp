@@ -1054,7 +1054,8 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
     side1 = band_and_map(head, head_loop, params, axis, 0.0, 1.0 + kOverlap, "head");
     side2 = band_and_map(body, body_loop, params, axis, 1.0, -kOverlap, "body");
   } catch (const FusionError& e) {
-    // No band maps (a handle in a noisy neck, a pinched rim): the zipper, which needs none.
+    // No band maps (a neck loop that runs round holes, a pinched rim): the zipper, which needs
+    // none.
     FusionResult z = fuse_zipper(head, head_loop, body, body_loop, head_flags);
     z.report.variant = params.variant;
     z.report.fallback += std::string("; because ") + e.what();

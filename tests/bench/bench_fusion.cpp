@@ -8,8 +8,14 @@
 // face pairs, the fusion time (median of --runs runs on this one thread), then the time of a whole
 // LOD set (default ladder) built from the improved fusion's result and each level's topology.
 // Run it on a quiet machine for absolute times; the variants' ratio is measured in the same run.
+// With --recon FILE the head is a reconstruction in the first camera frame (as boothd's spool
+// holds it: tests/data/igea-recon-30k.ply, or a job's head.ply) prepared as the appliance's fuse
+// step does (firmware/src/daemon/pipeline.cpp: head frame, booth frame, neck cut with the search,
+// holes filled and refined), at its own size unless --faces is given. "s.i." is CGAL's count of
+// self-intersecting pairs in the whole result, "seam s.i." the product's own check of the seam
+// (core/intersect.hpp; its time, of the last run, is "seam ms", included in "fuse ms").
 //
-// usage: bench_fusion [--faces N] [--runs N] [--band-width M]
+// usage: bench_fusion [--faces N] [--runs N] [--band-width M] [--recon FILE]
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -17,6 +23,7 @@
 #include <spdlog/fmt/fmt.h>
 
 #include <CLI/CLI.hpp>
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
@@ -29,6 +36,7 @@
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
+#include "booth/core/head_frame.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/simplify.hpp"
@@ -66,27 +74,59 @@ int main(int argc, char** argv) {
   app.add_option("--faces", faces, "simplify the head to this many faces first (default 50000)");
   app.add_option("--runs", runs, "fusions per variant; the median time is shown (default 5)");
   app.add_option("--band-width", band_width, "FusionParams::band_width, metres (default 0.03)");
+  std::string recon;
+  auto* faces_opt = app.get_option("--faces");
+  app.add_option("--recon", recon,
+                 "a reconstructed head (first camera frame, metres), prepared as boothd does");
   CLI11_PARSE(app, argc, argv);
   namespace core = booth::core;
   const std::string root = BOOTH_SOURCE_DIR;
 
   const core::LoadedTemplate tpl = core::load_template(
       booth::config::load_body_template(root + "/config/bodies/makehuman/makehuman.toml"));
-  TriMesh head = core::read_mesh(root + "/tests/data/igea-head.ply");
-  core::SimplifyParams sp;
-  sp.target_faces = faces;
-  (void)core::simplify(head, sp);
-  const core::PrepareReport prep = core::prepare_head(head, core::head_neck_plane(head));
+  TriMesh head = core::read_mesh(recon.empty() ? root + "/tests/data/igea-head.ply" : recon);
+  if (recon.empty() || faces_opt->count() > 0) {
+    core::SimplifyParams sp;
+    sp.target_faces = faces;
+    (void)core::simplify(head, sp);
+  }
+  core::PrepareReport prep;
+  std::string what;
+  if (recon.empty()) {
+    prep = core::prepare_head(head, core::head_neck_plane(head));
+    what = fmt::format("igea-head.ply simplified to {} faces", faces);
+  } else {
+    // As pipeline.cpp's fuse step: into the booth's frame, then its PrepareParams.
+    const core::HeadFrameReport hf = core::head_frame(head);
+    Eigen::Matrix3d r0;
+    r0.row(0) = hf.frame.left.transpose();
+    r0.row(1) = hf.frame.up.transpose();
+    r0.row(2) = hf.frame.front.transpose();
+    for (booth::core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
+    core::PrepareParams pp;
+    pp.fill.max_loop_vertices = 8192;
+    pp.fill.refine = true;
+    pp.neck_search = std::max(0.0, 0.75 * (hf.frame.chin - hf.frame.neck.point).dot(hf.frame.up));
+    pp.reopen_rounds = 3;
+    prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
+    what = fmt::format(
+        "{} ({} faces), neck cut {:.1f} mm above the head frame's plane, roundness {:.2f}, {} "
+        "holes filled",
+        recon, head.face_count(), prep.neck_shift * 1e3, prep.neck_roundness,
+        prep.fill.loops_filled);
+  }
   const core::AlignReport align = core::align_head_to_template(head, prep.neck, tpl.neck);
   fmt::print(
-      "head: igea-head.ply simplified to {} faces, cut and aligned: {} vertices, {} faces "
-      "(scale {:.3g}{}); body: makehuman, {} vertices, {} faces; band width {} m\n\n",
-      faces, head.vertex_count(), head.face_count(), align.scale, align.clamped ? ", clamped" : "",
+      "head: {}, cut and aligned: {} vertices, {} faces (scale {:.3g}{}); body: makehuman, {} "
+      "vertices, {} faces; band width {} m\n\n",
+      what, head.vertex_count(), head.face_count(), align.scale, align.clamped ? ", clamped" : "",
       tpl.mesh.vertex_count(), tpl.mesh.face_count(), band_width);
 
-  fmt::print("{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>7} {:>9} {:>9} {:>6} {:>9}\n",
-             "variant", "F1 v", "F1 f", "F2 v", "F2 f", "Fc v", "Fc f", "added", "% head",
-             "rim deg", "input deg", "s.i.", "fuse ms");
+  fmt::print(
+      "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>7} {:>9} {:>9} {:>6} {:>9} {:>9} {:>8} "
+      "{}\n",
+      "variant", "F1 v", "F1 f", "F2 v", "F2 f", "Fc v", "Fc f", "added", "% head", "rim deg",
+      "input deg", "s.i.", "seam s.i.", "fuse ms", "seam ms", "fallback");
   TriMesh improved;
   double ms[2] = {0.0, 0.0};
   for (const core::FusionVariant variant :
@@ -105,11 +145,12 @@ int main(int argc, char** argv) {
     ms[variant == core::FusionVariant::kImproved ? 1 : 0] = t;
     fmt::print(
         "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>6.2f}% {:>9.1f} {:>9.1f} {:>6} "
-        "{:>9.1f}\n",
+        "{:>9} {:>9.1f} {:>8.1f} {}\n",
         core::to_string(variant), rep.f1_vertices, rep.f1_faces, rep.f2_vertices, rep.f2_faces,
         rep.fc_vertices, rep.fc_faces, rep.vertices_added,
         100.0 * static_cast<double>(rep.vertices_added) / static_cast<double>(head.vertex_count()),
-        rep.rim_angle_deg, rep.input_rim_angle_deg, self_intersections(r.mesh), t);
+        rep.rim_angle_deg, rep.input_rim_angle_deg, self_intersections(r.mesh),
+        rep.seam_intersections, t, rep.seam_check_ms, rep.fallback.empty() ? "none" : rep.fallback);
     if (variant == core::FusionVariant::kImproved) improved = r.mesh;
   }
   fmt::print("\nimproved / original fusion time: {:.2f}\n", ms[1] / ms[0]);

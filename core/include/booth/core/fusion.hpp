@@ -37,13 +37,13 @@
 //      f' = 0 at both ends, so Fc leaves each rim along its own surface.
 // The result is checked to be closed, 2-manifold, consistently oriented and one piece
 // (FusionError otherwise). Where no band of the head or the body is an annulus that maps without
-// folding (a reconstruction's neck can hold a small handle: seen on the replay test's head), the
-// booth's earlier zipper fuses instead and FusionReport::fallback says why. The seam is checked
-// for self-intersections (intersect.hpp: Fc's faces against each other and their neighbourhood)
-// and the count reported, not refused: a head's own band may bring some (a reconstruction's
-// faired hole patches). Orientation: H1 and H2 must have the same
-// orientation in S, which is what "the loops face each other" means; Hc's faces take it, so the
-// result is oriented like the inputs.
+// folding (seen on the replay's heads while their neck cut joined the rims of holes to the neck
+// loop, which prepare_head now fills first: head.hpp), the booth's earlier zipper fuses instead
+// and FusionReport::fallback says why. The seam is checked for self-intersections (intersect.hpp:
+// Fc's faces against each other and their neighbourhood) and the count reported, not refused: a
+// head's own band may bring some (a reconstruction's faired hole patches). Orientation: H1 and
+// H2 must have the same orientation in S, which is what "the loops face each other" means; Hc's
+// faces take it, so the result is oriented like the inputs.
 
 #include <cstddef>
 #include <cstdint>
