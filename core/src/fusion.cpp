@@ -73,33 +73,6 @@ struct Band {
   std::size_t rings = 0;
 };
 
-std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
-  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
-  for (const Face& f : mesh.faces) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      adj[f[i]].push_back(f[(i + 1) % 3]);
-      adj[f[(i + 1) % 3]].push_back(f[i]);
-    }
-  }
-  std::vector<std::size_t> d(mesh.vertex_count(), std::numeric_limits<std::size_t>::max());
-  std::deque<std::uint32_t> queue;
-  for (std::uint32_t v : loop.vertices) {
-    d[v] = 0;
-    queue.push_back(v);
-  }
-  while (!queue.empty()) {
-    const std::uint32_t v = queue.front();
-    queue.pop_front();
-    for (std::uint32_t w : adj[v]) {
-      if (d[w] == std::numeric_limits<std::size_t>::max()) {
-        d[w] = d[v] + 1;
-        queue.push_back(w);
-      }
-    }
-  }
-  return d;
-}
-
 // Distance from the loop along the edges (Dijkstra), mesh units.
 std::vector<double> edge_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
   std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
@@ -992,6 +965,33 @@ void check_seam(FusionResult& r) {
 }
 
 }  // namespace
+
+std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
+  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
+  for (const Face& f : mesh.faces) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      adj[f[i]].push_back(f[(i + 1) % 3]);
+      adj[f[(i + 1) % 3]].push_back(f[i]);
+    }
+  }
+  std::vector<std::size_t> d(mesh.vertex_count(), std::numeric_limits<std::size_t>::max());
+  std::deque<std::uint32_t> queue;
+  for (std::uint32_t v : loop.vertices) {
+    d[v] = 0;
+    queue.push_back(v);
+  }
+  while (!queue.empty()) {
+    const std::uint32_t v = queue.front();
+    queue.pop_front();
+    for (std::uint32_t w : adj[v]) {
+      if (d[w] == std::numeric_limits<std::size_t>::max()) {
+        d[w] = d[v] + 1;
+        queue.push_back(w);
+      }
+    }
+  }
+  return d;
+}
 
 const char* to_string(FusionVariant v) {
   return v == FusionVariant::kOriginal ? "original" : "improved";

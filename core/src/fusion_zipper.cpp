@@ -8,7 +8,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -34,33 +33,9 @@ struct Side {
   bool by_plane = false;
 };
 
-// Ring distance of every vertex from the loop (breadth first over the faces' edges).
-std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
-  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
-  for (const Face& f : mesh.faces) {
-    for (int i = 0; i < 3; ++i)
-      adj[f[static_cast<std::size_t>(i)]].push_back(f[static_cast<std::size_t>((i + 1) % 3)]);
-  }
-  std::vector<std::size_t> d(mesh.vertex_count(), std::numeric_limits<std::size_t>::max());
-  std::deque<std::uint32_t> queue;
-  for (std::uint32_t v : loop.vertices) {
-    d[v] = 0;
-    queue.push_back(v);
-  }
-  while (!queue.empty()) {
-    const std::uint32_t v = queue.front();
-    queue.pop_front();
-    // Edges are directed in adj; a manifold's interior edges appear both ways, the rim's one way,
-    // which is enough for a breadth-first distance over a connected surface.
-    for (std::uint32_t w : adj[v]) {
-      if (d[w] == std::numeric_limits<std::size_t>::max()) {
-        d[w] = d[v] + 1;
-        queue.push_back(w);
-      }
-    }
-  }
-  return d;
-}
+// (ring_distance is fusion.cpp's, over the edges both ways. The copy this file had followed the
+// faces' directed edges only; on its inputs, whose one boundary is the loop the search starts
+// from, every other edge is there both ways, so the distances are the same.)
 
 // Removes the faces touching a vertex closer than `rings` to the loop; where the rim would not
 // stay one simple loop of a clean single-component mesh, tries one ring fewer.
