@@ -152,9 +152,11 @@ std::optional<Plane> search_neck_plane(const TriMesh& head, const Plane& plane,
     const std::vector<SectionCurve> curves =
         plane_section(head, Plane{plane.point - s.shift * n, plane.normal});
     s.one = curves.size() == 1 && curves[0].closed;
-    if (s.one) {
+    if (!curves.empty()) {
       s.area = curves[0].area;
       s.roundness = curves[0].roundness();
+      // The largest curve at any height tried, one or not: a window where only a bump of the end
+      // cap is one curve has no eligible height.
       largest = std::max(largest, s.area);
     }
   }

@@ -111,8 +111,9 @@ struct PrepareReport {
 // cut, and the cut crosses their patches.
 //
 // With neck_search, heights from the plane up to neck_search into the head are sampled; of those
-// whose section is one closed curve enclosing at least half the largest such section's area (not
-// a bump of the end cap), the lowest whose roundness is within 10% of the best is cut (a neck
+// whose section is one closed curve enclosing at least half the area of the largest curve at any
+// height tried (not a bump of the end cap), the lowest whose roundness is within 10% of the best
+// is cut (a neck
 // crossed by noise has several curves, or one zig-zag curve; the neck itself is round). The head
 // as it is is searched first, then, if no height qualifies, the head with its holes filled; where
 // none qualifies either, the plane given is cut.
