@@ -1,5 +1,6 @@
 #include "daemon.hpp"
 
+#include <malloc.h>
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
@@ -40,6 +41,14 @@
 
 namespace booth::firmware {
 namespace {
+
+// After a job: the heap's free memory goes back to the system. A scan frees a few hundred MiB
+// in pieces of every size on several threads (each with its own malloc arena); without this,
+// glibc keeps some of it, and over a day of scans the resident memory creeps up (the 200-scan
+// soak saw 4 MiB, tests/soak/run). malloc_trim releases the free pages of every arena.
+void give_back_free_memory() {
+  (void)malloc_trim(0);
+}
 
 // User plus system time of the whole process (every thread) so far.
 double process_cpu_seconds() {
@@ -638,6 +647,7 @@ State Daemon::exported(const Event& e) {
   last_set_ = e.text;
   exported_jobs_.push_back(e.job);
   to_export_.erase(std::remove(to_export_.begin(), to_export_.end(), e.job), to_export_.end());
+  give_back_free_memory();
   const State next = next_work(State::kDone);
   return next;
 }
@@ -661,6 +671,7 @@ State Daemon::failed(const Event& e) {
       spdlog::error("boothd: job {}: cannot record the failure: {}", e.job, x.what());
     }
   }
+  give_back_free_memory();
   return error(e.code, e.text);
 }
 
@@ -682,6 +693,7 @@ State Daemon::cancelled(const Event&) {
       spdlog::error("boothd: job {}: {}", current_job_, x.what());
     }
   }
+  give_back_free_memory();
   return no_camera_or(next_work(State::kIdle));
 }
 
