@@ -46,7 +46,8 @@ replay=(--replay "$tmp/rec.oni")
 live=(--set camera.backend=openni2 --set "camera.uri=booth-virtual-kinect:$tmp/vk.cfg"
   --set camera.capture_seconds=3)
 
-# The points, in the order a job passes them (at most four in one step: a step started five
+# The points, in the order a job passes them (at most four in one step, counting a kill on the
+# line that ends the step before it, which lands in this step's first start: a step started five
 # times without finishing gives its job up, as a crash loop would). "live:" points capture from the live virtual Kinect;
 # "+N" kills N ms after the condition. JOB stands for the job being resumed.
 points=(
@@ -67,7 +68,6 @@ points=(
   'log:pipeline: masks'
   'log:step "masked" done'
   'log:building the LOD set'
-  'log:pipeline: LOD set'
   'log:drawing thumbnails'
   'log:pipeline: thumbnails'
   'log:Processing --processed--> Exporting'
