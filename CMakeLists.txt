@@ -64,6 +64,13 @@ target_compile_options(booth_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshado
 if(BOOTH_WERROR)
   target_compile_options(booth_warnings INTERFACE -Werror)
 endif()
+if(BOOTH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # g++ 12's flow analysis sees the sanitizers' instrumentation: -fsanitize=address,undefined gives
+  # -Wmaybe-uninitialized in code that warns nowhere else (OpenMesh's PropertyT::push_back copying
+  # a default VectorT, inlined into core/src/holes.cpp). The normal build keeps the warning, with
+  # -Werror in CI; the sanitizer builds are there for the runtime checks.
+  target_compile_options(booth_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 # Floating point: a*b+c is never contracted into a fused multiply-add. arm64 has FMA in its base
 # instruction set and GCC fuses by default there (x86-64's baseline has none), so without this the
