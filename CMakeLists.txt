@@ -92,6 +92,16 @@ foreach(t OpenMeshCore OpenMeshTools)
   set_property(TARGET ${t} APPEND PROPERTY INTERFACE_COMPILE_DEFINITIONS _USE_MATH_DEFINES)
 endforeach()
 
+# An AddressSanitizer build keeps the plugins vendor libraries dlopen mapped until exit, so that
+# LeakSanitizer sees what their globals hold (tests/sanitizers/keep_plugins_loaded.cpp). Linked
+# into every target below; exported so that libOpenNI2 and libEGL call it, not libc's.
+if(BOOTH_SANITIZE MATCHES "address" AND NOT BOOTH_FUZZ)
+  add_library(booth_keep_plugins_loaded OBJECT tests/sanitizers/keep_plugins_loaded.cpp)
+  set_target_properties(booth_keep_plugins_loaded PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  link_libraries(booth_keep_plugins_loaded)
+  add_link_options(LINKER:--export-dynamic-symbol=dlclose)
+endif()
+
 add_subdirectory(config)
 add_subdirectory(core)
 add_subdirectory(device)
