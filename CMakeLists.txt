@@ -64,6 +64,13 @@ target_compile_options(booth_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshado
 if(BOOTH_WERROR)
   target_compile_options(booth_warnings INTERFACE -Werror)
 endif()
+if(BOOTH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # g++ 12's flow analysis sees the sanitizers' instrumentation: -fsanitize=address,undefined gives
+  # -Wmaybe-uninitialized in code that warns nowhere else (OpenMesh's PropertyT::push_back copying
+  # a default VectorT, inlined into core/src/holes.cpp). The normal build keeps the warning, with
+  # -Werror in CI; the sanitizer builds are there for the runtime checks.
+  target_compile_options(booth_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 # Floating point: a*b+c is never contracted into a fused multiply-add. arm64 has FMA in its base
 # instruction set and GCC fuses by default there (x86-64's baseline has none), so without this the
@@ -84,6 +91,16 @@ find_package(Threads REQUIRED)
 foreach(t OpenMeshCore OpenMeshTools)
   set_property(TARGET ${t} APPEND PROPERTY INTERFACE_COMPILE_DEFINITIONS _USE_MATH_DEFINES)
 endforeach()
+
+# An AddressSanitizer build keeps the plugins vendor libraries dlopen mapped until exit, so that
+# LeakSanitizer sees what their globals hold (tests/sanitizers/keep_plugins_loaded.cpp). Linked
+# into every target below; exported so that libOpenNI2 and libEGL call it, not libc's.
+if(BOOTH_SANITIZE MATCHES "address" AND NOT BOOTH_FUZZ)
+  add_library(booth_keep_plugins_loaded OBJECT tests/sanitizers/keep_plugins_loaded.cpp)
+  set_target_properties(booth_keep_plugins_loaded PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  link_libraries(booth_keep_plugins_loaded)
+  add_link_options(LINKER:--export-dynamic-symbol=dlclose)
+endif()
 
 add_subdirectory(config)
 add_subdirectory(core)
