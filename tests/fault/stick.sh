@@ -183,8 +183,9 @@ for ((i = 0; i < points; i++)); do
   stick_mount "$img" "$media/BOOTHSTICK"
   check_no_half_set "$media/BOOTHSTICK"
   # Where the pull landed: the set's files on the stick, its manifest, the index.
-  set_files=$(find "$media/BOOTHSTICK/booth-avatars/$job" -maxdepth 1 -type f ! -name '*.tmp' \
-    2>/dev/null | wc -l)
+  # (no folder yet when the pull came first: find fails, which must not end the script)
+  set_files=$({ find "$media/BOOTHSTICK/booth-avatars/$job" -maxdepth 1 -type f ! -name '*.tmp' \
+    2>/dev/null || true; } | wc -l)
   stage="$set_files files"
   [[ -f $media/BOOTHSTICK/booth-avatars/$job/manifest.json ]] && stage+=", manifest"
   [[ -f $media/BOOTHSTICK/booth-avatars/index.json ]] && stage+=", index"
@@ -214,7 +215,7 @@ for ((i = 0; i < points; i++)); do
       fail "pull $i ($how at ${delay}s): the resumed export failed without a stick error"
     [[ -d $tmp/$spool/$job ]] || fail "pull $i: the resumed export failed, yet the job left the spool"
     grep -q '"failed": false' "$tmp/$spool/$job/state.json" || fail "pull $i: the job was given up"
-    why=$(grep -Eo "boothd: stick [a-z]+: .{0,160}" "$log" | head -1)
+    why=$(grep -Eo -m1 "boothd: stick [a-z]+: .{0,160}" "$log")
     stick_unmount "$media/BOOTHSTICK"
     if fsck.vfat -n "$img" >"$tmp/fsck.log" 2>&1; then
       fail "pull $i ($how at ${delay}s): the export failed on a FAT fsck.vfat finds clean: $why"
