@@ -645,7 +645,11 @@ State Daemon::exported(const Event& e) {
   timings_[e.job].exported_cpu_s = process_cpu_seconds();
   timings_[e.job].set = e.text;
   last_set_ = e.text;
-  exported_jobs_.push_back(e.job);
+  if (options_.summary) {
+    exported_jobs_.push_back(e.job);
+  } else {
+    timings_.erase(e.job);  // only the summary reads them: a day of scans keeps none
+  }
   to_export_.erase(std::remove(to_export_.begin(), to_export_.end(), e.job), to_export_.end());
   give_back_free_memory();
   const State next = next_work(State::kDone);
@@ -654,6 +658,7 @@ State Daemon::exported(const Event& e) {
 
 State Daemon::failed(const Event& e) {
   ++jobs_failed_;
+  if (!options_.summary) timings_.erase(e.job);
   if (!e.job.empty()) {
     try {
       if (std::filesystem::exists(store_.job_dir(e.job) / "state.json")) {
