@@ -174,10 +174,9 @@ void reconstruct(const fs::path& dir, const config::BoothConfig& cfg,
       }
     });
     if (cancel) throw Cancelled();
-    open.reset();
     if (h.recon) {
       recon = std::move(h.recon);
-      done = integrate_recording(*open_capture(dir), *recon, &h.hashes, cancel, progress);
+      done = integrate_recording(*open, *recon, &h.hashes, cancel, progress);
       if (!done) {
         spdlog::warn(
             "pipeline: reconstruction: the recording does not hold the {} frames integrated "
