@@ -125,6 +125,28 @@ TEST(Fusion, VariantNames) {
   }
 }
 
+#if BOOTH_TEST_HAVE_CGAL
+// CGAL's intersecting face pairs of `m`, by CGAL's face index (m.faces' order, less the faces its
+// mesh refused); `whole` says whether it took every face.
+std::vector<std::pair<std::size_t, std::size_t>> cgal_intersecting_pairs(const TriMesh& m,
+                                                                         bool& whole) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  Mesh sm;
+  std::vector<Mesh::Vertex_index> vs;
+  for (const core::Vec3f& p : m.positions) vs.push_back(sm.add_vertex({p.x(), p.y(), p.z()}));
+  whole = true;
+  for (const core::Face& f : m.faces) {
+    if (sm.add_face(vs[f[0]], vs[f[1]], vs[f[2]]) == Mesh::null_face()) whole = false;
+  }
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  for (const auto& pr : pairs) out.emplace_back(pr.first.idx(), pr.second.idx());
+  return out;
+}
+#endif
+
 // Pairs of faces that intersect other than along their shared vertices or edge, by CGAL's
 // Polygon Mesh Processing on the float positions as they are; std::nullopt in a build without
 // CGAL (a cross build), which says so once.
@@ -139,17 +161,9 @@ std::optional<std::size_t> self_intersections(const TriMesh& m) {
   (void)m;
   return std::nullopt;
 #else
-  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
-  Mesh sm;
-  std::vector<Mesh::Vertex_index> vs;
-  for (const core::Vec3f& p : m.positions) vs.push_back(sm.add_vertex({p.x(), p.y(), p.z()}));
-  for (const core::Face& f : m.faces) {
-    if (sm.add_face(vs[f[0]], vs[f[1]], vs[f[2]]) == Mesh::null_face()) return m.face_count();
-  }
-  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
-  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
-  return pairs.size();
+  bool whole = true;
+  const auto pairs = cgal_intersecting_pairs(m, whole);
+  return whole ? pairs.size() : m.face_count();
 #endif
 }
 
@@ -162,16 +176,10 @@ std::optional<std::size_t> cgal_pairs_from(const TriMesh& m, std::size_t first) 
   (void)first;
   return std::nullopt;
 #else
-  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
-  Mesh sm;
-  std::vector<Mesh::Vertex_index> vs;
-  for (const core::Vec3f& p : m.positions) vs.push_back(sm.add_vertex({p.x(), p.y(), p.z()}));
-  for (const core::Face& f : m.faces) (void)sm.add_face(vs[f[0]], vs[f[1]], vs[f[2]]);
-  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
-  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(pairs));
+  bool whole = true;  // faces CGAL's mesh refuses are left out of the count
+  const auto pairs = cgal_intersecting_pairs(m, whole);
   std::size_t n = 0;
-  for (const auto& [a, b] : pairs) n += a.idx() >= first || b.idx() >= first ? 1 : 0;
+  for (const auto& [a, b] : pairs) n += a >= first || b >= first ? 1 : 0;
   return n;
 #endif
 }
