@@ -93,10 +93,15 @@ foreach(t OpenMeshCore OpenMeshTools)
 endforeach()
 
 # An AddressSanitizer build keeps the plugins vendor libraries dlopen mapped until exit, so that
-# LeakSanitizer sees what their globals hold (tests/sanitizers/keep_plugins_loaded.cpp). Linked
-# into every target below; exported so that libOpenNI2 and libEGL call it, not libc's.
+# LeakSanitizer sees what their globals hold (tests/sanitizers/keep_plugins_loaded.cpp), and does
+# not track the event OpenNI2 allocates for each waiting thread and never frees
+# (tests/sanitizers/openni2_thread_event.cpp). Linked into every target below; dlclose exported so
+# that libOpenNI2 and libEGL call it, not libc's.
 if(BOOTH_SANITIZE MATCHES "address" AND NOT BOOTH_FUZZ)
-  add_library(booth_keep_plugins_loaded OBJECT tests/sanitizers/keep_plugins_loaded.cpp)
+  find_path(OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2 REQUIRED)
+  add_library(booth_keep_plugins_loaded OBJECT tests/sanitizers/keep_plugins_loaded.cpp
+    tests/sanitizers/openni2_thread_event.cpp)
+  target_include_directories(booth_keep_plugins_loaded SYSTEM PRIVATE "${OPENNI2_INCLUDE_DIR}")
   set_target_properties(booth_keep_plugins_loaded PROPERTIES POSITION_INDEPENDENT_CODE ON)
   link_libraries(booth_keep_plugins_loaded)
   add_link_options(LINKER:--export-dynamic-symbol=dlclose)
