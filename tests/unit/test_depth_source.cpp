@@ -260,8 +260,11 @@ TEST(OniRecording, HeadTurnPlaysBackFrameByFrame) {
   }
   EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
   EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
-  // Never paced: at the recorded 30 fps these frames would take a second.
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+  // Never paced: played at the recorded 30 fps, the 30 frames would span 29/30 s. Read and
+  // checked as fast as the machine goes they take a fraction of that (a bound of 0.5 s failed
+  // under ThreadSanitizer on the loaded 2-core machine: 0.509 s).
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+            29.0 / 30.0);
 }
 
 TEST(OniRecording, SameSeedSameFramesOtherSeedOtherNoise) {
