@@ -1,6 +1,7 @@
 #include "booth/core/head.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -124,6 +125,16 @@ Plane head_neck_plane(const TriMesh& head, double fraction, const Vec3d& up) {
   return Plane{u * (lo + fraction * (hi - lo)), -u};
 }
 
+PrepareParams reconstruction_prepare_params(const HeadFrame& frame) {
+  PrepareParams p;
+  p.fill.max_loop_vertices = 8192;
+  p.fill.refine = true;
+  p.fill.check_intersections = true;
+  p.neck_search = std::max(0.0, 0.75 * (frame.chin - frame.neck.point).dot(frame.up));
+  p.reopen_rounds = 6;
+  return p;
+}
+
 namespace {
 
 void add_fill(FillReport& to, const FillReport& r) {
@@ -133,6 +144,10 @@ void add_fill(FillReport& to, const FillReport& r) {
   to.largest_loop = std::max(to.largest_loop, r.largest_loop);
   to.max_dihedral_deg = std::max(to.max_dihedral_deg, r.max_dihedral_deg);
   to.area_added += r.area_added;
+  to.patches_remade += r.patches_remade;
+  to.patches_crossing += r.patches_crossing;
+  to.intersections += r.intersections;
+  to.crossing_rims.insert(to.crossing_rims.end(), r.crossing_rims.begin(), r.crossing_rims.end());
 }
 
 // The plane of prepare_head's search (see head.hpp) on `head` as it is, or nullopt when no height
@@ -235,17 +250,70 @@ PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const Prepare
                    ": the search must be finite and >= 0, with at least 2 samples");
   }
   TriMesh work = head;
+  // A preparation whose patches cross the head (FillReport::patches_crossing: every way of
+  // making one crossed) is kept as the best so far and tried again reopened, like a pinch: the
+  // folded, noisy rim around such a hole goes with the ring, and the wider hole's rim is plainer.
+  std::optional<std::pair<TriMesh, PrepareReport>> best;
+  std::vector<Vec3f> crossing;  // the rims to open wider in the next round (none: every rim)
   for (int round = 0;; ++round) {
+    crossing.clear();
     try {
-      PrepareReport r = prepare_once(work, neck_plane, params);
+      TriMesh done = work;
+      PrepareReport r = prepare_once(done, neck_plane, params);
       r.reopened = round;
-      head = std::move(work);
-      return r;
+      if (!best || r.fill.intersections < best->second.fill.intersections) {
+        best.emplace(std::move(done), r);
+      }
+      if (best->second.fill.patches_crossing == 0 || round >= params.reopen_rounds) {
+        head = std::move(best->first);
+        return best->second;
+      }
+      crossing = r.fill.crossing_rims;
     } catch (const HoleError&) {
-      if (round >= params.reopen_rounds) throw;
+      if (round >= params.reopen_rounds) {
+        if (!best) throw;
+        head = std::move(best->first);
+        return best->second;
+      }
+    } catch (const CutError&) {
+      // After a reopening for crossing patches: the rings taken away reached the plane. The
+      // best preparation so far stands.
+      if (!best) throw;
+      head = std::move(best->first);
+      return best->second;
+    }
+    {
+      // Two rings of faces taken away around the rims of the patches that crossed (found by
+      // position: the cut renumbered them), or, after a pinch, one around every boundary.
       std::vector<std::uint8_t> border(work.positions.size(), 0);
-      for (const BoundaryLoop& loop : boundary_loops(work)) {
-        for (const std::uint32_t v : loop.vertices) border[v] = 1;
+      std::size_t marked = 0;
+      if (!crossing.empty()) {
+        auto key = [](const Vec3f& p) { return std::array<float, 3>{p.x(), p.y(), p.z()}; };
+        std::vector<std::array<float, 3>> rims;
+        for (const Vec3f& p : crossing) rims.push_back(key(p));
+        std::sort(rims.begin(), rims.end());
+        for (std::size_t v = 0; v < work.positions.size(); ++v) {
+          if (std::binary_search(rims.begin(), rims.end(), key(work.positions[v]))) {
+            border[v] = 1;
+            ++marked;
+          }
+        }
+      }
+      if (marked > 0) {
+        // Two rings there: one often leaves the fold (a 30k-face reconstruction: 4 pairs after
+        // the best round with one ring, none with two).
+        std::vector<std::uint8_t> grown = border;
+        for (const Face& f : work.faces) {
+          if (border[f[0]] != 0 || border[f[1]] != 0 || border[f[2]] != 0) {
+            for (const std::uint32_t v : f) grown[v] = 1;
+          }
+        }
+        border = std::move(grown);
+      }
+      if (marked == 0) {
+        for (const BoundaryLoop& loop : boundary_loops(work)) {
+          for (const std::uint32_t v : loop.vertices) border[v] = 1;
+        }
       }
       std::erase_if(work.faces, [&](const Face& f) {
         return border[f[0]] != 0 || border[f[1]] != 0 || border[f[2]] != 0;
@@ -253,6 +321,34 @@ PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const Prepare
       (void)remove_unreferenced_vertices(work);
       (void)repair(work);
       (void)remove_fragments(work);
+      // repair() splits a pinch into copies of the vertex at one place: the fans round them
+      // touch there (a self-intersection, though no face crosses another). Their faces go too,
+      // until no two vertices share a place (a few rounds at most).
+      for (int pass = 0; pass < 4; ++pass) {
+        std::vector<std::uint32_t> order(work.positions.size());
+        for (std::uint32_t v = 0; v < order.size(); ++v) order[v] = v;
+        auto place = [&](std::uint32_t v) {
+          const Vec3f& p = work.positions[v];
+          return std::array<float, 3>{p.x(), p.y(), p.z()};
+        };
+        std::sort(order.begin(), order.end(),
+                  [&](std::uint32_t a, std::uint32_t b) { return place(a) < place(b); });
+        std::vector<std::uint8_t> twin(work.positions.size(), 0);
+        std::size_t twins = 0;
+        for (std::size_t i = 1; i < order.size(); ++i) {
+          if (place(order[i]) == place(order[i - 1])) {
+            twin[order[i]] = twin[order[i - 1]] = 1;
+            ++twins;
+          }
+        }
+        if (twins == 0) break;
+        std::erase_if(work.faces, [&](const Face& f) {
+          return twin[f[0]] != 0 || twin[f[1]] != 0 || twin[f[2]] != 0;
+        });
+        (void)remove_unreferenced_vertices(work);
+        (void)repair(work);
+        (void)remove_fragments(work);
+      }
     }
   }
 }

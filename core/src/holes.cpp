@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -14,6 +15,8 @@
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
+
+#include "booth/core/intersect.hpp"
 
 namespace booth::core {
 namespace {
@@ -43,11 +46,23 @@ struct Weight {
   bool valid = false;
 };
 
-bool better(const Weight& a, const Weight& b) {
+bool better(const Weight& a, const Weight& b, bool area_first) {
   if (a.valid != b.valid) return a.valid;
+  if (area_first && a.area != b.area) return a.area < b.area;
   if (a.min_cos != b.min_cos) return a.min_cos > b.min_cos;
   return a.area < b.area;
 }
+
+// One way of making a patch. fill_holes tries them in turn (ways_for) until a patch crosses
+// nothing: Liepa's (the dihedral weight, refined, thin-plate faired), the same faired as a
+// membrane (L(v) = 0: the patch spans the rim as tautly as the refinement allows, where the
+// thin plate's continued slope can carry it through the surface beside a bent rim), and the
+// coarse triangulations over the rim alone, by Liepa's weight and by least area.
+struct Way {
+  bool refine = true;
+  int fair_order = 2;  // 2: L(L(v)) = 0, thin plate; 1: L(v) = 0, membrane
+  bool area_first = false;
+};
 
 std::uint64_t edge_key(std::size_t a, std::size_t b) {
   if (a > b) std::swap(a, b);
@@ -73,7 +88,7 @@ struct Triangulation {
 // by a mesh edge (never a diagonal). std::nullopt when no triangulation is left.
 std::optional<Triangulation> triangulate(const Polygon& poly,
                                          const std::unordered_set<std::uint64_t>& taken,
-                                         double min_double_area) {
+                                         double min_double_area, bool area_first) {
   const std::vector<Vec3d>& p = poly.p;
   const std::size_t n = p.size();
   // Sub-polygon i..k (i < k): its best weight, the apex of its triangle on edge (i, k), and that
@@ -118,7 +133,7 @@ std::optional<Triangulation> triangulate(const Polygon& poly,
         worst = std::min(worst, cos_to(nt, normal[m * n + k]));
         if (i == 0 && k == n - 1) worst = std::min(worst, cos_to(nt, closing_normal));
         const Weight cand{worst, left.area + right.area + 0.5 * dbl_area, true};
-        if (better(cand, best)) {
+        if (better(cand, best, area_first)) {
           best = cand;
           best_m = static_cast<std::uint32_t>(m);
           best_normal = nt;
@@ -226,7 +241,7 @@ Vec3d eig(const PatchMesh::Point& q) {
 // spanning it flat). std::nullopt when the coarse patch cannot be built as a manifold disc.
 std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<std::uint32_t>& lv,
                                        const Rim& rim, const Triangulation& coarse,
-                                       const FillParams& params) {
+                                       const FillParams& params, int fair_order) {
   const std::size_t n = lv.size();
   PatchMesh pm;
   std::vector<PatchMesh::VertexHandle> vh(n);
@@ -355,9 +370,13 @@ std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<st
         for (const std::size_t w : nbrs[u]) row[w] += share;
         row[u] -= k;
       };
-      const double share = 1.0 / static_cast<double>(nbrs[v].size());
-      for (const std::size_t u : nbrs[v]) add_umbrella(u, share);
-      add_umbrella(v, -1.0);
+      if (fair_order == 1) {
+        add_umbrella(v, 1.0);
+      } else {
+        const double share = 1.0 / static_cast<double>(nbrs[v].size());
+        for (const std::size_t u : nbrs[v]) add_umbrella(u, share);
+        add_umbrella(v, -1.0);
+      }
       const auto r = static_cast<Eigen::Index>(v - n);
       for (const auto& [node, k] : row) {
         if (node >= n && node < np) {
@@ -390,6 +409,18 @@ std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<st
   return out;
 }
 
+std::vector<Way> ways_for(const FillParams& params) {
+  std::vector<Way> ways;
+  if (params.refine) {
+    ways.push_back({true, 2, false});
+    ways.push_back({true, 1, false});
+  }
+  ways.push_back({false, 0, false});
+  ways.push_back({false, 0, true});
+  if (!params.check_intersections) ways.resize(1);
+  return ways;
+}
+
 struct Filled {
   double min_cos = 1.0;
   double area = 0.0;
@@ -398,7 +429,8 @@ struct Filled {
 };
 
 // Fills one loop; appends its faces (and, refined, its vertices).
-Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const FillParams& params) {
+Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const FillParams& params,
+                const Way& way) {
   const std::vector<std::uint32_t>& lv = loop.vertices;
   const std::size_t n = lv.size();
 
@@ -434,7 +466,7 @@ Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const F
       poly.across.push_back(rim_normal(j));
       poly.at.push_back(j);
     }
-    auto t = triangulate(poly, rim.taken, min_double_area);
+    auto t = triangulate(poly, rim.taken, min_double_area, way.area_first);
     if (!t) throw HoleError(none_left);
     coarse = std::move(*t);
   } else {
@@ -480,7 +512,7 @@ Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const F
       top.across.push_back(next == anchor[j] + 1 ? rim_normal(anchor[j]) : Vec3d::Zero());
       top.at.push_back(anchor[j]);
     }
-    auto t = triangulate(top, rim.taken, min_double_area);
+    auto t = triangulate(top, rim.taken, min_double_area, way.area_first);
     if (!t) throw HoleError(none_left);
     coarse = std::move(*t);
     const std::size_t anchor_faces = coarse.faces.size();
@@ -504,7 +536,7 @@ Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const F
           }
         }
       }
-      auto s = triangulate(stretch, rim.taken, min_double_area);
+      auto s = triangulate(stretch, rim.taken, min_double_area, way.area_first);
       if (!s) throw HoleError(none_left);
       coarse.min_cos = std::min(coarse.min_cos, s->min_cos);
       coarse.area += s->area;
@@ -516,7 +548,9 @@ Filled fill_one(TriMesh& mesh, const BoundaryLoop& loop, const Rim& rim, const F
   r.min_cos = coarse.min_cos;
   r.area = coarse.area;
   std::optional<Refined> refined;
-  if (params.refine) refined = refine_and_fair(mesh, lv, rim, coarse, params);
+  if (way.refine) {
+    refined = refine_and_fair(mesh, lv, rim, coarse, params, way.fair_order);
+  }
   if (refined) {
     const std::size_t base = mesh.positions.size();
     for (const Vec3d& q : refined->added) mesh.positions.push_back(q.cast<float>());
@@ -656,9 +690,54 @@ FillReport fill_holes(TriMesh& mesh, std::span<const BoundaryLoop> loops,
   const std::size_t vertices_before = mesh.positions.size();
   try {
     const std::vector<Rim> rims = read_rims(mesh, loops);
+    const std::vector<Way> ways = ways_for(params);
     for (std::size_t l = 0; l < loops.size(); ++l) {
       const BoundaryLoop& loop = loops[l];
-      const Filled f = fill_one(mesh, loop, rims[l], params);
+      const std::size_t faces0 = mesh.faces.size();
+      const std::size_t vertices0 = mesh.positions.size();
+      // Each way in turn until its patch crosses nothing (or, unchecked, the first); of patches
+      // that all cross, the first that crosses least is kept and its pairs reported.
+      std::optional<Filled> kept;
+      std::size_t kept_way = 0;
+      std::size_t kept_pairs = 0;
+      std::exception_ptr first_error;
+      for (std::size_t w = 0; w < ways.size(); ++w) {
+        Filled f;
+        try {
+          f = fill_one(mesh, loop, rims[l], params, ways[w]);
+        } catch (const HoleError&) {
+          if (!first_error) first_error = std::current_exception();
+          continue;
+        }
+        std::size_t pairs = 0;
+        if (params.check_intersections) {
+          std::vector<std::uint32_t> patch(mesh.faces.size() - faces0);
+          for (std::size_t i = 0; i < patch.size(); ++i) {
+            patch[i] = static_cast<std::uint32_t>(faces0 + i);
+          }
+          pairs = self_intersections(mesh, patch).pairs;
+        }
+        if (!kept || pairs < kept_pairs) {
+          kept = f;
+          kept_way = w;
+          kept_pairs = pairs;
+        }
+        if (pairs == 0) break;
+        mesh.faces.resize(faces0);
+        mesh.positions.resize(vertices0);
+      }
+      if (!kept) std::rethrow_exception(first_error);
+      if (kept_pairs > 0) {
+        // Every way crossed: the least crossing one, made again (fill_one is deterministic).
+        mesh.faces.resize(faces0);
+        mesh.positions.resize(vertices0);
+        (void)fill_one(mesh, loop, rims[l], params, ways[kept_way]);
+        r.intersections += kept_pairs;
+        ++r.patches_crossing;
+        for (const std::uint32_t v : loop.vertices) r.crossing_rims.push_back(mesh.positions[v]);
+      }
+      if (kept_way > 0) ++r.patches_remade;
+      const Filled& f = *kept;
       worst_cos = std::min(worst_cos, f.min_cos);
       r.area_added += f.area;
       r.faces_added += f.faces;

@@ -7,7 +7,6 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace booth::core {
@@ -49,6 +48,12 @@ bool faces_intersect(const TriMesh& m, const Face& f, const Face& g) {
         fi = i;
         gj = j;
       }
+    }
+  }
+  // Two different vertices at one place: the faces touch there (a pinch split by repair).
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (f[i] != g[j] && p[i] == q[j]) return true;
     }
   }
   if (shared == 0) {
@@ -131,13 +136,18 @@ IntersectionReport self_intersections(const TriMesh& mesh, std::span<const std::
     }
   }
   if (r.faces_checked == 0) return r;
-  // The grid: cells about two mean edges wide, at most 256 along an axis.
+  // The grid: cells about two mean edges wide, at most 256 along an axis, and coarser where
+  // that would make more than 2^21 cells (the candidates change, the pairs found do not).
   const Vec3d extent = (region.hi - region.lo).cwiseMax(1e-12);
-  const double cell =
-      std::max(2.0 * edges / static_cast<double>(edge_count), extent.maxCoeff() / 256.0);
+  double cell = std::max(2.0 * edges / static_cast<double>(edge_count), extent.maxCoeff() / 256.0);
   std::array<long, 3> n{};
-  for (int k = 0; k < 3; ++k) n[k] = std::max(1L, static_cast<long>(std::ceil(extent[k] / cell)));
-  std::unordered_map<long, std::vector<std::uint32_t>> cells;
+  for (;;) {
+    for (int k = 0; k < 3; ++k) {
+      n[k] = std::max(1L, static_cast<long>(std::ceil(extent[k] / cell)));
+    }
+    if (n[0] * n[1] * n[2] <= (1L << 21)) break;
+    cell *= 2.0;
+  }
   auto visit = [&](const Box& b, auto&& fn) {
     std::array<long, 3> lo{};
     std::array<long, 3> hi{};
@@ -149,26 +159,40 @@ IntersectionReport self_intersections(const TriMesh& mesh, std::span<const std::
     }
     for (long x = lo[0]; x <= hi[0]; ++x) {
       for (long y = lo[1]; y <= hi[1]; ++y) {
-        for (long z = lo[2]; z <= hi[2]; ++z) fn((x * n[1] + y) * n[2] + z);
+        for (long z = lo[2]; z <= hi[2]; ++z)
+          fn(static_cast<std::size_t>((x * n[1] + y) * n[2] + z));
       }
     }
   };
+  // The faces of each cell in one flat array (counted, then placed: no list per cell).
   std::vector<Box> boxes(nf);
+  std::vector<std::uint8_t> near(nf, 0);
+  const auto cells = static_cast<std::size_t>(n[0] * n[1] * n[2]);
+  std::vector<std::uint32_t> start(cells + 1, 0);
   for (std::size_t f = 0; f < nf; ++f) {
     const Face& t = mesh.faces[f];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
     boxes[f] = box_of(mesh, t);
     if (!boxes[f].meets(region)) continue;
+    near[f] = 1;
     if (asked[f] == 0) ++r.neighbours;
-    visit(boxes[f], [&](long c) { cells[c].push_back(static_cast<std::uint32_t>(f)); });
+    visit(boxes[f], [&](std::size_t c) { ++start[c + 1]; });
+  }
+  for (std::size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> in_cell(start[cells]);
+  {
+    std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (near[f] == 0) continue;
+      visit(boxes[f], [&](std::size_t c) { in_cell[next[c]++] = static_cast<std::uint32_t>(f); });
+    }
   }
   std::vector<std::uint32_t> seen(nf, std::numeric_limits<std::uint32_t>::max());
   for (std::size_t a = 0; a < nf; ++a) {
     if (asked[a] == 0) continue;
-    visit(boxes[a], [&](long c) {
-      const auto it = cells.find(c);
-      if (it == cells.end()) return;
-      for (const std::uint32_t b : it->second) {
+    visit(boxes[a], [&](std::size_t c) {
+      for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+        const std::uint32_t b = in_cell[k];
         // Each pair once: an asked face meets the faces after it, and every other face.
         if (b == a || seen[b] == a || (asked[b] != 0 && b < a)) continue;
         seen[b] = static_cast<std::uint32_t>(a);

@@ -103,11 +103,7 @@ int main(int argc, char** argv) {
     r0.row(1) = hf.frame.up.transpose();
     r0.row(2) = hf.frame.front.transpose();
     for (booth::core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
-    core::PrepareParams pp;
-    pp.fill.max_loop_vertices = 8192;
-    pp.fill.refine = true;
-    pp.neck_search = std::max(0.0, 0.75 * (hf.frame.chin - hf.frame.neck.point).dot(hf.frame.up));
-    pp.reopen_rounds = 3;
+    const core::PrepareParams pp = core::reconstruction_prepare_params(hf.frame);
     prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
     what = fmt::format(
         "{} ({} faces), neck cut {:.1f} mm above the head frame's plane, roundness {:.2f}, {} "

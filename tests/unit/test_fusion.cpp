@@ -411,8 +411,12 @@ TEST(Fusion, IgeaOnTheShippedTemplateInBothVariants) {
 // chin in a noisy cap with holes; cut there before the holes were filled, the neck loop ran
 // round them (378 vertices, 0.70 m round a disc of radius 3.5 cm) and no band beside it mapped:
 // the fusion fell back to the zipper. Now it must be the FCF fusion in both variants, closed,
-// manifold, outward, the improved one adding no self-intersection and at most 5% of the head's
-// vertices.
+// manifold, outward, the improved one adding at most 5% of the head's vertices. Self-
+// intersections: the hole filler's patches under the chin crossed the head (201 pairs by CGAL in
+// the prepared head, all in faired patches) until each patch was checked and made again where it
+// crossed, and the surface folding over a hole taken away (core/head.hpp); one patch still
+// crosses, 2 pairs, which the product's own check reports (FillReport::intersections) as CGAL
+// counts them; the target is none. Neither fusion adds any.
 TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   const core::LoadedTemplate tpl = core::load_template(
       config::load_body_template(test::data_path("../../config/bodies/makehuman/makehuman.toml")));
@@ -425,17 +429,16 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   r0.row(2) = hf.frame.front.transpose();
   for (core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
   const core::Plane neck_plane{r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal};
-  core::PrepareParams prepare;
-  prepare.fill.max_loop_vertices = 8192;
-  prepare.fill.refine = true;
-  prepare.neck_search = 0.75 * (r0 * (hf.frame.chin - hf.frame.neck.point)).y();
-  prepare.reopen_rounds = 3;
+  const core::PrepareParams prepare = core::reconstruction_prepare_params(hf.frame);
   const core::PrepareReport prep = core::prepare_head(head, neck_plane, prepare);
   EXPECT_GT(prep.neck_roundness, 0.6);
   const core::LoopShape& neck = prep.neck_shape;
   EXPECT_LT(neck.perimeter, 1.5 * 2.0 * kPi * neck.radius) << neck.vertices << " vertices";
+  EXPECT_LE(prep.fill.patches_crossing, 1u);
+  EXPECT_LE(prep.fill.intersections, 2u);
   (void)core::align_head_to_template(head, prep.neck, tpl.neck);
   const std::size_t head_pairs = self_intersections(head).value_or(0);
+  EXPECT_LE(head_pairs, prep.fill.intersections);  // CGAL sees no more than the product reports
 
   for (const core::FusionVariant variant :
        {core::FusionVariant::kImproved, core::FusionVariant::kOriginal}) {
@@ -453,17 +456,10 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
     EXPECT_EQ(r.mesh.face_count(), 2 * r.mesh.vertex_count() - 4);  // Euler: a closed sphere
     EXPECT_GT(signed_volume(r.mesh), 0.0);
     ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
-    // Self-intersections: the head brings some (head_pairs: the reconstruction's own, and
-    // where its hole patches, faired, cross its surface: about 200 pairs, most under the chin,
-    // inside the band); the improved fusion must add none. (The original's overlay cells along
-    // the rims include slivers: see IgeaOnTheShippedTemplateInBothVariants.)
-    if (variant == core::FusionVariant::kImproved) {
-      if (const auto n = self_intersections(r.mesh)) {
-        EXPECT_LE(*n, head_pairs);
-      }
+    if (const auto n = self_intersections(r.mesh)) {
+      EXPECT_LE(*n, head_pairs);  // the fusion adds none
     }
-    // The product's seam check (core/intersect.hpp) finds what CGAL finds there: the pairs with
-    // a transition face, which are those of the head's band it inherits.
+    // The product's seam check (core/intersect.hpp) agrees with CGAL there.
     if (const auto n = cgal_pairs_from(r.mesh, r.mesh.face_count() - r.report.fc_faces)) {
       EXPECT_EQ(r.report.seam_intersections, *n);
     }

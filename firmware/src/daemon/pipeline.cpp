@@ -263,27 +263,11 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
   }
   const core::LoadedTemplate body =
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
-  // A reconstruction leaves holes where the camera never looked: the crown (seen only at grazing
-  // angles from a camera at head height) and under the chin, loops of up to ~1,300 vertices on
-  // the 150k-face head. The hole filler's cap (256, for "small" holes) is raised for them, and
-  // Liepa's refinement and fairing close them at the rim's edge density with a surface that
-  // continues the head's curvature (core/holes.hpp): a dome at the crown, not a lid of long
-  // triangles.
-  core::PrepareParams prepare;
-  prepare.fill.max_loop_vertices = 8192;
-  prepare.fill.refine = true;
-  // A reconstruction's neck often ends within a few centimetres of the chin (the head frame then
-  // puts the plane 2% of the height above the mesh's end: HeadFrameReport::neck_clamped), in a
-  // noisy cap that a plane there crosses many times. The cut may move up to three quarters of
-  // the way to the chin, to the cleanest section (core/head.hpp); below the chin either way.
-  prepare.neck_search = std::max(0.0, 0.75 * (frame.chin - frame.neck.point).dot(frame.up));
-  // A few of a reconstruction's small holes pinch (the loop touches itself across an existing
-  // edge) and have no manifold patch over their own vertices: their boundaries are opened by a
-  // ring and the preparation tried again (up to 3 times).
-  prepare.reopen_rounds = 3;
+  // The reconstruction's preparation (core/head.hpp says why each setting is what it is).
+  const core::PrepareParams prepare = core::reconstruction_prepare_params(frame);
   const core::PrepareReport prep = core::prepare_head(head, frame.neck, prepare);
   if (prep.reopened > 0) {
-    spdlog::warn("pipeline: {} round{} of opening pinched holes by a ring", prep.reopened,
+    spdlog::warn("pipeline: {} round{} of opening pinched or folded holes wider", prep.reopened,
                  prep.reopened == 1 ? "" : "s");
   }
   spdlog::info(
@@ -295,6 +279,18 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
     spdlog::info("pipeline: {} hole{} filled (largest {} vertices, {:.1f} cm^2)",
                  prep.fill.loops_filled, prep.fill.loops_filled == 1 ? "" : "s",
                  prep.fill.largest_loop, prep.fill.area_added * 1e4);
+  }
+  if (prep.fill.patches_remade > 0) {
+    spdlog::info("pipeline: {} hole patch{} made another way (the first crossed the head)",
+                 prep.fill.patches_remade, prep.fill.patches_remade == 1 ? "" : "es");
+  }
+  if (prep.fill.patches_crossing > 0) {
+    spdlog::warn(
+        "pipeline: the head self-intersects: {} hole patch{} cross{} it whichever way made ({} "
+        "face pair{})",
+        prep.fill.patches_crossing, prep.fill.patches_crossing == 1 ? "" : "es",
+        prep.fill.patches_crossing == 1 ? "es" : "", prep.fill.intersections,
+        prep.fill.intersections == 1 ? "" : "s");
   }
   const core::AlignReport align = core::align_head_to_template(head, prep.neck, body.neck);
   if (align.clamped) spdlog::warn("pipeline: {}", align.reason);

@@ -25,6 +25,7 @@
 
 #include "booth/config/body_template.hpp"
 #include "booth/core/cut.hpp"
+#include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
 
@@ -86,9 +87,33 @@ struct PrepareParams {
   // A hole whose rim pinches (touches itself across an edge) has no manifold patch over its own
   // vertices. With rounds > 0, on such a HoleError the faces along every boundary are taken away
   // (one ring; the mesh is then repaired and its fragments removed), which opens a pinch into a
-  // plain loop, and the preparation is tried again, up to this many times.
+  // plain loop, and the preparation is tried again, up to this many times. The same rounds serve
+  // patches that cross the head whichever way the filler makes them (FillReport::
+  // patches_crossing): two rings are taken away around their rims only (the surface there folds
+  // over the hole) and the preparation tried again; the round whose patches cross least is kept
+  // (a later round that fails, or whose cut misses the shrunken mesh, leaves it standing).
   int reopen_rounds = 0;
 };
+
+// The preparation of a reconstructed head, the one default that boothd's fuse step
+// (firmware/src/daemon/pipeline.cpp), bench_fusion --recon and the tests share. `frame` is the
+// head's frame (head_frame.hpp) in the mesh's own coordinates, whatever they are.
+//   - fill.max_loop_vertices = 8192, fill.refine: a reconstruction leaves holes where the camera
+//     never looked, the crown (seen only at grazing angles) and under the chin, loops of up to
+//     ~1,300 vertices on a 150k-face head, above the filler's cap for "small" holes; Liepa's
+//     refinement and fairing close them at the rim's edge density with a surface that continues
+//     the head's curvature (a dome at the crown, not a lid of long triangles); each patch checked
+//     against the head and made another way where it crosses (FillParams::check_intersections).
+//   - neck_search = 3/4 of the way from the frame's neck plane up to the chin (0 if the chin is
+//     below it): a reconstruction's neck often ends within a few centimetres of the chin, in a
+//     noisy cap that a plane there crosses many times; the cut moves to the cleanest section,
+//     below the chin either way.
+//   - reopen_rounds = 6: a few of a reconstruction's small holes pinch (the loop touches itself
+//     across an existing edge) and have no manifold patch over their own vertices; their
+//     boundaries are opened by a ring and the preparation tried again. Where the noisy surface
+//     around a hole folds over it (under the chin), every patch crosses it; two rings are taken
+//     away there and the preparation tried again (the 30k-face reconstruction needed 4 rounds).
+[[nodiscard]] PrepareParams reconstruction_prepare_params(const HeadFrame& frame);
 
 struct PrepareReport {
   CutReport cut;
@@ -98,7 +123,7 @@ struct PrepareReport {
   double neck_shift = 0.0;         // how far the plane moved into the head, mesh units
   double neck_roundness = 0.0;     // 4 pi area / perimeter^2 of the section cut (SectionCurve)
   std::size_t sections_tried = 0;  // sections measured (1 without a search)
-  int reopened = 0;                // rounds of reopen_rounds used
+  int reopened = 0;                // rounds of reopen_rounds used (of the preparation kept)
 };
 
 // Cuts the head at the neck plane (normal pointing away from the head) and fills every other

@@ -87,15 +87,27 @@ struct FillParams {
   // The refinement stops adding vertices to a loop of n vertices at this many times n (a bound on
   // the memory; a crown reaches 3-5).
   std::size_t max_added_per_rim_vertex = 32;
+  // Each patch is checked against itself and the mesh around it (intersect.hpp) and, where it
+  // crosses, made again another way: refined and faired as a membrane (L(v) = 0) instead of a
+  // thin plate, then (with or without refine) coarse over the rim by Liepa's weight, then by
+  // least area. Of patches that all cross, the one crossing least is kept and counted in
+  // FillReport::intersections. Off: the first way only, unchecked.
+  bool check_intersections = true;
 };
 
 struct FillReport {
   std::size_t loops_filled = 0;
-  std::size_t faces_added = 0;     // n - 2 for each loop of n vertices (without refine)
-  std::size_t vertices_added = 0;  // by the refinement (0 without refine)
-  std::size_t largest_loop = 0;    // vertices of the largest loop filled
-  double max_dihedral_deg = 0.0;   // the largest dihedral angle of any patch (criterion 1)
-  double area_added = 0.0;         // mesh units squared
+  std::size_t faces_added = 0;       // n - 2 for each loop of n vertices (without refine)
+  std::size_t vertices_added = 0;    // by the refinement (0 without refine)
+  std::size_t largest_loop = 0;      // vertices of the largest loop filled
+  double max_dihedral_deg = 0.0;     // the largest dihedral angle of any patch (criterion 1)
+  double area_added = 0.0;           // mesh units squared
+  std::size_t patches_remade = 0;    // patches the first way made crossing, made another way
+  std::size_t patches_crossing = 0;  // patches that cross the mesh whichever way they are made
+  std::size_t intersections = 0;     // intersecting face pairs those patches leave
+  // The rim vertices of those patches (positions, which a caller's later cut or repair keeps
+  // while it renumbers): where the mesh around a hole folds over it (head.cpp opens them wider).
+  std::vector<Vec3f> crossing_rims;
 };
 
 // Closes each loop with a patch of triangles, oriented like the faces around it; appends the faces

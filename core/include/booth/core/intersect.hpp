@@ -2,12 +2,14 @@
 // Self-intersections of a part of a mesh: the product's own check of the fused seam (the tests
 // also check whole meshes with CGAL, which the arm64 build may lack).
 //
-// Two faces intersect when they share a point other than their common vertices and edge. Tested
+// Two faces intersect when they share a point other than their common vertices and edge: also
+// when a vertex of one is at the very place of a different vertex of the other (the fans of a
+// pinch that repair() split into copies touch there; CGAL counts those too). Otherwise tested
 // exactly as far as double-precision orientation predicates go, on the float positions:
 //   - faces with no common vertex: an edge of one crosses the other (strictly: the edge's ends
 //     on opposite sides of its plane, the crossing strictly inside it) or the other way round;
 //     two non-coplanar triangles that meet always do this (the segment they share ends on an
-//     edge of one of them). Coplanar overlaps and mere touching are not counted.
+//     edge of one of them). Coplanar overlaps and other touching are not counted.
 //   - faces with one common vertex: the edge of one opposite that vertex crosses the other, or
 //     the other way round.
 //   - faces with a common edge: only when they fold onto each other (the two far vertices on the
