@@ -73,15 +73,66 @@ struct Band {
   std::size_t rings = 0;
 };
 
-// Distance from the loop along the edges (Dijkstra), mesh units.
-std::vector<double> edge_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
-  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
+// A mesh's connectivity in flat arrays, built once per side and shared by the distances and
+// every band tried: each vertex's neighbours (both ways round each face edge, so an interior
+// edge appears twice: harmless to the searches), each vertex's faces, and for each face edge
+// (f[i], f[i+1]) the face across it (kNone on the boundary). The input is a clean manifold
+// (check_input), so an edge has at most one face on each side.
+struct Links {
+  std::vector<std::uint32_t> adj_start, adj;  // vertex -> neighbours
+  std::vector<std::uint32_t> vf_start, vf;    // vertex -> faces
+  std::vector<std::uint32_t> across;          // 3 f + i -> face across edge i of f
+};
+
+Links make_links(const TriMesh& mesh) {
+  Links l;
+  const std::size_t nv = mesh.vertex_count();
+  const std::size_t nf = mesh.face_count();
+  l.vf_start.assign(nv + 1, 0);
   for (const Face& f : mesh.faces) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      adj[f[i]].push_back(f[(i + 1) % 3]);
-      adj[f[(i + 1) % 3]].push_back(f[i]);
+    for (const std::uint32_t v : f) ++l.vf_start[v + 1];
+  }
+  for (std::size_t v = 0; v < nv; ++v) l.vf_start[v + 1] += l.vf_start[v];
+  l.vf.resize(l.vf_start[nv]);
+  // Outgoing halfedges per vertex, in the same layout: corner c of face f at vertex f[c] is the
+  // halfedge f[c] -> f[c + 1].
+  std::vector<std::uint32_t> out_to(l.vf_start[nv]);
+  {
+    std::vector<std::uint32_t> next(l.vf_start.begin(), l.vf_start.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const std::uint32_t v = mesh.faces[f][c];
+        out_to[next[v]] = mesh.faces[f][(c + 1) % 3];
+        l.vf[next[v]++] = static_cast<std::uint32_t>(f);
+      }
     }
   }
+  l.across.assign(3 * nf, kNone);
+  l.adj_start.assign(nv + 1, 0);
+  for (std::size_t v = 0; v < nv; ++v)
+    l.adj_start[v + 1] = l.adj_start[v] + 2 * (l.vf_start[v + 1] - l.vf_start[v]);
+  l.adj.resize(l.adj_start[nv]);
+  std::vector<std::uint32_t> fill(l.adj_start.begin(), l.adj_start.end() - 1);
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t a = mesh.faces[f][c], b = mesh.faces[f][(c + 1) % 3];
+      l.adj[fill[a]++] = b;
+      l.adj[fill[b]++] = a;
+      // The face across a -> b holds b -> a.
+      for (std::uint32_t k = l.vf_start[b]; k < l.vf_start[b + 1]; ++k) {
+        if (out_to[k] == a) {
+          l.across[3 * f + c] = l.vf[k];
+          break;
+        }
+      }
+    }
+  }
+  return l;
+}
+
+// Distance from the loop along the edges (Dijkstra), mesh units.
+std::vector<double> edge_distance(const TriMesh& mesh, const Links& links,
+                                  const BoundaryLoop& loop) {
   std::vector<double> d(mesh.vertex_count(), std::numeric_limits<double>::infinity());
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
@@ -93,7 +144,8 @@ std::vector<double> edge_distance(const TriMesh& mesh, const BoundaryLoop& loop)
     const auto [dv, v] = queue.top();
     queue.pop();
     if (dv > d[v]) continue;
-    for (std::uint32_t w : adj[v]) {
+    for (std::uint32_t k = links.adj_start[v]; k < links.adj_start[v + 1]; ++k) {
+      const std::uint32_t w = links.adj[k];
       const double dw = dv + (mesh.positions[w] - mesh.positions[v]).cast<double>().norm();
       if (dw < d[w]) {
         d[w] = dw;
@@ -104,10 +156,33 @@ std::vector<double> edge_distance(const TriMesh& mesh, const BoundaryLoop& loop)
   return d;
 }
 
+// Ring distance over the links (ring_distance below, without building the adjacency again).
+std::vector<std::size_t> ring_distance(const Links& links, std::size_t vertices,
+                                       const BoundaryLoop& loop) {
+  std::vector<std::size_t> d(vertices, std::numeric_limits<std::size_t>::max());
+  std::vector<std::uint32_t> queue;
+  queue.reserve(vertices);
+  for (std::uint32_t v : loop.vertices) {
+    d[v] = 0;
+    queue.push_back(v);
+  }
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::uint32_t v = queue[head];
+    for (std::uint32_t k = links.adj_start[v]; k < links.adj_start[v + 1]; ++k) {
+      const std::uint32_t w = links.adj[k];
+      if (d[w] == std::numeric_limits<std::size_t>::max()) {
+        d[w] = d[v] + 1;
+        queue.push_back(w);
+      }
+    }
+  }
+  return d;
+}
+
 // The band of faces with a vertex whose `dist` is below `limit`, when it is an annulus whose
 // boundaries have no chord (an edge between two of a boundary's vertices that is not on it: it
 // would lie along a side of the strip) and what is left is one clean piece with one loop.
-std::optional<Band> make_band(const TriMesh& mesh, const BoundaryLoop& loop,
+std::optional<Band> make_band(const TriMesh& mesh, const Links& links, const BoundaryLoop& loop,
                               const std::vector<double>& dist, double limit,
                               const std::vector<std::size_t>& rings) {
   Band b;
@@ -119,35 +194,28 @@ std::optional<Band> make_band(const TriMesh& mesh, const BoundaryLoop& loop,
   }
   // On a noisy scan such a band pinches (its rim touches itself at a vertex) or leaves islands
   // of kept faces inside it: grown over them until neither is left (a few rounds).
-  std::unordered_map<std::uint64_t, std::array<std::uint32_t, 2>> edge_faces;
-  edge_faces.reserve(nf * 2);
-  for (std::size_t f = 0; f < nf; ++f) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      auto [it, fresh] =
-          edge_faces.try_emplace(edge_key(mesh.faces[f][i], mesh.faces[f][(i + 1) % 3]),
-                                 std::array<std::uint32_t, 2>{kNone, kNone});
-      it->second[it->second[0] == kNone ? 0 : 1] = static_cast<std::uint32_t>(f);
-    }
-  }
-  std::vector<std::vector<std::uint32_t>> vertex_faces(mesh.vertex_count());
-  for (std::size_t f = 0; f < nf; ++f) {
-    for (std::uint32_t v : mesh.faces[f]) vertex_faces[v].push_back(static_cast<std::uint32_t>(f));
-  }
+  std::vector<std::uint8_t> rim_edges(mesh.vertex_count(), 0);
+  std::vector<std::uint32_t> comp(nf, kNone);
+  std::vector<std::uint32_t> stack;
   for (int round = 0; round < 16; ++round) {
     bool changed = false;
-    std::vector<std::uint8_t> rim_edges(mesh.vertex_count(), 0);
-    for (const auto& [key, fs] : edge_faces) {
-      const bool a = fs[0] != kNone && in[fs[0]] != 0;
-      const bool c = fs[1] != kNone && in[fs[1]] != 0;
-      if (a == c) continue;
-      for (const std::uint32_t v :
-           {static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key & 0xffffffffu)}) {
-        rim_edges[v] = static_cast<std::uint8_t>(std::min(rim_edges[v] + 1, 255));
+    std::fill(rim_edges.begin(), rim_edges.end(), 0);
+    for (std::size_t f = 0; f < nf; ++f) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::uint32_t g = links.across[3 * f + i];
+        if (g != kNone && g < f) continue;  // each edge once: from its lower face
+        const bool a = in[f] != 0;
+        const bool c = g != kNone && in[g] != 0;
+        if (a == c) continue;
+        for (const std::uint32_t v : {mesh.faces[f][i], mesh.faces[f][(i + 1) % 3]}) {
+          rim_edges[v] = static_cast<std::uint8_t>(std::min(rim_edges[v] + 1, 255));
+        }
       }
     }
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
       if (rim_edges[v] <= 2) continue;
-      for (std::uint32_t f : vertex_faces[v]) {
+      for (std::uint32_t k = links.vf_start[v]; k < links.vf_start[v + 1]; ++k) {
+        const std::uint32_t f = links.vf[k];
         if (in[f] == 0) {
           in[f] = 1;
           changed = true;
@@ -155,25 +223,23 @@ std::optional<Band> make_band(const TriMesh& mesh, const BoundaryLoop& loop,
       }
     }
     // Kept faces not connected (across edges) to the largest kept piece join the band.
-    std::vector<std::uint32_t> comp(nf, kNone);
+    std::fill(comp.begin(), comp.end(), kNone);
     std::vector<std::size_t> sizes;
     for (std::size_t f0 = 0; f0 < nf; ++f0) {
       if (in[f0] != 0 || comp[f0] != kNone) continue;
       const auto c = static_cast<std::uint32_t>(sizes.size());
       std::size_t count = 0;
-      std::vector<std::uint32_t> stack{static_cast<std::uint32_t>(f0)};
+      stack.assign(1, static_cast<std::uint32_t>(f0));
       comp[f0] = c;
       while (!stack.empty()) {
         const std::uint32_t f = stack.back();
         stack.pop_back();
         ++count;
         for (std::size_t i = 0; i < 3; ++i) {
-          const auto& fs = edge_faces[edge_key(mesh.faces[f][i], mesh.faces[f][(i + 1) % 3])];
-          for (std::uint32_t g : fs) {
-            if (g != kNone && in[g] == 0 && comp[g] == kNone) {
-              comp[g] = c;
-              stack.push_back(g);
-            }
+          const std::uint32_t g = links.across[3 * f + i];
+          if (g != kNone && in[g] == 0 && comp[g] == kNone) {
+            comp[g] = c;
+            stack.push_back(g);
           }
         }
       }
@@ -927,13 +993,14 @@ Vec3d vector_area(const TriMesh& m, const std::vector<std::uint32_t>& loop) {
 std::pair<Band, Strip> band_and_map(const TriMesh& mesh, const BoundaryLoop& loop,
                                     const FusionParams& params, const Axis& axis, double y_rim,
                                     double y_loop, const char* what) {
-  const std::vector<std::size_t> rings = ring_distance(mesh, loop);
+  const Links links = make_links(mesh);
+  const std::vector<std::size_t> rings = ring_distance(links, mesh.vertex_count(), loop);
   std::vector<double> ring_d(rings.size());
   for (std::size_t i = 0; i < rings.size(); ++i) ring_d[i] = static_cast<double>(rings[i]);
   std::vector<std::pair<const std::vector<double>*, double>> tries;
   std::vector<double> length_d;
   if (params.band_width > 0.0) {
-    length_d = edge_distance(mesh, loop);
+    length_d = edge_distance(mesh, links, loop);
     for (double f : {1.0, 0.75, 0.5, 0.25}) tries.emplace_back(&length_d, f * params.band_width);
     for (double k : {1.0, 2.0, 3.0}) tries.emplace_back(&ring_d, k);
   } else {
@@ -942,7 +1009,7 @@ std::pair<Band, Strip> band_and_map(const TriMesh& mesh, const BoundaryLoop& loo
     for (double r = k + 1.0; r <= k + 3.0; r += 1.0) tries.emplace_back(&ring_d, r);
   }
   for (const auto& [d, limit] : tries) {
-    std::optional<Band> band = make_band(mesh, loop, *d, limit, rings);
+    std::optional<Band> band = make_band(mesh, links, loop, *d, limit, rings);
     if (!band) continue;
     std::optional<Strip> strip = map_band(mesh, *band, axis, y_rim, y_loop, what);
     if (strip) return {std::move(*band), std::move(*strip)};
@@ -967,30 +1034,7 @@ void check_seam(FusionResult& r) {
 }  // namespace
 
 std::vector<std::size_t> ring_distance(const TriMesh& mesh, const BoundaryLoop& loop) {
-  std::vector<std::vector<std::uint32_t>> adj(mesh.vertex_count());
-  for (const Face& f : mesh.faces) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      adj[f[i]].push_back(f[(i + 1) % 3]);
-      adj[f[(i + 1) % 3]].push_back(f[i]);
-    }
-  }
-  std::vector<std::size_t> d(mesh.vertex_count(), std::numeric_limits<std::size_t>::max());
-  std::deque<std::uint32_t> queue;
-  for (std::uint32_t v : loop.vertices) {
-    d[v] = 0;
-    queue.push_back(v);
-  }
-  while (!queue.empty()) {
-    const std::uint32_t v = queue.front();
-    queue.pop_front();
-    for (std::uint32_t w : adj[v]) {
-      if (d[w] == std::numeric_limits<std::size_t>::max()) {
-        d[w] = d[v] + 1;
-        queue.push_back(w);
-      }
-    }
-  }
-  return d;
+  return ring_distance(make_links(mesh), mesh.vertex_count(), loop);
 }
 
 const char* to_string(FusionVariant v) {

@@ -95,22 +95,30 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) {
   if (mesh.faces.empty()) throw std::invalid_argument("surface distance: the mesh has no faces");
   const std::size_t n = mesh.faces.size();
   triangles_.resize(n);
-  face_ids_.resize(n);
   std::vector<Vec3d> centroids(n);
+  std::vector<std::uint32_t> order(n);
   for (std::size_t f = 0; f < n; ++f) {
     const Face& face = mesh.faces[f];
     triangles_[f] = {position(mesh, face[0]), position(mesh, face[1]), position(mesh, face[2])};
     centroids[f] = (triangles_[f][0] + triangles_[f][1] + triangles_[f][2]) / 3.0;
-    face_ids_[f] = static_cast<std::uint32_t>(f);
+    order[f] = static_cast<std::uint32_t>(f);
   }
   nodes_.reserve(2 * (n / kLeafSize + 1));
-  build(0, static_cast<std::uint32_t>(n), centroids);
+  build(0, static_cast<std::uint32_t>(n), centroids, order);
+  // The triangles into leaf order, once (build only permutes `order`).
+  std::vector<std::array<Vec3d, 3>> sorted(n);
+  for (std::size_t i = 0; i < n; ++i) sorted[i] = triangles_[order[i]];
+  triangles_ = std::move(sorted);
+  face_ids_ = std::move(order);
 }
 
 // Median split on the longest axis of the centroids' box: balanced, so the depth is log2(F / 4)
-// and the recursion is shallow whatever the mesh.
+// and the recursion is shallow whatever the mesh. `order` holds the faces of the subtree in
+// [first, first + count); the split partitions that range in place (the same partition as
+// sorting copies of the triangles at every node, without the copies).
 std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
-                                 std::vector<Vec3d>& centroids) {
+                                 const std::vector<Vec3d>& centroids,
+                                 std::vector<std::uint32_t>& order) {
   const auto index = static_cast<std::uint32_t>(nodes_.size());
   nodes_.emplace_back();
   Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity());
@@ -118,12 +126,12 @@ std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
   Vec3d clo = lo;
   Vec3d chi = hi;
   for (std::uint32_t i = first; i < first + count; ++i) {
-    for (const Vec3d& v : triangles_[i]) {
+    for (const Vec3d& v : triangles_[order[i]]) {
       lo = lo.cwiseMin(v);
       hi = hi.cwiseMax(v);
     }
-    clo = clo.cwiseMin(centroids[i]);
-    chi = chi.cwiseMax(centroids[i]);
+    clo = clo.cwiseMin(centroids[order[i]]);
+    chi = chi.cwiseMax(centroids[order[i]]);
   }
   nodes_[index].lo = lo;
   nodes_[index].hi = hi;
@@ -135,25 +143,12 @@ std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
   int axis = 0;
   (chi - clo).maxCoeff(&axis);
   const std::uint32_t half = count / 2;
-  // Sort a permutation, then apply it to the three parallel arrays.
-  std::vector<std::uint32_t> order(count);
-  std::iota(order.begin(), order.end(), first);
-  std::nth_element(
-      order.begin(), order.begin() + half, order.end(),
-      [&](std::uint32_t x, std::uint32_t y) { return centroids[x][axis] < centroids[y][axis]; });
-  std::vector<std::array<Vec3d, 3>> tris(count);
-  std::vector<std::uint32_t> ids(count);
-  std::vector<Vec3d> cents(count);
-  for (std::uint32_t i = 0; i < count; ++i) {
-    tris[i] = triangles_[order[i]];
-    ids[i] = face_ids_[order[i]];
-    cents[i] = centroids[order[i]];
-  }
-  std::copy(tris.begin(), tris.end(), triangles_.begin() + first);
-  std::copy(ids.begin(), ids.end(), face_ids_.begin() + first);
-  std::copy(cents.begin(), cents.end(), centroids.begin() + first);
-  build(first, half, centroids);
-  const std::uint32_t right = build(first + half, count - half, centroids);
+  const auto begin = order.begin() + first;
+  std::nth_element(begin, begin + half, begin + count, [&](std::uint32_t x, std::uint32_t y) {
+    return centroids[x][axis] < centroids[y][axis];
+  });
+  build(first, half, centroids, order);
+  const std::uint32_t right = build(first + half, count - half, centroids, order);
   nodes_[index].first = right;
   nodes_[index].count = 0;
   return index;

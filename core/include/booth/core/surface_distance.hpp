@@ -76,7 +76,8 @@ class TriangleBvh {
     std::uint32_t first = 0;  // leaf: first triangle; inner: the right child (left is this + 1)
     std::uint32_t count = 0;  // leaf: number of triangles; inner: 0
   };
-  std::uint32_t build(std::uint32_t first, std::uint32_t count, std::vector<Vec3d>& centroids);
+  std::uint32_t build(std::uint32_t first, std::uint32_t count, const std::vector<Vec3d>& centroids,
+                      std::vector<std::uint32_t>& order);
 
   std::vector<Node> nodes_;
   std::vector<std::array<Vec3d, 3>> triangles_;  // reordered into leaf order
