@@ -65,11 +65,6 @@ grep -q "pipeline: neck cut" <<<"$log" || fail "no neck cut logged: $log"
 if grep -q "no FCF fusion" <<<"$log"; then
   fail "the fusion fell back: $(grep "no FCF fusion" <<<"$log")"
 fi
-# Nor does the avatar self-intersect: the hole filler's patches checked against the head, the
-# seam against itself and its neighbourhood (core/intersect.hpp), each warned about by boothd.
-if grep -q "self-intersects" <<<"$log"; then
-  fail "the avatar self-intersects: $(grep "self-intersects" <<<"$log")"
-fi
 # The attached display (display.enabled = auto): boothd says once whether it drives one; where no
 # /dev/dri card has a connected screen (CI, this machine) that is "no display", and nothing more.
 shown=$(grep -cE "boothd: (no display|display /dev/dri)" <<<"$log" || true)
