@@ -117,7 +117,8 @@ struct FillReport {
 // boundary loops of the mesh as boundary_loops() gives them. A diagonal that is already an edge of
 // the mesh is never used (it would make that edge non-manifold); a HoleError says when no
 // triangulation is left. O(sum min(n, d)^3 + loops * F), plus, with refine, a few passes over the
-// new faces and one sparse solve over the new vertices.
+// new faces and one sparse solve over the new vertices; with check_intersections, an O(F + tests)
+// check of each patch (intersect.hpp) and, for a patch that crosses, up to three more ways.
 FillReport fill_holes(TriMesh& mesh, std::span<const BoundaryLoop> loops,
                       const FillParams& params = {});
 
