@@ -305,6 +305,28 @@ Daemon::Daemon(const DaemonOptions& options)
   stick_options_.media_root = options_.media.empty() ? cfg_.storage.media_root : options_.media;
   stick_options_.folder = !options_.media.empty();
   script_end_s_ = script_end_seconds(options_.gpio_script);
+  try {
+    renderer_ = std::make_unique<ui::Renderer>();
+    spdlog::info("boothd: thumbnails through {}", renderer_->description());
+  } catch (const ui::RenderError& e) {
+    spdlog::warn("boothd: no renderer, sets get no thumbnails: {}", e.what());
+  }
+  open_display();
+  try {
+    need_ = memory_need(cfg_);
+    need_known_ = true;
+    spdlog::info(
+        "boothd: memory budget {} MiB; a scan needs {} MiB (reconstruction {} MiB, LOD "
+        "set {} MiB)",
+        cfg_.memory.budget_mb, (need_.peak() + (1U << 20) - 1) >> 20,
+        (need_.recon_bytes + (1U << 20) - 1) >> 20, (need_.lod_bytes + (1U << 20) - 1) >> 20);
+  } catch (const std::exception& e) {
+    spdlog::warn("boothd: cannot size a scan before it starts: {}", e.what());
+  }
+  // The slow parts of the start (EGL and llvmpipe, seconds under a sanitizer) are done: the
+  // clocks of the --gpio-sim and --camera-sim scripts start together from here, so a scripted
+  // press and a scripted unplug keep their order however long the start took.
+  started_ = Clock::now();
 
   const bool sim_gpio = !options_.gpio_script.empty() || cfg_.gpio.backend == "sim";
   auto line = [&](const std::string& name) {
@@ -332,13 +354,6 @@ Daemon::Daemon(const DaemonOptions& options)
   buttons_ = device::open_buttons(sim_gpio ? "sim" : "gpiod", bo);
   leds_ = device::open_leds(sim_gpio ? "sim" : "gpiod", lo);
 
-  try {
-    renderer_ = std::make_unique<ui::Renderer>();
-    spdlog::info("boothd: thumbnails through {}", renderer_->description());
-  } catch (const ui::RenderError& e) {
-    spdlog::warn("boothd: no renderer, sets get no thumbnails: {}", e.what());
-  }
-  open_display();
   // A recording or the virtual Kinect is always "plugged in"; a USB camera is watched.
   // A --camera-sim script replaces the watch (tests: a camera that never arrives or goes away).
   const bool usb_camera = options_.replay.empty() && cfg_.camera.backend != "oni" &&
@@ -371,17 +386,6 @@ Daemon::Daemon(const DaemonOptions& options)
   if (!camera_script.empty()) {
     camera_script_thread_ = std::thread(
         [this, events = std::move(camera_script)]() mutable { camera_script_loop(events); });
-  }
-  try {
-    need_ = memory_need(cfg_);
-    need_known_ = true;
-    spdlog::info(
-        "boothd: memory budget {} MiB; a scan needs {} MiB (reconstruction {} MiB, LOD "
-        "set {} MiB)",
-        cfg_.memory.budget_mb, (need_.peak() + (1U << 20) - 1) >> 20,
-        (need_.recon_bytes + (1U << 20) - 1) >> 20, (need_.lod_bytes + (1U << 20) - 1) >> 20);
-  } catch (const std::exception& e) {
-    spdlog::warn("boothd: cannot size a scan before it starts: {}", e.what());
   }
 }
 
