@@ -1,22 +1,37 @@
 # Benchmarks: programs that print tables beside the peer libraries, never timed tests.
 
 # bench_recon: the reconstruction (core/recon.hpp) on synthetic turns of the bundled head through
-# the virtual Kinect; needs nothing beyond the main build. Its peers (OpenCV rgbd from
-# libopencv-contrib-dev, Open3D from libopen3d-dev) are optional and not wired in yet; they are
-# looked for here only to say so.
-add_executable(bench_recon bench_recon.cpp)
+# the virtual Kinect; needs nothing beyond the main build. Its peers are optional, each in its own
+# source (one per vendor library) compiled into this program only, never into the product:
+# OpenCV's rgbd module (libopencv-contrib-dev; cmake/FindBoothOpenCVRgbd.cmake) and Open3D
+# (libopen3d-dev, its CMake config, with OpenMP to set its thread count). Debian packages both for
+# amd64 only, so the arm64 cross build finds neither and builds bench_recon without them; the
+# program prints which peers it was built with.
+add_executable(bench_recon bench_recon.cpp child_process.cpp)
 cmake_path(ABSOLUTE_PATH CMAKE_CURRENT_SOURCE_DIR NORMALIZE OUTPUT_VARIABLE _recon_bench_dir)
 cmake_path(GET _recon_bench_dir PARENT_PATH _recon_tests_dir)
 cmake_path(GET _recon_tests_dir PARENT_PATH _recon_root)
 target_compile_definitions(bench_recon PRIVATE BOOTH_SOURCE_DIR="${_recon_root}")
 target_link_libraries(bench_recon PRIVATE booth_warnings booth::core booth::device)
-find_package(OpenCV QUIET COMPONENTS rgbd)
-find_package(Open3D QUIET)
-if(NOT OpenCV_FOUND)
+list(APPEND CMAKE_MODULE_PATH "${_recon_root}/cmake")
+find_package(BoothOpenCVRgbd QUIET)
+if(BoothOpenCVRgbd_FOUND)
+  message(STATUS "bench_recon: OpenCV rgbd ${BoothOpenCVRgbd_VERSION} found: OpenCV peer built")
+  target_sources(bench_recon PRIVATE peer_opencv_rgbd.cpp)
+  target_compile_definitions(bench_recon PRIVATE BOOTH_BENCH_OPENCV_RGBD=1)
+  target_link_libraries(bench_recon PRIVATE BoothOpenCVRgbd::rgbd)
+else()
   message(STATUS "bench_recon: OpenCV rgbd (libopencv-contrib-dev) not found: no OpenCV peer")
 endif()
-if(NOT Open3D_FOUND)
-  message(STATUS "bench_recon: Open3D (libopen3d-dev) not found: no Open3D peer")
+find_package(Open3D QUIET)
+find_package(OpenMP QUIET COMPONENTS CXX)
+if(Open3D_FOUND AND OpenMP_CXX_FOUND)
+  message(STATUS "bench_recon: Open3D ${Open3D_VERSION} found: Open3D peer built")
+  target_sources(bench_recon PRIVATE peer_open3d.cpp)
+  target_compile_definitions(bench_recon PRIVATE BOOTH_BENCH_OPEN3D=1)
+  target_link_libraries(bench_recon PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+else()
+  message(STATUS "bench_recon: Open3D (libopen3d-dev) or OpenMP not found: no Open3D peer")
 endif()
 
 find_package(CGAL QUIET)
