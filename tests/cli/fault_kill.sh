@@ -46,14 +46,25 @@ replay=(--replay "$tmp/rec.oni")
 live=(--set camera.backend=openni2 --set "camera.uri=booth-virtual-kinect:$tmp/vk.cfg"
   --set camera.capture_seconds=3)
 
+# A "log:pipeline: ..." point kills on the line a step prints when its work is done, a millisecond
+# or so before the step's state is saved: on an idle machine the kill often lands after the save
+# (it still counts: the job is killed between steps). The resumed job then starts after that step
+# and never prints its 'step "..." done', so the point after it also takes the resume's first line
+# ('resumes after step "..."': the same moment, between two steps), and the start of the export
+# is either "Processing --processed--> Exporting" or, resumed, "Idle --start--> Exporting". On 13
+# December, without those alternatives, four points in two runs out of two missed this way and
+# the export points after them found no job to export (18 of 25 landed).
 # The points, in the order a job passes them (at most four in one step, counting a kill on the
 # line that ends the step before it, which lands in this step's first start: a step started five
 # times without finishing gives its job up, as a crash loop would). "live:" points capture from the live virtual Kinect;
 # "+N" kills N ms after the condition. JOB stands for the job being resumed.
 points=(
   'live:log:capturing from'
+  'live:log:capturing from+300'
   'live:log:capturing from+700'
+  'live:log:capturing from+1100'
   'live:log:capturing from+1500'
+  'live:log:capturing from+2200'
   'log:capturing from'
   'log:Capturing --captured--> Processing'
   'log:reconstructing \((2[0-9]|3[0-9])%\)'
@@ -61,16 +72,16 @@ points=(
   'log:pipeline: reconstructed'
   'log:step "reconstructed" done'
   'log:pipeline: cleaned'
-  'log:step "cleaned" done'
+  'log:step "cleaned" done|resumes after step "cleaned"'
   'log:holes? filled'
   'log:pipeline: fused'
-  'log:step "fused" done'
+  'log:step "fused" done|resumes after step "fused"'
   'log:pipeline: masks'
-  'log:step "masked" done'
+  'log:step "masked" done|resumes after step "masked"'
   'log:building the LOD set'
   'log:drawing thumbnails'
   'log:pipeline: thumbnails'
-  'log:Processing --processed--> Exporting'
+  'log:--(processed|start)--> Exporting'
   'files:STICK/booth-avatars/JOB/*:1'
   'files:STICK/booth-avatars/JOB/*:4'
   'files:STICK/booth-avatars/JOB/manifest.json:1'
