@@ -268,4 +268,22 @@ SurfaceDistance surface_distance(const TriMesh& a, const TriMesh& b,
   return surface_distance(a, bvh_a, b, bvh_b, params);
 }
 
+DistanceSummary summarize_distances(std::vector<double> distances) {
+  DistanceSummary out;
+  out.count = distances.size();
+  if (distances.empty()) return out;
+  std::sort(distances.begin(), distances.end());  // the sums in ascending order, then the rank
+  double sum = 0.0, sum2 = 0.0;
+  for (const double x : distances) {
+    sum += x;
+    sum2 += x * x;
+  }
+  const double n = static_cast<double>(distances.size());
+  out.mean = sum / n;
+  out.rms = std::sqrt(sum2 / n);
+  out.p90 = distances[static_cast<std::size_t>(0.9 * n)];
+  out.max = distances.back();
+  return out;
+}
+
 }  // namespace booth::core

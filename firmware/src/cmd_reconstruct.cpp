@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "booth/core/mesh_io.hpp"
@@ -73,18 +74,12 @@ nlohmann::json surface_error_json(const core::TriMesh& mesh, const core::TriMesh
   for (const auto& p : core::sample_surface(mesh, 100000, 0x5eed)) {
     d.push_back(std::sqrt(bvh.closest(p).distance_squared));
   }
-  std::sort(d.begin(), d.end());
-  double sum = 0, sum2 = 0;
-  for (double x : d) {
-    sum += x;
-    sum2 += x * x;
-  }
-  const double n = static_cast<double>(d.size());
-  return {{"samples", d.size()},
-          {"mean_mm", sum / n * 1e3},
-          {"rms_mm", std::sqrt(sum2 / n) * 1e3},
-          {"p90_mm", d[static_cast<std::size_t>(0.9 * n)] * 1e3},
-          {"max_mm", d.back() * 1e3}};
+  const core::DistanceSummary e = core::summarize_distances(std::move(d));
+  return {{"samples", e.count},
+          {"mean_mm", e.mean * 1e3},
+          {"rms_mm", e.rms * 1e3},
+          {"p90_mm", e.p90 * 1e3},
+          {"max_mm", e.max * 1e3}};
 }
 
 nlohmann::json vec_json(const Eigen::Vector3d& v) {

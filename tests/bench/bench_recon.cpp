@@ -35,6 +35,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <utility>
 
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
@@ -145,16 +146,10 @@ void surface_error(const core::TriMesh& surface, const core::TriangleBvh& truth,
     r.note = "no surface";
     return;
   }
-  std::sort(d.begin(), d.end());
-  double sum = 0, sum2 = 0;
-  for (double x : d) {
-    sum += x;
-    sum2 += x * x;
-  }
-  const double n = static_cast<double>(d.size());
-  r.mean_mm = sum / n * 1e3;
-  r.rms_mm = std::sqrt(sum2 / n) * 1e3;
-  r.p90_mm = d[static_cast<std::size_t>(0.9 * n)] * 1e3;
+  const core::DistanceSummary e = core::summarize_distances(std::move(d));
+  r.mean_mm = e.mean * 1e3;
+  r.rms_mm = e.rms * 1e3;
+  r.p90_mm = e.p90 * 1e3;
 }
 
 void trace_errors(const core::ReconReport& rep, const device::VirtualKinectSettings& vk,

@@ -49,6 +49,18 @@ struct SurfaceDistance {
   double max = 0.0;  // of both directions
 };
 
+// Mean, RMS, 90th percentile and max of a set of distances (points of one surface to the closest
+// points of another, say), in their own unit; all zero for none. p90 is the sorted value at index
+// floor(0.9 n); the sums run in ascending order (the same digits for the same set in any order).
+struct DistanceSummary {
+  std::size_t count = 0;
+  double mean = 0.0;
+  double rms = 0.0;
+  double p90 = 0.0;
+  double max = 0.0;
+};
+[[nodiscard]] DistanceSummary summarize_distances(std::vector<double> distances);
+
 // The closest point to p on the triangle (a, b, c), exactly (Voronoi regions of the triangle's
 // vertices, edges and face; Ericson, Real-Time Collision Detection, 5.1.5). A degenerate triangle
 // gives the closest point on its longest edge.
