@@ -34,8 +34,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <vector>
 #include <utility>
+#include <vector>
 
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
