@@ -158,6 +158,10 @@ class Source final : public DepthSource {
 
   ~Source() override {
     frame_.release();
+    // The stream stops first: a live frame arriving on the camera's thread while the Recorder
+    // stops and detaches would take OpenNI2's two recorder locks in the order opposite to the
+    // detach's (tests/sanitizers/README, "Found (tsan)" 2). A stopped stream delivers nothing.
+    stream_.stop();
     if (recording_) {
       // The Recorder writes the frame count and the seek table when it is destroyed; it goes
       // before the stream. Then the zeros XnLib leaves after the END record are cut off.
@@ -173,7 +177,6 @@ class Source final : public DepthSource {
         // An unfinished file stays as it is: the reader reports what it holds.
       }
     }
-    stream_.stop();
     stream_.destroy();
     device_.close();
   }
