@@ -185,6 +185,14 @@ class Simplifier {
   // the partial sum (every term is >= 0) exceeds it, +inf is returned without the rest of the fan.
   [[nodiscard]] double direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
                                       std::uint32_t hvu, double ec, double bound) const;
+  // Es of u's fan (the faces other than fl and fr) with u moved to `to`, added to `es`; false
+  // when a face would degenerate or turn too far, or once `es` passes `es_limit`.
+  [[nodiscard]] bool fan_cost(std::uint32_t u, const Vec3d& to, std::uint32_t fl, std::uint32_t fr,
+                              double es_limit, double& es) const;
+  // Placement::kCandidates: the point both ends of the interior edge (x, y) would move to (the
+  // quadric minimiser near the midpoint, rounded to float, within one edge length of it), or
+  // false when there is none.
+  [[nodiscard]] bool edge_point(std::uint32_t x, std::uint32_t y, Vec3d& out) const;
   [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
   // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
   // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
@@ -217,7 +225,8 @@ class Simplifier {
   std::vector<std::uint32_t> vout_;
   std::vector<std::uint32_t> changed_;    // collapse count when the vertex's neighbourhood changed
   std::vector<std::uint32_t> edge_time_;  // per canonical halfedge: collapse count when costed
-  std::vector<std::uint8_t> edge_flip_;   // per canonical halfedge: 1 = remove target, not origin
+  std::vector<std::uint8_t> edge_flip_;   // per canonical halfedge: 1 = remove target, not origin;
+                                          // 2 = both to the edge's point (kCandidates)
   std::vector<std::uint32_t> heap_pos_;   // per canonical halfedge: index in heap_ or kNone
   std::vector<std::uint32_t> stamp_;
   std::vector<std::uint8_t> vertex_alive_;
@@ -351,7 +360,7 @@ void Simplifier::build() {
   face_alive_.assign(nf, 1);
   alive_faces_ = nf;
 
-  if (params_.placement == Placement::kQuadric) {
+  if (params_.placement != Placement::kHalfedge) {
     Q_.assign(nv, Quadric{});
     for (std::uint32_t f = 0; f < nf; ++f) {
       const Vec3d c = cross_of_face(f);
@@ -376,6 +385,48 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
   return beta * std::max(0.0, 1.0 - fg_[f1].n.dot(fg_[f2].n));
 }
 
+bool Simplifier::fan_cost(std::uint32_t u, const Vec3d& to, std::uint32_t fl, std::uint32_t fr,
+                          double es_limit, double& es) const {
+  // The hot loop of the whole simplifier: one pass over u's fan, each ring vertex loaded once
+  // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
+  const std::uint32_t h0 = vout_[u];
+  std::uint32_t h = h0;
+  Vec3d dp = P_[F_[next_he(h)]] - to;
+  double dp2 = dp.squaredNorm();
+  do {
+    const std::uint32_t f = h / 3;
+    const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
+    const Vec3d dq = P_[F_[hp]] - to;
+    const double dq2 = dq.squaredNorm();
+    if (f != fl && f != fr) {
+      // Face (u, p, q) becomes (to, p, q).
+      const Vec3d c_new = dp.cross(dq);
+      const double ln = c_new.norm();
+      if (!(ln > 1e-10 * (dp2 + dq2))) return false;  // degenerate
+      const FaceGeom& g = fg_[f];
+      const double lo = g.a2;
+      const double cosang = lo > 0.0 ? g.n.dot(c_new) / ln : 1.0;
+      if (cosang < cos_max_) return false;  // the face would turn too far, or flip
+      // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
+      es += 0.25 * (lo + ln) * (1.0 - cosang);
+      if (es > es_limit) return false;
+    }
+    dp = dq;
+    dp2 = dq2;
+    h = twin_[hp];
+  } while (h != kNone && h != h0);
+  return true;
+}
+
+bool Simplifier::edge_point(std::uint32_t x, std::uint32_t y, Vec3d& out) const {
+  Quadric q = Q_[x];
+  q.add(Q_[y]);
+  const Vec3d mid = 0.5 * (pos(x) + pos(y));
+  if (!q.minimiser_near(mid, out)) return false;
+  out = out.cast<float>().cast<double>();  // the position the output will have
+  return (out - mid).squaredNorm() <= (pos(x) - pos(y)).squaredNorm();
+}
+
 double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_t huv,
                                   std::uint32_t hvu, double ec, double bound) const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -385,9 +436,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
   if (!border_edge && boundary_vertex(u)) return kInf;
 
-  // The hot loop of the whole simplifier: one pass over u's fan, each ring vertex loaded once
-  // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
-  const Vec3d pv = P_[v];
+  const Vec3d& pv = P_[v];
   double es = 0.0;
   // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
   // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
@@ -396,32 +445,8 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
       (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
-  const std::uint32_t h0 = vout_[u];
-  std::uint32_t h = h0;
-  Vec3d dp = P_[F_[next_he(h)]] - pv;
-  double dp2 = dp.squaredNorm();
-  do {
-    const std::uint32_t f = h / 3;
-    const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
-    const Vec3d dq = P_[F_[hp]] - pv;
-    const double dq2 = dq.squaredNorm();
-    if (f != fl && f != fr) {
-      // Face (u, p, q) becomes (v, p, q).
-      const Vec3d c_new = dp.cross(dq);
-      const double ln = c_new.norm();
-      if (!(ln > 1e-10 * (dp2 + dq2))) return kInf;  // degenerate
-      const FaceGeom& g = fg_[f];
-      const double lo = g.a2;
-      const double cosang = lo > 0.0 ? g.n.dot(c_new) / ln : 1.0;
-      if (cosang < cos_max_) return kInf;  // the face would turn too far, or flip
-      // Equations 3-4: Q_t = (A_t + A_T)/2 * (1 - n_t.n_T), with A = |c|/2.
-      es += 0.25 * (lo + ln) * (1.0 - cosang);
-      if (es > es_limit) return kInf;  // dearer than the other direction (Eb only adds)
-    }
-    dp = dq;
-    dp2 = dq2;
-    h = twin_[hp];
-  } while (h != kNone && h != h0);
+  // Dearer than the other direction once es passes the limit (Eb only adds).
+  if (!fan_cost(u, pv, fl, fr, es_limit, es)) return kInf;
   double eb = 0.0;
   if (border_edge) {
     // The area of the triangle (w, u, v) that the border outline loses (w: u's other border
@@ -454,6 +479,27 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   const bool forward = cxy < cyx || (cxy == cyx && x > y);
   edge_flip_[e] = forward ? 0 : 1;
   double cost = forward ? cxy : cyx;
+  if (params_.placement == Placement::kCandidates && hyx != kNone && !boundary_vertex(x) &&
+      !boundary_vertex(y) &&
+      (params_.locked.empty() || (params_.locked[x] == 0 && params_.locked[y] == 0))) {
+    // The third candidate: both ends move to the edge's point; its Es is over both fans.
+    Vec3d p;
+    if (edge_point(x, y, p)) {
+      const double es_limit =
+          std::isfinite(cost)
+              ? (cost * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_
+              : std::numeric_limits<double>::infinity();
+      double es = 0.0;
+      if (fan_cost(x, p, hxy / 3, hyx / 3, es_limit, es) &&
+          fan_cost(y, p, hxy / 3, hyx / 3, es_limit, es)) {
+        const double cp = params_.curvature_weight * ec + es * inv_area0_;
+        if (cp < cost) {
+          cost = cp;
+          edge_flip_[e] = 2;
+        }
+      }
+    }
+  }
   if (!std::isfinite(cost)) return kInf;
   if (geometric != nullptr) *geometric = cost;
   if (use_mask_) {
@@ -742,12 +788,15 @@ SimplifyReport Simplifier::run() {
       continue;
     }
     heap_remove(e);
-    const bool flip = edge_flip_[e] != 0;
+    const bool flip = edge_flip_[e] == 1;
+    const bool to_point = edge_flip_[e] == 2;
     const std::uint32_t u = flip ? target(e) : origin(e);
     const std::uint32_t v = flip ? origin(e) : target(e);
     const std::uint32_t huv = flip ? twin_[e] : e;
     const std::uint32_t hvu = flip ? e : twin_[e];
     if (!link_ok(u, v, huv, hvu)) continue;  // back when a neighbour's collapse re-costs it
+    Vec3d point;
+    if (to_point && !edge_point(u, v, point)) continue;  // cannot happen: costed with this point
     // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
     // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
     // its fan, face for face and point for point (v does not move), so its cached costs stay
@@ -758,8 +807,12 @@ SimplifyReport Simplifier::run() {
     collapse(u, v, huv, hvu);  // refreshes the faces it gives to v
     ++r.collapses;
     r.max_cost = std::max(r.max_cost, static_cast<double>(top.cost));
-    if (!Q_.empty()) {
-      try_place(v);
+    if (params_.placement == Placement::kQuadric || to_point) {
+      if (to_point) {
+        P_[v] = point;
+      } else {
+        try_place(v);
+      }
       for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
       for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
     }

@@ -42,8 +42,9 @@ void run_simplify(const SimplifyOptions& o) {
     params.seed = o.seed;
     params.curvature_weight = o.curvature_weight;
     params.max_normal_change_deg = o.max_normal_change;
-    params.placement =
-        o.placement == "quadric" ? core::Placement::kQuadric : core::Placement::kHalfedge;
+    params.placement = o.placement == "quadric"      ? core::Placement::kQuadric
+                       : o.placement == "candidates" ? core::Placement::kCandidates
+                                                     : core::Placement::kHalfedge;
     params.memory_budget_bytes = o.memory_budget_mb << 20;
     std::vector<float> preserve;
     if (!o.mask.empty()) {
@@ -130,8 +131,9 @@ void add_simplify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--placement", o->placement,
                   "halfedge: the kept vertex stays (the paper); quadric: it then moves to the "
-                  "quadric-optimal point")
-      ->check(CLI::IsMember({"halfedge", "quadric"}))
+                  "quadric-optimal point; candidates: the paper's cost also weighs moving both "
+                  "ends to that point, and takes the cheapest")
+      ->check(CLI::IsMember({"halfedge", "quadric", "candidates"}))
       ->capture_default_str();
   cmd->add_option("--curvature-weight", o->curvature_weight,
                   "weight of Ec against the area term Es/A0 (dimensionless, >= 0)")

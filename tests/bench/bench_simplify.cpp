@@ -80,6 +80,8 @@ const std::vector<MethodSpec>& methods() {
   static const std::vector<MethodSpec> all = {
       {"booth", Kind::kBooth},
       {"booth+place", Kind::kBooth, core::Placement::kQuadric},
+      {"booth+cand", Kind::kBooth, core::Placement::kCandidates},
+      {"booth+cand-w0", Kind::kBooth, core::Placement::kCandidates, false, 0.0, true},
       {"booth+mask", Kind::kBooth, core::Placement::kHalfedge, true},
       {"booth-w0", Kind::kBooth, core::Placement::kHalfedge, false, 0.0, true},
       {"booth-w0.02", Kind::kBooth, core::Placement::kHalfedge, false, 0.02, true},
@@ -474,6 +476,7 @@ void print_results(std::ostream& out, const std::vector<RowResult>& results, con
       {"booth RMS / CGAL-LT RMS", "<= 1.25", rms_ratio("booth", "cgal-lt"),
        [](double v, double) { return std::optional<bool>(v <= 1.25); }},
       {"booth+place RMS / CGAL-LT RMS", "", rms_ratio("booth+place", "cgal-lt"), {}},
+      {"booth+cand RMS / CGAL-LT RMS", "", rms_ratio("booth+cand", "cgal-lt"), {}},
       {"mask RMS, booth+mask / booth", "<= 0.25 at 90%, 95%",
        [&](double rate) {
          const RowResult* m = row("booth+mask", rate);

@@ -86,8 +86,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   params.curvature_weight = static_cast<double>(in.u8()) / 64.0;
   params.max_normal_change_deg = 1.0 + 179.0 * static_cast<double>(in.u8()) / 255.0;
-  params.placement =
-      in.bit() ? booth::core::Placement::kQuadric : booth::core::Placement::kHalfedge;
+  // One byte, as before the third mode: bit 0 places, bit 1 chooses how (the corpus keeps its
+  // meaning up to that choice).
+  const std::uint8_t place = in.u8();
+  params.placement = (place & 1u) == 0   ? booth::core::Placement::kHalfedge
+                     : (place & 2u) == 0 ? booth::core::Placement::kQuadric
+                                         : booth::core::Placement::kCandidates;
   params.seed = in.u8();
   std::vector<float> preserve;
   std::vector<std::uint8_t> locked;

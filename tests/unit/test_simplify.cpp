@@ -204,6 +204,47 @@ TEST(Simplify, QuadricPlacementKeepsTopologyAndTarget) {
   expect_clean_closed(m);
 }
 
+TEST(Simplify, CandidatePlacementMovesInteriorVerticesOnly) {
+  // Placement::kCandidates: on a closed bumpy sphere it reaches the target with a clean surface
+  // and moves some kept vertices off the input's vertex positions (the third candidate is taken);
+  // on a grid with a locked border loop, every border vertex stays exactly where it was and the
+  // plane stays a plane.
+  const TriMesh input = bumpy_sphere(4, 9);
+  TriMesh m = input;
+  SimplifyParams p = to_faces(800);
+  p.placement = Placement::kCandidates;
+  const SimplifyReport r = simplify(m, p);
+  EXPECT_EQ(r.output_faces, 800u);
+  expect_clean_closed(m);
+  std::size_t moved = 0;
+  for (const Vec3f& q : m.positions) {
+    moved += std::find(input.positions.begin(), input.positions.end(), q) == input.positions.end();
+  }
+  EXPECT_GT(moved, m.positions.size() / 10) << "the edge point was (almost) never chosen";
+
+  TriMesh g = grid(16);
+  std::vector<std::uint8_t> locked(g.vertex_count(), 0);
+  std::vector<Vec3f> border;
+  for (std::size_t i = 0; i < g.vertex_count(); ++i) {
+    const Vec3f& q = g.positions[i];
+    if (q.x() == 0 || q.y() == 0 || q.x() == 1 || q.y() == 1) {
+      locked[i] = 1;
+      border.push_back(q);
+    }
+  }
+  SimplifyParams pg = to_faces(100);
+  pg.placement = Placement::kCandidates;
+  pg.locked = locked;
+  simplify(g, pg);
+  for (const Vec3f& b : border) {
+    EXPECT_NE(std::find(g.positions.begin(), g.positions.end(), b), g.positions.end());
+  }
+  for (const Vec3f& q : g.positions) EXPECT_EQ(q.z(), 0.0f);
+  const TopologyReport t = check_topology(g);
+  EXPECT_EQ(t.boundary_edges, 64u);
+  EXPECT_TRUE(t.clean()) << t.summary();
+}
+
 TEST(Simplify, TheCollapseLoopAllocatesNothing) {
   // The allocation count of a whole call does not depend on how many collapses it makes: all
   // working memory is sized from the input before the first collapse.

@@ -73,6 +73,12 @@ enum class Placement {
               // around both endpoints, along the directions those planes constrain (a truncated
               // pseudo-inverse: on a flat or cylindrical patch it moves onto the planes, not along
               // them), when that moves no face normal beyond the limit
+  kCandidates,  // the paper's cost chooses the position too: each interior edge is costed at
+                // three candidates, either endpoint (the halfedge collapses) and the point both
+                // ends would move to (the quadric minimiser near the midpoint, within one edge
+                // length of it; Es then sums over both fans), and the cheapest legal one is taken.
+                // Lindstrom-Turk orders by the error at the placed point; this is the paper's
+                // cost at it. A border or locked endpoint stays where it is (halfedge only).
 };
 
 struct SimplifyParams {
