@@ -477,6 +477,7 @@ void print_results(std::ostream& out, const std::vector<RowResult>& results, con
        [](double v, double) { return std::optional<bool>(v <= 1.25); }},
       {"booth+place RMS / CGAL-LT RMS", "", rms_ratio("booth+place", "cgal-lt"), {}},
       {"booth+cand RMS / CGAL-LT RMS", "", rms_ratio("booth+cand", "cgal-lt"), {}},
+      {"booth+cand-w0 RMS / CGAL-LT RMS", "", rms_ratio("booth+cand-w0", "cgal-lt"), {}},
       {"mask RMS, booth+mask / booth", "<= 0.25 at 90%, 95%",
        [&](double rate) {
          const RowResult* m = row("booth+mask", rate);
@@ -525,7 +526,9 @@ void print_results(std::ostream& out, const std::vector<RowResult>& results, con
   // ---- the curvature_weight sweep ----
   std::vector<const MethodSpec*> sweep;
   for (const MethodSpec& m : methods()) {
-    if (!m.sweep) continue;
+    // The sweep is the paper's halfedge collapse's; booth+cand-w0 (also run only on demand) is
+    // a row of the main table.
+    if (!m.sweep || m.placement != core::Placement::kHalfedge) continue;
     const bool ran = std::any_of(results.begin(), results.end(),
                                  [&](const RowResult& r) { return r.row.method == &m && r.ok(); });
     if (ran) sweep.push_back(&m);
@@ -753,7 +756,8 @@ int main_checked(int argc, char** argv) {
       ->delimiter(',');
   app.add_flag(
       "--sweep", options.sweep,
-      "Add booth rows sweeping curvature_weight over 0, 0.02, 0.1, 0.3, 1 (chooses the default)");
+      "Add booth rows sweeping curvature_weight over 0, 0.02, 0.1, 0.3, 1 (chooses the default), "
+      "and booth+cand-w0 (candidate placement, curvature_weight 0)");
   app.add_option("--samples", options.samples, "Random surface samples per direction")
       ->check(CLI::Range(std::size_t{1000}, std::size_t{100000000}))
       ->capture_default_str();
