@@ -111,10 +111,9 @@ TEST(Simplify, FlatGridCollapsesWithZeroGeometricError) {
   EXPECT_TRUE(t.clean()) << t.summary();
 }
 
-TEST(Simplify, LockedBorderLoopStaysExactlyAsItIs) {
-  // A 16 x 16 grid's border has 64 vertices; locked, every one survives at its place.
-  TriMesh m = grid(16);
-  std::vector<std::uint8_t> locked(m.vertex_count(), 0);
+// Flags the unit square grid's border vertices as locked; returns their positions.
+std::vector<Vec3f> lock_border(const TriMesh& m, std::vector<std::uint8_t>& locked) {
+  locked.assign(m.vertex_count(), 0);
   std::vector<Vec3f> border;
   for (std::size_t i = 0; i < m.vertex_count(); ++i) {
     const Vec3f& p = m.positions[i];
@@ -123,6 +122,14 @@ TEST(Simplify, LockedBorderLoopStaysExactlyAsItIs) {
       border.push_back(p);
     }
   }
+  return border;
+}
+
+TEST(Simplify, LockedBorderLoopStaysExactlyAsItIs) {
+  // A 16 x 16 grid's border has 64 vertices; locked, every one survives at its place.
+  TriMesh m = grid(16);
+  std::vector<std::uint8_t> locked;
+  const std::vector<Vec3f> border = lock_border(m, locked);
   ASSERT_EQ(border.size(), 64u);
   SimplifyParams p = to_faces(10);
   p.locked = locked;
@@ -223,15 +230,8 @@ TEST(Simplify, CandidatePlacementMovesInteriorVerticesOnly) {
   EXPECT_GT(moved, m.positions.size() / 10) << "the edge point was (almost) never chosen";
 
   TriMesh g = grid(16);
-  std::vector<std::uint8_t> locked(g.vertex_count(), 0);
-  std::vector<Vec3f> border;
-  for (std::size_t i = 0; i < g.vertex_count(); ++i) {
-    const Vec3f& q = g.positions[i];
-    if (q.x() == 0 || q.y() == 0 || q.x() == 1 || q.y() == 1) {
-      locked[i] = 1;
-      border.push_back(q);
-    }
-  }
+  std::vector<std::uint8_t> locked;
+  const std::vector<Vec3f> border = lock_border(g, locked);
   SimplifyParams pg = to_faces(100);
   pg.placement = Placement::kCandidates;
   pg.locked = locked;
