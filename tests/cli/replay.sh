@@ -5,6 +5,12 @@
 # index.json, the missing-stick Error with the job kept and exported once a stick is there, and the
 # refusal of bad settings before any device is opened.
 # Usage: replay.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
+# BOOTH_REPLAY_FIRST_SCAN_ONLY=1 (set by firmware/scripts/sanitize tsan-ci, CI's ThreadSanitizer
+# run) keeps the recording, the first scan with its stick checks (1.) and the refused settings
+# (4.), and leaves out the second scan, the missing stick and its resume (2., 3.): the first scan
+# already runs every thread of boothd's code (the job thread, the event queue, the simulated
+# button's thread, the reconstruction workers, the render thread), and under ThreadSanitizer each
+# whole scan costs minutes (tests/sanitizers/README). Every other build runs all of it.
 set -euo pipefail
 booth=$1
 data=$2
@@ -52,49 +58,53 @@ leftover=$(find "$tmp/stick" -name '*.tmp' -o -name '.incoming-*' | head -1)
 jobs=$(find "$tmp/spool" -mindepth 1 -maxdepth 1 -type d -name 'scan-*' | wc -l)
 [[ $jobs == 0 ]] || fail "the spool still holds $jobs job(s) after a verified export"
 grep -q "job scan-" <<<"$out" || fail "no summary: $out"
-# The states, in order (boothd logs every transition).
-log=$(expect_exit 0 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --media "$tmp/stick" \
-  --spool "$tmp/spool" --exit-when-idle --led-log "$tmp/leds2.log" "${small[@]}")
-seq=$(printf '%s\n' "$log" | sed -n 's/.*boothd: \([A-Za-z]*\) --\([a-z-]*\)--> \([A-Za-z]*\).*/\1>\3/p' |
-  awk -F'>' '$1 != $2' | tr '\n' ' ')
-[[ $seq == "Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
-  fail "state sequence: '$seq'"
-# The fuse step used the FCF fusion, not the zipper it falls back to (issue 3: the neck loop of
-# the reconstructed head ran round the holes of its end cap, and no band beside it mapped).
-grep -q "pipeline: neck cut" <<<"$log" || fail "no neck cut logged: $log"
-if grep -q "no FCF fusion" <<<"$log"; then
-  fail "the fusion fell back: $(grep "no FCF fusion" <<<"$log")"
-fi
-# The attached display (display.enabled = auto): boothd says once whether it drives one; where no
-# /dev/dri card has a connected screen (CI, this machine) that is "no display", and nothing more.
-shown=$(grep -cE "boothd: (no display|display /dev/dri)" <<<"$log" || true)
-[[ $shown == 1 ]] || fail "boothd said $shown times whether it has a display, not once"
-if ! grep -q "boothd: display /dev/dri" <<<"$log"; then
-  grep -q "boothd: no display (no /dev/dri card with a connected connector" <<<"$log" ||
-    fail "no display, and boothd did not say why: $(grep -i display <<<"$log")"
-fi
-# LEDs: the log has changes; the error LED (2) never came on in a good run; busy (1) blinked.
-[[ -s $tmp/leds2.log ]] || fail "no LED changes logged"
-[[ -z $(awk '$2 == 2 && $3 == 1' "$tmp/leds2.log") ]] || fail "error LED on in a good run"
-blinks=$(awk '$2 == 1 && $3 == 1' "$tmp/leds2.log" | wc -l)
-((blinks >= 2)) || fail "busy LED came on $blinks times"
-# 2. The second scan was appended to index.json.
-n=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["sets"]))' "$lib/index.json")
-[[ $n == 2 ]] || fail "index.json lists $n sets after two scans"
+if [[ ${BOOTH_REPLAY_FIRST_SCAN_ONLY:-} == 1 ]]; then
+  echo "replay: first scan only (BOOTH_REPLAY_FIRST_SCAN_ONLY=1): 2. and 3. left out"
+else
+  # The states, in order (boothd logs every transition).
+  log=$(expect_exit 0 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --media "$tmp/stick" \
+    --spool "$tmp/spool" --exit-when-idle --led-log "$tmp/leds2.log" "${small[@]}")
+  seq=$(printf '%s\n' "$log" | sed -n 's/.*boothd: \([A-Za-z]*\) --\([a-z-]*\)--> \([A-Za-z]*\).*/\1>\3/p' |
+    awk -F'>' '$1 != $2' | tr '\n' ' ')
+  [[ $seq == "Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
+    fail "state sequence: '$seq'"
+  # The fuse step used the FCF fusion, not the zipper it falls back to (issue 3: the neck loop of
+  # the reconstructed head ran round the holes of its end cap, and no band beside it mapped).
+  grep -q "pipeline: neck cut" <<<"$log" || fail "no neck cut logged: $log"
+  if grep -q "no FCF fusion" <<<"$log"; then
+    fail "the fusion fell back: $(grep "no FCF fusion" <<<"$log")"
+  fi
+  # The attached display (display.enabled = auto): boothd says once whether it drives one; where no
+  # /dev/dri card has a connected screen (CI, this machine) that is "no display", and nothing more.
+  shown=$(grep -cE "boothd: (no display|display /dev/dri)" <<<"$log" || true)
+  [[ $shown == 1 ]] || fail "boothd said $shown times whether it has a display, not once"
+  if ! grep -q "boothd: display /dev/dri" <<<"$log"; then
+    grep -q "boothd: no display (no /dev/dri card with a connected connector" <<<"$log" ||
+      fail "no display, and boothd did not say why: $(grep -i display <<<"$log")"
+  fi
+  # LEDs: the log has changes; the error LED (2) never came on in a good run; busy (1) blinked.
+  [[ -s $tmp/leds2.log ]] || fail "no LED changes logged"
+  [[ -z $(awk '$2 == 2 && $3 == 1' "$tmp/leds2.log") ]] || fail "error LED on in a good run"
+  blinks=$(awk '$2 == 1 && $3 == 1' "$tmp/leds2.log" | wc -l)
+  ((blinks >= 2)) || fail "busy LED came on $blinks times"
+  # 2. The second scan was appended to index.json.
+  n=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["sets"]))' "$lib/index.json")
+  [[ $n == 2 ]] || fail "index.json lists $n sets after two scans"
 
-# 3. No stick: Error "stick missing", the job kept in the spool (built); exported once a stick is
-# there, by the next start (resume), exactly once.
-out=$(expect_exit 1 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --media "$tmp/nostick" \
-  --spool "$tmp/spool3" --exit-when-idle "${small[@]}")
-grep -q "stick missing" <<<"$out" || fail "no 'stick missing' error: $out"
-grep -q '"done": "built"' "$tmp"/spool3/scan-*/state.json || fail "the job was not kept as built"
-mkdir -p "$tmp/nostick"
-out=$(expect_exit 0 "$boothd" --media "$tmp/nostick" --spool "$tmp/spool3" --gpio-sim "" \
-  --set gpio.backend=sim --exit-when-idle "${small[@]}")
-grep -q "resumes: export" <<<"$out" || fail "no resume: $out"
-n=$(find "$tmp/nostick/booth-avatars" -mindepth 1 -maxdepth 1 -type d -name 'scan-*' | wc -l)
-[[ $n == 1 ]] || fail "expected the kept job on the stick once, found $n"
-[[ -z $(find "$tmp/spool3" -mindepth 1 -maxdepth 1 -name 'scan-*') ]] || fail "spool3 not emptied"
+  # 3. No stick: Error "stick missing", the job kept in the spool (built); exported once a stick is
+  # there, by the next start (resume), exactly once.
+  out=$(expect_exit 1 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --media "$tmp/nostick" \
+    --spool "$tmp/spool3" --exit-when-idle "${small[@]}")
+  grep -q "stick missing" <<<"$out" || fail "no 'stick missing' error: $out"
+  grep -q '"done": "built"' "$tmp"/spool3/scan-*/state.json || fail "the job was not kept as built"
+  mkdir -p "$tmp/nostick"
+  out=$(expect_exit 0 "$boothd" --media "$tmp/nostick" --spool "$tmp/spool3" --gpio-sim "" \
+    --set gpio.backend=sim --exit-when-idle "${small[@]}")
+  grep -q "resumes: export" <<<"$out" || fail "no resume: $out"
+  n=$(find "$tmp/nostick/booth-avatars" -mindepth 1 -maxdepth 1 -type d -name 'scan-*' | wc -l)
+  [[ $n == 1 ]] || fail "expected the kept job on the stick once, found $n"
+  [[ -z $(find "$tmp/spool3" -mindepth 1 -maxdepth 1 -name 'scan-*') ]] || fail "spool3 not emptied"
+fi
 
 # 4. Bad settings are refused before any device is opened, naming the key and the reason.
 out=$(expect_exit 3 "$boothd" --set camera.width=500 --print-config)
