@@ -14,6 +14,7 @@ add_library(booth_core
   src/fusion.cpp
   src/fusion_zipper.cpp
   src/intersect.cpp
+  src/untangle.cpp
   src/surface_distance.cpp
   src/lod.cpp
   src/lod_library.cpp

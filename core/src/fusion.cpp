@@ -17,6 +17,7 @@
 
 #include "booth/core/intersect.hpp"
 #include "booth/core/topology.hpp"
+#include "booth/core/untangle.hpp"
 #include "fusion_zipper.hpp"
 
 namespace booth::core {
@@ -1019,8 +1020,10 @@ std::pair<Band, Strip> band_and_map(const TriMesh& mesh, const BoundaryLoop& loo
                     "onto a strip without folding: is the loop's neighbourhood pinched?");
 }
 
-// The seam's self-intersections into the report: Fc is the output's last fc_faces faces.
-void check_seam(FusionResult& r) {
+// The seam's self-intersections into the report: Fc is the output's last fc_faces faces. Where
+// some cross, the seam is repaired locally (untangle.hpp) with `rounds`, the flags following the
+// vertices (the refill's own get 0), and what is left is reported.
+void check_seam(FusionResult& r, int rounds) {
   const std::size_t nf = r.mesh.face_count();
   std::vector<std::uint32_t> seam;
   for (std::size_t f = nf - std::min(r.report.fc_faces, nf); f < nf; ++f) {
@@ -1029,6 +1032,34 @@ void check_seam(FusionResult& r) {
   const IntersectionReport x = self_intersections(r.mesh, seam);
   r.report.seam_intersections = x.pairs;
   r.report.seam_check_ms = x.ms;
+  r.report.untangle.pairs_before = r.report.untangle.pairs_after = x.pairs;
+  if (x.pairs == 0 || rounds <= 0) return;
+  UntangleParams up;
+  up.rounds = rounds;
+  up.fill.max_loop_vertices = 8192;
+  up.fill.refine = true;
+  TriMesh mesh = r.mesh;
+  UntangleReport u = untangle(mesh, {}, seam, up);
+  if (u.rounds > 0) {
+    // Faces keep their order and the refill comes last: the transition is still the last faces.
+    std::vector<std::uint8_t> flags(mesh.vertex_count(), 0);
+    for (std::size_t v = 0; v < u.vertex_map.size(); ++v) {
+      if (u.vertex_map[v] != kNone) flags[u.vertex_map[v]] = r.flags[v];
+    }
+    const TopologyReport topo = check_topology(mesh);
+    if (topo.clean() && topo.boundary_edges == 0 && topo.components == 1) {
+      r.mesh = std::move(mesh);
+      r.flags = std::move(flags);
+      r.report.fc_faces = u.region_faces;
+      r.report.output_vertices = r.mesh.vertex_count();
+      r.report.output_faces = r.mesh.face_count();
+      r.report.seam_intersections = u.pairs_after;
+    } else {
+      u.pairs_after = x.pairs;  // not kept
+    }
+  }
+  u.vertex_map.clear();
+  r.report.untangle = std::move(u);
 }
 
 }  // namespace
@@ -1103,7 +1134,7 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
     FusionResult z = fuse_zipper(head, head_loop, body, body_loop, head_flags);
     z.report.variant = params.variant;
     z.report.fallback += std::string("; because ") + e.what();
-    check_seam(z);
+    check_seam(z, params.untangle_rounds);
     z.report.fuse_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return z;
@@ -1289,7 +1320,7 @@ FusionResult fuse(const TriMesh& head, const BoundaryLoop& head_loop, const TriM
   }
   if (!done) throw FusionError(failure);
   FusionResult result = std::move(*done);
-  check_seam(result);
+  check_seam(result, params.untangle_rounds);
   FusionReport& rep = result.report;
   rep.fuse_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

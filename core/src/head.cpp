@@ -132,6 +132,7 @@ PrepareParams reconstruction_prepare_params(const HeadFrame& frame) {
   p.fill.check_intersections = true;
   p.neck_search = std::max(0.0, 0.75 * (frame.chin - frame.neck.point).dot(frame.up));
   p.reopen_rounds = 6;
+  p.untangle_rounds = 6;
   return p;
 }
 
@@ -250,6 +251,23 @@ PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const Prepare
                    ": the search must be finite and >= 0, with at least 2 samples");
   }
   TriMesh work = head;
+  // The preparation kept, repaired locally where it still self-intersects (untangle.hpp).
+  auto finish = [&](TriMesh& done, PrepareReport r) {
+    if (params.untangle_rounds > 0) {
+      std::vector<std::uint8_t> fixed(done.positions.size(), 0);
+      for (const std::uint32_t v : r.neck.vertices) fixed[v] = 1;
+      UntangleParams up;
+      up.fill = params.fill;
+      up.rounds = params.untangle_rounds;
+      r.untangle = untangle(done, fixed, {}, up);
+      for (std::uint32_t& v : r.neck.vertices) v = r.untangle.vertex_map[v];
+      for (std::uint32_t& v : r.cut.loop.vertices) v = r.untangle.vertex_map[v];
+      r.untangle.vertex_map.clear();
+      r.neck_shape = measure_loop(done, r.neck);
+    }
+    head = std::move(done);
+    return r;
+  };
   // A preparation whose patches cross the head (FillReport::patches_crossing: every way of
   // making one crossed) is kept as the best so far and tried again reopened, like a pinch: the
   // folded, noisy rim around such a hole goes with the ring, and the wider hole's rim is plainer.
@@ -265,22 +283,19 @@ PrepareReport prepare_head(TriMesh& head, const Plane& neck_plane, const Prepare
         best.emplace(std::move(done), r);
       }
       if (best->second.fill.patches_crossing == 0 || round >= params.reopen_rounds) {
-        head = std::move(best->first);
-        return best->second;
+        return finish(best->first, best->second);
       }
       crossing = r.fill.crossing_rims;
     } catch (const HoleError&) {
       if (round >= params.reopen_rounds) {
         if (!best) throw;
-        head = std::move(best->first);
-        return best->second;
+        return finish(best->first, best->second);
       }
     } catch (const CutError&) {
       // After a reopening for crossing patches: the rings taken away reached the plane. The
       // best preparation so far stands.
       if (!best) throw;
-      head = std::move(best->first);
-      return best->second;
+      return finish(best->first, best->second);
     }
     {
       // Two rings of faces taken away around the rims of the patches that crossed (found by

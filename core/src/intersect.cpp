@@ -198,7 +198,11 @@ IntersectionReport self_intersections(const TriMesh& mesh, std::span<const std::
         seen[b] = static_cast<std::uint32_t>(a);
         if (!boxes[a].meets(boxes[b])) continue;
         ++r.tests;
-        if (faces_intersect(mesh, mesh.faces[a], mesh.faces[b])) ++r.pairs;
+        if (faces_intersect(mesh, mesh.faces[a], mesh.faces[b])) {
+          ++r.pairs;
+          r.found.push_back({static_cast<std::uint32_t>(std::min<std::size_t>(a, b)),
+                             static_cast<std::uint32_t>(std::max<std::size_t>(a, b))});
+        }
       }
     });
   }

@@ -127,8 +127,14 @@ void run_fuse(const FuseOptions& o) {
         "  rims:   largest normal angle across A and B {:.1f} deg (inputs there {:.1f} deg)\n",
         r.rim_angle_deg, r.input_rim_angle_deg);
     if (!r.fallback.empty()) spdlog::warn("fuse: no FCF fusion, fell back to the {}", r.fallback);
-    fmt::print("  seam:   {} self-intersecting face pair{} ({:.1f} ms)\n", r.seam_intersections,
+    fmt::print("  seam:   {} self-intersecting face pair{} ({:.1f} ms)", r.seam_intersections,
                r.seam_intersections == 1 ? "" : "s", r.seam_check_ms);
+    if (r.untangle.pairs_before > 0) {
+      fmt::print("; the fusion made {}, repaired in {} round{} ({} faces taken away and refilled)",
+                 r.untangle.pairs_before, r.untangle.rounds, r.untangle.rounds == 1 ? "" : "s",
+                 r.untangle.faces_removed);
+    }
+    fmt::print("\n");
     fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
                topo.summary());
     fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
@@ -156,6 +162,11 @@ void run_fuse(const FuseOptions& o) {
           {"input_rim_angle_deg", r.input_rim_angle_deg},
           {"seam_intersections", r.seam_intersections},
           {"seam_check_ms", r.seam_check_ms},
+          {"seam_repair",
+           {{"pairs_before", r.untangle.pairs_before},
+            {"rounds", r.untangle.rounds},
+            {"faces_removed", r.untangle.faces_removed},
+            {"holes_filled", r.untangle.holes_filled}}},
           {"output_vertices", r.output_vertices},
           {"output_faces", r.output_faces},
           {"boundary_edges", topo.boundary_edges},

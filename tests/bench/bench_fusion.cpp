@@ -6,16 +6,24 @@
 // F1, F2, Fc vertices and faces (Table 1), vertices added at crossings and as a share of the
 // head's vertices, the largest normal angle across the rims, CGAL's count of self-intersecting
 // face pairs, the fusion time (median of --runs runs on this one thread), then the time of a whole
-// LOD set (default ladder) built from the improved fusion's result and each level's topology.
-// Run it on a quiet machine for absolute times; the variants' ratio is measured in the same run.
+// LOD set (default ladder) built from the improved fusion's result (median of --lod-runs) and each
+// level's topology. Each time is printed twice: the wall clock (steady_clock) and the CPU time of
+// this thread (CLOCK_THREAD_CPUTIME_ID), both medians of the same runs. On a shared machine the
+// wall clock stretches with the load (the thread waits for a core) and the CPU time does not:
+// the CPU time is the one-core figure the targets mean; the wall clock equals it on an idle core.
 // With --recon FILE the head is a reconstruction in the first camera frame (as boothd's spool
 // holds it: tests/data/igea-recon-30k.ply, or a job's head.ply) prepared as the appliance's fuse
 // step does (firmware/src/daemon/pipeline.cpp: head frame, booth frame, neck cut with the search,
 // holes filled and refined), at its own size unless --faces is given. "s.i." is CGAL's count of
 // self-intersecting pairs in the whole result, "seam s.i." the product's own check of the seam
 // (core/intersect.hpp; its time, of the last run, is "seam ms", included in "fuse ms").
+// With --compare FACES (and --recon): the same reconstruction simplified to FACES first, prepared,
+// fused (improved) and given its LOD set; its LOD0 is measured against the full head's fused mesh
+// and against the full head's LOD0, both ways (surface_distance.hpp), beside the full head's own
+// LOD0 against its fused mesh: what a smaller head before the fusion costs the finest level.
 //
-// usage: bench_fusion [--faces N] [--runs N] [--band-width M] [--recon FILE]
+// usage: bench_fusion [--faces N] [--runs N] [--lod-runs N] [--band-width M] [--recon FILE]
+//                     [--compare FACES]
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -27,6 +35,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
+#include <ctime>
 #include <iterator>
 #include <string>
 #include <utility>
@@ -64,37 +73,55 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-}  // namespace
+// This thread's CPU time, milliseconds.
+double thread_cpu_ms() {
+  timespec t{};
+  (void)clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
 
-int main(int argc, char** argv) {
-  CLI::App app{"bench_fusion: Table 1 (original and improved FCF fusion) and the fusion targets"};
-  std::size_t faces = 50000;
-  int runs = 5;
-  double band_width = booth::core::FusionParams{}.band_width;
-  app.add_option("--faces", faces, "simplify the head to this many faces first (default 50000)");
-  app.add_option("--runs", runs, "fusions per variant; the median time is shown (default 5)");
-  app.add_option("--band-width", band_width, "FusionParams::band_width, metres (default 0.03)");
-  std::string recon;
-  auto* faces_opt = app.get_option("--faces");
-  app.add_option("--recon", recon,
-                 "a reconstructed head (first camera frame, metres), prepared as boothd does");
-  CLI11_PARSE(app, argc, argv);
-  namespace core = booth::core;
-  const std::string root = BOOTH_SOURCE_DIR;
+double wall_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
-  const core::LoadedTemplate tpl = core::load_template(
-      booth::config::load_body_template(root + "/config/bodies/makehuman/makehuman.toml"));
-  TriMesh head = core::read_mesh(recon.empty() ? root + "/tests/data/igea-head.ply" : recon);
-  if (recon.empty() || faces_opt->count() > 0) {
-    core::SimplifyParams sp;
-    sp.target_faces = faces;
-    (void)core::simplify(head, sp);
+// Wall and CPU time of each of n calls of fn, medians.
+struct Timing {
+  double wall = 0.0, cpu = 0.0;
+};
+
+template <class Fn>
+Timing time_runs(int n, Fn&& fn) {
+  std::vector<double> wall;
+  std::vector<double> cpu;
+  for (int i = 0; i < std::max(1, n); ++i) {
+    const double w0 = wall_ms();
+    const double c0 = thread_cpu_ms();
+    fn();
+    cpu.push_back(thread_cpu_ms() - c0);
+    wall.push_back(wall_ms() - w0);
   }
+  return {median(wall), median(cpu)};
+}
+
+namespace core = booth::core;
+
+// A head cut, filled and aligned onto the template: as pipeline.cpp's fuse step for a
+// reconstruction, with head_neck_plane for the bundled scan.
+struct Prepared {
+  TriMesh head;
   core::PrepareReport prep;
+  core::AlignReport align;
   std::string what;
-  if (recon.empty()) {
-    prep = core::prepare_head(head, core::head_neck_plane(head));
-    what = fmt::format("igea-head.ply simplified to {} faces", faces);
+};
+
+Prepared prepare(TriMesh head, bool recon, const std::string& name,
+                 const core::LoadedTemplate& tpl) {
+  Prepared p;
+  if (!recon) {
+    p.prep = core::prepare_head(head, core::head_neck_plane(head));
+    p.what = name;
   } else {
     // As pipeline.cpp's fuse step: into the booth's frame, then its PrepareParams.
     const core::HeadFrameReport hf = core::head_frame(head);
@@ -102,68 +129,148 @@ int main(int argc, char** argv) {
     r0.row(0) = hf.frame.left.transpose();
     r0.row(1) = hf.frame.up.transpose();
     r0.row(2) = hf.frame.front.transpose();
-    for (booth::core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
+    for (booth::core::Vec3f& v : head.positions) v = (r0 * v.cast<double>()).cast<float>();
     const core::PrepareParams pp = core::reconstruction_prepare_params(hf.frame);
-    prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
-    what = fmt::format(
+    const std::size_t in = head.face_count();
+    p.prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
+    const core::UntangleReport& u = p.prep.untangle;
+    p.what = fmt::format(
         "{} ({} faces), neck cut {:.1f} mm above the head frame's plane, roundness {:.2f}, {} "
-        "holes filled",
-        recon, head.face_count(), prep.neck_shift * 1e3, prep.neck_roundness,
-        prep.fill.loops_filled);
+        "holes filled ({} patches crossing, {} pairs), {} reopen rounds; untangled: {} -> {} "
+        "pairs in {} rounds ({} faces taken away, {} holes refilled, {:.0f} ms)",
+        name, in, p.prep.neck_shift * 1e3, p.prep.neck_roundness, p.prep.fill.loops_filled,
+        p.prep.fill.patches_crossing, p.prep.fill.intersections, p.prep.reopened, u.pairs_before,
+        u.pairs_after, u.rounds, u.faces_removed, u.holes_filled, u.ms);
   }
-  const core::AlignReport align = core::align_head_to_template(head, prep.neck, tpl.neck);
+  p.align = core::align_head_to_template(head, p.prep.neck, tpl.neck);
+  p.head = std::move(head);
+  return p;
+}
+
+std::string distance_text(const core::SurfaceDistance& d) {
+  return fmt::format(
+      "A->B mean {:.3f} / RMS {:.3f} / max {:.2f} mm, B->A mean {:.3f} / RMS {:.3f} "
+      "/ max {:.2f} mm",
+      d.a_to_b.mean * 1e3, d.a_to_b.rms * 1e3, d.a_to_b.max * 1e3, d.b_to_a.mean * 1e3,
+      d.b_to_a.rms * 1e3, d.b_to_a.max * 1e3);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_fusion: Table 1 (original and improved FCF fusion) and the fusion targets"};
+  std::size_t faces = 50000;
+  int runs = 5;
+  int lod_runs = 3;
+  std::size_t compare = 0;
+  double band_width = booth::core::FusionParams{}.band_width;
+  app.add_option("--faces", faces, "simplify the head to this many faces first (default 50000)");
+  app.add_option("--runs", runs, "fusions per variant; the median time is shown (default 5)");
+  app.add_option("--lod-runs", lod_runs, "LOD sets built; the median time is shown (default 3)");
+  app.add_option("--band-width", band_width, "FusionParams::band_width, metres (default 0.03)");
+  std::string recon;
+  auto* faces_opt = app.get_option("--faces");
+  app.add_option("--recon", recon,
+                 "a reconstructed head (first camera frame, metres), prepared as boothd does");
+  app.add_option("--compare", compare,
+                 "with --recon: also the head simplified to this many faces first, its LOD0 "
+                 "measured against the full head's fused mesh and LOD0");
+  CLI11_PARSE(app, argc, argv);
+  const std::string root = BOOTH_SOURCE_DIR;
+
+  const core::LoadedTemplate tpl = core::load_template(
+      booth::config::load_body_template(root + "/config/bodies/makehuman/makehuman.toml"));
+  TriMesh head = core::read_mesh(recon.empty() ? root + "/tests/data/igea-head.ply" : recon);
+  const TriMesh source = head;
+  if (recon.empty() || faces_opt->count() > 0) {
+    core::SimplifyParams sp;
+    sp.target_faces = faces;
+    (void)core::simplify(head, sp);
+  }
+  const Prepared p = prepare(
+      head, !recon.empty(),
+      recon.empty() ? fmt::format("igea-head.ply simplified to {} faces", faces) : recon, tpl);
   fmt::print(
-      "head: {}, cut and aligned: {} vertices, {} faces (scale {:.3g}{}); body: makehuman, {} "
-      "vertices, {} faces; band width {} m\n\n",
-      what, head.vertex_count(), head.face_count(), align.scale, align.clamped ? ", clamped" : "",
-      tpl.mesh.vertex_count(), tpl.mesh.face_count(), band_width);
+      "head: {}; cut and aligned: {} vertices, {} faces (scale {:.3g}{}), CGAL s.i. {}; body: "
+      "makehuman, {} vertices, {} faces; band width {} m\n\n",
+      p.what, p.head.vertex_count(), p.head.face_count(), p.align.scale,
+      p.align.clamped ? ", clamped" : "", self_intersections(p.head), tpl.mesh.vertex_count(),
+      tpl.mesh.face_count(), band_width);
 
   fmt::print(
-      "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>7} {:>9} {:>9} {:>6} {:>9} {:>9} {:>8} "
-      "{}\n",
+      "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>9} {:>9} "
+      "{:>8} {:>8} {}\n",
       "variant", "F1 v", "F1 f", "F2 v", "F2 f", "Fc v", "Fc f", "added", "% head", "rim deg",
-      "input deg", "s.i.", "seam s.i.", "fuse ms", "seam ms", "fallback");
+      "in deg", "s.i.", "seam s.i.", "untangle", "wall ms", "cpu ms", "fallback");
   TriMesh improved;
-  double ms[2] = {0.0, 0.0};
+  Timing fuse_t[2];
   for (const core::FusionVariant variant :
        {core::FusionVariant::kOriginal, core::FusionVariant::kImproved}) {
     core::FusionParams params;
     params.variant = variant;
     params.band_width = band_width;
-    std::vector<double> times;
     core::FusionResult r;
-    for (int i = 0; i < runs; ++i) {
-      r = core::fuse(head, prep.neck, tpl.mesh, tpl.neck_loop, params);
-      times.push_back(r.report.fuse_ms);
-    }
+    const Timing t = time_runs(
+        runs, [&] { r = core::fuse(p.head, p.prep.neck, tpl.mesh, tpl.neck_loop, params); });
     const core::FusionReport& rep = r.report;
-    const double t = median(times);
-    ms[variant == core::FusionVariant::kImproved ? 1 : 0] = t;
+    fuse_t[variant == core::FusionVariant::kImproved ? 1 : 0] = t;
     fmt::print(
-        "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>6.2f}% {:>9.1f} {:>9.1f} {:>6} "
-        "{:>9} {:>9.1f} {:>8.1f} {}\n",
+        "{:<9} {:>7} {:>7} {:>6} {:>6} {:>7} {:>7} {:>6} {:>6.2f}% {:>7.1f} {:>7.1f} {:>6} "
+        "{:>9} {:>9} {:>8.1f} {:>8.1f} {}\n",
         core::to_string(variant), rep.f1_vertices, rep.f1_faces, rep.f2_vertices, rep.f2_faces,
         rep.fc_vertices, rep.fc_faces, rep.vertices_added,
-        100.0 * static_cast<double>(rep.vertices_added) / static_cast<double>(head.vertex_count()),
+        100.0 * static_cast<double>(rep.vertices_added) /
+            static_cast<double>(p.head.vertex_count()),
         rep.rim_angle_deg, rep.input_rim_angle_deg, self_intersections(r.mesh),
-        rep.seam_intersections, t, rep.seam_check_ms, rep.fallback.empty() ? "none" : rep.fallback);
+        rep.seam_intersections,
+        fmt::format("{}->{}", rep.untangle.pairs_before, rep.untangle.pairs_after), t.wall, t.cpu,
+        rep.fallback.empty() ? "none" : rep.fallback);
     if (variant == core::FusionVariant::kImproved) improved = r.mesh;
   }
-  fmt::print("\nimproved / original fusion time: {:.2f}\n", ms[1] / ms[0]);
+  fmt::print("\nimproved / original fusion time: {:.2f} wall, {:.2f} CPU\n",
+             fuse_t[1].wall / fuse_t[0].wall, fuse_t[1].cpu / fuse_t[0].cpu);
   fmt::print(
       "targets: improved adds <= 5% of the head's vertices; fusion < 100 ms; LOD set < 1 s; "
       "zero topology defects on every level\n\n");
 
-  const auto t0 = std::chrono::steady_clock::now();
-  const core::LodSet set = core::build_lod_set(improved, booth::config::default_ladder());
-  const double lod_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print("LOD set of the improved fusion ({} faces), default ladder: {:.0f} ms\n",
-             improved.face_count(), lod_ms);
+  core::LodSet set;
+  const Timing lod_t = time_runs(
+      lod_runs, [&] { set = core::build_lod_set(improved, booth::config::default_ladder()); });
+  fmt::print(
+      "LOD set of the improved fusion ({} faces), default ladder, median of {}: {:.0f} ms wall, "
+      "{:.0f} ms CPU\n",
+      improved.face_count(), std::max(1, lod_runs), lod_t.wall, lod_t.cpu);
   for (const core::LodLevel& level : set.levels) {
     const core::TopologyReport topo = core::check_topology(level.mesh);
-    fmt::print("  {:<6} {:>7} faces  {:>8.1f} ms  {}\n", level.name, level.mesh.face_count(),
-               level.build_ms + level.error_ms, topo.summary());
+    fmt::print("  {:<6} {:>7} faces  {:>8.1f} ms  RMS {:.3f} mm  max {:.3f} mm  {}\n", level.name,
+               level.mesh.face_count(), level.build_ms + level.error_ms, level.error.rms_m * 1e3,
+               level.error.max_m * 1e3, topo.summary());
+  }
+
+  if (compare > 0 && !recon.empty()) {
+    TriMesh small = source;
+    core::SimplifyParams sp;
+    sp.target_faces = compare;
+    (void)core::simplify(small, sp);
+    const Prepared q =
+        prepare(small, true, fmt::format("{} simplified to {}", recon, compare), tpl);
+    const core::FusionResult f = core::fuse(q.head, q.prep.neck, tpl.mesh, tpl.neck_loop);
+    const core::LodSet s2 = core::build_lod_set(f.mesh, booth::config::default_ladder());
+    const TriMesh& lod0_full = set.levels.front().mesh;
+    const TriMesh& lod0_small = s2.levels.front().mesh;
+    fmt::print(
+        "\nthe head at {} faces first: {}; fused {} faces, CGAL s.i. {}, seam s.i. {}; LOD0 {} "
+        "faces\n",
+        compare, q.what, f.mesh.face_count(), self_intersections(f.mesh),
+        f.report.seam_intersections, lod0_small.face_count());
+    fmt::print("  A = its LOD0, B = the full head's fused mesh: {}\n",
+               distance_text(core::surface_distance(lod0_small, improved)));
+    fmt::print("  A = the full head's LOD0, B = the full head's fused mesh: {}\n",
+               distance_text(core::surface_distance(lod0_full, improved)));
+    fmt::print("  A = its LOD0, B = the full head's LOD0: {}\n",
+               distance_text(core::surface_distance(lod0_small, lod0_full)));
+    fmt::print("  A = its fused mesh, B = the full head's fused mesh: {}\n",
+               distance_text(core::surface_distance(f.mesh, improved)));
   }
   return 0;
 }

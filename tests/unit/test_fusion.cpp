@@ -415,8 +415,9 @@ TEST(Fusion, IgeaOnTheShippedTemplateInBothVariants) {
 // intersections: the hole filler's patches under the chin crossed the head (201 pairs by CGAL in
 // the prepared head, all in faired patches) until each patch was checked and made again where it
 // crossed, and the surface folding over a hole taken away (core/head.hpp); one patch still
-// crosses, 2 pairs, which the product's own check reports (FillReport::intersections) as CGAL
-// counts them; the target is none. Neither fusion adds any.
+// crossed, 2 pairs, until the prepared head was checked whole and repaired locally (untangle.hpp:
+// the faces around each pair taken away and refilled). Now the head has none, by the product's
+// check and by CGAL's, and neither fusion adds any.
 TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   const core::LoadedTemplate tpl = core::load_template(
       config::load_body_template(test::data_path("../../config/bodies/makehuman/makehuman.toml")));
@@ -434,11 +435,13 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   EXPECT_GT(prep.neck_roundness, 0.6);
   const core::LoopShape& neck = prep.neck_shape;
   EXPECT_LT(neck.perimeter, 1.5 * 2.0 * kPi * neck.radius) << neck.vertices << " vertices";
-  EXPECT_LE(prep.fill.patches_crossing, 1u);
-  EXPECT_LE(prep.fill.intersections, 2u);
+  EXPECT_GT(prep.untangle.pairs_before, 0u);  // the case: something crossed before the repair
+  EXPECT_EQ(prep.untangle.pairs_after, 0u);
   (void)core::align_head_to_template(head, prep.neck, tpl.neck);
-  const std::size_t head_pairs = self_intersections(head).value_or(0);
-  EXPECT_LE(head_pairs, prep.fill.intersections);  // CGAL sees no more than the product reports
+  const std::optional<std::size_t> head_pairs = self_intersections(head);
+  if (head_pairs) {
+    EXPECT_EQ(*head_pairs, 0u);  // CGAL agrees
+  }
 
   for (const core::FusionVariant variant :
        {core::FusionVariant::kImproved, core::FusionVariant::kOriginal}) {
@@ -457,8 +460,9 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
     EXPECT_GT(signed_volume(r.mesh), 0.0);
     ASSERT_EQ(r.flags.size(), r.mesh.vertex_count());
     if (const auto n = self_intersections(r.mesh)) {
-      EXPECT_LE(*n, head_pairs);  // the fusion adds none
+      EXPECT_EQ(*n, 0u);
     }
+    EXPECT_EQ(r.report.seam_intersections, 0u);
     // The product's seam check (core/intersect.hpp) agrees with CGAL there.
     if (const auto n = cgal_pairs_from(r.mesh, r.mesh.face_count() - r.report.fc_faces)) {
       EXPECT_EQ(r.report.seam_intersections, *n);

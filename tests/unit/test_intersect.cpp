@@ -1,6 +1,7 @@
 // Self-intersections of a part of a mesh (core/intersect.hpp): small cases whose answer is plain
 // from the picture, the three kinds of pair (no common vertex, one, an edge), and a closed sphere
-// before and after one of its vertices is pushed through it.
+// before and after one of its vertices is pushed through it; the local repair (core/untangle.hpp)
+// of that sphere.
 
 #include <gtest/gtest.h>
 
@@ -11,6 +12,8 @@
 
 #include "booth/core/intersect.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/topology.hpp"
+#include "booth/core/untangle.hpp"
 #include "test_support.hpp"
 
 namespace booth {
@@ -87,6 +90,57 @@ TEST(Intersect, ASpherePushedThroughItself) {
   EXPECT_THROW((void)core::self_intersections(s, std::vector<std::uint32_t>{99999}),
                std::out_of_range);
   EXPECT_EQ(core::self_intersections(s, std::vector<std::uint32_t>{}).pairs, 0u);
+}
+
+// The pushed sphere repaired: the dragged fan and the far wall it crosses go (with a ring around
+// them) and the two holes are filled again, so the sphere is closed, clean, one piece and free of
+// intersections, with the one vertex that went through it gone. The pairs found are reported,
+// and the pair list has them (each once, the smaller face first).
+TEST(Untangle, ASpherePushedThroughItselfIsRepaired) {
+  TriMesh s = test::icosphere(3);
+  s.positions[0] = -1.5f * s.positions[0];
+  const core::IntersectionReport x = core::self_intersections(s, all_faces(s));
+  ASSERT_GT(x.pairs, 0u);
+  ASSERT_EQ(x.found.size(), x.pairs);
+  for (const auto& pair : x.found) EXPECT_LT(pair[0], pair[1]);
+  const core::Vec3f pushed = s.positions[0];
+  const core::UntangleReport r = core::untangle(s, {}, {});
+  EXPECT_EQ(r.pairs_before, x.pairs);
+  EXPECT_EQ(r.pairs_after, 0u);
+  EXPECT_GE(r.rounds, 1);
+  EXPECT_GE(r.holes_filled, 2u);  // one where the fan was, one in the far wall
+  EXPECT_GT(r.faces_removed, 6u);
+  EXPECT_EQ(core::self_intersections(s, all_faces(s)).pairs, 0u);
+  const core::TopologyReport topo = core::check_topology(s);
+  EXPECT_TRUE(topo.clean()) << topo.summary();
+  EXPECT_EQ(topo.boundary_edges, 0u);
+  EXPECT_EQ(topo.components, 1u);
+  EXPECT_EQ(s.face_count(), 2 * s.vertex_count() - 4);  // Euler: still a sphere
+  EXPECT_EQ(r.vertex_map[0], UINT32_MAX);               // the vertex pushed through is gone
+  for (const core::Vec3f& p : s.positions) EXPECT_NE(p, pushed);
+  ASSERT_EQ(r.vertex_map.size(), 642u);
+}
+
+// Faces with a fixed vertex stay; a clean mesh is left as it is; bad arguments are named.
+TEST(Untangle, FixedFacesStayAndACleanMeshIsLeftAlone) {
+  TriMesh s = test::icosphere(2);
+  const TriMesh before = s;
+  const core::UntangleReport r = core::untangle(s, {}, {});
+  EXPECT_EQ(r.pairs_before, 0u);
+  EXPECT_EQ(r.rounds, 0);
+  EXPECT_EQ(s.faces, before.faces);
+  EXPECT_EQ(s.positions, before.positions);
+  // Every vertex fixed: nothing can be taken away, the pushed sphere stays as it is.
+  s.positions[0] = -1.5f * s.positions[0];
+  const TriMesh pushed = s;
+  const std::vector<std::uint8_t> fixed(s.vertex_count(), 1);
+  const core::UntangleReport f = core::untangle(s, fixed, {});
+  EXPECT_GT(f.pairs_before, 0u);
+  EXPECT_EQ(f.pairs_after, f.pairs_before);
+  EXPECT_EQ(f.rounds, 0);
+  EXPECT_EQ(s.faces, pushed.faces);
+  EXPECT_THROW((void)core::untangle(s, std::vector<std::uint8_t>(3, 0), {}), std::invalid_argument);
+  EXPECT_THROW((void)core::untangle(s, {}, std::vector<std::uint32_t>{99999}), std::out_of_range);
 }
 
 }  // namespace

@@ -284,13 +284,20 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
     spdlog::info("pipeline: {} hole patch{} made another way (the first crossed the head)",
                  prep.fill.patches_remade, prep.fill.patches_remade == 1 ? "" : "es");
   }
-  if (prep.fill.patches_crossing > 0) {
-    spdlog::warn(
-        "pipeline: the head self-intersects: {} hole patch{} cross{} it whichever way made ({} "
-        "face pair{})",
-        prep.fill.patches_crossing, prep.fill.patches_crossing == 1 ? "" : "es",
-        prep.fill.patches_crossing == 1 ? "es" : "", prep.fill.intersections,
-        prep.fill.intersections == 1 ? "" : "s");
+  if (prep.untangle.pairs_before > 0) {
+    spdlog::info(
+        "pipeline: the prepared head self-intersected ({} face pair{}, {} of them in {} hole "
+        "patch{} that crossed whichever way made): {} round{} of local repair took {} faces away "
+        "and refilled {} hole{}",
+        prep.untangle.pairs_before, prep.untangle.pairs_before == 1 ? "" : "s",
+        prep.fill.intersections, prep.fill.patches_crossing,
+        prep.fill.patches_crossing == 1 ? "" : "es", prep.untangle.rounds,
+        prep.untangle.rounds == 1 ? "" : "s", prep.untangle.faces_removed,
+        prep.untangle.holes_filled, prep.untangle.holes_filled == 1 ? "" : "s");
+  }
+  if (prep.untangle.pairs_after > 0) {
+    spdlog::warn("pipeline: the head self-intersects: {} face pair{} left after the repair",
+                 prep.untangle.pairs_after, prep.untangle.pairs_after == 1 ? "" : "s");
   }
   const core::AlignReport align = core::align_head_to_template(head, prep.neck, body.neck);
   if (align.clamped) spdlog::warn("pipeline: {}", align.reason);
@@ -301,10 +308,19 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
   if (!fused.report.fallback.empty()) {
     spdlog::warn("pipeline: no FCF fusion, fell back to the {}", fused.report.fallback);
   }
+  const core::UntangleReport& seam = fused.report.untangle;
+  if (seam.pairs_before > 0) {
+    spdlog::info(
+        "pipeline: the fused seam self-intersected ({} face pair{}): {} round{} of local repair "
+        "took {} faces away and refilled {} hole{}",
+        seam.pairs_before, seam.pairs_before == 1 ? "" : "s", seam.rounds,
+        seam.rounds == 1 ? "" : "s", seam.faces_removed, seam.holes_filled,
+        seam.holes_filled == 1 ? "" : "s");
+  }
   if (fused.report.seam_intersections > 0) {
     spdlog::warn(
-        "pipeline: the fused seam self-intersects: {} face pair{} ({} transition faces checked "
-        "in {:.0f} ms)",
+        "pipeline: the fused seam self-intersects: {} face pair{} left ({} transition faces "
+        "checked in {:.0f} ms)",
         fused.report.seam_intersections, fused.report.seam_intersections == 1 ? "" : "s",
         fused.report.fc_faces, fused.report.seam_check_ms);
   }

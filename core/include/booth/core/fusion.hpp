@@ -41,9 +41,10 @@
 // loop, which prepare_head now fills first: head.hpp), the booth's earlier zipper fuses instead
 // and FusionReport::fallback says why. The seam is checked for self-intersections (intersect.hpp:
 // Fc's faces against each other and their neighbourhood) and the count reported, not refused: a
-// head's own band may bring some (a reconstruction's faired hole patches). Orientation: H1 and
-// H2 must have the same orientation in S, which is what "the loops face each other" means; Hc's
-// faces take it, so the result is oriented like the inputs.
+// head's own band may bring some (a reconstruction's faired hole patches); where any cross, the
+// seam is repaired locally (FusionParams::untangle_rounds) and what is left reported. Orientation:
+// H1 and H2 must have the same orientation in S, which is what "the loops face each other" means;
+// Hc's faces take it, so the result is oriented like the inputs.
 
 #include <cstddef>
 #include <cstdint>
@@ -54,6 +55,7 @@
 
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/untangle.hpp"
 
 namespace booth::core {
 
@@ -85,6 +87,9 @@ struct FusionParams {
   double band_width = 0.03;
   // Used when band_width is 0: each band is the faces within this many rings of its loop, >= 1.
   std::size_t band_rings = 2;
+  // Where the seam self-intersects, the faces around each crossing pair are taken away and the
+  // hole filled again (untangle.hpp: refined, checked), up to this many rounds; 0: only counted.
+  int untangle_rounds = 6;
 };
 
 struct FusionReport {
@@ -106,8 +111,13 @@ struct FusionReport {
   double fuse_ms = 0.0;  // including the seam check
   // Face pairs that intersect (intersect.hpp) with a face of the transition (Fc: the last
   // fc_faces faces of the output, in either path) in one of them, and the check's time.
+  // After the seam's repair where untangle_rounds > 0 (then fc_faces, output_vertices and
+  // output_faces are the repaired mesh's: the refill's faces count as Fc's; the Table 1 columns
+  // above stay the fusion's own).
   std::size_t seam_intersections = 0;
   double seam_check_ms = 0.0;
+  // The seam's repair: pairs_before is the fusion's own count (vertex_map left empty).
+  UntangleReport untangle;
   // Empty, or why the FCF fusion was not possible and the zipper (fusion_zipper.cpp: plane cuts
   // 5 mm from both loops, up to 4 rows of eq. 6 zipped to the rims) fused the meshes instead.
   std::string fallback;

@@ -28,6 +28,7 @@
 #include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/untangle.hpp"
 
 namespace booth::core {
 
@@ -93,6 +94,11 @@ struct PrepareParams {
   // over the hole) and the preparation tried again; the round whose patches cross least is kept
   // (a later round that fails, or whose cut misses the shrunken mesh, leaves it standing).
   int reopen_rounds = 0;
+  // When > 0: the prepared head (the preparation kept above) is checked whole for
+  // self-intersections and repaired locally (untangle.hpp: the faces around each intersecting
+  // pair taken away and the hole filled again with `fill`), up to this many rounds, the neck
+  // loop's faces kept. 0: not checked.
+  int untangle_rounds = 0;
 };
 
 // The preparation of a reconstructed head, the one default that boothd's fuse step
@@ -113,6 +119,9 @@ struct PrepareParams {
 //     boundaries are opened by a ring and the preparation tried again. Where the noisy surface
 //     around a hole folds over it (under the chin), every patch crosses it; two rings are taken
 //     away there and the preparation tried again (the 30k-face reconstruction needed 4 rounds).
+//   - untangle_rounds = 6: what still crosses after that (a patch that crossed whichever way,
+//     the noisy surface folding over itself beside the neck) is taken away around each pair and
+//     filled again, so that the head brings no self-intersection to the fusion.
 [[nodiscard]] PrepareParams reconstruction_prepare_params(const HeadFrame& frame);
 
 struct PrepareReport {
@@ -124,6 +133,9 @@ struct PrepareReport {
   double neck_roundness = 0.0;     // 4 pi area / perimeter^2 of the section cut (SectionCurve)
   std::size_t sections_tried = 0;  // sections measured (1 without a search)
   int reopened = 0;                // rounds of reopen_rounds used (of the preparation kept)
+  // The local repair of the prepared head (with untangle_rounds; vertex_map left empty):
+  // untangle.pairs_after is the head's self-intersecting pairs as it is returned.
+  UntangleReport untangle;
 };
 
 // Cuts the head at the neck plane (normal pointing away from the head) and fills every other

@@ -17,9 +17,11 @@
 // Candidates come from a uniform grid over the faces asked about (cells about twice their mean
 // edge), holding every face of the mesh whose bounding box reaches it.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "booth/core/mesh.hpp"
 
@@ -31,6 +33,9 @@ struct IntersectionReport {
   std::size_t neighbours = 0;     // other faces within their bounding box
   std::size_t tests = 0;          // face pairs tested exactly
   double ms = 0.0;
+  // The intersecting pairs (face indices, the smaller first), in the order found: what a repair
+  // (untangle.hpp) takes away around.
+  std::vector<std::array<std::uint32_t, 2>> found;
 };
 
 // Intersecting pairs among `faces` (indices into mesh.faces) and between them and the rest of
