@@ -18,9 +18,9 @@
 // self-intersecting pairs in the whole result, "seam s.i." the product's own check of the seam
 // (core/intersect.hpp; its time, of the last run, is "seam ms", included in "fuse ms").
 // With --compare FACES (and --recon): the same reconstruction simplified to FACES first, prepared,
-// fused (improved) and given its LOD set; its LOD0 is measured against the full head's fused mesh
-// and against the full head's LOD0, both ways (surface_distance.hpp), beside the full head's own
-// LOD0 against its fused mesh: what a smaller head before the fusion costs the finest level.
+// fused (improved) and given its LOD set; its LOD0 and the full head's are measured against the
+// reconstruction itself, both ways (surface_distance.hpp), over the head above the fusion band,
+// in the full head's aligned frame: what a smaller head before the fusion costs the finest level.
 //
 // usage: bench_fusion [--faces N] [--runs N] [--lod-runs N] [--band-width M] [--recon FILE]
 //                     [--compare FACES]
@@ -114,6 +114,7 @@ struct Prepared {
   core::PrepareReport prep;
   core::AlignReport align;
   std::string what;
+  Eigen::Matrix3d r0 = Eigen::Matrix3d::Identity();  // into the booth's frame, before align
 };
 
 Prepared prepare(TriMesh head, bool recon, const std::string& name,
@@ -130,6 +131,7 @@ Prepared prepare(TriMesh head, bool recon, const std::string& name,
     r0.row(1) = hf.frame.up.transpose();
     r0.row(2) = hf.frame.front.transpose();
     for (booth::core::Vec3f& v : head.positions) v = (r0 * v.cast<double>()).cast<float>();
+    p.r0 = r0;
     const core::PrepareParams pp = core::reconstruction_prepare_params(hf.frame);
     const std::size_t in = head.face_count();
     p.prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
@@ -153,6 +155,28 @@ std::string distance_text(const core::SurfaceDistance& d) {
       "/ max {:.2f} mm",
       d.a_to_b.mean * 1e3, d.a_to_b.rms * 1e3, d.a_to_b.max * 1e3, d.b_to_a.mean * 1e3,
       d.b_to_a.rms * 1e3, d.b_to_a.max * 1e3);
+}
+
+// The source head's point p as the prepared, aligned head has it, and back.
+booth::core::Vec3d to_aligned(const Prepared& p, const booth::core::Vec3d& x) {
+  return p.align.scale * (p.align.rotation * (p.r0 * x)) + p.align.translation;
+}
+booth::core::Vec3d to_source(const Prepared& p, const booth::core::Vec3d& x) {
+  return p.r0.transpose() * (p.align.rotation.transpose() * (x - p.align.translation)) /
+         p.align.scale;
+}
+
+// The faces of m with every vertex above the plane y = y0 (the head above the fusion band).
+TriMesh above(const TriMesh& m, double y0) {
+  TriMesh out;
+  out.positions = m.positions;
+  for (const booth::core::Face& f : m.faces) {
+    if (m.positions[f[0]].y() > y0 && m.positions[f[1]].y() > y0 && m.positions[f[2]].y() > y0) {
+      out.faces.push_back(f);
+    }
+  }
+  (void)booth::core::remove_unreferenced_vertices(out);
+  return out;
 }
 
 }  // namespace
@@ -263,14 +287,28 @@ int main(int argc, char** argv) {
         "faces\n",
         compare, q.what, f.mesh.face_count(), self_intersections(f.mesh),
         f.report.seam_intersections, lod0_small.face_count());
-    fmt::print("  A = its LOD0, B = the full head's fused mesh: {}\n",
-               distance_text(core::surface_distance(lod0_small, improved)));
-    fmt::print("  A = the full head's LOD0, B = the full head's fused mesh: {}\n",
-               distance_text(core::surface_distance(lod0_full, improved)));
-    fmt::print("  A = its LOD0, B = the full head's LOD0: {}\n",
-               distance_text(core::surface_distance(lod0_small, lod0_full)));
-    fmt::print("  A = its fused mesh, B = the full head's fused mesh: {}\n",
-               distance_text(core::surface_distance(f.mesh, improved)));
+    // Both LOD0s against the reconstruction itself, in the full head's aligned frame (the small
+    // head's LOD0 carried back through its own alignment and forward through the full head's:
+    // the two preparations cut and align a little differently), over the head above the
+    // fusion band (5 cm above the template's neck hole).
+    const double y0 = tpl.neck.center.y() + 0.05;
+    TriMesh ref = source;
+    for (booth::core::Vec3f& v : ref.positions) v = to_aligned(p, v.cast<double>()).cast<float>();
+    TriMesh small0 = lod0_small;
+    for (booth::core::Vec3f& v : small0.positions) {
+      v = to_aligned(p, to_source(q, v.cast<double>())).cast<float>();
+    }
+    const TriMesh ref_head = above(ref, y0);
+    fmt::print(
+        "  against the reconstruction ({} faces above y = {:.3f} m, the avatar's scale), A = LOD0 "
+        "above it:\n",
+        ref_head.face_count(), y0);
+    fmt::print("    full head's LOD0:        {}\n",
+               distance_text(core::surface_distance(above(lod0_full, y0), ref_head)));
+    fmt::print("    head at {} first, LOD0: {}\n", compare,
+               distance_text(core::surface_distance(above(small0, y0), ref_head)));
+    fmt::print("    full head's fused mesh:  {}\n",
+               distance_text(core::surface_distance(above(improved, y0), ref_head)));
   }
   return 0;
 }
