@@ -74,6 +74,11 @@ else
   if grep -q "no FCF fusion" <<<"$log"; then
     fail "the fusion fell back: $(grep "no FCF fusion" <<<"$log")"
   fi
+  # ... and the avatar has no self-intersections left (issue 3: core::untangle repairs the head and
+  # the seam; boothd warns for any pair left).
+  if grep -q "self-intersects" <<<"$log"; then
+    fail "the avatar self-intersects: $(grep "self-intersects" <<<"$log")"
+  fi
   # The attached display (display.enabled = auto): boothd says once whether it drives one; where no
   # /dev/dri card has a connected screen (CI, this machine) that is "no display", and nothing more.
   shown=$(grep -cE "boothd: (no display|display /dev/dri)" <<<"$log" || true)
