@@ -158,6 +158,8 @@ void validate(const ReconSettings& s) {
   require(s.axis_direction.norm() > 0, "axis_direction must not be zero");
   require(s.prior_sigma_data_m > 0 && s.prior_sigma_rot_deg > 0 && s.prior_sigma_trans_m > 0,
           "prior sigmas must be > 0");
+  require(s.keyframe_track_deg >= 0 && s.keyframe_track_deg < 360,
+          "keyframe_track_deg = " + std::to_string(s.keyframe_track_deg) + ": must be in [0, 360)");
   require(s.threads >= 1 && s.threads <= 64,
           "threads = " + std::to_string(s.threads) + ": must be in [1, 64]");
 }
@@ -192,7 +194,7 @@ struct Reconstructor::Impl {
   std::vector<std::uint16_t> cropped;         // full resolution, cropped raw depth (mm)
   std::vector<float> track_raw, track_depth;  // tracking resolution, metres (0 = none)
   std::vector<float> level_depth[4];
-  Maps source[4], model[4], keyframe;
+  Maps source[4], model[4], keyframe[4];
   std::vector<float> spatial_lut;
   std::vector<float> range_lut;  // by |dz| in 0.1 mm
 
@@ -259,8 +261,8 @@ struct Reconstructor::Impl {
       level_depth[l].assign(static_cast<std::size_t>(c.width) * c.height, 0.0f);
       source[l].resize(c);
       model[l].resize(c);
+      keyframe[l].resize(c);
     }
-    keyframe.resize(track);
     const int r = s.bilateral_radius_px;
     spatial_lut.resize(static_cast<std::size_t>((2 * r + 1) * (2 * r + 1)));
     for (int dy = -r; dy <= r; ++dy) {
@@ -288,7 +290,7 @@ struct Reconstructor::Impl {
     std::size_t lv = 0;
     for (int l = 0; l < s.pyramid_levels; ++l) lv += tp >> (2 * l);
     b += lv * (4 + 4 * 12);  // depth + source and model maps (vertex + normal, 12 B each)
-    b += tp * 24;            // keyframe
+    b += lv * 24;            // keyframe pyramid (vertex + normal)
     return b;
   }
 
@@ -806,13 +808,24 @@ struct Reconstructor::Impl {
     if (k == 0) {
       out.tracked = true;
       out.pose = Eigen::Isometry3d::Identity();
-      // The keyframe for loop closure: frame 0's maps in its own (= the reference) frame.
-      keyframe.vertex = source[0].vertex;
-      keyframe.normal = source[0].normal;
+      // The keyframe: frame 0's maps in its own (= the reference) frame, every pyramid level.
+      for (int l = 0; l < s.pyramid_levels; ++l) {
+        keyframe[l].vertex = source[l].vertex;
+        keyframe[l].normal = source[l].normal;
+      }
     } else {
       const double step = predicted_step();
       const Eigen::Isometry3d pred = rotation_about(axis_a, axis_c, step) * last_good;
-      const IcpResult r = icp(source, model, s.pyramid_levels, model_pose, pred, pred, prior());
+      // The first frames go against frame 0 itself, not the volume: a volume of one or two noisy
+      // frames at slightly wrong poses biased the turn of every frame tracked against it, and
+      // frame-to-model tracking kept that bias for the first hundred degrees (0.35-0.5 degrees
+      // behind at 640x480). Against the keyframe each frame's error is its own, and frame 0's pose
+      // is exact by definition, so the volume those frames build carries no common bias.
+      const bool against_keyframe = std::abs(deg(turn)) < s.keyframe_track_deg;
+      const IcpResult r =
+          against_keyframe ? icp(source, keyframe, s.pyramid_levels, Eigen::Isometry3d::Identity(),
+                                 pred, pred, prior())
+                           : icp(source, model, s.pyramid_levels, model_pose, pred, pred, prior());
       out.inliers = r.inliers;
       out.icp_rms_m = r.rms;
       out.tracked = model_valid && r.valid > 0 &&
@@ -864,7 +877,7 @@ struct Reconstructor::Impl {
     // Keyframe 0 as a one-level target seen from the identity; rotation about the axis free.
     const Mat6 hp = prior_matrix(s, axis_a, axis_c, false);
     const IcpResult r =
-        icp(source, &keyframe, 1, Eigen::Isometry3d::Identity(), out.pose, out.pose, hp);
+        icp(source, keyframe, 1, Eigen::Isometry3d::Identity(), out.pose, out.pose, hp);
     if (r.valid == 0 || r.inliers < s.icp_min_inlier_fraction * r.valid ||
         r.rms > s.icp_max_rms_m) {
       rep.note += (rep.note.empty() ? "" : "; ") + std::string("loop closure failed to register");

@@ -13,11 +13,13 @@
 // percentile).
 //
 // Usage: bench_recon [--degrees D] [--threads N] [--sizes 320,640] [--markdown] [--trace]
-//                    [--lengths 600,1800]
+//                    [--lengths 600,1800] [--booth-only] [--seed N]
 //   --trace    per frame, the booth's camera-centre error split along, away from and around the
 //              estimated axis, and its rotation error, on stderr
 //   --lengths  instead of the table: the booth at 320x240 on recordings of these many frames,
 //              streamed from the file (not held), and its peak memory for each
+//   --booth-only  the booth's rows alone, without the peers
+//   --seed     the virtual Kinect's noise seed (default 1)
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -114,13 +116,16 @@ Row in_child(const std::function<Row(std::vector<Eigen::Isometry3d>&, const Peak
   return deserialise(c.data, poses);
 }
 
+// The noise seed of the recordings (--seed).
+std::uint64_t noise_seed = 1;
+
 device::VirtualKinectSettings scene(const fs::path& dir, int width, double degrees) {
   device::VirtualKinectSettings vk;
   vk.mesh = dir / "placed.ply";
   vk.width = width;
   vk.height = width * 3 / 4;
   vk.degrees_per_frame = degrees;
-  vk.seed = 1;
+  vk.seed = noise_seed;
   return vk;
 }
 
@@ -178,7 +183,7 @@ void trace_errors(const core::ReconReport& rep, const device::VirtualKinectSetti
 }
 
 std::vector<Row> run(const fs::path& dir, const core::TriMesh& placed, int width, double degrees,
-                     int threads, bool trace) {
+                     int threads, bool trace, bool peers) {
   const device::VirtualKinectSettings vk = scene(dir, width, degrees);
   const auto frames = static_cast<std::int64_t>(std::llround(360.0 / degrees));
   const fs::path oni = dir / ("head-" + std::to_string(width) + ".oni");
@@ -241,20 +246,25 @@ std::vector<Row> run(const fs::path& dir, const core::TriMesh& placed, int width
   };
   std::vector<Eigen::Isometry3d> ignored;
 #ifdef BOOTH_BENCH_OPENCV_RGBD
-  rows.push_back(in_child(
-      [&](std::vector<Eigen::Isometry3d>& poses, const PeakNow& peak_now) {
-        return peer_row(bench::run_opencv_rgbd(images, s, threads), poses, peak_now);
-      },
-      ignored));
+  if (peers) {
+    rows.push_back(in_child(
+        [&](std::vector<Eigen::Isometry3d>& poses, const PeakNow& peak_now) {
+          return peer_row(bench::run_opencv_rgbd(images, s, threads), poses, peak_now);
+        },
+        ignored));
+  }
 #endif
 #ifdef BOOTH_BENCH_OPEN3D
-  rows.push_back(in_child(
-      [&](std::vector<Eigen::Isometry3d>& poses, const PeakNow& peak_now) {
-        return peer_row(bench::run_open3d_vbg(images, booth_poses, s, threads), poses, peak_now);
-      },
-      ignored));
+  if (peers) {
+    rows.push_back(in_child(
+        [&](std::vector<Eigen::Isometry3d>& poses, const PeakNow& peak_now) {
+          return peer_row(bench::run_open3d_vbg(images, booth_poses, s, threads), poses, peak_now);
+        },
+        ignored));
+  }
 #endif
   (void)peer_row;
+  (void)peers;
   for (Row& r : rows) r.resolution = size;
   return rows;
 }
@@ -308,7 +318,7 @@ std::vector<int> parse_ints(const std::string& text) {
 int main(int argc, char** argv) {
   double degrees = 3.0;
   int threads = 2;
-  bool markdown = false, trace = false;
+  bool markdown = false, trace = false, peers = true;
   std::vector<int> sizes = {320, 640}, lengths;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -324,10 +334,14 @@ int main(int argc, char** argv) {
       markdown = true;
     } else if (a == "--trace") {
       trace = true;
+    } else if (a == "--seed" && i + 1 < argc) {
+      noise_seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--booth-only") {
+      peers = false;
     } else {
       std::fprintf(stderr,
                    "usage: bench_recon [--degrees D] [--threads N] [--sizes 320,640] [--markdown] "
-                   "[--trace] [--lengths 600,1800]\n");
+                   "[--trace] [--lengths 600,1800] [--booth-only] [--seed N]\n");
       return 2;
     }
   }
@@ -354,7 +368,7 @@ int main(int argc, char** argv) {
       return rc;
     }
     for (int width : sizes) {
-      for (Row& r : run(dir, placed, width, degrees, threads, trace)) rows.push_back(r);
+      for (Row& r : run(dir, placed, width, degrees, threads, trace, peers)) rows.push_back(r);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_recon: %s\n", e.what());
@@ -362,8 +376,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   fs::remove_all(dir);
-  std::printf("one turn of the Igea head at %.1f deg/frame, 0.7 m, Kinect v1 noise, %d threads\n",
-              degrees, threads);
+  std::printf(
+      "one turn of the Igea head at %.1f deg/frame, 0.7 m, Kinect v1 noise (seed %llu), %d "
+      "threads\n",
+      degrees, static_cast<unsigned long long>(noise_seed), threads);
   const char* sep = markdown ? " | " : "  ";
   std::printf("%s%-24s%s%-8s%s%6s%s%8s%s%8s%s%9s%s%9s%s%8s%s%8s%s%8s%s\n", markdown ? "| " : "",
               "method", sep, "size", sep, "fps", sep, "vol MiB", sep, "peak MiB", sep, "traj rms",

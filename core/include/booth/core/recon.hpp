@@ -23,7 +23,11 @@
 //     neighbours are observed), finds the zero crossing between two trilinear samples of opposite
 //     sign and interpolates it from those same two values; a stride through unobserved space that
 //     lands behind the surface steps back and walks voxel by voxel, so the thin observed band of
-//     a young volume is not jumped over.
+//     a young volume is not jumped over. The first frames (turn below keyframe_track_deg) are
+//     tracked against frame 0's own filtered maps instead (the keyframe, a pyramid like the
+//     source's): a volume of one or two noisy frames gives every frame tracked against it the
+//     same turn-angle error, which frame-to-model tracking then keeps; against frame 0, whose pose
+//     is exact by definition, each early frame's error is its own.
 //  4. Turntable prior (the principled part). The true camera motion is a rotation about one fixed
 //     line (the turntable axis) plus a small wobble. Until the turn passes axis_estimation_deg the
 //     tracker runs with a prior toward the configured axis (the booth's geometry, axis_point and
@@ -59,10 +63,10 @@
 // face outward (toward positive TSDF). Only cells whose 8 corners all have weight > 0 give faces.
 //
 // Memory: the volume (4 bytes a voxel: int16 TSDF, uint16 weight) plus a brick mask, the maps of
-// one frame at the input and tracking resolutions, and the keyframe: all sized in the constructor
-// from the settings and the first frame's size; no allocation grows with the recording's length
-// except poses() (one pose a frame, 128 bytes). memory_bytes() over memory_budget_bytes throws
-// MemoryBudgetError in the constructor, before anything is allocated.
+// one frame at the input and tracking resolutions, and the keyframe pyramid: all sized in the
+// constructor from the settings and the first frame's size; no allocation grows with the
+// recording's length except poses() (one pose a frame, 128 bytes). memory_bytes() over
+// memory_budget_bytes throws MemoryBudgetError in the constructor, before anything is allocated.
 //
 // Threads: core has no long-lived threads. Inside a call, the per-pixel and per-brick loops run as
 // a parallel-for over `threads` threads: the caller's plus threads - 1 from the caller's runner
@@ -153,6 +157,9 @@ struct ReconSettings {
   double prior_sigma_turn_deg = 0.0;
   bool loop_closure = true;
   double loop_closure_deg = 330.0;
+  // Frames whose turn so far (before the frame) is below this are tracked against frame 0's
+  // filtered maps (the keyframe) instead of the raycast of the volume; 0 = always the volume.
+  double keyframe_track_deg = 15.0;
 
   int threads = 2;  // >= 1
   // Runs job(t) for every t in [0, n), t = 0 on the calling thread, and returns when all have
