@@ -147,11 +147,16 @@ struct ReconSettings {
   Eigen::Vector3d axis_point_m{0.0, 0.0, 0.7};
   Eigen::Vector3d axis_direction{0.0, -1.0, 0.0};
   double axis_estimation_deg = 90.0;
-  double axis_tolerance_deg = 10.0;     // direction
-  double axis_tolerance_m = 0.05;       // position
-  double prior_sigma_data_m = 0.0015;   // the depth noise the prior is weighed against
-  double prior_sigma_rot_deg = 0.05;    // per frame, off-axis rotation
-  double prior_sigma_trans_m = 0.0003;  // per frame, translation off the axis motion
+  double axis_tolerance_deg = 10.0;    // direction
+  double axis_tolerance_m = 0.05;      // position
+  double prior_sigma_data_m = 0.0015;  // the depth noise the prior is weighed against
+  // Per frame, off-axis rotation and translation off the axis motion. Until the axis is
+  // estimated the prior pulls toward the configured axis, and the estimate, taken from the tracked
+  // poses, inherits that pull: with 0.05 degrees and 0.3 mm it came out 0.2 degrees off the true
+  // axis, which cost 4-5 mm along the axis at half a turn; twice that lets the data move the poses
+  // (0.08 degrees off; 4 times was worse again at 320x240).
+  double prior_sigma_rot_deg = 0.1;
+  double prior_sigma_trans_m = 0.0006;
   // The turn per frame's deviation from the mean of the last five (a turntable turns steadily);
   // 0 leaves the turn free.
   double prior_sigma_turn_deg = 0.0;
