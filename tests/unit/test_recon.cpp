@@ -150,14 +150,16 @@ TrajectoryError turn_error(bool turntable) {
 
 TEST(Recon, IcpFollowsATurnAndThePriorHelps) {
   // The lumpy scene turning by 2 degrees a frame for 30 degrees (noise-free, mm-rounded depth),
-  // a near body of revolution like a head. Measured: 2.9 mm / 0.27 deg at worst with the
-  // turntable prior, 7.2 mm / 0.60 deg with plain ICP. The bounds hold those with a margin;
-  // the sub-millimetre this noise-free scene should allow is not reached yet.
+  // a near body of revolution like a head. Measured: 2.6 mm at worst with the turntable prior,
+  // 3.6 mm with plain ICP (both track the first 15 degrees against frame 0's keyframe, which
+  // brought plain ICP down from 7.2 mm; before that the prior gave 2.9 mm / 0.27 deg). The bounds
+  // hold those with a margin; the sub-millimetre this noise-free scene should allow is not
+  // reached yet.
   const TrajectoryError with = turn_error(true);
   const TrajectoryError plain = turn_error(false);
   EXPECT_LT(with.max_m, 0.004);
   EXPECT_LT(with.max_rot_deg, 0.35);
-  EXPECT_LT(with.max_m, 0.6 * plain.max_m) << "plain " << plain.max_m;
+  EXPECT_LT(with.max_m, 0.8 * plain.max_m) << "plain " << plain.max_m;
 }
 
 TEST(Recon, PlainIcpRecoversASmallSideStep) {
