@@ -193,6 +193,10 @@ class Simplifier {
   // quadric minimiser near the midpoint, rounded to float, within one edge length of it), or
   // false when there is none.
   [[nodiscard]] bool edge_point(std::uint32_t x, std::uint32_t y, Vec3d& out) const;
+  // The Es above which a collapse with curvature term ec surely costs more than `bound`.
+  [[nodiscard]] double es_limit_below(double bound, double ec) const {
+    return (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
+  }
   [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
   // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
   // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
@@ -444,8 +448,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
   // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
   // only when its full cost is surely above the bound and the choice is the one the full sums make.
-  const double es_limit =
-      (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
+  const double es_limit = es_limit_below(bound, ec);
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
   // Dearer than the other direction once es passes the limit (Eb only adds).
@@ -488,10 +491,7 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
     // The third candidate: both ends move to the edge's point; its Es is over both fans.
     Vec3d p;
     if (edge_point(x, y, p)) {
-      const double es_limit =
-          std::isfinite(cost)
-              ? (cost * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_
-              : std::numeric_limits<double>::infinity();
+      const double es_limit = es_limit_below(cost, ec);  // +inf for an +inf cost
       double es = 0.0;
       if (fan_cost(x, p, hxy / 3, hyx / 3, es_limit, es) &&
           fan_cost(y, p, hxy / 3, hyx / 3, es_limit, es)) {
