@@ -84,9 +84,10 @@ std::string printable(std::string_view s) {
 json parse_json_text(const fs::path& path, std::string_view operation, const std::string& text) {
   if (text.empty()) fail(path, operation, "the file is empty");
   try {
-    // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash.
+    // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash. A
+    // number too large for any type is out_of_range (406), not parse_error: hence the base class.
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     std::string what = e.what();
     if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
     fail(path, operation, "not JSON (" + printable(what) + ")");

@@ -108,6 +108,9 @@ TEST(JobState, ParseNamesWhatIsWrong) {
   std::string bad_id = text;
   bad_id.replace(bad_id.find("\"scan-1\""), 8, "\"../x\"");
   EXPECT_EQ(error(bad_id), "id \"../x\" is not a valid job id");
+  // A number too large for any type is nlohmann's out_of_range, not its parse_error: found by
+  // fuzz_lod_index in the library's reader, which shares the mistake.
+  EXPECT_EQ(error("{\"created\": 1" + std::string(400, '8') + "}").substr(0, 8), "not JSON");
 }
 
 TEST_F(Spool, ASpoolThatCannotBeMadeIsAnErrorThatNamesIt) {

@@ -527,6 +527,10 @@ TEST_F(LodLibrary, GarbageIndexIsAClearErrorNeverACrash) {
     {"set_id": "a", "path": "a", "created_utc": "t", "template": null, "mask_preset": null,
      "faces": [10, -1], "manifest_sha256": "x"}]})"),
             p + ": read index: sets[0].faces[1]: must be a non-negative integer");
+  // A number beyond any type (nlohmann's out_of_range 406, found by fuzz_lod_index).
+  EXPECT_EQ(with_index(R"({"sets": [{"faces": [1)" + std::string(400, '8') + "]}]}")
+                .substr(0, p.size() + 30),
+            p + ": read index: not JSON (number");
   // Deep nesting: the parser keeps its own stack.
   EXPECT_NE(with_index(std::string(200000, '[')).find(": read index: not JSON ("),
             std::string::npos);

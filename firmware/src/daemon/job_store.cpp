@@ -63,7 +63,7 @@ JobState parse_job_state(std::string_view text) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range on a huge number
     throw JobError(std::string("not JSON: ") + e.what());
   }
   if (!j.is_object()) throw JobError("not a JSON object");

@@ -86,7 +86,7 @@ nlohmann::json frame_json(const core::HeadFrame& f) {
           {"height", f.height}};
 }
 
-core::HeadFrame parse_frame_json(const fs::path& path) {
+core::HeadFrame parse_frame_json(const fs::path& path) try {
   const nlohmann::json j = nlohmann::json::parse(core::read_whole_file(path));
   auto v = [&](const char* k) {
     const auto& a = j.at(k);
@@ -104,6 +104,9 @@ core::HeadFrame parse_frame_json(const fs::path& path) {
   f.neck.normal = v("neck_normal");
   f.height = j.at("height").get<double>();
   return f;
+} catch (const nlohmann::json::exception& e) {
+  // The job's own file, written by the step before: damaged means the spool was tampered with.
+  throw std::runtime_error(path.string() + ": not a head frame (" + e.what() + ")");
 }
 
 // p' = s R p + t applied to a head frame (directions turn, points move, lengths scale).
