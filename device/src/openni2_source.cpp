@@ -84,6 +84,12 @@ class Source final : public DepthSource {
     const bool path_like = !uri.empty() && std::filesystem::path(uri).extension() == ".oni";
     if (path_like) {
       uri = std::filesystem::absolute(uri).string();
+      // A file that is not there is our message, not OpenNI2's refused open (which leaks 8 bytes
+      // inside libOpenNI2: tests/sanitizers/README, "Found" 5).
+      if (std::error_code ec; !std::filesystem::is_regular_file(uri, ec)) {
+        throw DepthSourceError(
+            uri + ": open: " + (std::filesystem::exists(uri, ec) ? "not a file" : "no such file"));
+      }
     }
     const std::string name = uri.empty() ? "openni2" : uri;
     auto fail = [&](const std::string& op, const std::string& reason) {
@@ -310,6 +316,15 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   s.frames = frames;
   if (!s.mesh.empty()) {
     s.mesh = std::filesystem::absolute(s.mesh);
+    // Checked here, not left to the driver: the message is ours, and a refused Device::open
+    // leaks 8 bytes inside libOpenNI2 (tests/sanitizers/README, "Found" 5).
+    std::error_code ec;
+    if (!std::filesystem::exists(s.mesh, ec)) {
+      throw fail("open the virtual Kinect", s.mesh.string() + ": no such mesh file");
+    }
+    if (!std::filesystem::is_regular_file(s.mesh, ec) || !std::ifstream(s.mesh, std::ios::binary)) {
+      throw fail("open the virtual Kinect", s.mesh.string() + ": not a readable file");
+    }
   }
   validate(s);
   std::filesystem::path config = final_path;
