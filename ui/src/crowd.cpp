@@ -244,8 +244,11 @@ void CrowdSimulation::step(float dt) {
   dt = std::clamp(dt, 1e-4f, 0.1f);
   // Neighbours through a hash of 1 m buckets.
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> buckets;
+  // (z through int32 first: a negative float converted straight to an unsigned type is undefined
+  // behaviour, which clang's UBSan caught; through int32 it wraps as intended.)
   const auto key = [](float x, float z) {
-    return (std::int64_t(std::floor(x)) << 32) ^ std::int64_t(std::uint32_t(std::floor(z)));
+    return (std::int64_t(std::floor(x)) << 32) ^
+           std::int64_t(std::uint32_t(std::int32_t(std::floor(z))));
   };
   for (std::uint32_t a = 0; a < agents_.size(); ++a) {
     if (!agents_[a].out) buckets[key(agents_[a].x, agents_[a].z)].push_back(a);
