@@ -91,9 +91,9 @@ endforeach()
 add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 15 --build "${CMAKE_BINARY_DIR}")
 set_tests_properties(soak.ci PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
-# Left out of the AddressSanitizer run (firmware/scripts/sanitize asan runs ctest -LE asan-slow):
-# the fault matrix's long repeats of the same daemon code, which cli.replay and cli.replay_fat run
-# once each under ASan too. Why each, and what they cost: tests/sanitizers/README.
+# The fault matrix's long repeats of the same daemon code: under a sanitizer (BOOTH_SANITIZER,
+# firmware/scripts/sanitize) they run fewer times; `sanitize asan-ci` leaves them out. Why, and
+# what they cost: tests/sanitizers/README.
 foreach(slow fault.stick cli.fault_kill soak.ci)
   set_property(TEST ${slow} APPEND PROPERTY LABELS asan-slow)
 endforeach()

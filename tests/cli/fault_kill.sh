@@ -20,6 +20,9 @@
 # stick), polled every 2 ms by tests/support/kill_when.py; the capture points use the live virtual
 # Kinect (30 fps in real time), so that the kill lands inside a capture that lasts 3 s.
 # Usage: fault_kill.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
+# Under a sanitizer (BOOTH_SANITIZER, set by firmware/scripts/sanitize) every fifth point only,
+# spread over capture, processing and export: the same code as the 28, which is what the
+# sanitizer checks, at 2 to 10 times the time; at least 4 of those 6 kills must land.
 set -euo pipefail
 booth=$1
 data=$2
@@ -95,6 +98,14 @@ run_boothd() {
   cat "$tmp/log" >>"$tmp/all.log"
 }
 
+need=20
+if [[ -n ${BOOTH_SANITIZER:-} ]]; then
+  sampled=()
+  for ((i = 0; i < ${#points[@]}; i += 5)); do sampled+=("${points[i]}"); done
+  points=("${sampled[@]}")
+  need=4
+  echo "fault_kill: under $BOOTH_SANITIZER: ${#points[@]} of the points"
+fi
 killed=0
 missed=()
 seed=1
@@ -170,5 +181,5 @@ for j in $ids; do
 done
 [[ -z $(find "$spool" -path "$spool/quarantine" -prune -o -name '*.tmp' -print) ]] ||
   fail "temporaries left in the spool"
-((killed >= 20)) || fail "only $killed kills landed (missed: ${missed[*]})"
+((killed >= need)) || fail "only $killed kills landed, $need needed (missed: ${missed[*]})"
 echo "fault_kill: ok: $killed kills (missed ${#missed[@]}: ${missed[*]:-none}); $(wc -w <<<"$created") jobs: $on_stick on the stick exactly once, $(wc -w <<<"$kept") cut captures kept and reported"
