@@ -77,27 +77,25 @@ TEST(LodLadder, ParsesLevelsInOrderWithIntegersAndFull) {
   EXPECT_EQ(l.levels[2].a, 0.5);
 }
 
+// Three levels of these face counts, switching at the paper's 40 and 100.
+void expect_three_levels(const LodLadder& l, std::size_t medium, std::size_t rough) {
+  ASSERT_EQ(l.levels.size(), 3u);
+  EXPECT_EQ(l.levels[0].faces, 43000u);
+  EXPECT_EQ(l.levels[1].faces, medium);
+  EXPECT_EQ(l.levels[2].faces, rough);
+  EXPECT_EQ(l.levels[1].switch_distance_m, 40.0);
+  EXPECT_EQ(l.levels[2].switch_distance_m, 100.0);
+}
+
 TEST(LodLadder, TheBundledDefaultFileIsTheCodesDefault) {
   const LodLadder file = config::load_lod_ladder(source_dir() / "config/ladders/default.toml");
   EXPECT_EQ(file, config::default_ladder());
-  // The paper's switch distances (40 and 100), the booth's face counts
-  // (config/ladders/default.toml).
-  const LodLadder& l = file;
-  ASSERT_EQ(l.levels.size(), 3u);
-  EXPECT_EQ(l.levels[0].faces, 43000u);
-  EXPECT_EQ(l.levels[1].faces, 1200u);
-  EXPECT_EQ(l.levels[2].faces, 800u);
-  EXPECT_EQ(l.levels[1].switch_distance_m, 40.0);
-  EXPECT_EQ(l.levels[2].switch_distance_m, 100.0);
-  // The paper's crowd experiment itself: 43,261 / 3,216 / 1,046 faces, switching at 40 and 100.
+  // The paper's switch distances, the booth's face counts (config/ladders/default.toml).
+  expect_three_levels(file, 1200, 800);
+  // The paper's crowd experiment itself: 43,261 / 3,216 / 1,046 faces.
   const LodLadder paper = config::load_lod_ladder(source_dir() / "config/ladders/paper.toml");
   EXPECT_EQ(paper.name, "paper");
-  ASSERT_EQ(paper.levels.size(), 3u);
-  EXPECT_EQ(paper.levels[0].faces, 43000u);
-  EXPECT_EQ(paper.levels[1].faces, 3200u);
-  EXPECT_EQ(paper.levels[2].faces, 1000u);
-  EXPECT_EQ(paper.levels[1].switch_distance_m, 40.0);
-  EXPECT_EQ(paper.levels[2].switch_distance_m, 100.0);
+  expect_three_levels(paper, 3200, 1000);
 }
 
 TEST(LodLadder, MaskIsFoundBesideTheLadder) {
