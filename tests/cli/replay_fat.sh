@@ -4,6 +4,9 @@
 # with SIGKILL at several points of processing and export, then started again: the job finishes
 # exactly once, with no partial file on the stick.
 # Usage: replay_fat.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
+# Under a sanitizer (BOOTH_SANITIZER, set by firmware/scripts/sanitize) three of the six kill
+# points (the capture, after fusion, the export's start): each point is a whole scan's work, the
+# same threads and code, at 3 to 10 times the time.
 set -euo pipefail
 booth=$1
 data=$2
@@ -54,6 +57,8 @@ kill_at() {  # pattern in the log at which boothd is killed
 }
 points=('capturing from' 'step "reconstructed" done' 'step "cleaned" done' 'step "fused" done'
   'step "masked" done' 'Processing --processed--> Exporting')
+[[ -z ${BOOTH_SANITIZER:-} ]] ||
+  points=('capturing from' 'step "fused" done' 'Processing --processed--> Exporting')
 expected=1
 for point in "${points[@]}"; do
   kill_at "$point"
