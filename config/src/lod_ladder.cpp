@@ -172,11 +172,11 @@ double screen_coverage(const LodLadder& ladder, double distance_m) {
 
 LodLadder default_ladder() {
   LodLadder l;
-  l.name = "crowd-default";
+  l.name = "paper";
   l.levels = {
       {.name = "fine", .faces = 43000, .switch_distance_m = 0.0, .a = std::nullopt},
-      {.name = "medium", .faces = 1200, .switch_distance_m = 40.0, .a = 1.0},
-      {.name = "rough", .faces = 800, .switch_distance_m = 100.0, .a = 0.0},
+      {.name = "medium", .faces = 3200, .switch_distance_m = 40.0, .a = 1.0},
+      {.name = "rough", .faces = 1000, .switch_distance_m = 100.0, .a = 0.0},
   };
   return l;
 }

@@ -225,7 +225,8 @@ void add_lod_command(CLI::App& app) {
                   "the set's folder; its name is the set id unless --id gives one")
       ->required();
   cmd->add_option("--ladder", o->ladder,
-                  "LOD ladder, TOML (default: the paper's, config/ladders/default.toml)");
+                  "LOD ladder, TOML (default: the paper's, config/ladders/default.toml; boothd's "
+                  "is crowd.toml)");
   cmd->add_option("--mask", o->mask,
                   "preserved regions, TOML (see config/masks/); overrides the ladder's mask");
   cmd->add_option("--formats", o->formats,

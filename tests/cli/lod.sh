@@ -79,7 +79,7 @@ set +e
 "$booth" lod "$set/lod2.ply" "$tmp/tiny" 2> "$tmp/err.txt" > /dev/null; rc=$?
 set -e
 [ "$rc" -eq 5 ] || fail "out-of-order levels: exit $rc, expected 5"
-grep -q "level 1 (medium) has 800 faces, not fewer than the 800 of level 0" "$tmp/err.txt" \
+grep -q "level 1 (medium) has 1000 faces, not fewer than the 1000 of level 0" "$tmp/err.txt" \
   || fail "out-of-order levels: $(cat "$tmp/err.txt")"
 grep -q '"faces_decrease": false' "$tmp/tiny/manifest.json" || fail "the manifest hides the order"
 

@@ -94,7 +94,7 @@ if [[ -f $build/cmake_install.cmake ]] && command -v cmake >/dev/null; then
   for f in usr/bin/booth usr/lib/systemd/system/boothd.service usr/lib/systemd/system/booth-eject.path \
     usr/lib/systemd/system/booth-eject.service usr/lib/sysusers.d/booth.conf \
     usr/lib/tmpfiles.d/booth.conf usr/lib/udev/rules.d/59-booth.rules \
-    usr/libexec/booth/booth-eject usr/share/booth/ladders/default.toml \
+    usr/libexec/booth/booth-eject usr/share/booth/ladders/default.toml usr/share/booth/ladders/crowd.toml \
     usr/share/booth/masks/igea-face.toml usr/share/booth/bodies/makehuman/makehuman.toml; do
     [[ -e $stage/$f ]] || fail "install: no /$f"
   done

@@ -27,7 +27,7 @@ std::string error_of(const std::string& text) {
 
 TEST(BoothConfig, DefaultsResolvePresetsInTheDataFolder) {
   const BoothConfig c = default_booth_config(kData);
-  EXPECT_EQ(c.pipeline.ladder, (kData / "ladders/default.toml").lexically_normal());
+  EXPECT_EQ(c.pipeline.ladder, (kData / "ladders/crowd.toml").lexically_normal());
   EXPECT_EQ(c.camera.width, 640);
   EXPECT_EQ(c.storage.spool, "/var/lib/booth/spool");
   EXPECT_NO_THROW(check_booth_config(c));  // the shipped presets exist

@@ -122,7 +122,7 @@ TEST_F(LodHead, FacesFallAndErrorsRiseDownTheLadder) {
   EXPECT_TRUE(s.faces_decrease);
   EXPECT_TRUE(s.errors_rise);
   EXPECT_EQ(s.order_problems, "");
-  const std::size_t targets[] = {43000, 1200, 800};
+  const std::size_t targets[] = {43000, 3200, 1000};
   for (std::size_t i = 0; i < 3; ++i) {
     const core::LodLevel& l = s.levels[i];
     EXPECT_TRUE(l.simplified);
@@ -361,13 +361,10 @@ TEST(GltfWriter, RefusesBadInput) {
 // Small inputs and bad ones.
 
 TEST(Lod, AnInputSmallerThanLod0IsLod0AsItIs) {
-  // 1,280 faces: under the fine target, so LOD0 is the input; under the medium target too (the
-  // paper's 3,200), so the medium level is a copy and the order check says so (booth lod exits 5).
+  // 1,280 faces: under the fine target, so LOD0 is the input; under the medium target too (3,200),
+  // so the medium level is a copy and the order check says so (booth lod exits 5 for it).
   const core::TriMesh s = test::icosphere(3);
-  config::LodLadder ladder = config::default_ladder();
-  ladder.levels[1].faces = 3200;
-  ladder.levels[2].faces = 1000;
-  const core::LodSet set = core::build_lod_set(s, ladder);
+  const core::LodSet set = core::build_lod_set(s, config::default_ladder());
   ASSERT_EQ(set.levels.size(), 3u);
   EXPECT_FALSE(set.levels[0].simplified);
   EXPECT_FALSE(set.lod0_vs_input.has_value());

@@ -90,12 +90,13 @@ void expect_three_levels(const LodLadder& l, std::size_t medium, std::size_t rou
 TEST(LodLadder, TheBundledDefaultFileIsTheCodesDefault) {
   const LodLadder file = config::load_lod_ladder(source_dir() / "config/ladders/default.toml");
   EXPECT_EQ(file, config::default_ladder());
-  // The paper's switch distances, the booth's face counts (config/ladders/default.toml).
-  expect_three_levels(file, 1200, 800);
-  // The paper's crowd experiment itself: 43,261 / 3,216 / 1,046 faces.
-  const LodLadder paper = config::load_lod_ladder(source_dir() / "config/ladders/paper.toml");
-  EXPECT_EQ(paper.name, "paper");
-  expect_three_levels(paper, 3200, 1000);
+  // The paper's crowd experiment: 43,261 / 3,216 / 1,046 faces, switching at 40 and 100.
+  EXPECT_EQ(file.name, "paper");
+  expect_three_levels(file, 3200, 1000);
+  // The appliance's (config/booth.toml names it): the paper's distances, the booth's face counts.
+  const LodLadder crowd = config::load_lod_ladder(source_dir() / "config/ladders/crowd.toml");
+  EXPECT_EQ(crowd.name, "crowd");
+  expect_three_levels(crowd, 1200, 800);
 }
 
 TEST(LodLadder, MaskIsFoundBesideTheLadder) {

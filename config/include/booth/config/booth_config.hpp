@@ -82,7 +82,10 @@ struct ReconSettings {
 struct PipelineSettings {
   std::filesystem::path mask_preset = "masks/presets/default-face.toml";
   std::filesystem::path body_template = "bodies/makehuman/makehuman.toml";
-  std::filesystem::path ladder = "ladders/default.toml";
+  // The appliance's ladder: the paper's distances with 1,200 / 800 faces for the coarse levels,
+  // chosen by `booth crowd` for crowds drawn in software (config/ladders/crowd.toml says why).
+  // `booth lod`'s default is the paper's own ladder (config::default_ladder(), default.toml).
+  std::filesystem::path ladder = "ladders/crowd.toml";
   double head_height_m = 0.0;  // 0: keep the reconstructed size
   // The cleaned head is simplified to at most this many faces before the head frame, fusion and
   // the LOD set: the 1.25 mm volume gives ~700k faces, 5x what LOD0 (43k for the whole avatar)
