@@ -1,32 +1,48 @@
 // `booth fuse HEAD TEMPLATE OUT`: a scanned head onto a body template (issue 3, section 3). The
 // head is read, converted into the booth's frame, cut at its neck unless it already has exactly
 // one boundary loop (its other holes filled), aligned to the template's neck hole and fused
-// (core/fusion.hpp).
+// (core/fusion.hpp). Where the cut goes: a plane given in HEAD's own units and axes
+// (--cut-plane "point:... normal:..."), the head frame's neck plane with the reconstruction's
+// preparation (--cut-plane head-frame: what boothd does with a scan), or by default a plane at a
+// fraction of the head's height (--neck-fraction). A mask of HEAD (--mask, in HEAD's units and
+// axes) follows its vertices through the cut and the fusion and is written for the fused mesh
+// (--mask-out), so that `booth lod --mask` keeps the face. The exit status is 5 when the fused
+// mesh still has self-intersecting faces at the seam (written, reported, and said).
 
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "booth/config/body_template.hpp"
+#include "booth/config/mask_file.hpp"
 #include "booth/core/cut.hpp"
+#include "booth/core/file_io.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
+#include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
+#include "booth/core/masks.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
 #include "report.hpp"
+#include "vector_options.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -38,7 +54,10 @@ struct FuseOptions {
   std::string units = "m";
   std::string up = "+y";
   std::string front = "+z";
-  double neck_fraction = 0.2;
+  std::optional<double> neck_fraction;  // default 0.2 (core::head_neck_plane)
+  std::string cut_plane;                // "point:x,y,z normal:x,y,z" or "head-frame"
+  std::filesystem::path mask;           // a mask of HEAD, kMesh frame
+  std::filesystem::path mask_out;
   double height = 0.0;  // 0: keep the head's size
   std::size_t band_rings = core::FusionParams{}.band_rings;
   double band_width = core::FusionParams{}.band_width;
@@ -46,13 +65,107 @@ struct FuseOptions {
   std::filesystem::path report;
 };
 
+// Per vertex: 1 + the index of the region with the largest a that holds it, 0 for none. With
+// shapes_only, "vertices" regions are skipped (positions that are not HEAD's own vertices).
+std::vector<std::uint8_t> region_flags(const core::TriMesh& mesh, const config::MaskFile& mask,
+                                       bool shapes_only) {
+  std::vector<std::uint8_t> flags(mesh.vertex_count(), 0);
+  std::vector<float> best(mesh.vertex_count(), -1.0f);
+  for (std::size_t r = 0; r < mask.regions.size(); ++r) {
+    if (shapes_only && mask.regions[r].shape == config::RegionShape::kVertices) continue;
+    config::MaskFile one;
+    one.regions = {mask.regions[r]};
+    const std::vector<float> w = core::vertex_preserve_weights(mesh, one);
+    for (std::size_t v = 0; v < w.size(); ++v) {
+      if (w[v] >= 0.0f && w[v] > best[v]) {
+        best[v] = w[v];
+        flags[v] = static_cast<std::uint8_t>(r + 1);
+      }
+    }
+  }
+  return flags;
+}
+
+// The mask's regions on the prepared head: a vertex HEAD had (the same position as in
+// `converted`, HEAD converted into the booth's frame, vertex for vertex) keeps its flag; one the
+// cut or a hole's patch made is in a region when its position, taken back into HEAD's frame, is
+// inside the region's shape.
+std::vector<std::uint8_t> prepared_flags(const core::TriMesh& prepared,
+                                         const core::TriMesh& converted,
+                                         const std::vector<std::uint8_t>& converted_flags,
+                                         const Eigen::Affine3d& to_out,
+                                         const config::MaskFile& mask) {
+  auto key = [](const core::Vec3f& p) {
+    std::array<std::uint32_t, 3> k{};
+    std::memcpy(k.data(), p.data(), sizeof k);
+    return (std::uint64_t{k[0]} * 0x9e3779b97f4a7c15ULL) ^ (std::uint64_t{k[1]} << 21) ^
+           (std::uint64_t{k[2]} * 0xbf58476d1ce4e5b9ULL);
+  };
+  std::unordered_multimap<std::uint64_t, std::uint32_t> at;
+  at.reserve(converted.vertex_count());
+  for (std::uint32_t v = 0; v < converted.vertex_count(); ++v) {
+    at.emplace(key(converted.positions[v]), v);
+  }
+  std::vector<std::uint8_t> flags(prepared.vertex_count(), 0);
+  core::TriMesh moved;  // the new vertices, in HEAD's frame
+  std::vector<std::uint32_t> moved_index;
+  const Eigen::Affine3d back = to_out.inverse();
+  for (std::uint32_t v = 0; v < prepared.vertex_count(); ++v) {
+    const core::Vec3f& p = prepared.positions[v];
+    bool found = false;
+    const auto [lo, hi] = at.equal_range(key(p));
+    for (auto it = lo; it != hi && !found; ++it) {
+      if (converted.positions[it->second] == p) {
+        flags[v] = converted_flags[it->second];
+        found = true;
+      }
+    }
+    if (!found) {
+      moved.positions.push_back((back * p.cast<double>()).cast<float>());
+      moved_index.push_back(v);
+    }
+  }
+  const std::vector<std::uint8_t> m = region_flags(moved, mask, true);
+  for (std::size_t i = 0; i < m.size(); ++i) flags[moved_index[i]] = m[i];
+  return flags;
+}
+
+// The fused mesh's mask: each region of `mask` as the output vertices flagged with it.
+config::MaskFile fused_mask(const config::MaskFile& mask, const std::vector<std::uint8_t>& flags,
+                            std::size_t& masked) {
+  config::MaskFile out;
+  masked = 0;
+  for (std::size_t r = 0; r < mask.regions.size(); ++r) {
+    config::MaskRegion region;
+    region.name = mask.regions[r].name;
+    region.shape = config::RegionShape::kVertices;
+    region.a = mask.regions[r].a;
+    for (std::uint32_t v = 0; v < flags.size(); ++v) {
+      if (flags[v] == r + 1) region.vertices.push_back(v);
+    }
+    masked += region.vertices.size();
+    if (!region.vertices.empty()) out.regions.push_back(std::move(region));
+  }
+  return out;
+}
+
 void run_fuse(const FuseOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  if (!(o.neck_fraction > 0.0 && o.neck_fraction < 1.0)) {
+  const double neck_fraction = o.neck_fraction.value_or(0.2);
+  if (!(neck_fraction > 0.0 && neck_fraction < 1.0)) {
     throw CLI::ValidationError("--neck-fraction",
-                               fmt::format("{}: must be in (0, 1)", o.neck_fraction));
+                               fmt::format("{}: must be in (0, 1)", neck_fraction));
   }
+  if (o.neck_fraction && !o.cut_plane.empty()) {
+    throw CLI::ValidationError("--neck-fraction, --cut-plane", "give one: where to cut the head");
+  }
+  if (o.mask.empty() != o.mask_out.empty()) {
+    throw CLI::ValidationError("--mask, --mask-out", "give both or neither");
+  }
+  const bool head_frame_cut = o.cut_plane == "head-frame";
+  std::optional<core::Plane> given;
+  if (!o.cut_plane.empty() && !head_frame_cut) given = parse_plane("--cut-plane", o.cut_plane);
   if (o.band_width == 0.0 && o.band_rings < 1) {
     throw CLI::ValidationError("--band-rings", "must be at least 1");
   }
@@ -68,7 +181,23 @@ void run_fuse(const FuseOptions& o) {
     const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
     core::TriMesh head = core::read_mesh(o.head);
     const std::size_t head_faces_in = head.face_count();
-    core::to_booth_frame(head, up, front, units);
+    // The mask's regions as per-vertex weights of HEAD as read, before anything moves it.
+    config::MaskFile mask;
+    std::vector<std::uint8_t> in_flags;  // per vertex of HEAD, see region_flags
+    if (!o.mask.empty()) {
+      mask = config::load_mask_file(o.mask);
+      if (mask.frame != config::MaskFrame::kMesh) {
+        throw config::ConfigError(o.mask.string() +
+                                  ": a preset (frame = \"head\"), not a mask of this head: "
+                                  "`booth masks` places a preset on a head");
+      }
+      if (mask.regions.size() > 255) {
+        throw config::ConfigError(o.mask.string() + ": " + std::to_string(mask.regions.size()) +
+                                  " regions: booth fuse carries at most 255");
+      }
+      in_flags = region_flags(head, mask, false);
+    }
+    Eigen::Affine3d to_out = core::to_booth_frame(head, up, front, units);
     if (o.height > 0.0) {
       // Scale to a chin-to-crown height along +Y (as booth synth --height), for heads that are
       // not in real units, such as a sculpture's scan.
@@ -76,23 +205,56 @@ void run_fuse(const FuseOptions& o) {
       const float extent = box.max.y() - box.min.y();
       if (!(extent > 0.0f))
         throw std::invalid_argument(o.head.string() + ": --height: the head is flat");
-      core::scale(head, static_cast<float>(o.height) / extent);
+      const float s = static_cast<float>(o.height) / extent;
+      core::scale(head, s);
+      to_out = Eigen::Scaling(static_cast<double>(s)) * to_out;
     }
 
+    const core::TriMesh converted = o.mask.empty() ? core::TriMesh{} : head;
     core::BoundaryLoop neck;
     std::string prep_text;
     const std::vector<core::BoundaryLoop> loops = core::boundary_loops(head);
-    if (loops.size() == 1) {
+    if (loops.size() == 1 && o.cut_plane.empty()) {
       neck = loops[0];
       prep_text = "one boundary loop already: used as the neck";
     } else {
-      const core::PrepareReport prep =
-          core::prepare_head(head, core::head_neck_plane(head, o.neck_fraction));
+      core::Plane plane;
+      core::PrepareParams prepare;
+      std::string where;
+      if (given) {
+        // From HEAD's units and axes into the frame the head is in now.
+        plane.point = to_out * given->point;
+        plane.normal = (to_out.linear() * given->normal).normalized();
+        where = "at the plane given";
+      } else if (head_frame_cut) {
+        core::HeadFrameParams hp;
+        hp.up_hint = core::Vec3d::UnitY();
+        const core::Aabb box = core::bounding_box(head);
+        hp.viewpoint = 0.5 * (box.min + box.max).cast<double>() + core::Vec3d(0.0, 0.0, 1.0);
+        core::HeadFrameReport hf;
+        try {
+          hf = core::head_frame(head, hp);
+        } catch (const core::HeadFrameError& e) {
+          throw std::invalid_argument(o.head.string() + ": --cut-plane head-frame: " + e.what());
+        }
+        plane = hf.frame.neck;
+        prepare = core::reconstruction_prepare_params(hf.frame);
+        where =
+            fmt::format("at the head frame's neck plane (head height {:.3g} m)", hf.frame.height);
+      } else {
+        plane = core::head_neck_plane(head, neck_fraction);
+        where = fmt::format("at {:.3g} of its height", neck_fraction);
+      }
+      const core::PrepareReport prep = core::prepare_head(head, plane, prepare);
       neck = prep.neck;
-      prep_text = fmt::format(
-          "cut at {:.3g} of its height ({} faces split), {} other hole{} filled", o.neck_fraction,
-          prep.cut.faces_split, prep.fill.loops_filled, prep.fill.loops_filled == 1 ? "" : "s");
+      prep_text = fmt::format("cut {} ({} faces split), {} other hole{} filled", where,
+                              prep.cut.faces_split, prep.fill.loops_filled,
+                              prep.fill.loops_filled == 1 ? "" : "s");
     }
+    // Before the alignment moves the head: the flags are found by position.
+    const std::vector<std::uint8_t> flags =
+        o.mask.empty() ? std::vector<std::uint8_t>{}
+                       : prepared_flags(head, converted, in_flags, to_out, mask);
     const core::AlignReport align = core::align_head_to_template(head, neck, body.neck);
     if (align.clamped) spdlog::warn("fuse: {}", align.reason);
 
@@ -100,8 +262,16 @@ void run_fuse(const FuseOptions& o) {
     params.band_rings = o.band_rings;
     params.band_width = o.band_width;
     params.variant = core::parse_fusion_variant(o.fusion);
-    const core::FusionResult fused = core::fuse(head, neck, body.mesh, body.neck_loop, params);
+    const core::FusionResult fused =
+        core::fuse(head, neck, body.mesh, body.neck_loop, params, flags);
     core::write_mesh(o.output, fused.mesh);
+    std::size_t masked = 0;
+    if (!o.mask_out.empty()) {
+      const config::MaskFile out = fused_mask(mask, fused.flags, masked);
+      core::write_file_atomically(
+          o.mask_out, config::format_mask(out, "the mask " + o.mask.string() + " on " +
+                                                   o.output.string() + ", written by booth fuse"));
+    }
     const core::FusionReport& r = fused.report;
     const core::TopologyReport topo = core::check_topology(fused.mesh);
     const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -137,6 +307,10 @@ void run_fuse(const FuseOptions& o) {
     fmt::print("\n");
     fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
                topo.summary());
+    if (!o.mask_out.empty()) {
+      fmt::print("  mask:   {} vertices of the fused mesh in the regions of {} -> {}\n", masked,
+                 o.mask.string(), o.mask_out.string());
+    }
     fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
                total_ms, peak_rss_mb());
     if (!o.report.empty()) {
@@ -160,6 +334,11 @@ void run_fuse(const FuseOptions& o) {
           {"fallback", r.fallback},
           {"rim_angle_deg", r.rim_angle_deg},
           {"input_rim_angle_deg", r.input_rim_angle_deg},
+          {"cut",
+           o.cut_plane.empty() ? fmt::format("neck-fraction {}", neck_fraction) : o.cut_plane},
+          {"mask", o.mask.string()},
+          {"mask_out", o.mask_out.string()},
+          {"masked_vertices", masked},
           {"seam_intersections", r.seam_intersections},
           {"seam_check_ms", r.seam_check_ms},
           {"seam_repair",
@@ -177,6 +356,11 @@ void run_fuse(const FuseOptions& o) {
           {"peak_rss_mb", peak_rss_mb()},
       };
       write_json_report(o.report, j);
+    }
+    if (r.seam_intersections > 0) {
+      spdlog::error("fuse: {}: {} self-intersecting face pair{} left at the seam after the repair",
+                    o.output.string(), r.seam_intersections, r.seam_intersections == 1 ? "" : "s");
+      throw CLI::RuntimeError(kExitTarget);
     }
   } catch (const core::MeshIoError& e) {
     spdlog::error("fuse: {}", e.what());
@@ -227,6 +411,20 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--neck-fraction", opt->neck_fraction,
                   "cut a closed head at this fraction of its height from the bottom (default 0.2)")
       ->type_name("F");
+  sub->add_option("--cut-plane", opt->cut_plane,
+                  "cut the head here instead: \"point:x,y,z normal:x,y,z\" in HEAD's units and "
+                  "axes, the normal pointing at the part dropped (down, to drop the shoulders); "
+                  "or head-frame: the head frame's neck plane (as `booth masks` finds it; "
+                  "the face toward +z after --up/--front) with the preparation boothd gives a "
+                  "reconstruction. Also cuts a head that has one boundary loop already")
+      ->type_name("PLANE");
+  sub->add_option("--mask", opt->mask,
+                  "a mask of HEAD (TOML, its units and axes, as `booth simplify --mask` takes): "
+                  "its regions follow the head's vertices into the fused mesh")
+      ->type_name("FILE");
+  sub->add_option("--mask-out", opt->mask_out,
+                  "with --mask: write the regions as vertices of OUT here (for `booth lod --mask`)")
+      ->type_name("FILE.toml");
   sub->add_option("--fusion", opt->fusion,
                   "original (Kanai's overlay: every vertex of both bands and every edge "
                   "crossing) or improved (the head's band below the middle, the body's above: "

@@ -23,6 +23,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "commands.hpp"
 #include "report.hpp"
+#include "vector_options.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -34,21 +35,6 @@ struct MasksOptions {
   double neck_below_chin = core::HeadFrameParams{}.neck_below_chin;
   double max_yaw = core::HeadFrameParams{}.max_yaw_deg;
 };
-
-// "x,y,z" as a vector; nullopt for anything else.
-std::optional<core::Vec3d> parse_vec3(const std::string& s) {
-  std::istringstream in(s);
-  core::Vec3d v;
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',') return std::nullopt;
-  in >> std::ws;
-  if (!in.eof() || !v.allFinite()) return std::nullopt;
-  return v;
-}
-
-nlohmann::json vec_json(const core::Vec3d& v) {
-  return {v.x(), v.y(), v.z()};
-}
 
 void run_masks(const MasksOptions& o) {
   using Clock = std::chrono::steady_clock;

@@ -30,6 +30,7 @@
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
 #include "report.hpp"
+#include "vector_options.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -50,57 +51,6 @@ struct TemplateOptions {
   std::filesystem::path report;
 };
 
-// "x,y,z" -> 3 finite numbers, or nullopt.
-std::optional<core::Vec3d> parse_vec3(const std::string& text) {
-  std::array<double, 3> v{};
-  std::size_t at = 0;
-  for (std::size_t i = 0; i < 3; ++i) {
-    const std::size_t comma = text.find(',', at);
-    if ((i < 2) == (comma == std::string::npos)) return std::nullopt;
-    const std::string part = text.substr(at, comma == std::string::npos ? comma : comma - at);
-    std::size_t used = 0;
-    try {
-      v[i] = std::stod(part, &used);
-    } catch (const std::exception&) {
-      return std::nullopt;
-    }
-    if (used != part.size() || !std::isfinite(v[i])) return std::nullopt;
-    at = comma + 1;
-  }
-  return core::Vec3d(v[0], v[1], v[2]);
-}
-
-// "point:x,y,z normal:x,y,z" (either order, separated by spaces).
-core::Plane parse_plane(const std::string& text) {
-  std::istringstream in(text);
-  std::string word;
-  std::optional<core::Vec3d> point;
-  std::optional<core::Vec3d> normal;
-  const std::string form = "expected \"point:x,y,z normal:x,y,z\"";
-  while (in >> word) {
-    const std::size_t colon = word.find(':');
-    const std::string key = word.substr(0, colon);
-    if (colon == std::string::npos || (key != "point" && key != "normal")) {
-      throw CLI::ValidationError("--cut-plane",
-                                 "\"" + text + "\": " + form + ", got \"" + word + "\"");
-    }
-    const std::optional<core::Vec3d> v = parse_vec3(word.substr(colon + 1));
-    if (!v) {
-      throw CLI::ValidationError("--cut-plane", "\"" + text + "\": " + key +
-                                                    " needs 3 finite numbers x,y,z, got \"" +
-                                                    word.substr(colon + 1) + "\"");
-    }
-    (key == "point" ? point : normal) = v;
-  }
-  if (!point || !normal) {
-    throw CLI::ValidationError("--cut-plane", "\"" + text + "\": " + form);
-  }
-  if (normal->norm() == 0.0) {
-    throw CLI::ValidationError("--cut-plane", "\"" + text + "\": the normal must not be 0");
-  }
-  return core::Plane{*point, *normal};
-}
-
 config::HeadScaleRange parse_scale(const std::string& text) {
   const std::size_t comma = text.find(',');
   config::HeadScaleRange r;
@@ -118,14 +68,6 @@ config::HeadScaleRange parse_scale(const std::string& text) {
     throw CLI::ValidationError("--head-scale", "\"" + text + "\": must be 0 < MIN <= MAX");
   }
   return r;
-}
-
-std::string vec_text(const core::Vec3d& v) {
-  return fmt::format("({:.6g}, {:.6g}, {:.6g})", v.x(), v.y(), v.z());
-}
-
-nlohmann::json vec_json(const core::Vec3d& v) {
-  return {v.x(), v.y(), v.z()};
 }
 
 void run_template(const TemplateOptions& o) {
@@ -152,7 +94,7 @@ void run_template(const TemplateOptions& o) {
   }
   const config::HeadScaleRange scale = parse_scale(o.head_scale);
   std::optional<core::Plane> given;
-  if (!o.cut_plane.empty()) given = parse_plane(o.cut_plane);
+  if (!o.cut_plane.empty()) given = parse_plane("--cut-plane", o.cut_plane);
 
   try {
     core::TriMesh body = core::read_mesh(o.input);

@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # booth fuse from the command line: help, the Igea head on the shipped template (closed, one
-# component, clean, with a report), and the errors (exit codes, messages that name the input).
+# component, clean, with a report), a given cut plane, the head frame's cut on a reconstruction,
+# a mask carried onto the fused mesh and its LOD set through the Khronos glTF-Validator, and the
+# errors (exit codes, messages that name the input). The validator comes from `firmware/scripts/dev
+# deps` ($BOOTH_NPM_DIR); without it (or without node) everything else runs and the test ends 77.
 # usage: fuse.sh BOOTH DATA_DIR
 set -euo pipefail
 booth=$1
@@ -8,6 +11,7 @@ data=$2
 root=$(cd "$data/../.." && pwd)
 tpl="$root/config/bodies/makehuman/makehuman.toml"
 head="$data/igea-head.ply"
+npm_dir=${BOOTH_NPM_DIR:-$(dirname "$(dirname "$booth")")/npm}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -15,7 +19,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q fuse <<<"$help" || fail "booth --help does not list fuse"
 "$booth" fuse --help > "$tmp/help.txt" || fail "booth fuse --help failed"
-for flag in --up --front --units --height --neck-fraction --fusion --band-rings --band-width --report; do
+for flag in --up --front --units --height --neck-fraction --cut-plane --mask --mask-out --fusion \
+    --band-rings --band-width --report; do
   grep -q -- "$flag" "$tmp/help.txt" || fail "booth fuse --help does not document $flag"
 done
 
@@ -44,6 +49,35 @@ fc_i=$(fc "$tmp/fused.json")
 grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "--height: $(cat "$tmp/out.txt")"
 cmp -s "$tmp/fused.ply" "$tmp/fused-h.ply" && fail "--height changed nothing"
 
+# A plane given in the head's own units and axes (Igea: +y up, y from about -0.05 to 0.05): the
+# cut is where it says, not at the default fraction.
+"$booth" fuse "$head" "$tpl" "$tmp/plane.ply" --cut-plane "point:0,-0.025,0 normal:0,-1,0" \
+  > "$tmp/out.txt" 2> "$tmp/err.txt" || fail "--cut-plane: $(cat "$tmp/err.txt")"
+grep -q "cut at the plane given" "$tmp/out.txt" || fail "--cut-plane: $(cat "$tmp/out.txt")"
+grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "--cut-plane: $(cat "$tmp/out.txt")"
+cmp -s "$tmp/fused.ply" "$tmp/plane.ply" && fail "--cut-plane cut where the default does"
+
+# A reconstruction in the first camera frame (up -y, facing the camera at the origin: -z), cut at
+# its head frame's neck plane and prepared as boothd prepares a scan.
+"$booth" fuse "$data/igea-recon-30k.ply" "$tpl" "$tmp/recon.ply" --up -y --front -z \
+  --cut-plane head-frame --report "$tmp/recon.json" > "$tmp/out.txt" 2> "$tmp/err.txt" \
+  || fail "--cut-plane head-frame: $(cat "$tmp/out.txt" "$tmp/err.txt")"
+grep -q "cut at the head frame's neck plane" "$tmp/out.txt" || fail "head-frame: $(cat "$tmp/out.txt")"
+grep -q "1 component, closed; clean" "$tmp/out.txt" || fail "head-frame: $(cat "$tmp/out.txt")"
+grep -q '"seam_intersections": 0' "$tmp/recon.json" || fail "head-frame: the seam self-intersects"
+
+# The head scan's face mask follows its vertices into the fused mesh; the LOD set keeps it.
+"$booth" fuse "$head" "$tpl" "$tmp/masked.ply" --mask "$root/config/masks/igea-face.toml" \
+  --mask-out "$tmp/masked.toml" > "$tmp/out.txt" 2> "$tmp/err.txt" || fail "--mask: $(cat "$tmp/err.txt")"
+cmp -s "$tmp/fused.ply" "$tmp/masked.ply" || fail "--mask changed the fused mesh"
+masked=$(sed -n 's/.*mask: *\([0-9]*\) vertices of the fused mesh.*/\1/p' "$tmp/out.txt")
+[ -n "$masked" ] && [ "$masked" -gt 1000 ] || fail "--mask: $(cat "$tmp/out.txt")"
+grep -q 'shape = "vertices"' "$tmp/masked.toml" || fail "--mask-out: $(head -5 "$tmp/masked.toml")"
+"$booth" lod "$tmp/masked.ply" "$tmp/set" --mask "$tmp/masked.toml" --report "$tmp/lod.json" \
+  > "$tmp/out.txt" 2>&1 || fail "booth lod of the fused mesh: $(cat "$tmp/out.txt")"
+kept=$(sed -n 's/.*"preserved_vertices": \([0-9]*\).*/\1/p' "$tmp/lod.json" | head -1)
+[ -n "$kept" ] && [ "$kept" -gt 0 ] || fail "the fine level kept no masked vertex: $(cat "$tmp/lod.json")"
+
 # expect RC PATTERN ARGS...: booth fuse fails with exit code RC and stderr matching PATTERN.
 expect() {
   local want=$1 pattern=$2 rc
@@ -62,4 +96,27 @@ expect 2 "must be in (0, 1)" "$head" "$tpl" "$tmp/x.ply" --neck-fraction 1.5
 expect 2 "must be m, dm, cm or mm" "$head" "$tpl" "$tmp/x.ply" --units inch
 expect 2 "must be on another axis than --up" "$head" "$tpl" "$tmp/x.ply" --up y --front -y
 expect 2 "zipper not in" "$head" "$tpl" "$tmp/x.ply" --fusion zipper
+expect 2 "give one" "$head" "$tpl" "$tmp/x.ply" --neck-fraction 0.3 --cut-plane head-frame
+expect 2 "expected \"point:x,y,z normal:x,y,z\"" "$head" "$tpl" "$tmp/x.ply" --cut-plane "point:1,2,3"
+expect 2 "the normal must not be 0" "$head" "$tpl" "$tmp/x.ply" --cut-plane "point:0,0,0 normal:0,0,0"
+expect 2 "give both or neither" "$head" "$tpl" "$tmp/x.ply" --mask "$root/config/masks/igea-face.toml"
+expect 3 "a preset" "$head" "$tpl" "$tmp/x.ply" --mask "$root/config/masks/presets/default-face.toml" \
+  --mask-out "$tmp/x.toml"
+
+# Last, the Khronos glTF-Validator over the fused avatar's LOD set: zero errors.
+if ! command -v node > /dev/null; then
+  echo "SKIP: node is not installed: the glTF-Validator check did not run" >&2
+  exit 77
+fi
+set +e
+node "$root/tests/support/gltf_validate.js" "$npm_dir" "$tmp/set"/*.glb > "$tmp/validator.txt" 2>&1
+rc=$?
+set -e
+cat "$tmp/validator.txt"
+if [ "$rc" -eq 77 ]; then
+  echo "SKIP: the glTF-Validator check did not run" >&2
+  exit 77
+fi
+[ "$rc" -eq 0 ] || fail "the glTF-Validator found errors in the fused avatar's set"
+[ "$(grep -c ': 0 errors, ' "$tmp/validator.txt")" -eq 4 ] || fail "not every file was validated"
 echo "cli fuse: ok"
