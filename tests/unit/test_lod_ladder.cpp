@@ -93,7 +93,8 @@ TEST(LodLadder, TheBundledDefaultFileIsTheCodesDefault) {
   // The paper's crowd experiment: 43,261 / 3,216 / 1,046 faces, switching at 40 and 100.
   EXPECT_EQ(file.name, "paper");
   expect_three_levels(file, 3200, 1000);
-  // The appliance's (config/booth.toml names it): the paper's distances, the booth's face counts.
+  // The appliance's (boothd's pipeline.ladder default): the paper's distances, the booth's face
+  // counts.
   const LodLadder crowd = config::load_lod_ladder(source_dir() / "config/ladders/crowd.toml");
   EXPECT_EQ(crowd.name, "crowd");
   expect_three_levels(crowd, 1200, 800);

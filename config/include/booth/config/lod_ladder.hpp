@@ -73,8 +73,9 @@ struct LodLadder {
 
 // The default ladder, the same as config/ladders/default.toml: the paper's crowd experiment,
 // "fine" 43,000 faces from 0 m, "medium" 3,200 from 40 m (a = 1), "rough" 1,000 from 100 m
-// (a = 0), no mask; fov 60 degrees, avatar 1.75 m. (The appliance's shipped config/booth.toml
-// names config/ladders/crowd.toml instead: 1,200 / 800 faces, chosen by `booth crowd`.)
+// (a = 0), no mask; fov 60 degrees, avatar 1.75 m. (boothd's own default, pipeline.ladder in
+// booth_config.hpp, is config/ladders/crowd.toml instead: 1,200 / 800 faces, chosen by `booth
+// crowd`.)
 [[nodiscard]] LodLadder default_ladder();
 
 // Parses and validates a ladder file. Throws ConfigError "<file>:<line>:<column>: <key> =
