@@ -95,6 +95,9 @@ void validate(const VirtualKinectSettings& s) {
   if (s.floor_m != 0.0) {
     check_range("floor_m", s.floor_m, 0.0, 2.0, true, "(0, 2] or 0 for none");
   }
+  if (s.shoulders_m != 0.0) {
+    check_range("shoulders_m", s.shoulders_m, 0.0, 1.5, true, "(0, 1.5] or 0 for none");
+  }
   if (s.frames < 0) {
     fail("", "frames", std::to_string(s.frames), "must be >= 0 (0 = endless)");
   }
@@ -162,6 +165,8 @@ VirtualKinectSettings parse_virtual_kinect_config(std::string_view text,
       s.wall_m = parse_double(where, key, value);
     } else if (key == "floor_m") {
       s.floor_m = parse_double(where, key, value);
+    } else if (key == "shoulders_m") {
+      s.shoulders_m = parse_double(where, key, value);
     } else if (key == "pace") {
       if (value == "realtime") {
         s.pace = Pace::kRealtime;
@@ -175,7 +180,8 @@ VirtualKinectSettings parse_virtual_kinect_config(std::string_view text,
     } else {
       fail(where, key, value,
            "unknown key (known: mesh, resolution, distance_m, camera_height_m, degrees_per_frame, "
-           "wobble_deg, wobble_mm, wobble_period, noise, seed, wall_m, floor_m, pace, frames)");
+           "wobble_deg, wobble_mm, wobble_period, noise, seed, wall_m, floor_m, shoulders_m, pace, "
+           "frames)");
     }
   }
   try {
@@ -217,6 +223,7 @@ std::string format_virtual_kinect_config(const VirtualKinectSettings& s) {
       << "seed = " << s.seed << "\n"
       << "wall_m = " << format_double(s.wall_m) << "\n"
       << "floor_m = " << format_double(s.floor_m) << "\n"
+      << "shoulders_m = " << format_double(s.shoulders_m) << "\n"
       << "pace = " << (s.pace == Pace::kRealtime ? "realtime" : "triggered") << "\n"
       << "frames = " << s.frames << "\n";
   return out.str();

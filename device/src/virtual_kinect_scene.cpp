@@ -56,6 +56,50 @@ void add_quad(std::vector<core::Vec3f>& v, std::vector<core::Face>& f, const cor
   f.push_back({base, base + 2, base + 3});
 }
 
+// The shoulders of virtual_kinect.hpp: a UV ellipsoid (64 segments, 32 rings; facets within
+// 0.3 mm of the surface at 0.43 m wide) appended to the subject, so that it turns, wobbles and is
+// hidden or seen exactly as the head is. Faces counter-clockwise seen from outside, as the
+// rasteriser's back-face test expects.
+void add_shoulders(core::TriMesh& mesh, double width_m) {
+  constexpr int kSegments = 64;
+  constexpr int kRings = 32;
+  const core::Aabb box = core::bounding_box(mesh);
+  const double head = box.max.y() - box.min.y();
+  const double a = 0.5 * width_m;
+  const double b = 0.5 * 0.15 / 0.23 * head;
+  const double c = 0.5 * 0.12 / 0.23 * head;
+  const core::Vec3f centre(0.5f * (box.min.x() + box.max.x()), box.min.y() - static_cast<float>(b),
+                           0.5f * (box.min.z() + box.max.z()));
+  const auto base = static_cast<std::uint32_t>(mesh.positions.size());
+  auto at = [&](double theta, double phi) -> core::Vec3f {
+    const core::Vec3d p(a * std::sin(theta) * std::cos(phi), b * std::cos(theta),
+                        c * std::sin(theta) * std::sin(phi));
+    return centre + p.cast<float>();
+  };
+  // Vertex base is the top pole, then rings 1 .. kRings - 1 of kSegments, then the bottom pole.
+  mesh.positions.push_back(at(0.0, 0.0));
+  for (int i = 1; i < kRings; ++i) {
+    for (int j = 0; j < kSegments; ++j) {
+      mesh.positions.push_back(
+          at(std::numbers::pi * i / kRings, 2.0 * std::numbers::pi * j / kSegments));
+    }
+  }
+  mesh.positions.push_back(at(std::numbers::pi, 0.0));
+  const std::uint32_t top = base;
+  const std::uint32_t bottom = base + 1 + (kRings - 1) * kSegments;
+  auto v = [&](int ring, int segment) {  // ring in [1, kRings - 1]
+    return base + 1 + static_cast<std::uint32_t>((ring - 1) * kSegments + segment % kSegments);
+  };
+  for (int j = 0; j < kSegments; ++j) {
+    mesh.faces.push_back({top, v(1, j + 1), v(1, j)});
+    for (int i = 1; i + 1 < kRings; ++i) {
+      mesh.faces.push_back({v(i, j), v(i, j + 1), v(i + 1, j + 1)});
+      mesh.faces.push_back({v(i, j), v(i + 1, j + 1), v(i + 1, j)});
+    }
+    mesh.faces.push_back({v(kRings - 1, j), v(kRings - 1, j + 1), bottom});
+  }
+}
+
 }  // namespace
 
 VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
@@ -63,6 +107,13 @@ VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
   validate(settings_);
   if (!settings_.mesh.empty()) {
     mesh_ = core::read_mesh(settings_.mesh);
+  }
+  if (settings_.shoulders_m > 0.0) {
+    if (mesh_.empty()) {
+      throw VirtualKinectConfigError("shoulders_m = " + std::to_string(settings_.shoulders_m) +
+                                     ": needs a mesh (the shoulders sit under it)");
+    }
+    add_shoulders(mesh_, settings_.shoulders_m);
   }
 
   // The wall and the floor stand still: put them in the camera frame once. Both face the camera

@@ -1,8 +1,8 @@
 #pragma once
 // The virtual Kinect's renderer (private to device/): a CPU z-buffer rasteriser of the subject
-// mesh, the wall and the floor, followed by the Kinect v1 sensor model of virtual_kinect.hpp.
-// Plain C++, no GL, no OpenNI: the driver wraps it. A scene is a value: copy it to render the same
-// subject in another stream.
+// mesh (with its shoulders, when asked for), the wall and the floor, followed by the Kinect v1
+// sensor model of virtual_kinect.hpp. Plain C++, no GL, no OpenNI: the driver wraps it. A scene is
+// a value: copy it to render the same subject in another stream.
 
 #include <cstdint>
 #include <span>
@@ -15,8 +15,9 @@ namespace booth::device {
 
 class VirtualKinectScene {
  public:
-  // Loads settings.mesh (if any) with core::read_mesh; throws core::MeshIoError naming the file,
-  // VirtualKinectConfigError for invalid settings.
+  // Loads settings.mesh (if any) with core::read_mesh and adds the shoulders to it; throws
+  // core::MeshIoError naming the file, VirtualKinectConfigError for invalid settings (and for
+  // shoulders without a mesh).
   explicit VirtualKinectScene(const VirtualKinectSettings& settings);
 
   [[nodiscard]] const VirtualKinectSettings& settings() const { return settings_; }
@@ -35,7 +36,7 @@ class VirtualKinectScene {
                  std::uint32_t id_offset);
 
   VirtualKinectSettings settings_;
-  core::TriMesh mesh_;                   // the subject, in W at turn 0
+  core::TriMesh mesh_;                   // the subject (and its shoulders), in W at turn 0
   std::vector<core::Vec3f> static_cam_;  // wall and floor, already in the camera frame
   std::vector<core::Face> static_faces_;
   // Scratch, one per pixel or vertex or face.

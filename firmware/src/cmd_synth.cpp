@@ -33,6 +33,7 @@ struct SynthOptions {
   double degrees_per_frame = 1.0;
   double distance = 0.7;
   double wall = 0.0, floor = 0.0;
+  bool shoulders = false;
   bool no_noise = false;
   std::string camera_config;
 };
@@ -129,7 +130,8 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
         {"noise", s.noise},
         {"seed", s.seed},
         {"wall_m", s.wall_m},
-        {"floor_m", s.floor_m}}},
+        {"floor_m", s.floor_m},
+        {"shoulders_m", s.shoulders_m}}},
   };
   nlohmann::json list = nlohmann::json::array();
   for (std::int64_t f = 0; f < frames; ++f) {
@@ -174,6 +176,12 @@ void run_synth(const SynthOptions& o) {
     } remove_placed{placed_path};
     core::write_mesh(placed_path, placed);
     s.mesh = placed_path;
+    if (o.shoulders) {
+      // 0.43 m under a 0.23 m head, scaled with the head as placed (its extent along up).
+      const core::Aabb box = core::bounding_box(placed);
+      s.shoulders_m = 0.43 / 0.23 * (box.max.y() - box.min.y());
+      device::validate(s);
+    }
 
     const device::RecordingReport r = device::record_virtual_kinect(s, o.out, frames);
     std::printf(
@@ -238,7 +246,8 @@ void add_synth_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--ground-truth", o->ground_truth,
                   "write the mesh as placed in the first camera frame (metres) here, and the true "
-                  "camera poses beside it (GT.poses.json)");
+                  "camera poses beside it (GT.poses.json); the head alone, never the shoulders, "
+                  "wall or floor");
   cmd->add_option("--up", o->up, "the mesh's up axis (+x -x +y -y +z -z)")->capture_default_str();
   cmd->add_option("--front", o->front, "the axis the mesh's face looks along")
       ->capture_default_str();
@@ -253,6 +262,10 @@ void add_synth_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--floor", o->floor, "a floor this far below the head's centre, metres (0: none)")
       ->capture_default_str();
+  cmd->add_flag("--shoulders", o->shoulders,
+                "shoulders under the head, turning with it: an ellipsoid 0.43 x 0.15 x 0.12 m "
+                "(wide, high, deep) for a 0.23 m head, scaled with it; in the depth frames only, "
+                "--ground-truth is still the head alone");
   cmd->add_flag("--no-noise", o->no_noise, "exact depth (rounded to mm), no sensor noise");
   cmd->add_option("--camera-config", o->camera_config,
                   "also write the scene as a live virtual Kinect: its config file here (and the "

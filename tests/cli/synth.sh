@@ -33,6 +33,15 @@ cmp -s "$tmp/a.oni" "$tmp/b.oni" || fail "the same seed gave two different recor
 "$booth" synth "$head_mesh" "$tmp/c.oni" --frames 10 --resolution 320x240 --seed 6 >/dev/null
 if cmp -s "$tmp/a.oni" "$tmp/c.oni"; then fail "another seed gave the same recording"; fi
 
+# Shoulders: in --help (with the ground truth staying the head alone), accepted, in the depth only.
+help=$("$booth" synth --help)
+[[ $help == *"--shoulders"* ]] || fail "--help does not show --shoulders"
+[[ $help == *"the head alone"* ]] || fail "--help does not say the ground truth is the head alone"
+"$booth" synth "$head_mesh" "$tmp/s.oni" --frames 2 --resolution 320x240 --seed 5 --shoulders \
+  --ground-truth "$tmp/gt-s.ply" >/dev/null || fail "synth --shoulders exited $?"
+cmp -s "$tmp/gt.ply" "$tmp/gt-s.ply" || fail "--shoulders changed the ground-truth mesh"
+grep -q '"shoulders_m": 0.43' "$tmp/gt-s.poses.json" || fail "gt-s.poses.json: no shoulders_m 0.43"
+
 # Errors: bad input is exit 3 and names it, bad flags exit 2; nothing is written.
 msg=$(expect_exit 3 "$booth" synth "$tmp/none.ply" "$tmp/x.oni")
 [[ $msg == *"none.ply"* ]] || fail "the error does not name the mesh: $msg"

@@ -161,6 +161,7 @@ TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
   s.seed = 42;
   s.noise = false;
   s.wall_m = 0.45;
+  s.shoulders_m = 0.43;
   s.pace = Pace::kTriggered;
   s.frames = 17;
   const VirtualKinectSettings t = parse_virtual_kinect_config(format_virtual_kinect_config(s), "x");
@@ -170,6 +171,7 @@ TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
   EXPECT_EQ(t.seed, 42u);
   EXPECT_FALSE(t.noise);
   EXPECT_EQ(t.wall_m, 0.45);
+  EXPECT_EQ(t.shoulders_m, 0.43);
   EXPECT_EQ(t.pace, Pace::kTriggered);
   EXPECT_EQ(t.frames, 17);
 
@@ -395,6 +397,71 @@ TEST(VirtualKinect, WallNoiseFollowsTheKinectModel) {
   EXPECT_NEAR(mean, 0.0, 0.15);
   EXPECT_NEAR(sd, model, 0.07 * model) << "measured " << sd << " mm, model " << model << " mm";
   EXPECT_EQ(off_grid, 0u);
+}
+
+TEST(VirtualKinect, ShouldersTurnUnderTheHead) {
+  // The head (0.23 m, centred on the axis) ends 0.115 m below the optical axis: no point of it is
+  // seen below image row 120 + 262.5 * 0.115 / 0.585 = 171.6 at 320x240. The shoulders (0.43 m
+  // wide, 0.15 high, 0.12 deep) fill rows 163 to 219 from 0.64 m away. Every pixel from row 180
+  // down is checked against the true ellipsoid through the true pose of its frame, at 30 degrees
+  // a frame with the default wobble and noise: they turn with the head.
+  VirtualKinectSettings s = head_settings(9);
+  s.degrees_per_frame = 30.0;
+  s.shoulders_m = 0.43;
+  const auto with = read_all("oni", record("shoulders.oni", s, 3));
+  s.shoulders_m = 0.0;
+  const auto without = read_all("oni", record("no-shoulders.oni", s, 3));
+  ASSERT_EQ(with.size(), 3u);
+  ASSERT_EQ(without.size(), 3u);
+  const Eigen::Vector3d axes(0.215, 0.075, 0.06);
+  const Eigen::Vector3d centre(0.0, -0.115 - 0.075, 0.0);  // under the placed head's box
+  for (std::size_t k = 0; k < with.size(); ++k) {
+    const DepthFrame& f = with[k];
+    const Eigen::Isometry3d to_subject =
+        (world_to_camera(s) * subject_to_world(s, f.index)).inverse();
+    std::vector<double> err;
+    std::size_t inside = 0, dropped = 0, stray = 0;
+    for (int v = 180; v < f.height; ++v) {
+      for (int u = 0; u < f.width; ++u) {
+        EXPECT_EQ(without[k].at(u, v), 0) << "frame " << k << " at " << u << "," << v;
+        // The ray through the pixel, in the subject's frame scaled to a unit sphere; depth = t.
+        const Eigen::Vector3d ray((u - 160.0) / 262.5, (v - 120.0) / 262.5, 1.0);
+        const Eigen::Vector3d o = (to_subject.translation() - centre).cwiseQuotient(axes);
+        const Eigen::Vector3d d = (to_subject.linear() * ray).cwiseQuotient(axes);
+        const double a = d.squaredNorm(), b = o.dot(d), c = o.squaredNorm() - 1.0;
+        const double disc = b * b - a * c;
+        const std::uint16_t depth = f.at(u, v);
+        if (disc < 0.0) {
+          stray += depth != 0;
+          continue;
+        }
+        const double t = (-b - std::sqrt(disc)) / a;
+        // Away from the silhouette (where the facets and flying pixels may differ from the
+        // ellipsoid): the normal within 60 degrees of the ray.
+        const Eigen::Vector3d n = (o + t * d).cwiseQuotient(axes).normalized();
+        const Eigen::Vector3d r = (to_subject.linear() * ray).normalized();
+        if (std::abs(n.dot(r)) < 0.5) {
+          continue;
+        }
+        ++inside;
+        if (depth == 0) {
+          ++dropped;
+          continue;
+        }
+        err.push_back(std::abs(depth - 1000.0 * t));
+      }
+    }
+    // 0.43 m (turned 60 degrees: 0.24 m) by 0.1 m of shoulder at 0.64 m below row 180: thousands
+    // of pixels, nearly none dropped.
+    EXPECT_GT(inside, 2000u) << "frame " << k;
+    EXPECT_LT(dropped, inside / 100) << "frame " << k;
+    EXPECT_EQ(stray, 0u) << "frame " << k;
+    ASSERT_FALSE(err.empty());
+    std::sort(err.begin(), err.end());
+    // Noise sigma(0.64 m) = 1.31 mm, disparity steps of 1.3 mm, 0.3 mm facets.
+    EXPECT_LT(err[err.size() / 2], 1.5) << "frame " << k;
+    EXPECT_LT(err[err.size() * 99 / 100], 6.0) << "frame " << k;
+  }
 }
 
 TEST(VirtualKinect, FloorDropsOutBeyond78DegreesFromItsNormal) {

@@ -29,7 +29,10 @@
 //   sway_k = wobble_mm * (sin(2 pi k / P + pi / 3), 0, sin(2 pi k / P + pi)),  P = wobble_period
 // (frames from 0; angles in degrees; a positive turn is counter-clockwise seen from above). The
 // wall (a plane facing the camera, wall_m behind the axis) and the floor (floor_m below the world
-// origin) stand still.
+// origin) stand still. The shoulders (when shoulders_m > 0, which needs a mesh) are part of the
+// subject and move with it: a closed ellipsoid shoulders_m wide (along X), 0.15 / 0.23 of the
+// mesh's height (its extent along Y) high and 0.12 / 0.23 of it deep (0.15 m and 0.12 m under a
+// 0.23 m head), centred under the mesh's bounding box with its top at the mesh's lowest point.
 //
 // The sensor: 640x480 or 320x240 at 30 fps, PIXEL_FORMAT_DEPTH_1_MM, fx = fy = 525 at 640x480
 // (262.5 at 320x240), cx = width / 2, cy = height / 2, range 0.4 m to 4.0 m. Noise, when on
@@ -89,8 +92,9 @@ struct VirtualKinectSettings {
   double wobble_period = 90.0;     // frames, >= 2
   bool noise = true;               // false: exact depth, rounded to mm, range and grazing only
   std::uint64_t seed = 1;
-  double wall_m = 0.0;   // wall behind the axis, 0 = none, else (0, 3.5]
-  double floor_m = 0.0;  // floor below the origin, 0 = none, else (0, 2]
+  double wall_m = 0.0;       // wall behind the axis, 0 = none, else (0, 3.5]
+  double floor_m = 0.0;      // floor below the origin, 0 = none, else (0, 2]
+  double shoulders_m = 0.0;  // shoulder width under the mesh, 0 = none, else (0, 1.5]
   Pace pace = Pace::kRealtime;
   std::int64_t frames = 0;  // the stream ends (delivers nothing more) after this many; 0 = never
 };
