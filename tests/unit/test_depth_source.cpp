@@ -131,6 +131,135 @@ std::size_t property_value_offset(const std::vector<std::uint8_t>& b, const std:
   return 0;
 }
 
+// OpenNI's 16z code as its writer makes it, for files in the codecs the Recorder does not write
+// here (the booth never writes them). Written from XnStreamCompressDepth16Z and
+// XnStreamCompressDepth16ZWithEmbTable in OpenNI2's Source/Drivers/OniFile/Formats/
+// XnStreamCompression.cpp (github.com/OpenNI/OpenNI2, the 2.2 source Debian 12's libopenni2 is
+// built from): the first value as u16; then per value its delta d = previous - value; |d| <= 6
+// goes, d + 6, into a nibble of a byte of two, and two zero deltas (0x66) are counted instead,
+// written as 0xE0 + n (n pairs, at most 15) before the next byte; a larger delta ends the counted
+// pairs and a half-filled byte (as 0x?F) or writes 0xFF, then d + 192 for |d| <= 63, else the
+// value big-endian. At the end a half-filled byte is padded with 0xD, and only then are counted
+// pairs written: so a frame that ends in pairs of equal values and one last value a small step
+// away decodes with that value before the pairs (OpenNI2's own decoder, and the booth's, read it
+// so). Frames that end in equal values (every frame here) are not affected. `used` counts the
+// branches taken, so that a test can show that its frames take every one.
+struct Code16zBranches {
+  std::size_t pairs = 0, padded_half = 0, short_runs = 0, runs_of_15 = 0;
+  std::size_t delta_escape = 0, delta_escape_after_half = 0;  // 0xFF, 0x?F, then d + 192
+  std::size_t full_value = 0, full_value_after_half = 0;      // 0xFF, 0x?F, then the value
+};
+
+std::vector<std::uint8_t> encode_16z(const std::vector<std::uint16_t>& values,
+                                     Code16zBranches& used) {
+  std::vector<std::uint8_t> out;
+  if (values.empty()) {
+    return out;
+  }
+  out.push_back(static_cast<std::uint8_t>(values[0] & 0xFF));
+  out.push_back(static_cast<std::uint8_t>(values[0] >> 8));
+  int half = -1;  // the high nibble of a byte waiting for its second delta
+  int runs = 0;   // pairs of zero deltas counted, not yet written
+  auto write_runs = [&] {
+    if (runs > 0) {
+      out.push_back(static_cast<std::uint8_t>(0xE0 + runs));
+      ++used.short_runs;
+      runs = 0;
+    }
+  };
+  for (std::size_t i = 1; i < values.size(); ++i) {
+    const int d = static_cast<std::int16_t>(values[i - 1] - values[i]);  // XnInt16, as OpenNI2
+    if (std::abs(d) <= 6) {
+      if (half < 0) {
+        half = d + 6;
+        continue;
+      }
+      const int byte = half << 4 | (d + 6);
+      half = -1;
+      if (byte == 0x66) {
+        if (++runs == 15) {
+          out.push_back(0xEF);
+          ++used.runs_of_15;
+          runs = 0;
+        }
+        continue;
+      }
+      write_runs();
+      out.push_back(static_cast<std::uint8_t>(byte));
+      ++used.pairs;
+      continue;
+    }
+    write_runs();
+    const bool after_half = half >= 0;
+    out.push_back(static_cast<std::uint8_t>(after_half ? half << 4 | 0x0F : 0xFF));
+    half = -1;
+    if (std::abs(d) <= 63) {
+      out.push_back(static_cast<std::uint8_t>(d + 192));
+      ++(after_half ? used.delta_escape_after_half : used.delta_escape);
+    } else {
+      out.push_back(static_cast<std::uint8_t>(values[i] >> 8));
+      out.push_back(static_cast<std::uint8_t>(values[i] & 0xFF));
+      ++(after_half ? used.full_value_after_half : used.full_value);
+    }
+  }
+  if (half >= 0) {
+    out.push_back(static_cast<std::uint8_t>(half << 4 | 0x0D));
+    ++used.padded_half;
+  }
+  write_runs();
+  return out;
+}
+
+// 16zT: u16 n, the frame's n distinct values in increasing order, then 16z over their indices.
+std::vector<std::uint8_t> encode_16zt(const std::vector<std::uint16_t>& values) {
+  std::vector<std::uint16_t> table = values;
+  std::sort(table.begin(), table.end());
+  table.erase(std::unique(table.begin(), table.end()), table.end());
+  std::vector<std::uint16_t> index(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    index[i] = static_cast<std::uint16_t>(std::lower_bound(table.begin(), table.end(), values[i]) -
+                                          table.begin());
+  }
+  std::vector<std::uint8_t> out(2 + 2 * table.size());
+  const auto n = static_cast<std::uint16_t>(table.size());
+  std::memcpy(out.data(), &n, 2);
+  std::memcpy(out.data() + 2, table.data(), 2 * table.size());
+  Code16zBranches unused;
+  const std::vector<std::uint8_t> code = encode_16z(index, unused);
+  out.insert(out.end(), code.begin(), code.end());
+  return out;
+}
+
+// A Recorder-written file with its depth frames replaced by `frames` in another codec ("NONE" or
+// "16zP", four characters): the NODE_ADDED records name the codec, each NEW_DATA record gets its
+// new payload and size, every other record is copied. (The seek table's offsets go stale: the
+// booth's reader does not use them.)
+std::vector<std::uint8_t> recode(const std::vector<std::uint8_t>& bytes, const char codec[4],
+                                 const std::vector<std::vector<std::uint8_t>>& frames) {
+  std::vector<std::uint8_t> out(bytes.begin(), bytes.begin() + 24);
+  std::size_t frame = 0;
+  for (const Rec& r : records(bytes)) {
+    const auto begin = bytes.begin() + static_cast<std::ptrdiff_t>(r.start);
+    const std::size_t at = out.size();
+    if (r.type == 0x0A) {
+      out.insert(out.end(), begin, begin + static_cast<std::ptrdiff_t>(r.fields));
+      const auto size = static_cast<std::uint32_t>(frames.at(frame).size());
+      std::memcpy(out.data() + at + 16, &size, 4);
+      out.insert(out.end(), frames[frame].begin(), frames[frame].end());
+      ++frame;
+      continue;
+    }
+    out.insert(out.end(), begin, begin + static_cast<std::ptrdiff_t>(r.fields + r.payload));
+    if (r.type == 0x0D) {
+      std::uint32_t name_len = 0;
+      std::memcpy(&name_len, out.data() + at + 28, 4);
+      std::memcpy(out.data() + at + 28 + 4 + name_len + 4, codec, 4);
+    }
+  }
+  EXPECT_EQ(frame, frames.size());
+  return out;
+}
+
 template <typename F>
 std::string error_of(F&& f) {
   try {
@@ -625,6 +754,79 @@ TEST(OniRecording, DamagedFilesAreErrorsThatNameThem) {
       has, e_frame,
       p.string() + ": frame 2 (byte " + std::to_string(payload) + "): decode: corrupt 16zT data");
   EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
+}
+
+// The codecs the Recorder does not write here, known answers: a Recorder-written 16zT file (whose
+// frames OpenNI2sOwnPlayerAgreesWithOurReader proves against OpenNI2's player) rewritten with its
+// frames uncompressed and in 16z by the encoder above, which first reproduces the Recorder's own
+// 16zT payloads byte for byte. Frame 0 is replaced by a seeded frame that takes every branch of the
+// 16z code (its first value 4321); the others are the head as the Recorder stored it.
+TEST(OniRecording, UncompressedAnd16zFramesDecodePixelForPixel) {
+  const fs::path path = record("codecs.oni", head_settings(6), 3);
+  const std::vector<std::uint8_t> bytes = read_bytes(path);
+  std::vector<DepthFrame> frames = read_all("oni", path);
+  ASSERT_EQ(frames.size(), 3u);
+  std::size_t k = 0;
+  for (const Rec& r : records(bytes)) {
+    if (r.type == 0x0A) {
+      const auto payload = bytes.begin() + static_cast<std::ptrdiff_t>(r.start + r.fields);
+      EXPECT_TRUE(
+          encode_16zt(frames[k].depth_mm) ==
+          std::vector<std::uint8_t>(payload, payload + static_cast<std::ptrdiff_t>(r.payload)))
+          << "frame " << k << ": the encoder does not write what the Recorder wrote";
+      ++k;
+    }
+  }
+  ASSERT_EQ(k, 3u);
+
+  std::vector<std::uint16_t>& mixed = frames[0].depth_mm;
+  std::uint64_t x = 99;
+  auto next = [&](std::uint64_t n) {
+    x = x * 6364136223846793005ull + 1442695040888963407ull;
+    return (x >> 33) % n;
+  };
+  int value = 4321;
+  mixed[0] = static_cast<std::uint16_t>(value);
+  for (std::size_t i = 1; i < mixed.size();) {
+    const std::uint64_t kind = next(10);
+    if (kind < 5) {  // a small step
+      value += static_cast<int>(next(13)) - 6;
+    } else if (kind < 7) {  // a step of 7 to 63 either way
+      value += (next(2) != 0 ? 1 : -1) * static_cast<int>(7 + next(57));
+    } else if (kind < 8) {  // a jump anywhere in the Kinect's range
+      value = static_cast<int>(next(4001));
+    } else {  // a run of 2 to 80 equal values
+      for (std::uint64_t n = 1 + next(79); n > 0 && i + 1 < mixed.size(); --n) {
+        mixed[i++] = static_cast<std::uint16_t>(value);
+      }
+    }
+    value = std::clamp(value, 0, 10000);
+    mixed[i++] = static_cast<std::uint16_t>(value);
+  }
+  std::fill(mixed.end() - 64, mixed.end(), 0);  // it ends in equal values, as frames do
+
+  Code16zBranches used;
+  std::vector<std::vector<std::uint8_t>> z, raw;
+  for (const DepthFrame& f : frames) {
+    z.push_back(encode_16z(f.depth_mm, used));
+    raw.emplace_back(f.depth_mm.size() * 2);
+    std::memcpy(raw.back().data(), f.depth_mm.data(), raw.back().size());
+  }
+  for (std::size_t n :
+       {used.pairs, used.padded_half, used.short_runs, used.runs_of_15, used.delta_escape,
+        used.delta_escape_after_half, used.full_value, used.full_value_after_half}) {
+    EXPECT_GT(n, 0u);
+  }
+  for (const auto& [codec, payloads] : {std::pair{"NONE", raw}, std::pair{"16zP", z}}) {
+    const fs::path p = temp_dir() / (std::string(codec) + ".oni");
+    write_bytes(p, recode(bytes, codec, payloads));
+    const auto decoded = read_all("oni", p);
+    ASSERT_EQ(decoded.size(), frames.size()) << codec;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      EXPECT_TRUE(decoded[i].depth_mm == frames[i].depth_mm) << codec << " frame " << i;
+      EXPECT_EQ(decoded[i].timestamp_us, frames[i].timestamp_us) << codec << " frame " << i;
+    }
+  }
 }
 
 // Every damage, not only the hand-picked ones above: an empty file, the file cut at 64 places
