@@ -554,8 +554,12 @@ State Daemon::start_capture(const Event&) {
     JobState s = job;
     s.done = Step::kCaptured;
     s.source = r.source;
+    s.up = r.up;
     store_.save(s);
-    spdlog::info("boothd: job {}: captured {} frames", job.id, r.frames);
+    spdlog::info("boothd: job {}: captured {} frames{}", job.id, r.frames,
+                 r.up ? fmt::format("; up from the accelerometer ({:.3f}, {:.3f}, {:.3f})",
+                                    (*r.up)[0], (*r.up)[1], (*r.up)[2])
+                      : std::string());
     queue_.post(Event{EventKind::kCaptured, job.id});
   });
   return State::kCapturing;

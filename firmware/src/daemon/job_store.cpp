@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <system_error>
 
@@ -45,7 +46,7 @@ std::optional<Step> parse_step(std::string_view name) {
 }
 
 std::string format_job_state(const JobState& s) {
-  const nlohmann::json j = {
+  nlohmann::json j = {
       {"format", kFormat},
       {"id", s.id},
       {"created_utc", s.created_utc},
@@ -56,6 +57,7 @@ std::string format_job_state(const JobState& s) {
       {"failed", s.failed},
       {"exported_to", s.exported_to},
   };
+  if (s.up) j["up"] = *s.up;
   return j.dump(2) + "\n";
 }
 
@@ -97,6 +99,23 @@ JobState parse_job_state(std::string_view text) {
   }
   s.failed = j["failed"].get<bool>();
   s.exported_to = str("exported_to");
+  if (j.contains("up")) {
+    const nlohmann::json& u = j["up"];
+    bool ok = u.is_array() && u.size() == 3;
+    std::array<double, 3> up{};
+    double n2 = 0.0;
+    for (std::size_t i = 0; ok && i < 3; ++i) {
+      ok = u[i].is_number() && std::isfinite(u[i].get<double>());
+      if (ok) up[i] = u[i].get<double>();
+      n2 += up[i] * up[i];
+    }
+    // A unit vector as written; a hand-edited one need only be a direction (head_frame takes any
+    // length > 0).
+    if (!ok || !(n2 > 1e-12)) {
+      throw JobError("\"up\" = " + u.dump() + " is not a direction [x, y, z]");
+    }
+    s.up = up;
+  }
   return s;
 }
 

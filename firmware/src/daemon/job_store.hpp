@@ -17,6 +17,7 @@
 // A job is exported exactly once: its state becomes kExported only after the stick holds a
 // verified copy, and the spool folder is removed only after that state is on disk.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -57,6 +58,12 @@ struct JobState {
   std::string error;        // the last failure, "" when none
   bool failed = false;      // given up: kept in the spool, not retried, reported
   std::string exported_to;  // the stick's library folder, once exported
+  // The camera's up (opposite to gravity, from its accelerometer: DepthSourceInfo::up) as the
+  // capture read it: a unit vector in the camera frame (x right, y down, z forward), which is the
+  // reconstruction's frame too (the camera stands still while the person turns). The head frame's
+  // up hint; nullopt when the camera has none (then camera -y). Journalled as "up": [x, y, z],
+  // left out when absent (state files written before it have none: read as nullopt).
+  std::optional<std::array<double, 3>> up;
 };
 
 struct QuarantinedJob {

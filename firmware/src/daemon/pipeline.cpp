@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -243,15 +244,24 @@ void clean(const fs::path& dir, const config::BoothConfig& cfg) {
                simplified);
 }
 
-void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
+void fuse(const fs::path& dir, const config::BoothConfig& cfg,
+          const std::optional<std::array<double, 3>>& up) {
   core::TriMesh head = core::read_mesh(dir / "head.ply");
+  core::HeadFrameParams params;
+  // The accelerometer's up is already "up" (against gravity: the backend turned the reading round)
+  // and in the camera frame; the camera stands still while the person turns about the vertical, so
+  // it is up in the first camera frame too, the frame head-raw.ply was reconstructed in.
+  if (up) params.up_hint = core::Vec3d((*up)[0], (*up)[1], (*up)[2]);
   core::HeadFrameReport hf;
   try {
-    hf = core::head_frame(head);
+    hf = core::head_frame(head, params);
   } catch (const core::HeadFrameError& e) {
     throw PipelineError(ui::ErrorCode::kTrackingLost,
                         std::string("head frame: the scan is not a usable head: ") + e.what());
   }
+  spdlog::info("pipeline: head frame: up from {} ({:.1f} deg from it after the symmetry)",
+               up ? "the camera's accelerometer" : hf.up_source, hf.up_change_deg);
+  const core::Vec3d camera_up = hf.frame.up;
   // Into the booth's frame: x = the person's left, y = up, z = front.
   Eigen::Matrix3d r0;
   r0.row(0) = hf.frame.left.transpose();
@@ -327,7 +337,12 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg) {
         fused.report.seam_intersections, fused.report.seam_intersections == 1 ? "" : "s",
         fused.report.fc_faces, fused.report.seam_check_ms);
   }
-  write_json_atomically(dir / "frame.json", frame_json(frame));
+  nlohmann::json frame_file = frame_json(frame);
+  // Where up came from, and the up found in the reconstruction's frame (the first camera frame):
+  // the rest of frame.json is in the booth's frame, where up is +y whatever the hint.
+  frame_file["up_source"] = up ? "accelerometer" : "camera -y";
+  frame_file["camera_up"] = {camera_up.x(), camera_up.y(), camera_up.z()};
+  write_json_atomically(dir / "frame.json", frame_file);
   core::write_mesh(dir / "avatar.ply", fused.mesh);
   spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", align.scale,
                fused.mesh.face_count());
@@ -545,6 +560,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     throw PipelineError(ui::ErrorCode::kNoCamera,
                         fmt::format("capture: {} delivered only {} frames", o.uri, result.frames));
   }
+  result.up = source->info().up;  // a live Kinect's accelerometer, read by now
   if (recording) {
     core::copy_file_atomically(o.uri, out);
   } else {
@@ -590,7 +606,7 @@ Step run_next_step(const JobState& state, const fs::path& dir, const config::Boo
         progress("cleaned", kProgressClean);
         return Step::kCleaned;
       case Step::kCleaned:
-        fuse(dir, cfg);
+        fuse(dir, cfg, state.up);
         progress("fused", kProgressFuse);
         return Step::kFused;
       case Step::kFused:

@@ -6,11 +6,13 @@
 // so that a step can be run again after a crash or a kill with the same result.
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -59,6 +61,9 @@ using Progress = std::function<void(std::string_view, double)>;
 struct CaptureResult {
   std::int64_t frames = 0;
   std::string source;  // the device URI or the recording
+  // The camera's up from its accelerometer (DepthSourceInfo::up, read at the end of the capture):
+  // for JobState::up. nullopt when the source has none (OpenNI2, .oni recordings).
+  std::optional<std::array<double, 3>> up;
 };
 
 // What the capture knows of the camera beyond its stream: the hotplug watch's view and the USB
@@ -135,10 +140,13 @@ struct MemoryNeed {
 [[nodiscard]] MemoryNeed memory_need(const config::BoothConfig& config);
 
 // Runs the step that follows `state.done` in the job's folder, and returns the step it finished.
-// `renderer` (null: none could be opened) draws the set's thumbnails and contact sheet. `live`
-// (null: none) is the reconstruction that ran beside this job's capture: the reconstruct step
-// takes it over (LiveReconstruction::finish) and integrates only the recording's frames it did
-// not reach. Precondition: kCaptured <= state.done < kBuilt. Throws PipelineError or Cancelled.
+// The head frame (the fuse step) takes `state.up` as its up hint when the job has one, else camera
+// -y; frame.json records which ("up_source") and the up it found in the reconstruction's frame
+// ("camera_up"). `renderer` (null: none could be opened) draws the set's thumbnails and contact
+// sheet. `live` (null: none) is the reconstruction that ran beside this job's capture: the
+// reconstruct step takes it over (LiveReconstruction::finish) and integrates only the recording's
+// frames it did not reach. Precondition: kCaptured <= state.done < kBuilt. Throws PipelineError or
+// Cancelled.
 Step run_next_step(const JobState& state, const std::filesystem::path& job_dir,
                    const config::BoothConfig& config, const std::atomic<bool>& cancel,
                    const Progress& progress, ui::Renderer* renderer,
