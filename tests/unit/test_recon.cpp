@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
 #include <string>
@@ -233,12 +234,16 @@ struct HeadRun {
   std::string skip_reason;
   int frames = 0;
   int lost = 0;
+  std::int64_t closed_at = -1;  // the frame that closed the loop, -1: none
+  std::vector<Eigen::Isometry3d> poses, truth;
   TrajectoryError trajectory;
   OneSidedDistance surface;
   ReconReport report;
 };
 
-HeadRun head_run(int width, std::int64_t frames) {
+// With `settings` for the reconstruction; surface = false leaves the surface error out.
+HeadRun head_run(int width, std::int64_t frames, const ReconSettings& settings = {},
+                 bool surface = true) {
   HeadRun run;
   const fs::path dir = fs::path(testing::TempDir()) /
                        ("booth-recon-" + std::to_string(::getpid()) + "-" + std::to_string(width));
@@ -267,17 +272,22 @@ HeadRun head_run(int width, std::int64_t frames) {
     return run;
   }
   auto source = device::open_depth_source("oni", {(dir / "head.oni").string()});
-  Reconstructor r(ReconSettings{});
+  Reconstructor r(settings);
   device::DepthFrame f;
-  std::vector<Eigen::Isometry3d> truth;
+  std::vector<Eigen::Isometry3d>& truth = run.truth;
   while (source->next_frame(f, std::chrono::milliseconds(1000)) == device::FrameStatus::kFrame) {
     DepthImage img{f.width,         f.height,        f.depth_mm,      f.intrinsics.fx,
                    f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy, f.timestamp_us};
-    run.lost += r.add_frame(img).tracked ? 0 : 1;
+    const FrameResult result = r.add_frame(img);
+    run.lost += result.tracked ? 0 : 1;
+    if (result.loop_closed) run.closed_at = f.index;
     truth.push_back(device::camera_to_reference(vk, f.index));
   }
   run.frames = static_cast<int>(truth.size());
+  run.poses = r.poses();
   run.trajectory = trajectory_error(r.poses(), truth);
+  run.report = r.report();
+  if (!surface) return run;
   // Surface: the reconstruction against the head as placed in the reference frame.
   TriMesh gt = placed;
   const Eigen::Isometry3f to_ref =
@@ -290,7 +300,6 @@ HeadRun head_run(int width, std::int64_t frames) {
     sp.include_vertices = false;
     run.surface = one_sided_distance(mesh, TriangleBvh(gt), sp);
   }
-  run.report = r.report();
   return run;
 }
 
@@ -308,6 +317,53 @@ TEST(Recon, HeadTurnMatchesTheGroundTruth) {
   EXPECT_LT(run.surface.mean, 0.001);
   EXPECT_LT(run.surface.rms, 0.0015);
   EXPECT_LE(run.report.volume_bytes, std::size_t{64} << 20);
+}
+
+// Loop closure (recon.hpp, step 5) over the same turn as above, with it and without. The turn
+// reaches loop_closure_deg (330) at frame 111 (333 degrees), which is registered against frame 0
+// and closes the loop. Measured here: drift -0.67 degrees; the trajectory with the drift spread
+// over it 3.2 mm RMS and 5.6 mm at worst, against 5.2 and 8.1 mm without.
+// Not checked, because the closure does not do it: that the end of the turn comes back nearer to
+// its start. The closing frame's registration against frame 0, 27 degrees away, overshoots: that
+// frame's camera is 0.30 degrees ahead in turn without closure (3.9 mm from the truth) and 0.37
+// behind with it (4.0 mm); closing at 355 degrees instead left 0.08 degrees (0.3 mm). And the
+// frames after it, tracked against the volume integrated at the drifted poses (it is not
+// re-integrated), follow the volume back: the last frame is 4.7 mm off with closure, 4.9 without.
+TEST(Recon, HeadTurnClosesTheLoopAndClosingLowersTheTrajectoryError) {
+  ReconSettings open;
+  open.loop_closure = false;
+  const HeadRun closed = head_run(320, 120, ReconSettings{}, false);
+  if (closed.skipped) GTEST_SKIP() << "no virtual Kinect here: " << closed.skip_reason;
+  const HeadRun plain = head_run(320, 120, open, false);
+  ASSERT_EQ(closed.frames, 120);
+  ASSERT_EQ(plain.frames, 120);
+  EXPECT_EQ(closed.lost, 0);
+  EXPECT_EQ(plain.lost, 0);
+
+  EXPECT_TRUE(closed.report.loop_closed) << closed.report.note;
+  EXPECT_EQ(closed.closed_at, 111);  // the first frame at 330 degrees or more
+  EXPECT_GT(std::abs(closed.report.loop_drift_deg), 0.0);
+  EXPECT_LT(std::abs(closed.report.loop_drift_deg), 1.0);
+  EXPECT_FALSE(plain.report.loop_closed);
+  EXPECT_EQ(plain.closed_at, -1);
+  EXPECT_EQ(plain.report.loop_drift_deg, 0.0);
+
+  // The closing frame's camera against the truth: within the 5 mm over one turn.
+  const auto k = static_cast<std::size_t>(closed.closed_at);
+  ASSERT_LT(k, closed.poses.size());
+  const TrajectoryError end_closed = trajectory_error({closed.poses[k]}, {closed.truth[k]});
+  const TrajectoryError end_plain = trajectory_error({plain.poses[k]}, {plain.truth[k]});
+  EXPECT_LT(end_closed.max_m, 0.005);
+  // The whole trajectory, with the drift spread over it.
+  EXPECT_LT(closed.trajectory.rms_m, 0.8 * plain.trajectory.rms_m)
+      << "closed " << closed.trajectory.rms_m << " m, plain " << plain.trajectory.rms_m << " m";
+  EXPECT_LT(closed.trajectory.max_m, plain.trajectory.max_m);
+  std::printf(
+      "loop closed at frame %zu, drift %.2f deg: that frame %.2f mm (plain %.2f mm); trajectory "
+      "%.2f mm RMS, %.2f max (plain %.2f, %.2f)\n",
+      k, closed.report.loop_drift_deg, 1e3 * end_closed.max_m, 1e3 * end_plain.max_m,
+      1e3 * closed.trajectory.rms_m, 1e3 * closed.trajectory.max_m, 1e3 * plain.trajectory.rms_m,
+      1e3 * plain.trajectory.max_m);
 }
 
 // The booth's default camera mode, 640x480, over the first 105 degrees (36 frames: past the axis
