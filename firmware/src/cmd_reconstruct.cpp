@@ -1,6 +1,10 @@
 // booth reconstruct: a .oni recording of a subject turning on the turntable into one mesh
-// (core/recon.hpp), with a JSON report and, given the true poses, the trajectory error.
+// (core/recon.hpp), with a JSON report and, given the true poses, the trajectory error. The
+// settings are boothd's [recon] section (daemon/settings.hpp: the code's defaults, then --config,
+// then --set), so a recording reconstructs here as the booth would; --voxel-mm, --resolution and
+// --threads override them last.
 
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -14,6 +18,8 @@
 #include <utility>
 #include <vector>
 
+#include "booth/config/booth_config.hpp"
+#include "booth/config/config_error.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
 #include "booth/core/simplify.hpp"
@@ -21,6 +27,7 @@
 #include "booth/device/depth_source.hpp"
 #include "commands.hpp"
 #include "daemon/pipeline.hpp"
+#include "daemon/settings.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -28,9 +35,12 @@ namespace {
 
 struct ReconstructOptions {
   std::string in, out, report, gt_poses, gt_mesh;
-  int threads = 2;
-  double voxel_mm = 1.25;
-  int resolution = 240;
+  std::string config_file;             // empty: the code's defaults (not /etc/booth/booth.toml)
+  std::vector<std::string> overrides;  // --set, [recon] keys only
+  // 0: from the settings.
+  int threads = 0;
+  double voxel_mm = 0.0;
+  int resolution = 0;
   bool no_turntable = false;
   double axis_estimation_deg = core::ReconSettings{}.axis_estimation_deg;
   double turn_sigma_deg = core::ReconSettings{}.prior_sigma_turn_deg;
@@ -86,7 +96,62 @@ nlohmann::json vec_json(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
 }
 
+// The settings boothd would reconstruct with. Only [recon] keys may be --set (the others do
+// nothing here); a --config file may hold a whole booth.toml. Throws config::ConfigError naming
+// the key.
+core::ReconSettings load_recon_settings(const ReconstructOptions& o) {
+  const std::vector<std::string> keys = config::booth_config_keys();
+  std::vector<std::string> recon;
+  std::string accepted;
+  for (const std::string& k : keys) {
+    if (!k.starts_with("recon.")) continue;
+    recon.push_back(k);
+    accepted += (accepted.empty() ? "" : ", ") + k;
+  }
+  for (const std::string& a : o.overrides) {
+    const std::string key = a.substr(0, a.find('='));
+    if (std::find(recon.begin(), recon.end(), key) != recon.end()) continue;
+    const bool known = std::find(keys.begin(), keys.end(), key) != keys.end();
+    throw config::ConfigError(
+        "--set " + a + ": " +
+        (known ? "\"" + key + "\" is not a [recon] key" : "unknown key \"" + key + "\"") +
+        " (booth reconstruct takes " + accepted + ")");
+  }
+  const config::BoothConfig cfg = load_settings(o.config_file, o.overrides);
+  core::ReconSettings rs;
+  apply_recon_config(cfg.recon, rs);
+  if (o.voxel_mm > 0.0) rs.voxel_size_m = o.voxel_mm * 1e-3;
+  if (o.resolution > 0) rs.volume_resolution = o.resolution;
+  if (o.threads > 0) rs.threads = o.threads;
+  return rs;
+}
+
+std::string crop_text(const core::ReconSettings& s) {
+  return fmt::format(
+      "{} of radius {:.3g} m about the vertical through x = {:.3g}, z = {:.3g} m, {:.3g} m "
+      "above and below y = {:.3g} m; depth {:.3g} to {:.3g} m",
+      s.crop_shape == core::CropShape::kCylinder ? "cylinder" : "box", s.crop_radius_m,
+      s.crop_center_m.x(), s.crop_center_m.z(), s.crop_half_height_m, s.crop_center_m.y(),
+      s.min_depth_m, s.max_depth_m);
+}
+
+nlohmann::json crop_json(const core::ReconSettings& s) {
+  return {{"shape", s.crop_shape == core::CropShape::kCylinder ? "cylinder" : "box"},
+          {"radius_m", s.crop_radius_m},
+          {"center_m", vec_json(s.crop_center_m)},
+          {"half_height_m", s.crop_half_height_m},
+          {"near_m", s.min_depth_m},
+          {"far_m", s.max_depth_m}};
+}
+
 void run_reconstruct(const ReconstructOptions& o) {
+  core::ReconSettings rs;
+  try {
+    rs = load_recon_settings(o);
+  } catch (const config::ConfigError& e) {
+    spdlog::error("reconstruct: bad settings: {}", e.what());
+    throw CLI::RuntimeError(kExitInput);
+  }
   try {
     std::vector<Eigen::Isometry3d> truth;
     if (!o.gt_poses.empty()) truth = read_poses(o.gt_poses);
@@ -94,10 +159,6 @@ void run_reconstruct(const ReconstructOptions& o) {
     so.uri = o.in;
     so.min_frames = 2;
     const auto source = device::open_depth_source("oni", so);
-    core::ReconSettings rs;
-    rs.threads = o.threads;
-    rs.voxel_size_m = o.voxel_mm * 1e-3;
-    rs.volume_resolution = o.resolution;
     rs.turntable = !o.no_turntable;
     rs.axis_estimation_deg = o.axis_estimation_deg;
     rs.prior_sigma_turn_deg = o.turn_sigma_deg;
@@ -120,8 +181,10 @@ void run_reconstruct(const ReconstructOptions& o) {
     const double extract_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (mesh.empty()) {
-      spdlog::error("{}: reconstruct: no surface in the volume (is the subject inside the crop?)",
-                    o.in);
+      spdlog::error(
+          "{}: reconstruct: no surface in the volume: is the subject inside the crop? ({}: "
+          "recon.crop_radius_m, crop_near_m, crop_far_m)",
+          o.in, crop_text(rs));
       throw CLI::RuntimeError(kExitTarget);
     }
     core::write_mesh(o.out, mesh);
@@ -133,6 +196,7 @@ void run_reconstruct(const ReconstructOptions& o) {
         static_cast<long long>(rep.tracked_frames), static_cast<long long>(rep.tracking_losses),
         rep.fps, rep.turn_deg, static_cast<double>(rep.volume_bytes) / (1 << 20), o.out.c_str(),
         mesh.vertex_count(), mesh.face_count());
+    std::printf("crop: %s\n", crop_text(rs).c_str());
     nlohmann::json j = {
         {"input", o.in},
         {"output", o.out},
@@ -141,7 +205,8 @@ void run_reconstruct(const ReconstructOptions& o) {
         {"tracking_losses", rep.tracking_losses},
         {"longest_loss_run", max_losses_in_row},
         {"fps", rep.fps},
-        {"threads", o.threads},
+        {"threads", rs.threads},
+        {"crop", crop_json(rs)},
         {"track_seconds", rep.track_seconds},
         {"integrate_seconds", rep.integrate_seconds},
         {"extract_seconds", extract_s},
@@ -211,7 +276,8 @@ void add_reconstruct_command(CLI::App& app) {
       "reconstruct",
       "Reconstruct a subject turning on the turntable from a .oni depth recording: crop, ICP\n"
       "tracking with the turntable prior, TSDF fusion, marching cubes. OUT is in the first camera\n"
-      "frame, metres (the frame of `booth synth --ground-truth`).");
+      "frame, metres (the frame of `booth synth --ground-truth`). Settings: boothd's [recon]\n"
+      "section (--config, --set), then the flags.");
   cmd->add_option("IN", o->in, "depth recording (.oni)")->required();
   cmd->add_option("OUT", o->out, "mesh to write (.ply, .obj, .off)")->required();
   cmd->add_option("--report", o->report, "write a JSON report here");
@@ -219,15 +285,26 @@ void add_reconstruct_command(CLI::App& app) {
                   "true camera poses (GT.poses.json from booth synth): adds the trajectory error");
   cmd->add_option("--ground-truth-mesh", o->gt_mesh,
                   "the true surface (GT.ply from booth synth): adds the surface error");
-  cmd->add_option("--threads", o->threads, "worker threads inside each frame")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
-  cmd->add_option("--voxel-mm", o->voxel_mm, "voxel size, millimetres")
-      ->check(CLI::Range(0.25, 20.0))
-      ->capture_default_str();
-  cmd->add_option("--resolution", o->resolution, "voxels per side of the cubic volume")
-      ->check(CLI::Range(8, 2048))
-      ->capture_default_str();
+  cmd->add_option("--config", o->config_file,
+                  "booth settings file (booth.toml): its [recon] section, as boothd reads it "
+                  "(default: the code's defaults, not /etc/booth/booth.toml)")
+      ->type_name("FILE");
+  cmd->add_option("--set", o->overrides,
+                  "override one [recon] setting, KEY=VALUE (repeatable), e.g. --set "
+                  "recon.crop_far_m=1.2; keys: recon.voxel_mm, volume_m, crop_radius_m, "
+                  "crop_near_m, crop_far_m, threads")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  cmd->add_option("--threads", o->threads,
+                  "worker threads inside each frame (default recon.threads: 2)")
+      ->check(CLI::Range(1, 64));
+  cmd->add_option("--voxel-mm", o->voxel_mm,
+                  "voxel size, millimetres (default recon.voxel_mm: 1.25)")
+      ->check(CLI::Range(0.25, 20.0));
+  cmd->add_option("--resolution", o->resolution,
+                  "voxels per side of the cubic volume (default recon.volume_m / recon.voxel_mm: "
+                  "240)")
+      ->check(CLI::Range(8, 2048));
   cmd->add_option("--axis-estimation-deg", o->axis_estimation_deg,
                   "turn after which the turntable axis is estimated from the tracked pose")
       ->check(CLI::Range(1.0, 360.0))

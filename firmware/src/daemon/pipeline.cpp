@@ -59,12 +59,7 @@ std::size_t budget_bytes(const config::BoothConfig& c) {
 // (which the booth's geometry puts 0.7 m in front of the camera, config camera distance).
 core::ReconSettings recon_settings(const config::BoothConfig& c) {
   core::ReconSettings s;
-  s.voxel_size_m = c.recon.voxel_mm / 1000.0;
-  s.volume_resolution = static_cast<int>(std::lround(c.recon.volume_m / s.voxel_size_m));
-  s.crop_radius_m = c.recon.crop_radius_m;
-  s.min_depth_m = c.recon.crop_near_m;
-  s.max_depth_m = c.recon.crop_far_m;
-  s.threads = c.recon.threads;
+  apply_recon_config(c.recon, s);
   s.memory_budget_bytes = budget_bytes(c);
   // The process's workers, started once (workers.hpp says why).
   static Workers workers;
@@ -406,6 +401,15 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
 }
 
 }  // namespace
+
+void apply_recon_config(const config::ReconSettings& recon, core::ReconSettings& s) {
+  s.voxel_size_m = recon.voxel_mm / 1000.0;
+  s.volume_resolution = static_cast<int>(std::lround(recon.volume_m / s.voxel_size_m));
+  s.crop_radius_m = recon.crop_radius_m;
+  s.min_depth_m = recon.crop_near_m;
+  s.max_depth_m = recon.crop_far_m;
+  s.threads = recon.threads;
+}
 
 void to_depth_image(const device::DepthFrame& f, core::DepthImage& img) {
   img.width = f.width;

@@ -27,6 +27,7 @@
 
 namespace booth::core {
 struct DepthImage;
+struct ReconSettings;
 class Reconstructor;
 }  // namespace booth::core
 
@@ -37,6 +38,14 @@ class LiveReconstruction;  // live_recon.hpp
 // Copies a camera's frame into the reconstruction's input, reusing `image`'s buffer (no
 // allocation once it has the frame's size).
 void to_depth_image(const device::DepthFrame& frame, core::DepthImage& image);
+
+// The booth's [recon] settings into the reconstruction's: the voxel size (recon.voxel_mm), the
+// volume's resolution (recon.volume_m / recon.voxel_mm, rounded), the subject crop (a vertical
+// cylinder of radius recon.crop_radius_m about the turntable axis, between the depths
+// recon.crop_near_m and recon.crop_far_m) and the threads. The rest of `out` (memory budget,
+// workers, tracking) is left as it is. boothd and `booth reconstruct` both take their settings
+// through this.
+void apply_recon_config(const config::ReconSettings& recon, core::ReconSettings& out);
 
 // A step failed for a reason the LEDs show (code) and the log explains (what()).
 class PipelineError : public std::runtime_error {
