@@ -14,7 +14,7 @@ head="$data/igea-head.ply"
 npm_dir=${BOOTH_NPM_DIR:-$(dirname "$(dirname "$booth")")/npm}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$root/tests/support/cli.sh"
 
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q fuse <<<"$help" || fail "booth --help does not list fuse"
@@ -104,19 +104,5 @@ expect 3 "a preset" "$head" "$tpl" "$tmp/x.ply" --mask "$root/config/masks/prese
   --mask-out "$tmp/x.toml"
 
 # Last, the Khronos glTF-Validator over the fused avatar's LOD set: zero errors.
-if ! command -v node > /dev/null; then
-  echo "SKIP: node is not installed: the glTF-Validator check did not run" >&2
-  exit 77
-fi
-set +e
-node "$root/tests/support/gltf_validate.js" "$npm_dir" "$tmp/set"/*.glb > "$tmp/validator.txt" 2>&1
-rc=$?
-set -e
-cat "$tmp/validator.txt"
-if [ "$rc" -eq 77 ]; then
-  echo "SKIP: the glTF-Validator check did not run" >&2
-  exit 77
-fi
-[ "$rc" -eq 0 ] || fail "the glTF-Validator found errors in the fused avatar's set"
-[ "$(grep -c ': 0 errors, ' "$tmp/validator.txt")" -eq 4 ] || fail "not every file was validated"
+gltf_validate_or_skip "$npm_dir" 4 "$tmp/set"/*.glb
 echo "cli fuse: ok"

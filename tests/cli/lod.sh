@@ -11,7 +11,7 @@ root=$(cd "$data/../.." && pwd)
 npm_dir=${BOOTH_NPM_DIR:-$(dirname "$(dirname "$booth")")/npm}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$root/tests/support/cli.sh"
 
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q lod <<<"$help" || fail "booth --help does not list lod"
@@ -115,19 +115,5 @@ grep -q "badlib/index.json: read index: not JSON" "$tmp/err.txt" \
   || fail "garbage index: $(cat "$tmp/err.txt")"
 
 # Last, the Khronos glTF-Validator over every .glb written: zero errors.
-if ! command -v node > /dev/null; then
-  echo "SKIP: node is not installed: the glTF-Validator check did not run" >&2
-  exit 77
-fi
-set +e
-node "$root/tests/support/gltf_validate.js" "$npm_dir" "$set"/*.glb "$tmp/a/small"/*.glb \
-  > "$tmp/validator.txt" 2>&1; rc=$?
-set -e
-cat "$tmp/validator.txt"
-if [ "$rc" -eq 77 ]; then
-  echo "SKIP: the glTF-Validator check did not run" >&2
-  exit 77
-fi
-[ "$rc" -eq 0 ] || fail "the glTF-Validator found errors"
-[ "$(grep -c ': 0 errors, ' "$tmp/validator.txt")" -eq 7 ] || fail "not every file was validated"
+gltf_validate_or_skip "$npm_dir" 7 "$set"/*.glb "$tmp/a/small"/*.glb
 echo "ok"

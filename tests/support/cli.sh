@@ -17,3 +17,32 @@ expect_exit() {
   [[ $rc == "$code" ]] || fail "'$*' exited $rc, expected $code: $out"
   printf '%s\n' "$out"
 }
+
+# The Khronos glTF-Validator (tests/support/gltf_validate.js, from $npm_dir) over FILES, which
+# must number COUNT, each with 0 errors. Without node or the validator it says SKIP and exits 77
+# (ctest's skip code): call it last.
+gltf_validate_or_skip() {
+  local npm_dir=$1 count=$2 rc
+  shift 2
+  if ! command -v node > /dev/null; then
+    echo "SKIP: node is not installed: the glTF-Validator check did not run" >&2
+    exit 77
+  fi
+  local report
+  report=$(mktemp)
+  set +e
+  node "$(dirname "${BASH_SOURCE[0]}")/gltf_validate.js" "$npm_dir" "$@" > "$report" 2>&1
+  rc=$?
+  set -e
+  cat "$report"
+  if [ "$rc" -eq 77 ]; then
+    rm -f "$report"
+    echo "SKIP: the glTF-Validator check did not run" >&2
+    exit 77
+  fi
+  local valid
+  valid=$(grep -c ': 0 errors, ' "$report" || true)
+  rm -f "$report"
+  [ "$rc" -eq 0 ] || fail "the glTF-Validator found errors"
+  [ "$valid" -eq "$count" ] || fail "$valid of $count files validated"
+}
