@@ -2,8 +2,9 @@
 #
 #   booth_device_sim      the virtual Kinect's settings, scene geometry and renderer (plain C++),
 #                         position-independent: linked into the driver below and into booth_device
-#   booth_device          DepthSource and its backends: the .oni reader, OpenNI2 (live devices, and
-#                         recording the virtual Kinect); openni2_source.cpp is the one <OpenNI.h> user
+#   booth_device          DepthSource and its backends: the .oni reader and writer, OpenNI2 (live
+#                         devices, and recording the virtual Kinect), libfreenect (recorded by the
+#                         writer); openni2_source.cpp is the one <OpenNI.h> user
 #   booth_virtual_kinect  libBoothVirtualKinect.so, the OpenNI2 driver (virtual_kinect_driver.cpp is
 #                         the one <Driver/OniDriverAPI.h> user)
 #
@@ -77,6 +78,7 @@ pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(booth_device STATIC
   src/depth_source.cpp
   src/oni_reader.cpp
+  src/oni_writer.cpp
   src/openni2_source.cpp
   src/storage.cpp
   src/gpio.cpp

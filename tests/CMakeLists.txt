@@ -40,6 +40,10 @@ foreach(src ${BOOTH_UNIT_TESTS})
     BOOTH_TEST_DATA_DIR="${BOOTH_TEST_DATA_DIR}"
     BOOTH_NPM_DIR="${BOOTH_NPM_DIR}"
     BOOTH_CLI="$<TARGET_FILE:booth>")
+  if(name STREQUAL "test_depth_source")
+    # The .oni writer is internal to booth_device: its header sits in device/src.
+    target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/device/src")
+  endif()
   if(name STREQUAL "test_freenect_source")
     # fakenect's libfreenect.so.0.5 in place of the real one (device/CMakeLists.txt finds it).
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit

@@ -4,11 +4,14 @@
 // OniFile player. Recordings are short (320x240, a few frames) so the whole file runs in seconds.
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -20,6 +23,8 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
+#include "oni_reader.hpp"
+#include "oni_writer.hpp"
 #include "test_support.hpp"
 
 namespace booth::device {
@@ -131,102 +136,16 @@ std::size_t property_value_offset(const std::vector<std::uint8_t>& b, const std:
   return 0;
 }
 
-// OpenNI's 16z code as its writer makes it, for files in the codecs the Recorder does not write
-// here (the booth never writes them). Written from XnStreamCompressDepth16Z and
-// XnStreamCompressDepth16ZWithEmbTable in OpenNI2's Source/Drivers/OniFile/Formats/
-// XnStreamCompression.cpp (github.com/OpenNI/OpenNI2, the 2.2 source Debian 12's libopenni2 is
-// built from): the first value as u16; then per value its delta d = previous - value; |d| <= 6
-// goes, d + 6, into a nibble of a byte of two, and two zero deltas (0x66) are counted instead,
-// written as 0xE0 + n (n pairs, at most 15) before the next byte; a larger delta ends the counted
-// pairs and a half-filled byte (as 0x?F) or writes 0xFF, then d + 192 for |d| <= 63, else the
-// value big-endian. At the end a half-filled byte is padded with 0xD, and only then are counted
-// pairs written: so a frame that ends in pairs of equal values and one last value a small step
-// away decodes with that value before the pairs (OpenNI2's own decoder, and the booth's, read it
-// so). Frames that end in equal values (every frame here) are not affected. `used` counts the
-// branches taken, so that a test can show that its frames take every one.
-struct Code16zBranches {
-  std::size_t pairs = 0, padded_half = 0, short_runs = 0, runs_of_15 = 0;
-  std::size_t delta_escape = 0, delta_escape_after_half = 0;  // 0xFF, 0x?F, then d + 192
-  std::size_t full_value = 0, full_value_after_half = 0;      // 0xFF, 0x?F, then the value
-};
-
+// The 16z and 16zT codes as OpenNI2's writer makes them: the booth's .oni writer's encoder
+// (oni_writer.cpp says where its rules come from), which the test below first checks against the
+// Recorder's own 16zT payloads byte for byte. `used` counts the branches taken, so that a test can
+// show that its frames take every one.
+using oni::Code16zBranches;
+using oni::encode_16zt;
 std::vector<std::uint8_t> encode_16z(const std::vector<std::uint16_t>& values,
                                      Code16zBranches& used) {
   std::vector<std::uint8_t> out;
-  if (values.empty()) {
-    return out;
-  }
-  out.push_back(static_cast<std::uint8_t>(values[0] & 0xFF));
-  out.push_back(static_cast<std::uint8_t>(values[0] >> 8));
-  int half = -1;  // the high nibble of a byte waiting for its second delta
-  int runs = 0;   // pairs of zero deltas counted, not yet written
-  auto write_runs = [&] {
-    if (runs > 0) {
-      out.push_back(static_cast<std::uint8_t>(0xE0 + runs));
-      ++used.short_runs;
-      runs = 0;
-    }
-  };
-  for (std::size_t i = 1; i < values.size(); ++i) {
-    const int d = static_cast<std::int16_t>(values[i - 1] - values[i]);  // XnInt16, as OpenNI2
-    if (std::abs(d) <= 6) {
-      if (half < 0) {
-        half = d + 6;
-        continue;
-      }
-      const int byte = half << 4 | (d + 6);
-      half = -1;
-      if (byte == 0x66) {
-        if (++runs == 15) {
-          out.push_back(0xEF);
-          ++used.runs_of_15;
-          runs = 0;
-        }
-        continue;
-      }
-      write_runs();
-      out.push_back(static_cast<std::uint8_t>(byte));
-      ++used.pairs;
-      continue;
-    }
-    write_runs();
-    const bool after_half = half >= 0;
-    out.push_back(static_cast<std::uint8_t>(after_half ? half << 4 | 0x0F : 0xFF));
-    half = -1;
-    if (std::abs(d) <= 63) {
-      out.push_back(static_cast<std::uint8_t>(d + 192));
-      ++(after_half ? used.delta_escape_after_half : used.delta_escape);
-    } else {
-      out.push_back(static_cast<std::uint8_t>(values[i] >> 8));
-      out.push_back(static_cast<std::uint8_t>(values[i] & 0xFF));
-      ++(after_half ? used.full_value_after_half : used.full_value);
-    }
-  }
-  if (half >= 0) {
-    out.push_back(static_cast<std::uint8_t>(half << 4 | 0x0D));
-    ++used.padded_half;
-  }
-  write_runs();
-  return out;
-}
-
-// 16zT: u16 n, the frame's n distinct values in increasing order, then 16z over their indices.
-std::vector<std::uint8_t> encode_16zt(const std::vector<std::uint16_t>& values) {
-  std::vector<std::uint16_t> table = values;
-  std::sort(table.begin(), table.end());
-  table.erase(std::unique(table.begin(), table.end()), table.end());
-  std::vector<std::uint16_t> index(values.size());
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    index[i] = static_cast<std::uint16_t>(std::lower_bound(table.begin(), table.end(), values[i]) -
-                                          table.begin());
-  }
-  std::vector<std::uint8_t> out(2 + 2 * table.size());
-  const auto n = static_cast<std::uint16_t>(table.size());
-  std::memcpy(out.data(), &n, 2);
-  std::memcpy(out.data() + 2, table.data(), 2 * table.size());
-  Code16zBranches unused;
-  const std::vector<std::uint8_t> code = encode_16z(index, unused);
-  out.insert(out.end(), code.begin(), code.end());
+  oni::encode_16z(values, out, &used);
   return out;
 }
 
@@ -827,6 +746,181 @@ TEST(OniRecording, UncompressedAnd16zFramesDecodePixelForPixel) {
       EXPECT_EQ(decoded[i].timestamp_us, frames[i].timestamp_us) << codec << " frame " << i;
     }
   }
+}
+
+// The booth's own writer (the freenect backend's recorder), read back by the booth's reader and by
+// OpenNI2's OniFile player: frames of zeros, a seeded noisy frame that takes every branch of the
+// 16z code, a plane with a hole, the extremes; irregular timestamps.
+std::vector<DepthFrame> writer_frames(int w, int h) {
+  std::vector<DepthFrame> frames(4);
+  const std::int64_t stamps[4] = {0, 33333, 66667, 1000000};
+  std::uint64_t x = 2026;
+  auto next = [&](std::uint64_t n) {
+    x = x * 6364136223846793005ull + 1442695040888963407ull;
+    return (x >> 33) % n;
+  };
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    DepthFrame& f = frames[k];
+    f.width = w;
+    f.height = h;
+    f.timestamp_us = stamps[k];
+    f.depth_mm.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
+  }
+  int value = 800;
+  for (std::uint16_t& d : frames[1].depth_mm) {
+    const std::uint64_t kind = next(10);
+    if (kind < 5) {
+      value += static_cast<int>(next(13)) - 6;
+    } else if (kind < 7) {
+      value += (next(2) != 0 ? 1 : -1) * static_cast<int>(7 + next(57));
+    } else if (kind < 8) {
+      value = static_cast<int>(next(4001));
+    } else if (kind < 9) {
+      d = 0;  // a dropout
+      continue;
+    }
+    value = std::clamp(value, 0, 10000);
+    d = static_cast<std::uint16_t>(value);
+  }
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const bool hole = u < w / 4 && v < h / 4;
+      frames[2].depth_mm[static_cast<std::size_t>(v * w + u)] =
+          hole ? 0 : static_cast<std::uint16_t>(700 + u + 2 * v);
+    }
+  }
+  const std::uint16_t extremes[] = {0, 1, 10000, 9999, 2, 10000, 0};
+  for (std::size_t i = 0; i < frames[3].depth_mm.size(); ++i) {
+    frames[3].depth_mm[i] = extremes[i % std::size(extremes)];
+  }
+  return frames;
+}
+
+TEST(OniWriter, FramesReadBackPixelForPixelWithTheirIntrinsicsAndTimestamps) {
+  const int w = 160, h = 120;
+  const std::vector<DepthFrame> frames = writer_frames(w, h);
+  Code16zBranches used;
+  (void)encode_16z(frames[1].depth_mm, used);
+  for (std::size_t n :
+       {used.pairs, used.padded_half, used.short_runs, used.delta_escape,
+        used.delta_escape_after_half, used.full_value, used.full_value_after_half}) {
+    EXPECT_GT(n, 0u) << "the noisy frame does not take every branch of the 16z code";
+  }
+  const fs::path path = temp_dir() / "written.oni";
+  {
+    oni::OniWriter writer;
+    writer.open(path, w, h, 30, Intrinsics{575.8, 570.25, 79.5, 59.5}, "Test Kinect");
+    for (const DepthFrame& f : frames) writer.write(f);
+    EXPECT_EQ(writer.frames(), 4);
+    writer.close();
+    EXPECT_FALSE(writer.is_open());
+  }
+  const oni::Recording rec = oni::scan(path);
+  EXPECT_TRUE(rec.finalised);
+  EXPECT_EQ(rec.version, "1.0.1.0");
+  EXPECT_EQ(rec.codec_name, "16zT");
+  EXPECT_EQ(rec.node_name, "Depth");
+  EXPECT_EQ(rec.end_offset, fs::file_size(path)) << "nothing after the END record";
+  ASSERT_EQ(rec.frames.size(), 4u);
+  for (std::uint32_t k = 0; k < 4; ++k) EXPECT_EQ(rec.frames[k].frame_id, k + 1);
+
+  auto source = open_depth_source("oni", {path.string()});
+  const DepthSourceInfo& info = source->info();
+  EXPECT_EQ(info.width, w);
+  EXPECT_EQ(info.height, h);
+  EXPECT_EQ(info.fps, 30);
+  EXPECT_EQ(info.frame_count, 4);
+  EXPECT_EQ(info.device_name, "Test Kinect");
+  // The field of view is stored as doubles: fx, fy come back to rounding; the principal point is
+  // not in the format, the reader puts it at the centre.
+  EXPECT_NEAR(info.intrinsics.fx, 575.8, 1e-9);
+  EXPECT_NEAR(info.intrinsics.fy, 570.25, 1e-9);
+  EXPECT_EQ(info.intrinsics.cx, 80.0);
+  EXPECT_EQ(info.intrinsics.cy, 60.0);
+  const auto ours = read_all("oni", path);
+  ASSERT_EQ(ours.size(), frames.size());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_TRUE(ours[k].depth_mm == frames[k].depth_mm) << "frame " << k;
+    EXPECT_EQ(ours[k].timestamp_us, frames[k].timestamp_us) << "frame " << k;
+  }
+
+  // The records, as the Recorder writes them: NODE_ADDED, the properties, STATE_READY,
+  // DATA_BEGIN, the frames, NODE_REMOVED, the seek table (an empty entry, then each frame's
+  // timestamp and record position), END.
+  const std::vector<std::uint8_t> bytes = read_bytes(path);
+  const std::vector<Rec> recs = records(bytes);
+  ASSERT_GE(recs.size(), 8u);
+  EXPECT_EQ(recs.front().type, 0x0Du);
+  std::vector<std::size_t> tail;
+  std::vector<std::size_t> frame_starts;
+  for (const Rec& r : recs) {
+    if (r.type >= 7) tail.push_back(r.type);
+    if (r.type == 0x0A) frame_starts.push_back(r.start);
+  }
+  EXPECT_EQ(tail, (std::vector<std::size_t>{0x0D, 9, 8, 0x0A, 0x0A, 0x0A, 0x0A, 7, 0x0E, 0x0B}));
+  const Rec& seek = recs[recs.size() - 2];
+  ASSERT_EQ(seek.type, 0x0Eu);
+  ASSERT_EQ(seek.payload, 5u * 20u);
+  for (std::size_t k = 0; k < 4; ++k) {
+    std::uint64_t ts = 0, pos = 0;
+    std::memcpy(&ts, bytes.data() + seek.start + seek.fields + 20 * (k + 1), 8);
+    std::memcpy(&pos, bytes.data() + seek.start + seek.fields + 20 * (k + 1) + 12, 8);
+    EXPECT_EQ(ts, static_cast<std::uint64_t>(frames[k].timestamp_us)) << k;
+    EXPECT_EQ(pos, frame_starts[k]) << k;
+  }
+
+  // OpenNI2's own player reads the same frames (it needs xnCropping, oni_reader.cpp point 2).
+  const auto theirs = read_all("openni2", path);
+  ASSERT_EQ(theirs.size(), frames.size());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_TRUE(theirs[k].depth_mm == frames[k].depth_mm) << "frame " << k;
+    EXPECT_EQ(theirs[k].timestamp_us, frames[k].timestamp_us) << "frame " << k;
+    EXPECT_NEAR(theirs[k].intrinsics.fx, 575.8, 1e-3);
+  }
+}
+
+TEST(OniWriter, FailedWritesAreErrorsThatNameTheFile) {
+  const int w = 64, h = 48;
+  const std::vector<DepthFrame> frames = writer_frames(w, h);
+  const Intrinsics k{57.58, 57.58, 31.5, 23.5};
+  oni::OniWriter writer;
+  const fs::path nowhere = temp_dir() / "no-such-dir" / "x.oni";
+  EXPECT_EQ(error_of([&] { writer.open(nowhere, w, h, 30, k); }),
+            nowhere.string() + ": open: " + std::strerror(ENOENT));
+  EXPECT_FALSE(writer.is_open());
+  // /dev/full opens and refuses every write: the file header is the first.
+  EXPECT_EQ(error_of([&] { writer.open("/dev/full", w, h, 30, k); }),
+            std::string("/dev/full: write: ") + std::strerror(ENOSPC));
+  EXPECT_FALSE(writer.is_open());
+  EXPECT_THROW(writer.open(temp_dir() / "bad.oni", 0, h, 30, k), std::invalid_argument);
+
+  // A disk that fills in the middle of a capture: the file size limit (SIGXFSZ ignored, so the
+  // write fails with EFBIG) cuts the third frame.
+  const fs::path p = temp_dir() / "full.oni";
+  writer.open(p, w, h, 30, k);
+  DepthFrame wrong = frames[0];
+  wrong.width = 32;
+  EXPECT_THROW(writer.write(wrong), std::invalid_argument);
+  writer.write(frames[0]);
+  writer.write(frames[1]);
+  const auto size = static_cast<rlim_t>(fs::file_size(p));
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  auto* const old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = size + 100;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  const std::string e = error_of([&] { writer.write(frames[2]); });
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_EQ(e, p.string() + ": write: " + std::strerror(EFBIG));
+  EXPECT_FALSE(writer.is_open()) << "a failed write closes the writer";
+  EXPECT_THROW(writer.write(frames[3]), std::logic_error);
+  EXPECT_NO_THROW(writer.close());
+  // What was written before the failure is still whole frames, as the reader reports them.
+  const std::string cut = error_of([&] { (void)oni::scan(p); });
+  EXPECT_NE(cut.find(p.string() + ": open: truncated at byte"), std::string::npos) << cut;
+  EXPECT_NE(cut.find("2 whole frames before it"), std::string::npos) << cut;
 }
 
 // Every damage, not only the hand-picked ones above: an empty file, the file cut at 64 places

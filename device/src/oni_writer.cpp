@@ -1,0 +1,430 @@
+// The booth writes .oni files itself for the backends whose library has no recorder (freenect).
+// The records are the ones OpenNI2's Recorder writes for a 1 mm depth stream (Source/Core/
+// OniRecorder.cpp and OniDataRecords.cpp, github.com/OpenNI/OpenNI2, the 2.2 source Debian 12's
+// libopenni2 is built from), in its order; oni_reader.cpp gives the record layout:
+//
+//   file header: "NI10", version 1.0.1.0, max timestamp (the last frame's, patched on close; the
+//     Recorder leaves XN_MAX_UINT64), max node id 1
+//   NODE_ADDED node 1 "Depth", type 2, codec "16zT", frames XN_MAX_UINT32, min timestamp, max
+//     timestamp XN_MAX_UINT64, seek table 0 (rewritten in place on close with the real values)
+//   properties: oniOriginalDevice (256 bytes), oniRequiredFrameSize, xnIsGenerating,
+//     xnDeviceMaxDepth (10000, the Kinect's, as PS1080 says), xnSupportedMapOutputModesCount,
+//     xnSupportedMapOutputModes, xnMapOutputMode (width, height, fps), xnSupportedPixelFormats,
+//     xnPixelFormat (4: 16-bit grayscale), oniPixelFormat (100: 1 mm depth), xnFOV (two doubles,
+//     radians), Cropping and xnCropping (off). OniFile's PlayerStream drops every frame of a
+//     stream without a CROPPING property (oni_reader.cpp, point 2), so xnCropping is written.
+//   NODE_STATE_READY, NODE_DATA_BEGIN (frames XN_MAX_UINT32, max timestamp XN_MAX_UINT64)
+//   NEW_DATA per frame: timestamp, frame id from 1, the 16zT payload; its undo position is the
+//     previous NEW_DATA record's (0 for the first), which OniFile's backward seek follows
+//   on close: NODE_REMOVED (undo position: the NODE_ADDED record), SEEK_TABLE (an empty entry,
+//     then per frame u64 timestamp, u32 configuration id 0, u64 record position: 20 bytes
+//     packed), NODE_ADDED rewritten, END.
+//
+// The 16z code, from XnStreamCompressDepth16Z and XnStreamCompressDepth16ZWithEmbTable in
+// OpenNI2's Source/Drivers/OniFile/Formats/XnStreamCompression.cpp: the first value as u16; then
+// per value its delta d = previous - value; |d| <= 6 goes, d + 6, into a nibble of a byte of two,
+// and two zero deltas (0x66) are counted instead, written as 0xE0 + n (n pairs, at most 15) before
+// the next byte; a larger delta ends the counted pairs and a half-filled byte (as 0x?F) or writes
+// 0xFF, then d + 192 for |d| <= 63, else the value big-endian. At the end a half-filled byte is
+// padded with 0xD, and only then are counted pairs written: so a frame that ends in pairs of equal
+// values and one last value a small step away decodes with that value before the pairs (OpenNI2's
+// own decoder, and the booth's, read it so). This encoder reproduces the Recorder's 16zT payloads
+// byte for byte (tests/unit/test_depth_source.cpp checks it on Recorder-written files); frames
+// that end in equal values, as depth frames do, are not affected by that quirk.
+
+#include "oni_writer.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+namespace booth::device::oni {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the .oni writer assumes a little-endian host");
+
+constexpr std::uint32_t kRecordMagic = 0x0052494E;  // "NIR\0"
+constexpr std::size_t kRecordHeader = 28;           // from file format 1.0.1.0 on
+constexpr std::size_t kSeekEntry = 20;              // DataIndexEntry, packed
+constexpr std::uint32_t kNode = 1;
+constexpr std::uint32_t kNodeTypeDepth = 2;
+constexpr std::uint32_t kCodec16zT = 0x547A3631;  // "16zT"
+constexpr std::uint64_t kMax64 = std::numeric_limits<std::uint64_t>::max();
+constexpr std::uint32_t kMax32 = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint64_t kMaxDepthMm = 10000;
+constexpr std::size_t kDeviceNameSize = 256;  // ONI_MAX_STR
+
+enum RecordType : std::uint32_t {
+  kIntProperty = 0x03,
+  kGeneralProperty = 0x06,
+  kNodeRemoved = 0x07,
+  kNodeDataBegin = 0x08,
+  kNodeStateReady = 0x09,
+  kNewData = 0x0A,
+  kEnd = 0x0B,
+  kNodeAdded = 0x0D,
+  kSeekTable = 0x0E,
+};
+
+// Assembles one record in a buffer whose capacity is reserved up front.
+class Record {
+ public:
+  Record(std::vector<std::uint8_t>& buf, std::uint32_t type, std::uint64_t undo) : buf_(buf) {
+    buf_.clear();
+    buf_.resize(kRecordHeader);
+    const std::uint32_t h[5] = {kRecordMagic, type, kNode, 0, 0};
+    std::memcpy(buf_.data(), h, sizeof(h));
+    std::memcpy(buf_.data() + 20, &undo, 8);
+  }
+  template <typename T>
+  Record& field(const T& v) {
+    return bytes(&v, sizeof(v));
+  }
+  Record& string(const char* s) {
+    const auto n = static_cast<std::uint32_t>(std::strlen(s) + 1);
+    field(n);
+    return bytes(s, n);
+  }
+  Record& bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    buf_.insert(buf_.end(), b, b + n);
+    return *this;
+  }
+  // Ends the fields; what is appended after this is the payload.
+  Record& end_fields() {
+    fields_ = static_cast<std::uint32_t>(buf_.size());
+    std::memcpy(buf_.data() + 12, &fields_, 4);
+    return *this;
+  }
+  // Ends the payload (or a record without one).
+  std::vector<std::uint8_t>& done() {
+    if (fields_ == 0) end_fields();
+    const auto payload = static_cast<std::uint32_t>(buf_.size() - fields_);
+    std::memcpy(buf_.data() + 16, &payload, 4);
+    return buf_;
+  }
+
+ private:
+  std::vector<std::uint8_t>& buf_;
+  std::uint32_t fields_ = 0;
+};
+
+// 16zT of `values` appended to out, with the caller's buffers: slot (65536 entries, all 0, left
+// all 0) and index (values.size() entries).
+void encode_16zt_into(std::span<const std::uint16_t> values, std::vector<std::uint8_t>& out,
+                      std::span<std::uint16_t> slot, std::span<std::uint16_t> index) {
+  for (const std::uint16_t v : values) slot[v] = 1;
+  const std::size_t at = out.size();
+  out.resize(at + 2);
+  std::uint32_t n = 0;
+  for (std::uint32_t v = 0; v < slot.size(); ++v) {
+    if (slot[v] == 0) continue;
+    if (n == 0xFFFF) {
+      std::fill(slot.begin(), slot.end(), std::uint16_t{0});
+      throw std::invalid_argument("16zT: a frame of 65536 distinct values has no table size");
+    }
+    slot[v] = static_cast<std::uint16_t>(++n);
+    out.push_back(static_cast<std::uint8_t>(v & 0xFF));
+    out.push_back(static_cast<std::uint8_t>(v >> 8));
+  }
+  const auto n16 = static_cast<std::uint16_t>(n);
+  std::memcpy(out.data() + at, &n16, 2);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    index[i] = static_cast<std::uint16_t>(slot[values[i]] - 1);
+  }
+  for (const std::uint16_t v : values) slot[v] = 0;
+  encode_16z(index.first(values.size()), out);
+}
+
+}  // namespace
+
+void encode_16z(std::span<const std::uint16_t> values, std::vector<std::uint8_t>& out,
+                Code16zBranches* used) {
+  if (values.empty()) return;
+  Code16zBranches unused;
+  Code16zBranches& u = used != nullptr ? *used : unused;
+  out.push_back(static_cast<std::uint8_t>(values[0] & 0xFF));
+  out.push_back(static_cast<std::uint8_t>(values[0] >> 8));
+  int half = -1;  // the high nibble of a byte waiting for its second delta
+  int runs = 0;   // pairs of zero deltas counted, not yet written
+  auto write_runs = [&] {
+    if (runs > 0) {
+      out.push_back(static_cast<std::uint8_t>(0xE0 + runs));
+      ++u.short_runs;
+      runs = 0;
+    }
+  };
+  for (std::size_t i = 1; i < values.size(); ++i) {
+    const int d = static_cast<std::int16_t>(values[i - 1] - values[i]);  // XnInt16, as OpenNI2
+    if (std::abs(d) <= 6) {
+      if (half < 0) {
+        half = d + 6;
+        continue;
+      }
+      const int byte = half << 4 | (d + 6);
+      half = -1;
+      if (byte == 0x66) {
+        if (++runs == 15) {
+          out.push_back(0xEF);
+          ++u.runs_of_15;
+          runs = 0;
+        }
+        continue;
+      }
+      write_runs();
+      out.push_back(static_cast<std::uint8_t>(byte));
+      ++u.pairs;
+      continue;
+    }
+    write_runs();
+    const bool after_half = half >= 0;
+    out.push_back(static_cast<std::uint8_t>(after_half ? half << 4 | 0x0F : 0xFF));
+    half = -1;
+    if (std::abs(d) <= 63) {
+      out.push_back(static_cast<std::uint8_t>(d + 192));
+      ++(after_half ? u.delta_escape_after_half : u.delta_escape);
+    } else {
+      out.push_back(static_cast<std::uint8_t>(values[i] >> 8));
+      out.push_back(static_cast<std::uint8_t>(values[i] & 0xFF));
+      ++(after_half ? u.full_value_after_half : u.full_value);
+    }
+  }
+  if (half >= 0) {
+    out.push_back(static_cast<std::uint8_t>(half << 4 | 0x0D));
+    ++u.padded_half;
+  }
+  write_runs();
+}
+
+std::vector<std::uint8_t> encode_16zt(std::span<const std::uint16_t> values) {
+  std::vector<std::uint16_t> slot(65536, 0);
+  std::vector<std::uint16_t> index(values.size());
+  std::vector<std::uint8_t> out;
+  encode_16zt_into(values, out, slot, index);
+  return out;
+}
+
+OniWriter::~OniWriter() {
+  try {
+    close();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): a destructor cannot report; close() can
+  }
+}
+
+void OniWriter::fail(const char* operation, int err) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  throw DepthSourceError(path_.string() + ": " + operation + ": " + std::strerror(err));
+}
+
+void OniWriter::put(const void* data, std::size_t n) {
+  put_at(pos_, data, n);
+  pos_ += n;
+}
+
+void OniWriter::put_at(std::uint64_t pos, const void* data, std::size_t n) {
+  const auto* p = static_cast<const std::uint8_t*>(data);
+  while (n > 0) {
+    const ssize_t w = ::pwrite(fd_, p, n, static_cast<off_t>(pos));
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) fail("write", w < 0 ? errno : ENOSPC);
+    p += w;
+    pos += static_cast<std::uint64_t>(w);
+    n -= static_cast<std::size_t>(w);
+  }
+}
+
+void OniWriter::get_at(std::uint64_t pos, void* data, std::size_t n) {
+  auto* p = static_cast<std::uint8_t*>(data);
+  while (n > 0) {
+    const ssize_t r = ::pread(fd_, p, n, static_cast<off_t>(pos));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) fail("read back", r < 0 ? errno : EIO);
+    p += r;
+    pos += static_cast<std::uint64_t>(r);
+    n -= static_cast<std::size_t>(r);
+  }
+}
+
+void OniWriter::node_added(std::uint32_t frames, std::uint64_t min_ts, std::uint64_t max_ts,
+                           std::uint64_t seek_table) {
+  Record(record_, kNodeAdded, 0)
+      .string("Depth")
+      .field(kNodeTypeDepth)
+      .field(kCodec16zT)
+      .field(frames)
+      .field(min_ts)
+      .field(max_ts)
+      .field(seek_table)
+      .done();
+}
+
+void OniWriter::open(const std::filesystem::path& path, int width, int height, int fps,
+                     const Intrinsics& intrinsics, const std::string& device_name) {
+  if (is_open()) throw std::logic_error(path_.string() + ": open: the writer is open already");
+  const std::string name = path.string();
+  if (width <= 0 || height <= 0 || width > 4096 || height > 4096) {
+    throw std::invalid_argument(name + ": open: impossible size " + std::to_string(width) + "x" +
+                                std::to_string(height));
+  }
+  if (fps <= 0) throw std::invalid_argument(name + ": open: fps " + std::to_string(fps));
+  if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
+    throw std::invalid_argument(name + ": open: focal lengths must be positive");
+  }
+  if (device_name.size() >= kDeviceNameSize) {
+    throw std::invalid_argument(name + ": open: device name longer than 255 bytes");
+  }
+  path_ = path;
+  width_ = width;
+  height_ = height;
+  frames_ = 0;
+  first_timestamp_ = last_timestamp_ = 0;
+  last_frame_pos_ = 0;
+  const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  // One NEW_DATA record: header, timestamp and frame id, 16zT (table, then the code).
+  record_.reserve(kRecordHeader + 12 + 2 + 2 * std::min<std::size_t>(pixels, 65536) +
+                  max_16z_bytes(pixels));
+  index_.assign(pixels, 0);
+  slot_.assign(65536, 0);
+
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) fail("open", errno);
+  pos_ = 0;
+
+  std::uint8_t header[24] = {'N', 'I', '1', '0', 1, 0, 1, 0, 0, 0, 0, 0};
+  std::memcpy(header + 12, &kMax64, 8);
+  std::memcpy(header + 20, &kNode, 4);
+  put(header, sizeof(header));
+
+  node_added_pos_ = pos_;
+  node_added(kMax32, 0, kMax64, 0);
+  put(record_.data(), record_.size());
+
+  auto general = [&](const char* prop, const void* data, std::size_t n) {
+    const auto size = static_cast<std::uint32_t>(n);
+    Record(record_, kGeneralProperty, 0).string(prop).field(size).bytes(data, n).done();
+    put(record_.data(), record_.size());
+  };
+  auto integer = [&](const char* prop, std::uint64_t v) {
+    const std::uint32_t size = 8;
+    Record(record_, kIntProperty, 0).string(prop).field(size).field(v).done();
+    put(record_.data(), record_.size());
+  };
+  char device[kDeviceNameSize] = {};
+  std::memcpy(device, device_name.data(), device_name.size());
+  general("oniOriginalDevice", device, sizeof(device));
+  integer("oniRequiredFrameSize", 2 * pixels);
+  integer("xnIsGenerating", 1);
+  integer("xnDeviceMaxDepth", kMaxDepthMm);
+  integer("xnSupportedMapOutputModesCount", 1);
+  const std::uint32_t mode[3] = {static_cast<std::uint32_t>(width),
+                                 static_cast<std::uint32_t>(height),
+                                 static_cast<std::uint32_t>(fps)};
+  general("xnSupportedMapOutputModes", mode, sizeof(mode));
+  general("xnMapOutputMode", mode, sizeof(mode));
+  const std::uint32_t pixel_formats = 1u << 3;  // XnSupportedPixelFormats: m_bGrayscale16Bit
+  general("xnSupportedPixelFormats", &pixel_formats, sizeof(pixel_formats));
+  integer("xnPixelFormat", 4);     // XN_PIXEL_FORMAT_GRAYSCALE_16_BIT
+  integer("oniPixelFormat", 100);  // ONI_PIXEL_FORMAT_DEPTH_1_MM
+  const double fov[2] = {2.0 * std::atan(width / (2.0 * intrinsics.fx)),
+                         2.0 * std::atan(height / (2.0 * intrinsics.fy))};
+  general("xnFOV", fov, sizeof(fov));
+  integer("Cropping", 1);
+  const std::uint8_t cropping[12] = {};  // XnCropping: XnBool enabled = 0, four u16 = 0
+  general("xnCropping", cropping, sizeof(cropping));
+
+  Record(record_, kNodeStateReady, 0).done();
+  put(record_.data(), record_.size());
+  Record(record_, kNodeDataBegin, 0).field(kMax32).field(kMax64).done();
+  put(record_.data(), record_.size());
+  first_frame_pos_ = pos_;
+}
+
+void OniWriter::write(const DepthFrame& frame) {
+  if (!is_open()) throw std::logic_error("oni writer: write: not open");
+  if (frame.width != width_ || frame.height != height_ || frame.depth_mm.size() != index_.size()) {
+    throw std::invalid_argument(path_.string() + ": write: a " + std::to_string(frame.width) + "x" +
+                                std::to_string(frame.height) + " frame in a " +
+                                std::to_string(width_) + "x" + std::to_string(height_) +
+                                " recording");
+  }
+  if (frame.timestamp_us < 0) {
+    throw std::invalid_argument(path_.string() + ": write: negative timestamp " +
+                                std::to_string(frame.timestamp_us));
+  }
+  const auto ts = static_cast<std::uint64_t>(frame.timestamp_us);
+  const auto id = static_cast<std::uint32_t>(frames_ + 1);
+  Record r(record_, kNewData, last_frame_pos_);
+  r.field(ts).field(id).end_fields();
+  encode_16zt_into(frame.depth_mm, record_, slot_, index_);
+  r.done();
+  const std::uint64_t at = pos_;
+  put(record_.data(), record_.size());
+  if (frames_ == 0) first_timestamp_ = ts;
+  last_timestamp_ = ts;
+  last_frame_pos_ = at;
+  ++frames_;
+}
+
+void OniWriter::close() {
+  if (!is_open()) return;
+  const std::uint64_t frames_end = pos_;
+  Record(record_, kNodeRemoved, node_added_pos_).done();
+  put(record_.data(), record_.size());
+
+  // The seek table from the NEW_DATA records themselves (so that memory stays fixed).
+  const std::uint64_t seek_table = pos_;
+  const auto frames = static_cast<std::uint32_t>(frames_);
+  Record(record_, kSeekTable, 0).done();
+  const auto payload = static_cast<std::uint32_t>((frames + 1) * kSeekEntry);
+  std::memcpy(record_.data() + 16, &payload, 4);
+  put(record_.data(), record_.size());
+  record_.assign(kSeekEntry, 0);  // frame 0: an empty entry, as the Recorder's
+  std::uint64_t at = first_frame_pos_;
+  while (at < frames_end) {
+    std::uint8_t h[kRecordHeader + 8];
+    get_at(at, h, sizeof(h));
+    std::uint32_t magic = 0, type = 0, fields = 0, size = 0;
+    std::memcpy(&magic, h, 4);
+    std::memcpy(&type, h + 4, 4);
+    std::memcpy(&fields, h + 12, 4);
+    std::memcpy(&size, h + 16, 4);
+    if (magic != kRecordMagic || type != kNewData || fields < kRecordHeader) {
+      fail("close: the file changed under the writer", EIO);
+    }
+    record_.insert(record_.end(), h + kRecordHeader, h + kRecordHeader + 8);  // timestamp
+    record_.insert(record_.end(), 4, 0);                                      // configuration 0
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&at);
+    record_.insert(record_.end(), p, p + 8);
+    if (record_.size() + kSeekEntry > record_.capacity()) {
+      put(record_.data(), record_.size());
+      record_.clear();
+    }
+    at += static_cast<std::uint64_t>(fields) + size;
+  }
+  put(record_.data(), record_.size());
+
+  node_added(frames, first_timestamp_, last_timestamp_, seek_table);
+  put_at(node_added_pos_, record_.data(), record_.size());
+  Record(record_, kEnd, 0).done();
+  std::memcpy(record_.data() + 8, "\0\0\0\0", 4);  // END belongs to no node
+  put(record_.data(), record_.size());
+  put_at(12, &last_timestamp_, 8);
+
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) {
+    throw DepthSourceError(path_.string() + ": close: " + std::strerror(errno));
+  }
+}
+
+}  // namespace booth::device::oni
