@@ -25,12 +25,15 @@
 // per value its delta d = previous - value; |d| <= 6 goes, d + 6, into a nibble of a byte of two,
 // and two zero deltas (0x66) are counted instead, written as 0xE0 + n (n pairs, at most 15) before
 // the next byte; a larger delta ends the counted pairs and a half-filled byte (as 0x?F) or writes
-// 0xFF, then d + 192 for |d| <= 63, else the value big-endian. At the end a half-filled byte is
-// padded with 0xD, and only then are counted pairs written: so a frame that ends in pairs of equal
-// values and one last value a small step away decodes with that value before the pairs (OpenNI2's
-// own decoder, and the booth's, read it so). This encoder reproduces the Recorder's 16zT payloads
-// byte for byte (tests/unit/test_depth_source.cpp checks it on Recorder-written files); frames
-// that end in equal values, as depth frames do, are not affected by that quirk.
+// 0xFF, then d + 192 for |d| <= 63, else the value big-endian. At the end OpenNI2 pads a
+// half-filled byte with 0xD and only then writes the counted pairs: so a frame that ends in pairs
+// of equal values and one last value a small step away decodes with that value before the pairs
+// (OpenNI2's own decoder, and the booth's, read it so), a wrong last pixel or two. A Kinect's
+// frame can end so (a sloping wall in the bottom-right corner: the freenect test's scene did);
+// this encoder then writes the pairs first, the only place where it departs from OpenNI2's (when
+// the last delta is 0 both orders give the same frame, and it keeps OpenNI2's). Otherwise it
+// reproduces the Recorder's 16zT payloads byte for byte (tests/unit/test_depth_source.cpp checks
+// it on Recorder-written files, which end in equal values).
 
 #include "oni_writer.hpp"
 
@@ -198,6 +201,10 @@ void encode_16z(std::span<const std::uint16_t> values, std::vector<std::uint8_t>
       ++(after_half ? u.full_value_after_half : u.full_value);
     }
   }
+  // The counted pairs belong before the last half-filled byte, whose value follows them. OpenNI2
+  // writes them after it (see the top of this file), which is the same frame when that last delta
+  // is 0: then its order is kept, so that the bytes stay the Recorder's.
+  if (half >= 0 && half != 6) write_runs();
   if (half >= 0) {
     out.push_back(static_cast<std::uint8_t>(half << 4 | 0x0D));
     ++u.padded_half;

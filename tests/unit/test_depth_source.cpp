@@ -793,6 +793,10 @@ std::vector<DepthFrame> writer_frames(int w, int h) {
   for (std::size_t i = 0; i < frames[3].depth_mm.size(); ++i) {
     frames[3].depth_mm[i] = extremes[i % std::size(extremes)];
   }
+  // The end OpenNI2's encoder gets wrong (oni_writer.cpp): after a full value (an escape), seven
+  // equal values (three pairs of zero deltas, counted) and one a small step away (a half byte).
+  const std::uint16_t tail[] = {9000, 500, 500, 500, 500, 500, 500, 500, 497};
+  std::copy(std::begin(tail), std::end(tail), frames[3].depth_mm.end() - std::ssize(tail));
   return frames;
 }
 
