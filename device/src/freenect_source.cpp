@@ -12,6 +12,10 @@
 // fakenect also calls exit(1) for a missing INDEX.txt or a file the index lists, and for an unset
 // FAKENECT_PATH; the backend checks the recording first (check_fakenect_recording), so that a bad
 // recording is a DepthSourceError, not the end of the process.
+//
+// libfreenect has no recorder in OpenNI's format: with a record_path, every frame next_frame
+// delivers goes through the booth's own .oni writer (oni_writer.hpp), finished when the source is
+// destroyed, so that the pipeline keeps the capture as it does OpenNI2's.
 
 #include <libfreenect.h>
 
@@ -28,7 +32,10 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "backends.hpp"
+#include "oni_writer.hpp"
 
 namespace booth::device {
 namespace freenect {
@@ -205,6 +212,10 @@ class FreenectSource final : public DepthSource {
     info_.is_recording = fake != nullptr;
     info_.frame_count = recorded;
     read_accelerometer();
+    if (!o.record_path.empty()) {
+      recorder_.open(o.record_path, kWidth, kHeight, info_.fps, info_.intrinsics,
+                     info_.device_name);
+    }
   }
 
   void close() {
@@ -215,6 +226,12 @@ class FreenectSource final : public DepthSource {
     }
     if (ctx_ != nullptr) freenect_shutdown(ctx_);
     ctx_ = nullptr;
+    try {
+      recorder_.close();
+    } catch (const std::exception& e) {
+      // An unfinished file stays as it is: the reader reports what it holds.
+      spdlog::error("freenect: recording: {}", e.what());
+    }
   }
 
  public:
@@ -245,6 +262,14 @@ class FreenectSource final : public DepthSource {
     }
     frame.timestamp_us = stamp_us_;
     frame.index = frames_++;
+    if (recorder_.is_open()) {
+      try {
+        recorder_.write(frame);
+      } catch (const DepthSourceError&) {
+        ended_ = true;  // a failed write leaves the recorder closed and the source at its end
+        throw;
+      }
+    }
     if (!info_.up) read_accelerometer();  // fakenect replays the accelerometer between frames
     return FrameStatus::kFrame;
   }
@@ -288,6 +313,7 @@ class FreenectSource final : public DepthSource {
   std::optional<Clock::time_point> first_;
   std::int64_t stamp_us_ = 0;
   std::int64_t frames_ = 0;
+  oni::OniWriter recorder_;
 };
 
 FrameStatus FreenectSource::next_frame(DepthFrame& frame, std::chrono::milliseconds timeout) {

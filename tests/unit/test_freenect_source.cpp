@@ -10,10 +10,13 @@
 // the tests skip (and say why). fakenect keeps its index open in static state across
 // freenect_shutdown, so only one test here plays a recording through to its end per process
 // (ctest runs each test in a process of its own); the others fail before fakenect is started.
+// Run by hand, run one test at a time (--gtest_filter). FreenectCapture runs boothd's capture step
+// (firmware/src/daemon/pipeline.hpp) on the backend.
 
 #include <gtest/gtest.h>
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -27,7 +30,9 @@
 #include <string>
 #include <vector>
 
+#include "booth/config/booth_config.hpp"
 #include "booth/device/depth_source.hpp"
+#include "daemon/pipeline.hpp"
 
 namespace booth {
 namespace {
@@ -89,12 +94,13 @@ struct Recording {
     return buf;
   }
 
-  void depth(int k, std::size_t keep_bytes = SIZE_MAX) {
+  // Frame k (its time in the recording) showing the scene of frame `scene` (-1: k).
+  void depth(int k, std::size_t keep_bytes = SIZE_MAX, int scene = -1) {
     std::string bytes = "P5 640 480 65535\n";
     std::vector<std::uint16_t> raw(static_cast<std::size_t>(kW * kH));
     for (int v = 0; v < kH; ++v) {
       for (int u = 0; u < kW; ++u) {
-        const double z = scene_mm(u, v, k);
+        const double z = scene_mm(u, v, scene < 0 ? k : scene);
         raw[static_cast<std::size_t>(v * kW + u)] = z > 0.0 ? mm_to_raw(z) : 2047;
       }
     }
@@ -253,6 +259,109 @@ TEST(FreenectSource, BadRecordingsAreErrorsNotExits) {
                 rec.dir.string() + ": open: 320x240: the Kinect's depth is 640x480 only");
     }
   }
+}
+
+// With a record_path the backend writes what it delivers into a .oni file (the booth's own writer:
+// libfreenect has no recorder), which the "oni" backend reads back frame for frame: the pixels,
+// the timestamps, the device and the intrinsics (fx from the field of view; cx, cy at the image
+// centre, which is all a .oni holds).
+TEST(FreenectSource, RecordsEveryFrameItDeliversIntoAnOniFile) {
+  REQUIRE_FAKENECT();
+  Recording rec("record");
+  constexpr int kFrames = 4;
+  for (int k = 0; k < kFrames; ++k) {
+    rec.accel(k, 0, 819, 0);
+    rec.depth(k);
+  }
+  const fs::path oni = rec.dir / "kinect.oni";
+  ::setenv("FAKENECT_PATH", rec.dir.c_str(), 1);
+  DepthSourceOptions o;
+  o.record_path = oni.string();
+  auto src = device::open_depth_source("freenect", o);
+  std::vector<DepthFrame> delivered;
+  DepthFrame f;
+  for (int guard = 0; guard < 100; ++guard) {
+    const FrameStatus st = src->next_frame(f, std::chrono::milliseconds(2000));
+    if (st == FrameStatus::kEnd) break;
+    ASSERT_EQ(st, FrameStatus::kFrame);
+    delivered.push_back(f);
+  }
+  ASSERT_EQ(delivered.size(), static_cast<std::size_t>(kFrames));
+  const std::string device_name = src->info().device_name;
+  src.reset();  // finishes the recording
+
+  auto replay = device::open_depth_source("oni", DepthSourceOptions{oni.string()});
+  const device::DepthSourceInfo& info = replay->info();
+  EXPECT_EQ(info.frame_count, kFrames);
+  EXPECT_EQ(info.width, kW);
+  EXPECT_EQ(info.height, kH);
+  EXPECT_EQ(info.fps, 30);
+  EXPECT_EQ(info.device_name, device_name);
+  EXPECT_NEAR(info.intrinsics.fx, 575.8, 1e-9);
+  EXPECT_NEAR(info.intrinsics.fy, 575.8, 1e-9);
+  EXPECT_EQ(info.intrinsics.cx, 320.0);
+  EXPECT_EQ(info.intrinsics.cy, 240.0);
+  for (int k = 0; k < kFrames; ++k) {
+    ASSERT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kFrame) << k;
+    EXPECT_EQ(f.index, k);
+    EXPECT_TRUE(f.depth_mm == delivered[static_cast<std::size_t>(k)].depth_mm) << "frame " << k;
+    EXPECT_EQ(f.timestamp_us, delivered[static_cast<std::size_t>(k)].timestamp_us) << k;
+    EXPECT_NEAR(f.at(320, 240), 650.0 - 20.0 * k, 1.5);
+    EXPECT_EQ(f.at(10, 10), 0);
+  }
+  EXPECT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kEnd);
+}
+
+TEST(FreenectSource, ARecordPathThatCannotBeWrittenIsAnOpenError) {
+  REQUIRE_FAKENECT();
+  Recording rec("record-nowhere");
+  rec.depth(0);
+  ::setenv("FAKENECT_PATH", rec.dir.c_str(), 1);
+  DepthSourceOptions o;
+  o.record_path = (rec.dir / "no-such-dir" / "capture.oni").string();
+  try {
+    (void)device::open_depth_source("freenect", o);
+    ADD_FAILURE() << "opened";
+  } catch (const DepthSourceError& e) {
+    EXPECT_EQ(std::string(e.what()), o.record_path + ": open: " + std::strerror(ENOENT));
+  }
+}
+
+// boothd's capture step with camera.backend = "freenect" (issue: it ended with "fsync: No such
+// file" because nothing wrote the capture): 30 frames (1 s at 30 fps) from a 40-frame fakenect
+// recording end as the job's capture.oni, the frames the camera gave, and no partial file.
+TEST(FreenectCapture, BoothdCapturesFromAKinectIntoTheJob) {
+  REQUIRE_FAKENECT();
+  Recording rec("capture");
+  for (int k = 0; k < 40; ++k) {
+    rec.accel(k, 0, 819, 0);
+    rec.depth(k, SIZE_MAX, k % 8);
+  }
+  ::setenv("FAKENECT_PATH", rec.dir.c_str(), 1);
+  config::BoothConfig cfg;
+  cfg.camera.backend = "freenect";
+  cfg.camera.capture_seconds = 1.0;
+  const fs::path job = rec.dir / "job";
+  fs::create_directories(job);
+  const fs::path out = job / "capture.oni";
+  std::atomic<bool> cancel{false};
+  const firmware::CaptureResult r =
+      firmware::capture(cfg, {}, out, cancel, [](std::string_view, double) {});
+  EXPECT_EQ(r.frames, 30);
+  EXPECT_TRUE(r.up.has_value());
+  ASSERT_TRUE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(job / "capture.partial.oni"));
+  auto replay = device::open_depth_source("oni", DepthSourceOptions{out.string()});
+  EXPECT_EQ(replay->info().frame_count, 30);
+  DepthFrame f;
+  std::int64_t last = -1;
+  for (int k = 0; k < 30; ++k) {
+    ASSERT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kFrame) << k;
+    EXPECT_NEAR(f.at(320, 240), 650.0 - 20.0 * (k % 8), 1.5) << k;
+    EXPECT_GT(f.timestamp_us, last);
+    last = f.timestamp_us;
+  }
+  EXPECT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kEnd);
 }
 
 }  // namespace

@@ -122,10 +122,14 @@ struct DepthSourceOptions {
   int height = 0;
   // Recordings only: a recording with fewer depth frames is an error (too short to use).
   std::int64_t min_frames = 1;
-  // "openni2" live devices only: record the depth stream through OpenNI2's own openni::Recorder
-  // into this .oni file while the source is open. Opening waits until the Recorder takes frames;
-  // the file is whole (frame count, seek table, END record) once the source is destroyed. The
-  // Recorder takes every frame the device delivers, read or not.
+  // Live devices, "openni2" and "freenect": record the depth stream into this .oni file while the
+  // source is open; the file is whole (frame count, seek table, END record) once the source is
+  // destroyed, and the "oni" backend reads it back. "openni2" records through OpenNI2's own
+  // openni::Recorder: opening waits until the Recorder takes frames, and it takes every frame the
+  // device delivers, read or not. "freenect" records through the booth's own writer (16zT, as the
+  // Recorder): every frame next_frame returns, with its timestamp; a failed write (a full disk)
+  // is a DepthSourceError from next_frame naming the file; cx, cy come back as the image centre
+  // (a .oni holds the field of view only). "oni" ignores it.
   std::string record_path{};
 };
 
