@@ -522,6 +522,17 @@ Recording scan(const std::filesystem::path& path) {
     throw fail(node + ": impossible field of view (" + std::to_string(rec.hfov) + ", " +
                std::to_string(rec.vfov) + " rad)");
   }
+  rec.cx = rec.width / 2.0;
+  rec.cy = rec.height / 2.0;
+  if (auto it = depth->general.find("boothPrincipalPoint");
+      it != depth->general.end() && it->second.size() == 16) {
+    std::memcpy(&rec.cx, it->second.data(), 8);
+    std::memcpy(&rec.cy, it->second.data() + 8, 8);
+    if (!(rec.cx >= 0.0 && rec.cx <= rec.width && rec.cy >= 0.0 && rec.cy <= rec.height)) {
+      throw fail(node + ": principal point (" + std::to_string(rec.cx) + ", " +
+                 std::to_string(rec.cy) + ") outside the image");
+    }
+  }
   if (auto it = depth->general.find("oniOriginalDevice"); it != depth->general.end()) {
     rec.device_name.assign(it->second.begin(), std::find(it->second.begin(), it->second.end(), 0));
   }
@@ -571,8 +582,8 @@ class OniSource final : public DepthSource {
     info_.fps = rec_.fps;
     info_.intrinsics.fx = rec_.width / (2.0 * std::tan(rec_.hfov / 2.0));
     info_.intrinsics.fy = rec_.height / (2.0 * std::tan(rec_.vfov / 2.0));
-    info_.intrinsics.cx = rec_.width / 2.0;
-    info_.intrinsics.cy = rec_.height / 2.0;
+    info_.intrinsics.cx = rec_.cx;
+    info_.intrinsics.cy = rec_.cy;
     info_.is_recording = true;
     info_.frame_count = static_cast<std::int64_t>(rec_.frames.size());
   }

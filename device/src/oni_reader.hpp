@@ -40,6 +40,10 @@ struct Recording {
   int fps = 0;
   double hfov = 0.0;  // radians
   double vfov = 0.0;
+  // The principal point in pixels: the booth writer's "boothPrincipalPoint" (two doubles), else
+  // the image centre (width / 2, height / 2: OpenNI's files hold only the field of view).
+  double cx = 0.0;
+  double cy = 0.0;
   bool finalised = false;        // has its END record (the Recorder was destroyed properly)
   std::uint64_t end_offset = 0;  // the byte after the END record (or after the last record)
   std::vector<FrameRecord> frames;
@@ -49,8 +53,8 @@ struct Recording {
 // or unreadable file, a bad header or version, a record that is corrupt or cut short (with its byte
 // offset and how many whole frames came before it), a frame count that disagrees with the one the
 // file states, no depth node, a pixel format other than 1 mm depth, a missing or changing
-// resolution, no field of view, cropping, a codec that is not a depth codec, or no frames.
-// O(number of records) reads; payloads are not read.
+// resolution, no field of view, a principal point outside the image, cropping, a codec that is not
+// a depth codec, or no frames. O(number of records) reads; payloads are not read.
 [[nodiscard]] Recording scan(const std::filesystem::path& path);
 
 // True once a file that OpenNI2's Recorder is still writing holds a NODE_DATA_BEGIN record: the

@@ -11,7 +11,8 @@
 //     xnDeviceMaxDepth (10000, the Kinect's, as PS1080 says), xnSupportedMapOutputModesCount,
 //     xnSupportedMapOutputModes, xnMapOutputMode (width, height, fps), xnSupportedPixelFormats,
 //     xnPixelFormat (4: 16-bit grayscale), oniPixelFormat (100: 1 mm depth), xnFOV (two doubles,
-//     radians), Cropping and xnCropping (off). OniFile's PlayerStream drops every frame of a
+//     radians), boothPrincipalPoint (the booth's own: cx, cy as two doubles), Cropping and
+//     xnCropping (off). OniFile's PlayerStream drops every frame of a
 //     stream without a CROPPING property (oni_reader.cpp, point 2), so xnCropping is written.
 //   NODE_STATE_READY, NODE_DATA_BEGIN (frames XN_MAX_UINT32, max timestamp XN_MAX_UINT64)
 //   NEW_DATA per frame: timestamp, frame id from 1, the 16zT payload; its undo position is the
@@ -287,6 +288,10 @@ void OniWriter::open(const std::filesystem::path& path, int width, int height, i
   if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
     throw std::invalid_argument(name + ": open: focal lengths must be positive");
   }
+  if (!(intrinsics.cx >= 0.0 && intrinsics.cx <= width && intrinsics.cy >= 0.0 &&
+        intrinsics.cy <= height)) {
+    throw std::invalid_argument(name + ": open: principal point outside the image");
+  }
   if (device_name.size() >= kDeviceNameSize) {
     throw std::invalid_argument(name + ": open: device name longer than 255 bytes");
   }
@@ -345,6 +350,10 @@ void OniWriter::open(const std::filesystem::path& path, int width, int height, i
   const double fov[2] = {2.0 * std::atan(width / (2.0 * intrinsics.fx)),
                          2.0 * std::atan(height / (2.0 * intrinsics.fy))};
   general("xnFOV", fov, sizeof(fov));
+  // Not in OpenNI's format (its player ignores a property it does not know): the booth's reader
+  // takes the principal point from it, which OpenNI puts at the centre.
+  const double principal[2] = {intrinsics.cx, intrinsics.cy};
+  general("boothPrincipalPoint", principal, sizeof(principal));
   integer("Cropping", 1);
   const std::uint8_t cropping[12] = {};  // XnCropping: XnBool enabled = 0, four u16 = 0
   general("xnCropping", cropping, sizeof(cropping));

@@ -52,9 +52,10 @@ class OniWriter {
   OniWriter& operator=(const OniWriter&) = delete;
 
   // Creates (or truncates) `path` and writes the file header and the stream's records. width and
-  // height in 1..4096, fps > 0, intrinsics.fx and fy > 0: a .oni stores the field of view
-  // (hfov = 2 atan(width / 2 fx), as doubles here), so the reader gives fx and fy back to about
-  // 1e-9 px, and cx, cy as width / 2, height / 2 (the format has no principal point).
+  // height in 1..4096, fps > 0, intrinsics.fx and fy > 0, cx in [0, width], cy in [0, height]: a
+  // .oni stores the field of view (hfov = 2 atan(width / 2 fx), as doubles here), so the booth's
+  // reader gives fx and fy back to about 1e-9 px; cx and cy go into a property of the booth's own
+  // ("boothPrincipalPoint"), which the reader gives back exactly (OpenNI2 takes the centre).
   // device_name (at most 255 bytes) is the "oniOriginalDevice" the reader reports. Throws
   // std::invalid_argument for a bad size, rate or intrinsics, DepthSourceError
   // "<path>: open: <strerror>" when the file cannot be created or written.

@@ -835,12 +835,12 @@ TEST(OniWriter, FramesReadBackPixelForPixelWithTheirIntrinsicsAndTimestamps) {
   EXPECT_EQ(info.fps, 30);
   EXPECT_EQ(info.frame_count, 4);
   EXPECT_EQ(info.device_name, "Test Kinect");
-  // The field of view is stored as doubles: fx, fy come back to rounding; the principal point is
-  // not in the format, the reader puts it at the centre.
+  // The field of view is stored as doubles: fx, fy come back to rounding; the principal point, in
+  // the booth's own property, exactly.
   EXPECT_NEAR(info.intrinsics.fx, 575.8, 1e-9);
   EXPECT_NEAR(info.intrinsics.fy, 570.25, 1e-9);
-  EXPECT_EQ(info.intrinsics.cx, 80.0);
-  EXPECT_EQ(info.intrinsics.cy, 60.0);
+  EXPECT_EQ(info.intrinsics.cx, 79.5);
+  EXPECT_EQ(info.intrinsics.cy, 59.5);
   const auto ours = read_all("oni", path);
   ASSERT_EQ(ours.size(), frames.size());
   for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -880,6 +880,7 @@ TEST(OniWriter, FramesReadBackPixelForPixelWithTheirIntrinsicsAndTimestamps) {
     EXPECT_TRUE(theirs[k].depth_mm == frames[k].depth_mm) << "frame " << k;
     EXPECT_EQ(theirs[k].timestamp_us, frames[k].timestamp_us) << "frame " << k;
     EXPECT_NEAR(theirs[k].intrinsics.fx, 575.8, 1e-3);
+    EXPECT_EQ(theirs[k].intrinsics.cx, 80.0);  // OpenNI2 knows only the field of view
   }
 }
 
@@ -897,6 +898,8 @@ TEST(OniWriter, FailedWritesAreErrorsThatNameTheFile) {
             std::string("/dev/full: write: ") + std::strerror(ENOSPC));
   EXPECT_FALSE(writer.is_open());
   EXPECT_THROW(writer.open(temp_dir() / "bad.oni", 0, h, 30, k), std::invalid_argument);
+  EXPECT_THROW(writer.open(temp_dir() / "bad.oni", w, h, 30, {57.58, 57.58, -1.0, 23.5}),
+               std::invalid_argument);
 
   // A disk that fills in the middle of a capture: the file size limit (SIGXFSZ ignored, so the
   // write fails with EFBIG) cuts the third frame.

@@ -263,8 +263,8 @@ TEST(FreenectSource, BadRecordingsAreErrorsNotExits) {
 
 // With a record_path the backend writes what it delivers into a .oni file (the booth's own writer:
 // libfreenect has no recorder), which the "oni" backend reads back frame for frame: the pixels,
-// the timestamps, the device and the intrinsics (fx from the field of view; cx, cy at the image
-// centre, which is all a .oni holds).
+// the timestamps, the device and the intrinsics (fx from the field of view, cx and cy from the
+// booth writer's own property).
 TEST(FreenectSource, RecordsEveryFrameItDeliversIntoAnOniFile) {
   REQUIRE_FAKENECT();
   Recording rec("record");
@@ -299,8 +299,8 @@ TEST(FreenectSource, RecordsEveryFrameItDeliversIntoAnOniFile) {
   EXPECT_EQ(info.device_name, device_name);
   EXPECT_NEAR(info.intrinsics.fx, 575.8, 1e-9);
   EXPECT_NEAR(info.intrinsics.fy, 575.8, 1e-9);
-  EXPECT_EQ(info.intrinsics.cx, 320.0);
-  EXPECT_EQ(info.intrinsics.cy, 240.0);
+  EXPECT_EQ(info.intrinsics.cx, 319.5);
+  EXPECT_EQ(info.intrinsics.cy, 239.5);
   for (int k = 0; k < kFrames; ++k) {
     ASSERT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kFrame) << k;
     EXPECT_EQ(f.index, k);

@@ -128,8 +128,8 @@ struct DepthSourceOptions {
   // openni::Recorder: opening waits until the Recorder takes frames, and it takes every frame the
   // device delivers, read or not. "freenect" records through the booth's own writer (16zT, as the
   // Recorder): every frame next_frame returns, with its timestamp; a failed write (a full disk)
-  // is a DepthSourceError from next_frame naming the file; cx, cy come back as the image centre
-  // (a .oni holds the field of view only). "oni" ignores it.
+  // is a DepthSourceError from next_frame naming the file; the intrinsics come back whole ("oni"
+  // reads cx, cy from a property of the booth's own; OpenNI2 takes the centre). "oni" ignores it.
   std::string record_path{};
 };
 
