@@ -76,9 +76,12 @@
 #include <stdexcept>
 
 #include "backends.hpp"
+#include "oni_format.hpp"
 
 namespace booth::device::oni {
 namespace {
+
+using namespace format;  // NOLINT(google-build-using-namespace): the format's own names
 
 // Fields and uncompressed pixels are memcpy'd out of the byte buffers (never a cast of a byte
 // pointer to a wider type: no unaligned loads, no aliasing) in the host's byte order, which is the
@@ -86,33 +89,8 @@ namespace {
 static_assert(std::endian::native == std::endian::little,
               "the .oni reader assumes a little-endian host");
 
-constexpr std::uint32_t kRecordMagic = 0x0052494E;  // "NIR\0"
-constexpr std::size_t kFileHeaderSize = 24;
 constexpr std::uint32_t kMaxFieldsSize = 1u << 20;  // properties are small; S2D tables are 4 KiB
 constexpr std::uint32_t kMaxPayloadSize = 64u << 20;
-
-enum RecordType : std::uint32_t {
-  kNodeAdded_1_0_0_4 = 0x02,
-  kIntProperty = 0x03,
-  kRealProperty = 0x04,
-  kStringProperty = 0x05,
-  kGeneralProperty = 0x06,
-  kNodeRemoved = 0x07,
-  kNodeDataBegin = 0x08,
-  kNodeStateReady = 0x09,
-  kNewData = 0x0A,
-  kEnd = 0x0B,
-  kNodeAdded_1_0_0_5 = 0x0C,
-  kNodeAdded = 0x0D,
-  kSeekTable = 0x0E,
-};
-
-constexpr std::uint32_t codec_id(char a, char b, char c, char d) {
-  return static_cast<std::uint32_t>(static_cast<unsigned char>(a)) |
-         static_cast<std::uint32_t>(static_cast<unsigned char>(b)) << 8 |
-         static_cast<std::uint32_t>(static_cast<unsigned char>(c)) << 16 |
-         static_cast<std::uint32_t>(static_cast<unsigned char>(d)) << 24;
-}
 
 std::string codec_text(std::uint32_t id) {
   std::string s;

@@ -50,34 +50,25 @@
 #include <limits>
 #include <stdexcept>
 
+#include "oni_format.hpp"
+
 namespace booth::device::oni {
 namespace {
+
+using namespace format;  // NOLINT(google-build-using-namespace): the format's own names
 
 static_assert(std::endian::native == std::endian::little,
               "the .oni writer assumes a little-endian host");
 
-constexpr std::uint32_t kRecordMagic = 0x0052494E;  // "NIR\0"
-constexpr std::size_t kRecordHeader = 28;           // from file format 1.0.1.0 on
-constexpr std::size_t kSeekEntry = 20;              // DataIndexEntry, packed
+constexpr std::size_t kRecordHeader = 28;  // from file format 1.0.1.0 on
+constexpr std::size_t kSeekEntry = 20;     // DataIndexEntry, packed
 constexpr std::uint32_t kNode = 1;
 constexpr std::uint32_t kNodeTypeDepth = 2;
-constexpr std::uint32_t kCodec16zT = 0x547A3631;  // "16zT"
+constexpr std::uint32_t kCodec16zT = codec_id('1', '6', 'z', 'T');
 constexpr std::uint64_t kMax64 = std::numeric_limits<std::uint64_t>::max();
 constexpr std::uint32_t kMax32 = std::numeric_limits<std::uint32_t>::max();
 constexpr std::uint64_t kMaxDepthMm = 10000;
 constexpr std::size_t kDeviceNameSize = 256;  // ONI_MAX_STR
-
-enum RecordType : std::uint32_t {
-  kIntProperty = 0x03,
-  kGeneralProperty = 0x06,
-  kNodeRemoved = 0x07,
-  kNodeDataBegin = 0x08,
-  kNodeStateReady = 0x09,
-  kNewData = 0x0A,
-  kEnd = 0x0B,
-  kNodeAdded = 0x0D,
-  kSeekTable = 0x0E,
-};
 
 // Assembles one record in a buffer whose capacity is reserved up front.
 class Record {
@@ -312,7 +303,7 @@ void OniWriter::open(const std::filesystem::path& path, int width, int height, i
   if (fd_ < 0) fail("open", errno);
   pos_ = 0;
 
-  std::uint8_t header[24] = {'N', 'I', '1', '0', 1, 0, 1, 0, 0, 0, 0, 0};
+  std::uint8_t header[kFileHeaderSize] = {'N', 'I', '1', '0', 1, 0, 1, 0, 0, 0, 0, 0};
   std::memcpy(header + 12, &kMax64, 8);
   std::memcpy(header + 20, &kNode, 4);
   put(header, sizeof(header));
