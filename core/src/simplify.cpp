@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <cstdlib>
+#include <cstdio>
 
 // A lean halfedge collapse on flat arrays. Why not OpenMesh's own collapse: its property system,
 // status flags and garbage collection cost about 40x the budget the booth has for a scan (the team
@@ -21,6 +23,7 @@ namespace booth::core {
 namespace {
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 inline std::uint32_t next_he(std::uint32_t h) {
   return (h % 3 == 2) ? h - 2 : h + 1;
@@ -219,6 +222,12 @@ class Simplifier {
   void try_place(std::uint32_t v);
 
   void build();
+  // One collapse of edge e in its chosen direction (link condition checked); false when illegal.
+  bool collapse_edge(std::uint32_t e, double cost, SimplifyReport& r);
+  void mark_changed(std::uint32_t w);
+  void run_greedy(std::size_t target_count, SimplifyReport& r);
+  void run_batched(std::size_t target_count, SimplifyReport& r);
+  static constexpr float kPassSlack = 1.5f;
 
   TriMesh& mesh_;
   const SimplifyParams& params_;
@@ -229,6 +238,7 @@ class Simplifier {
   std::vector<std::uint32_t> vout_;
   std::vector<std::uint32_t> changed_;    // collapse count when the vertex's neighbourhood changed
   std::vector<std::uint32_t> edge_time_;  // per canonical halfedge: collapse count when costed
+  std::vector<double> dir_cost_;  // per halfedge h: the cost of removing origin(h) toward target(h)
   std::vector<std::uint8_t> edge_flip_;   // per canonical halfedge: 1 = remove target, not origin;
                                           // 2 = both to the edge's point (kCandidates)
   std::vector<std::uint32_t> heap_pos_;   // per canonical halfedge: index in heap_ or kNone
@@ -238,6 +248,14 @@ class Simplifier {
   std::vector<Quadric> Q_;
   std::vector<FaceGeom> fg_;  // per face: unit normal and twice the area
   std::vector<HeapItem> heap_;
+  std::vector<HeapItem> recost_;   // batched: the stale edges re-costed after a pass
+  std::vector<HeapItem> merged_;   // batched: the merge buffer
+  std::vector<std::uint32_t> touched_;       // batched: vertices changed in this pass
+  std::vector<std::uint32_t> touched_pass_;  // batched: per vertex, the pass that last touched it
+  std::uint32_t pass_ = 0;
+  std::uint32_t last_kept_ = kNone;
+  std::vector<float> edge_cost_;
+  std::size_t dbg_[8] = {};
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
   double inv_area0_ = 1.0;
@@ -358,6 +376,8 @@ void Simplifier::build() {
   }
   changed_.assign(nv, 0);
   edge_time_.assign(3 * nf, 0);
+  dir_cost_.assign(3 * nf, kNaN);
+  edge_cost_.assign(3 * nf, std::numeric_limits<float>::infinity());
   edge_flip_.assign(3 * nf, 0);
   heap_pos_.assign(3 * nf, kNone);
   stamp_.assign(nv, 0);
@@ -376,6 +396,12 @@ void Simplifier::build() {
     }
   }
   heap_.reserve(3 * nf);
+  if (params_.batched || params_.eager) {
+    recost_.reserve(3 * nf);
+    merged_.reserve(3 * nf);
+    touched_.reserve(nv);
+    touched_pass_.assign(nv, 0);
+  }
 }
 
 double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
@@ -474,13 +500,36 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   const std::uint32_t e = canonical(h);
   const std::uint32_t x = origin(e), y = target(e);
   const std::uint32_t hxy = e, hyx = twin_[e];
+  const std::uint32_t costed = edge_time_[e];
   edge_time_[e] = clock_;
   if (geometric != nullptr) *geometric = kInf;
-  if (hyx != kNone && boundary_vertex(x) && boundary_vertex(y)) return kInf;
+  if (hyx != kNone && boundary_vertex(x) && boundary_vertex(y)) {
+    dir_cost_[hxy] = dir_cost_[hyx] = kNaN;
+    return kInf;
+  }
+  // A direction's cost depends on its removed vertex's fan alone (and the kept vertex's
+  // position, which moves only with placement, when every neighbour is marked): while that
+  // vertex is unchanged since the edge was last costed, the cached value is exact. NaN: unknown
+  // (never computed, or cut off by the other direction's bound). A border edge has one halfedge,
+  // so its costs are not cached.
+  const bool interior = hyx != kNone;
+  const bool have_xy = interior && changed_[x] <= costed && !std::isnan(dir_cost_[hxy]);
+  const bool have_yx = interior && changed_[y] <= costed && !std::isnan(dir_cost_[hyx]);
   const double ec = curvature_cost(hxy, hyx);
-  const double cxy = direction_cost(x, y, hxy, hyx, ec, kInf);
-  // Only needed when cheaper than x -> y: a tie (cxy == cyx) is still computed in full.
-  const double cyx = direction_cost(y, x, hyx, hxy, ec, cxy);
+  double cxy = 0.0, cyx = 0.0;
+  if (have_yx && !have_xy) {
+    cyx = dir_cost_[hyx];
+    cxy = direction_cost(x, y, hxy, hyx, ec, cyx);
+    dir_cost_[hxy] = (std::isfinite(cxy) || !std::isfinite(cyx)) ? cxy : kNaN;
+  } else {
+    cxy = have_xy ? dir_cost_[hxy] : direction_cost(x, y, hxy, hyx, ec, kInf);
+    // Only needed when cheaper than x -> y: a tie (cxy == cyx) is still computed in full.
+    cyx = have_yx ? dir_cost_[hyx] : direction_cost(y, x, hyx, hxy, ec, cxy);
+    if (interior) {
+      dir_cost_[hxy] = cxy;
+      if (!have_yx) dir_cost_[hyx] = (std::isfinite(cyx) || !std::isfinite(cxy)) ? cyx : kNaN;
+    }
+  }
   // The cheaper direction; a tie removes the higher index, for a fixed order.
   const bool forward = cxy < cyx || (cxy == cyx && x > y);
   edge_flip_[e] = forward ? 0 : 1;
@@ -625,7 +674,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
   // The edge itself and the four edges of its faces that merge pairwise leave the heap; the merged
   // edges come back when v's edges are re-costed.
   for (std::uint32_t h : {huv, hvu}) {
-    if (h == kNone) continue;
+    if (h == kNone || params_.batched) continue;  // batched: stale entries are dropped per pass
     heap_remove(canonical(h));
     heap_remove(canonical(next_he(h)));
     heap_remove(canonical(prev_he(h)));
@@ -698,6 +747,138 @@ void Simplifier::try_place(std::uint32_t v) {
   });
   // Rounded to the output's float, so that the costs see the position the output will have.
   if (ok) P_[v] = target_p.cast<float>().cast<double>();
+}
+
+bool Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyReport& r) {
+  const bool flip = edge_flip_[e] == 1;
+  const bool to_point = edge_flip_[e] == 2;
+  const std::uint32_t u = flip ? target(e) : origin(e);
+  const std::uint32_t v = flip ? origin(e) : target(e);
+  const std::uint32_t huv = flip ? twin_[e] : e;
+  const std::uint32_t hvu = flip ? e : twin_[e];
+  if (!link_ok(u, v, huv, hvu)) return false;  // back when a neighbour's collapse re-costs it
+  Vec3d point;
+  if (to_point && !edge_point(u, v, point)) return false;  // cannot happen: costed with it
+  // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
+  // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
+  // its fan, face for face and point for point (v does not move), so its cached costs stay
+  // exact and it is not marked: fewer stale edges to re-cost. When placement moves v, every
+  // neighbour of v is marked after the move.
+  ++clock_;
+  for_each_neighbour(u, [&](std::uint32_t w) { mark_changed(w); });
+  collapse(u, v, huv, hvu);  // refreshes the faces it gives to v
+  ++r.collapses;
+  r.max_cost = std::max(r.max_cost, cost);
+  if (params_.placement == Placement::kQuadric || to_point) {
+    if (to_point) {
+      P_[v] = point;
+    } else {
+      try_place(v);
+    }
+    for_each_neighbour(v, [&](std::uint32_t w) { mark_changed(w); });
+    for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
+  }
+  mark_changed(v);
+  last_kept_ = v;
+  return true;
+}
+
+void Simplifier::run_greedy(std::size_t target_count, SimplifyReport& r) {
+  for (std::size_t i = heap_.size() / 2; i-- > 0;) sift_down(i);
+  // The collapse loop: allocates nothing (every array was sized in build()).
+  while (alive_faces_ > target_count && !heap_.empty()) {
+    const HeapItem top = heap_.front();
+    const std::uint32_t e = top.edge;
+    if (!current(e)) {
+      // Lazy update: an edge whose neighbourhood changed is re-costed when it reaches the top.
+      heap_set(e, cost_edge(e));
+      continue;
+    }
+    heap_remove(e);
+    touched_.clear();
+    ++pass_;
+    if (!collapse_edge(e, static_cast<double>(top.cost), r)) continue;
+    if (params_.eager) {
+      for (std::uint32_t w : touched_) {
+        if (!vertex_alive_[w]) continue;
+        for_each_edge(w, [&](std::uint32_t h) {
+          const std::uint32_t c = canonical(h);
+          if (!current(c)) heap_set(c, cost_edge(c));
+        });
+      }
+    }
+    // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
+    // any that were illegal before, are costed now.
+    for_each_edge(last_kept_, [&](std::uint32_t h) {
+      const std::uint32_t c = canonical(h);
+      if (heap_pos_[c] == kNone) heap_set(c, cost_edge(c));
+    });
+  }
+}
+
+void Simplifier::run_batched(std::size_t target_count, SimplifyReport& r) {
+  // The candidates in cost order (heap_ holds them, sorted, not as a heap).
+  std::sort(heap_.begin(), heap_.end(), before);
+  while (alive_faces_ > target_count && !heap_.empty()) {
+    // This pass collapses, in cost order, every current candidate up to a cost limit: the cost of
+    // the goal-th candidate (half the collapses still needed) times kPassSlack. A candidate whose
+    // neighbourhood an earlier collapse of the pass changed is stale: it is skipped and re-costed
+    // after the pass, so a pass never collapses on a stale cost.
+    static const double kDiv = getenv("BDIV") ? atof(getenv("BDIV")) : 4.0;
+    static const float kSlack = getenv("BSLACK") ? static_cast<float>(atof(getenv("BSLACK"))) : 1.5f;
+    const std::size_t goal = std::max<std::size_t>(1, static_cast<std::size_t>(static_cast<double>(alive_faces_ - target_count) / kDiv));
+    const float limit = goal < heap_.size() ? heap_[goal].cost * kSlack
+                                            : std::numeric_limits<float>::infinity();
+    touched_.clear();
+    ++pass_;
+    std::size_t i = 0;
+    for (; i < heap_.size() && alive_faces_ > target_count; ++i) {
+      const HeapItem item = heap_[i];
+      if (item.cost > limit) break;
+      if (!current(item.edge)) continue;  // re-costed below
+      collapse_edge(item.edge, static_cast<double>(item.cost), r);
+    }
+    ++r.passes;
+    // The rest of the list, less its stale entries; then the stale edges re-costed, sorted, and
+    // merged in. Every buffer was sized in build().
+    std::size_t kept = 0;
+    for (std::size_t k = i; k < heap_.size(); ++k) {
+      const std::uint32_t e = heap_[k].edge;
+      if (face_alive_[e / 3] && canonical(e) == e && current(e)) heap_[kept++] = heap_[k];
+    }
+    heap_.resize(kept);
+    recost_.clear();
+    for (std::uint32_t w : touched_) {
+      if (!vertex_alive_[w]) continue;
+      for_each_edge(w, [&](std::uint32_t h) {
+        const std::uint32_t c = canonical(h);
+        if (current(c)) return;
+        const float oldc = edge_cost_[c];
+        const double cost = cost_edge(c);
+        edge_cost_[c] = static_cast<float>(cost);
+        ++dbg_[0];
+        if (oldc > 2 * limit) ++dbg_[1];
+        if (oldc > 4 * limit) ++dbg_[2];
+        if (oldc > 8 * limit) ++dbg_[3];
+        if (oldc > 4 * limit && cost < 2 * limit) ++dbg_[4];
+        if (std::isinf(oldc)) ++dbg_[5];
+        if (std::isfinite(cost)) recost_.push_back(HeapItem{static_cast<float>(cost), c});
+      });
+    }
+    std::sort(recost_.begin(), recost_.end(), before);
+    merged_.resize(heap_.size() + recost_.size());
+    std::merge(heap_.begin(), heap_.end(), recost_.begin(), recost_.end(), merged_.begin(), before);
+    heap_.swap(merged_);
+  }
+  fprintf(stderr, "passes %zu recost %zu >2x %zu >4x %zu >8x %zu drop %zu inf %zu\n", r.passes, dbg_[0], dbg_[1], dbg_[2], dbg_[3], dbg_[4], dbg_[5]);
+}
+
+void Simplifier::mark_changed(std::uint32_t w) {
+  changed_[w] = clock_;
+  if ((params_.batched || params_.eager) && touched_pass_[w] != pass_) {
+    touched_pass_[w] = pass_;
+    touched_.push_back(w);
+  }
 }
 
 SimplifyReport Simplifier::run() {
@@ -773,59 +954,18 @@ SimplifyReport Simplifier::run() {
         sum += geometric;
         ++count;
       }
+      edge_cost_[h] = static_cast<float>(cost);
       heap_pos_[h] = static_cast<std::uint32_t>(heap_.size());
       heap_.push_back(HeapItem{static_cast<float>(cost), h});
     }
   }
   if (!use_mask_) mean_cost_ = count > 0 ? sum / static_cast<double>(count) : 0.0;
   r.mean_cost_start = mean_cost_;
-  for (std::size_t i = heap_.size() / 2; i-- > 0;) sift_down(i);
 
-  // The collapse loop: allocates nothing (every array was sized in build()).
-  while (alive_faces_ > target_count && !heap_.empty()) {
-    const HeapItem top = heap_.front();
-    const std::uint32_t e = top.edge;
-    if (!current(e)) {
-      // Lazy update: an edge whose neighbourhood changed is re-costed when it reaches the top.
-      heap_set(e, cost_edge(e));
-      continue;
-    }
-    heap_remove(e);
-    const bool flip = edge_flip_[e] == 1;
-    const bool to_point = edge_flip_[e] == 2;
-    const std::uint32_t u = flip ? target(e) : origin(e);
-    const std::uint32_t v = flip ? origin(e) : target(e);
-    const std::uint32_t huv = flip ? twin_[e] : e;
-    const std::uint32_t hvu = flip ? e : twin_[e];
-    if (!link_ok(u, v, huv, hvu)) continue;  // back when a neighbour's collapse re-costs it
-    Vec3d point;
-    if (to_point && !edge_point(u, v, point)) continue;  // cannot happen: costed with this point
-    // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
-    // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
-    // its fan, face for face and point for point (v does not move), so its cached costs stay
-    // exact and it is not marked: fewer stale edges to re-cost. When placement moves v, every
-    // neighbour of v is marked after the move.
-    ++clock_;
-    for_each_neighbour(u, [&](std::uint32_t w) { changed_[w] = clock_; });
-    collapse(u, v, huv, hvu);  // refreshes the faces it gives to v
-    ++r.collapses;
-    r.max_cost = std::max(r.max_cost, static_cast<double>(top.cost));
-    if (params_.placement == Placement::kQuadric || to_point) {
-      if (to_point) {
-        P_[v] = point;
-      } else {
-        try_place(v);
-      }
-      for_each_neighbour(v, [&](std::uint32_t w) { changed_[w] = clock_; });
-      for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
-    }
-    changed_[v] = clock_;
-    // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
-    // any that were illegal before, are costed now.
-    for_each_edge(v, [&](std::uint32_t h) {
-      const std::uint32_t c = canonical(h);
-      if (heap_pos_[c] == kNone) heap_set(c, cost_edge(c));
-    });
+  if (params_.batched) {
+    run_batched(target_count, r);
+  } else {
+    run_greedy(target_count, r);
   }
   r.stopped_early = alive_faces_ > target_count;
   const auto t2 = Clock::now();

@@ -73,6 +73,8 @@ struct MethodSpec {
   bool mask = false;
   double curvature_weight = kNaN;  // NaN: SimplifyParams' default
   bool sweep = false;              // only with --sweep (or named in --only)
+  bool batched = false;
+  bool eager = false;
 };
 
 // The rows of each rate, in table order.
@@ -83,6 +85,10 @@ const std::vector<MethodSpec>& methods() {
       {"booth+cand", Kind::kBooth, core::Placement::kCandidates},
       {"booth+cand-w0", Kind::kBooth, core::Placement::kCandidates, false, 0.0, true},
       {"booth+mask", Kind::kBooth, core::Placement::kHalfedge, true},
+      {"booth-batch", Kind::kBooth, core::Placement::kHalfedge, false, kNaN, true, true},
+      {"booth+cand-batch", Kind::kBooth, core::Placement::kCandidates, false, kNaN, true, true},
+      {"booth-eager", Kind::kBooth, core::Placement::kHalfedge, false, kNaN, true, false, true},
+      {"booth+cand-eager", Kind::kBooth, core::Placement::kCandidates, false, kNaN, true, false, true},
       {"booth-w0", Kind::kBooth, core::Placement::kHalfedge, false, 0.0, true},
       {"booth-w0.02", Kind::kBooth, core::Placement::kHalfedge, false, 0.02, true},
       {"booth-w0.1", Kind::kBooth, core::Placement::kHalfedge, false, 0.1, true},
@@ -169,6 +175,8 @@ std::unique_ptr<PreparedRun> prepare(const Row& row, const Input& input) {
       core::SimplifyParams params;
       params.target_faces = row.target_faces;
       params.placement = row.method->placement;
+      params.batched = row.method->batched;
+      params.eager = row.method->eager;
       if (!std::isnan(row.method->curvature_weight)) {
         params.curvature_weight = row.method->curvature_weight;
       }

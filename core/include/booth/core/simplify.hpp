@@ -94,6 +94,8 @@ struct SimplifyParams {
   double curvature_weight = 0.02;
   double max_normal_change_deg = 60.0;  // (0, 180]
   Placement placement = Placement::kHalfedge;
+  bool batched = false;  // experiment: passes of independent collapses
+  bool eager = false;  // experiment: re-cost every stale edge after each collapse
 
   // Per-vertex Algorithm 1 constant a (see masks.hpp), empty for none; else one per vertex.
   std::span<const float> preserve;
@@ -112,6 +114,7 @@ struct SimplifyReport {
   std::size_t output_vertices = 0;
   std::size_t target_faces = 0;
   std::size_t collapses = 0;
+  std::size_t passes = 0;
   bool stopped_early = false;             // no legal collapse was left before the target
   double max_cost = 0.0;                  // the largest cost collapsed (dimensionless, see above)
   double mean_cost_start = 0.0;           // Ebar: mean cost of the non-preserved edges at the start
