@@ -9,8 +9,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-#include <cstdlib>
-#include <cstdio>
 
 // A lean halfedge collapse on flat arrays. Why not OpenMesh's own collapse: its property system,
 // status flags and garbage collection cost about 40x the budget the booth has for a scan (the team
@@ -227,6 +225,8 @@ class Simplifier {
   void mark_changed(std::uint32_t w);
   void run_greedy(std::size_t target_count, SimplifyReport& r);
   void run_batched(std::size_t target_count, SimplifyReport& r);
+  // Order::kBatched: a pass goes on up to this many times the cost of the candidate as far down
+  // the sorted list as faces are still to be removed (bench_simplify chose it, see simplify.hpp).
   static constexpr float kPassSlack = 1.5f;
 
   TriMesh& mesh_;
@@ -239,23 +239,20 @@ class Simplifier {
   std::vector<std::uint32_t> changed_;    // collapse count when the vertex's neighbourhood changed
   std::vector<std::uint32_t> edge_time_;  // per canonical halfedge: collapse count when costed
   std::vector<double> dir_cost_;  // per halfedge h: the cost of removing origin(h) toward target(h)
-  std::vector<std::uint8_t> edge_flip_;   // per canonical halfedge: 1 = remove target, not origin;
-                                          // 2 = both to the edge's point (kCandidates)
-  std::vector<std::uint32_t> heap_pos_;   // per canonical halfedge: index in heap_ or kNone
+  std::vector<std::uint8_t> edge_flip_;  // per canonical halfedge: 1 = remove target, not origin;
+                                         // 2 = both to the edge's point (kCandidates)
+  std::vector<std::uint32_t> heap_pos_;  // per canonical halfedge: index in heap_ or kNone
   std::vector<std::uint32_t> stamp_;
   std::vector<std::uint8_t> vertex_alive_;
   std::vector<std::uint8_t> face_alive_;
   std::vector<Quadric> Q_;
   std::vector<FaceGeom> fg_;  // per face: unit normal and twice the area
   std::vector<HeapItem> heap_;
-  std::vector<HeapItem> recost_;   // batched: the stale edges re-costed after a pass
-  std::vector<HeapItem> merged_;   // batched: the merge buffer
+  std::vector<HeapItem> recost_;             // batched: the edges re-costed after a pass
   std::vector<std::uint32_t> touched_;       // batched: vertices changed in this pass
   std::vector<std::uint32_t> touched_pass_;  // batched: per vertex, the pass that last touched it
   std::uint32_t pass_ = 0;
   std::uint32_t last_kept_ = kNone;
-  std::vector<float> edge_cost_;
-  std::size_t dbg_[8] = {};
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
   double inv_area0_ = 1.0;
@@ -269,14 +266,17 @@ class Simplifier {
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
   // per vertex: position (double), vout, changed, stamp, alive, quadric (counted even without
-  // placement)
+  // placement), and the batched order's touched list and pass stamp (counted for both orders)
   return vertices *
-             (sizeof(Vec3d) + 3 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+             (sizeof(Vec3d) + 5 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
          // per face: corners, twins, alive, cached normal and twice the area
          faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(FaceGeom)) +
-         // per halfedge: edge time, direction, heap position; the heap holds at most one item per
-         // edge (3F/2 for a closed mesh, at most 3F)
-         faces * 3 * (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(HeapItem)) +
+         // per halfedge: edge time, direction, heap position, the cached direction cost; the heap
+         // (or the batched order's sorted list) and the batched re-cost list hold at most one item
+         // per edge (3F/2 for a closed mesh, at most 3F)
+         faces * 3 *
+             (2 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(double) +
+              2 * sizeof(HeapItem)) +
          // setup only: the per-vertex outgoing-halfedge lists (and their targets) used to pair
          // twins
          (vertices + 1 + 6 * faces) * sizeof(std::uint32_t);
@@ -377,7 +377,6 @@ void Simplifier::build() {
   changed_.assign(nv, 0);
   edge_time_.assign(3 * nf, 0);
   dir_cost_.assign(3 * nf, kNaN);
-  edge_cost_.assign(3 * nf, std::numeric_limits<float>::infinity());
   edge_flip_.assign(3 * nf, 0);
   heap_pos_.assign(3 * nf, kNone);
   stamp_.assign(nv, 0);
@@ -396,9 +395,8 @@ void Simplifier::build() {
     }
   }
   heap_.reserve(3 * nf);
-  if (params_.batched || params_.eager) {
+  if (params_.order == Order::kBatched) {
     recost_.reserve(3 * nf);
-    merged_.reserve(3 * nf);
     touched_.reserve(nv);
     touched_pass_.assign(nv, 0);
   }
@@ -674,7 +672,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
   // The edge itself and the four edges of its faces that merge pairwise leave the heap; the merged
   // edges come back when v's edges are re-costed.
   for (std::uint32_t h : {huv, hvu}) {
-    if (h == kNone || params_.batched) continue;  // batched: stale entries are dropped per pass
+    if (h == kNone || params_.order == Order::kBatched) continue;  // batched: dropped per pass
     heap_remove(canonical(h));
     heap_remove(canonical(next_he(h)));
     heap_remove(canonical(prev_he(h)));
@@ -795,18 +793,7 @@ void Simplifier::run_greedy(std::size_t target_count, SimplifyReport& r) {
       continue;
     }
     heap_remove(e);
-    touched_.clear();
-    ++pass_;
     if (!collapse_edge(e, static_cast<double>(top.cost), r)) continue;
-    if (params_.eager) {
-      for (std::uint32_t w : touched_) {
-        if (!vertex_alive_[w]) continue;
-        for_each_edge(w, [&](std::uint32_t h) {
-          const std::uint32_t c = canonical(h);
-          if (!current(c)) heap_set(c, cost_edge(c));
-        });
-      }
-    }
     // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
     // any that were illegal before, are costed now.
     for_each_edge(last_kept_, [&](std::uint32_t h) {
@@ -817,65 +804,63 @@ void Simplifier::run_greedy(std::size_t target_count, SimplifyReport& r) {
 }
 
 void Simplifier::run_batched(std::size_t target_count, SimplifyReport& r) {
-  // The candidates in cost order (heap_ holds them, sorted, not as a heap).
+  // The candidates in cost order (heap_ holds them as a sorted list, not as a heap).
   std::sort(heap_.begin(), heap_.end(), before);
   while (alive_faces_ > target_count && !heap_.empty()) {
-    // This pass collapses, in cost order, every current candidate up to a cost limit: the cost of
-    // the goal-th candidate (half the collapses still needed) times kPassSlack. A candidate whose
-    // neighbourhood an earlier collapse of the pass changed is stale: it is skipped and re-costed
-    // after the pass, so a pass never collapses on a stale cost.
-    static const double kDiv = getenv("BDIV") ? atof(getenv("BDIV")) : 4.0;
-    static const float kSlack = getenv("BSLACK") ? static_cast<float>(atof(getenv("BSLACK"))) : 1.5f;
-    const std::size_t goal = std::max<std::size_t>(1, static_cast<std::size_t>(static_cast<double>(alive_faces_ - target_count) / kDiv));
-    const float limit = goal < heap_.size() ? heap_[goal].cost * kSlack
+    // One pass: every candidate in cost order up to the limit, collapsed when its cost is current.
+    // A candidate whose endpoint a collapse of this pass changed is stale: it waits for the
+    // re-costing after the pass, so no collapse is made on a stale cost, and the collapses of a
+    // pass are spread over the mesh instead of piling up where the last one made edges cheap.
+    const std::size_t goal = alive_faces_ - target_count;
+    const float limit = goal < heap_.size() ? heap_[goal].cost * kPassSlack
                                             : std::numeric_limits<float>::infinity();
     touched_.clear();
     ++pass_;
+    ++r.passes;
     std::size_t i = 0;
     for (; i < heap_.size() && alive_faces_ > target_count; ++i) {
       const HeapItem item = heap_[i];
       if (item.cost > limit) break;
-      if (!current(item.edge)) continue;  // re-costed below
-      collapse_edge(item.edge, static_cast<double>(item.cost), r);
+      // current() is false for an edge a collapse of this pass removed or merged (its endpoints
+      // changed), so a dead entry is never collapsed.
+      if (current(item.edge)) collapse_edge(item.edge, static_cast<double>(item.cost), r);
     }
-    ++r.passes;
-    // The rest of the list, less its stale entries; then the stale edges re-costed, sorted, and
-    // merged in. Every buffer was sized in build().
+    // The rest of the list, less the entries this pass made stale or removed.
     std::size_t kept = 0;
     for (std::size_t k = i; k < heap_.size(); ++k) {
       const std::uint32_t e = heap_[k].edge;
       if (face_alive_[e / 3] && canonical(e) == e && current(e)) heap_[kept++] = heap_[k];
     }
     heap_.resize(kept);
+    // Every edge at a vertex the pass changed, re-costed (edges that were illegal or merged
+    // included), sorted, and merged in from the back. Each is costed once: cost_edge makes it
+    // current. The buffers hold one entry per halfedge (sized in build()).
     recost_.clear();
     for (std::uint32_t w : touched_) {
       if (!vertex_alive_[w]) continue;
       for_each_edge(w, [&](std::uint32_t h) {
         const std::uint32_t c = canonical(h);
         if (current(c)) return;
-        const float oldc = edge_cost_[c];
         const double cost = cost_edge(c);
-        edge_cost_[c] = static_cast<float>(cost);
-        ++dbg_[0];
-        if (oldc > 2 * limit) ++dbg_[1];
-        if (oldc > 4 * limit) ++dbg_[2];
-        if (oldc > 8 * limit) ++dbg_[3];
-        if (oldc > 4 * limit && cost < 2 * limit) ++dbg_[4];
-        if (std::isinf(oldc)) ++dbg_[5];
         if (std::isfinite(cost)) recost_.push_back(HeapItem{static_cast<float>(cost), c});
       });
     }
     std::sort(recost_.begin(), recost_.end(), before);
-    merged_.resize(heap_.size() + recost_.size());
-    std::merge(heap_.begin(), heap_.end(), recost_.begin(), recost_.end(), merged_.begin(), before);
-    heap_.swap(merged_);
+    std::size_t a = kept, b = recost_.size(), out = kept + recost_.size();
+    heap_.resize(out);
+    while (b > 0) {
+      if (a > 0 && before(recost_[b - 1], heap_[a - 1])) {
+        heap_[--out] = heap_[--a];
+      } else {
+        heap_[--out] = recost_[--b];
+      }
+    }
   }
-  fprintf(stderr, "passes %zu recost %zu >2x %zu >4x %zu >8x %zu drop %zu inf %zu\n", r.passes, dbg_[0], dbg_[1], dbg_[2], dbg_[3], dbg_[4], dbg_[5]);
 }
 
 void Simplifier::mark_changed(std::uint32_t w) {
   changed_[w] = clock_;
-  if ((params_.batched || params_.eager) && touched_pass_[w] != pass_) {
+  if (params_.order == Order::kBatched && touched_pass_[w] != pass_) {
     touched_pass_[w] = pass_;
     touched_.push_back(w);
   }
@@ -954,7 +939,6 @@ SimplifyReport Simplifier::run() {
         sum += geometric;
         ++count;
       }
-      edge_cost_[h] = static_cast<float>(cost);
       heap_pos_[h] = static_cast<std::uint32_t>(heap_.size());
       heap_.push_back(HeapItem{static_cast<float>(cost), h});
     }
@@ -962,7 +946,7 @@ SimplifyReport Simplifier::run() {
   if (!use_mask_) mean_cost_ = count > 0 ? sum / static_cast<double>(count) : 0.0;
   r.mean_cost_start = mean_cost_;
 
-  if (params_.batched) {
+  if (params_.order == Order::kBatched) {
     run_batched(target_count, r);
   } else {
     run_greedy(target_count, r);

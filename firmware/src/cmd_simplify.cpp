@@ -25,6 +25,7 @@ struct SimplifyOptions {
   std::optional<double> rate;
   std::uint64_t seed = core::SimplifyParams{}.seed;
   std::string placement = "halfedge";
+  std::string order = "batched";
   double curvature_weight = core::SimplifyParams{}.curvature_weight;
   double max_normal_change = core::SimplifyParams{}.max_normal_change_deg;
   std::size_t memory_budget_mb = 0;
@@ -45,6 +46,7 @@ void run_simplify(const SimplifyOptions& o) {
     params.placement = o.placement == "quadric"      ? core::Placement::kQuadric
                        : o.placement == "candidates" ? core::Placement::kCandidates
                                                      : core::Placement::kHalfedge;
+    params.order = o.order == "greedy" ? core::Order::kGreedy : core::Order::kBatched;
     params.memory_budget_bytes = o.memory_budget_mb << 20;
     std::vector<float> preserve;
     if (!o.mask.empty()) {
@@ -77,6 +79,8 @@ void run_simplify(const SimplifyOptions& o) {
           {"output_vertices", r.output_vertices},
           {"target_faces", r.target_faces},
           {"collapses", r.collapses},
+          {"order", o.order},
+          {"passes", r.passes},
           {"stopped_early", r.stopped_early},
           {"max_cost", r.max_cost},
           {"mean_cost_start", r.mean_cost_start},
@@ -134,6 +138,12 @@ void add_simplify_command(CLI::App& app) {
                   "quadric-optimal point; candidates: the paper's cost also weighs moving both "
                   "ends to that point, and takes the cheapest")
       ->check(CLI::IsMember({"halfedge", "quadric", "candidates"}))
+      ->capture_default_str();
+  cmd->add_option("--order", o->order,
+                  "batched: passes of collapses in cost order, every stale edge re-costed after "
+                  "each pass (lower error); greedy: one collapse at a time from a heap, stale "
+                  "edges re-costed when they reach the top (faster)")
+      ->check(CLI::IsMember({"batched", "greedy"}))
       ->capture_default_str();
   cmd->add_option("--curvature-weight", o->curvature_weight,
                   "weight of Ec against the area term Es/A0 (dimensionless, >= 0)")

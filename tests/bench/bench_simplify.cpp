@@ -73,8 +73,7 @@ struct MethodSpec {
   bool mask = false;
   double curvature_weight = kNaN;  // NaN: SimplifyParams' default
   bool sweep = false;              // only with --sweep (or named in --only)
-  bool batched = false;
-  bool eager = false;
+  core::Order order = core::Order::kBatched;
 };
 
 // The rows of each rate, in table order.
@@ -85,10 +84,10 @@ const std::vector<MethodSpec>& methods() {
       {"booth+cand", Kind::kBooth, core::Placement::kCandidates},
       {"booth+cand-w0", Kind::kBooth, core::Placement::kCandidates, false, 0.0, true},
       {"booth+mask", Kind::kBooth, core::Placement::kHalfedge, true},
-      {"booth-batch", Kind::kBooth, core::Placement::kHalfedge, false, kNaN, true, true},
-      {"booth+cand-batch", Kind::kBooth, core::Placement::kCandidates, false, kNaN, true, true},
-      {"booth-eager", Kind::kBooth, core::Placement::kHalfedge, false, kNaN, true, false, true},
-      {"booth+cand-eager", Kind::kBooth, core::Placement::kCandidates, false, kNaN, true, false, true},
+      {"booth-greedy", Kind::kBooth, core::Placement::kHalfedge, false, kNaN, false,
+       core::Order::kGreedy},
+      {"booth+cand-greedy", Kind::kBooth, core::Placement::kCandidates, false, kNaN, false,
+       core::Order::kGreedy},
       {"booth-w0", Kind::kBooth, core::Placement::kHalfedge, false, 0.0, true},
       {"booth-w0.02", Kind::kBooth, core::Placement::kHalfedge, false, 0.02, true},
       {"booth-w0.1", Kind::kBooth, core::Placement::kHalfedge, false, 0.1, true},
@@ -175,8 +174,7 @@ std::unique_ptr<PreparedRun> prepare(const Row& row, const Input& input) {
       core::SimplifyParams params;
       params.target_faces = row.target_faces;
       params.placement = row.method->placement;
-      params.batched = row.method->batched;
-      params.eager = row.method->eager;
+      params.order = row.method->order;
       if (!std::isnan(row.method->curvature_weight)) {
         params.curvature_weight = row.method->curvature_weight;
       }
@@ -479,12 +477,31 @@ void print_results(std::ostream& out, const std::vector<RowResult>& results, con
          return b && c ? b->median_ms() / c->median_ms() : kNaN;
        },
        {}},
+      {"booth-greedy Mfaces/s",
+       "",
+       [&](double rate) {
+         const RowResult* b = row("booth-greedy", rate);
+         return b ? b->mfaces_per_s(in_faces) : kNaN;
+       },
+       {}},
+      {"booth-greedy time / meshopt time",
+       "",
+       [&](double rate) {
+         const RowResult* b = row("booth-greedy", rate);
+         const RowResult* c = row("meshopt", rate);
+         return b && c ? b->median_ms() / c->median_ms() : kNaN;
+       },
+       {}},
       {"booth RMS / OpenMesh-ModQuadric RMS", "<= 1", rms_ratio("booth", "openmesh"),
        [](double v, double) { return std::optional<bool>(v <= 1.0); }},
       {"booth RMS / CGAL-LT RMS", "<= 1.25", rms_ratio("booth", "cgal-lt"),
        [](double v, double) { return std::optional<bool>(v <= 1.25); }},
       {"booth+place RMS / CGAL-LT RMS", "", rms_ratio("booth+place", "cgal-lt"), {}},
-      {"booth+cand RMS / CGAL-LT RMS", "", rms_ratio("booth+cand", "cgal-lt"), {}},
+      {"booth+cand RMS / CGAL-LT RMS", "<= 1.25 (placement row)",
+       rms_ratio("booth+cand", "cgal-lt"),
+       [](double v, double) { return std::optional<bool>(v <= 1.25); }},
+      {"booth-greedy RMS / OpenMesh-ModQuadric RMS", "", rms_ratio("booth-greedy", "openmesh"), {}},
+      {"booth+cand-greedy RMS / CGAL-LT RMS", "", rms_ratio("booth+cand-greedy", "cgal-lt"), {}},
       {"booth+cand-w0 RMS / CGAL-LT RMS", "", rms_ratio("booth+cand-w0", "cgal-lt"), {}},
       {"mask RMS, booth+mask / booth", "<= 0.25 at 90%, 95%",
        [&](double rate) {

@@ -25,6 +25,15 @@ for key in input_faces output_faces simplify_ms total_ms peak_rss_mb stopped_ear
 done
 grep -q '"input_faces": 268686' "$tmp/a.json" || fail "input_faces is not 268686"
 grep -q '"stopped_early": false' "$tmp/a.json" || fail "stopped early at 90%"
+grep -q '"order": "batched"' "$tmp/a.json" || fail "the default order is not batched"
+
+# The greedy order: another valid result from the same input, said in the report.
+"$booth" simplify "$data/igea-head.ply" "$tmp/g.ply" --rate 0.9 --order greedy \
+  --report "$tmp/g.json" > /dev/null
+grep -q '"order": "greedy"' "$tmp/g.json" || fail "--order greedy is not in the report"
+grep -q '"output_faces": 2686[89]' "$tmp/g.json" || fail "--order greedy missed the target"
+"$booth" simplify "$data/igea-head.ply" "$tmp/g.ply" --rate 0.9 --order sideways > /dev/null 2>&1 &&
+  fail "--order sideways was accepted"
 
 # Same seed, same bytes; another seed, another file.
 "$booth" simplify "$data/igea-head.ply" "$tmp/b.ply" --rate 0.9 \

@@ -260,6 +260,64 @@ TEST(Simplify, TheCollapseLoopAllocatesNothing) {
   EXPECT_EQ(few, many);
 }
 
+TEST(Simplify, BothOrdersKeepThePromises) {
+  // The default order (batched passes) and the one-at-a-time heap order: each reaches its target
+  // exactly with a clean closed surface, allocates nothing in its loop, repeats itself byte for
+  // byte, and gives the same collapse sequence for the mesh scaled by 1000.
+  const TriMesh input = bumpy_sphere(4, 3);
+  for (const Order order : {Order::kBatched, Order::kGreedy}) {
+    SCOPED_TRACE(order == Order::kBatched ? "batched" : "greedy");
+    auto run = [&](const TriMesh& in, std::size_t target, SimplifyReport* report = nullptr) {
+      TriMesh m = in;
+      SimplifyParams p = to_faces(target);
+      p.order = order;
+      const SimplifyReport r = simplify(m, p);
+      if (report != nullptr) *report = r;
+      return m;
+    };
+    SimplifyReport r;
+    const TriMesh a = run(input, 500, &r);
+    EXPECT_EQ(r.output_faces, 500u);
+    EXPECT_FALSE(r.stopped_early);
+    expect_clean_closed(a);
+    if (order == Order::kBatched) {
+      // Passes, not one collapse at a time: 2,310 collapses in a few dozen passes at most.
+      EXPECT_GT(r.passes, 1u);
+      EXPECT_LT(r.passes, 64u);
+    } else {
+      EXPECT_EQ(r.passes, 0u);
+    }
+    const TriMesh b = run(input, 500);
+    EXPECT_EQ(a.faces, b.faces);
+    EXPECT_EQ(a.positions, b.positions);
+    TriMesh big = input;
+    for (auto& q : big.positions) q = (q.cast<double>() * 1000.0).cast<float>();
+    EXPECT_EQ(run(big, 500).faces, a.faces);
+    auto allocations_for = [&](std::size_t target) {
+      const long before = g_allocations.load();
+      TriMesh m = input;
+      SimplifyParams p = to_faces(target);
+      p.order = order;
+      simplify(m, p);
+      return g_allocations.load() - before;
+    };
+    EXPECT_EQ(allocations_for(5000), allocations_for(100));
+  }
+}
+
+TEST(Simplify, TheOrdersDiffer) {
+  // The batched passes are not the heap order under another name: on an irregular sphere they
+  // keep other vertices.
+  const TriMesh input = bumpy_sphere(4, 4);
+  TriMesh a = input, b = input;
+  SimplifyParams p = to_faces(800);
+  simplify(a, p);
+  p.order = Order::kGreedy;
+  simplify(b, p);
+  EXPECT_EQ(a.face_count(), b.face_count());
+  EXPECT_NE(a.positions, b.positions);
+}
+
 TEST(Simplify, MemoryBudgetRefusesUpFrontAndSaysHowMuch) {
   TriMesh m = icosphere(4);
   SimplifyParams p = to_faces(100);

@@ -31,9 +31,26 @@
 // evaluation. The paper's cost is the first term alone; the second keeps the region simplifying in
 // cost order once the rest of the mesh costs more than a * Ebar (see simplify.cpp for the numbers).
 //
-// Order: a binary heap of edge costs with lazy invalidation (each vertex carries a version; an
-// entry whose endpoints changed since it was costed is re-costed when it reaches the top). After
-// every collapse the kept vertex's edges are re-costed at once.
+// Order (Order::kBatched, the default): the candidates, every edge at its cheaper legal cost, are
+// sorted once; a pass walks them in cost order and collapses each one whose cost is current (no
+// endpoint changed since it was costed), up to a limit: kPassSlack (1.5) times the cost of the
+// candidate as far down the list as faces are still to be removed. A candidate that a collapse of
+// the pass made stale waits; after the pass every edge at a changed vertex is re-costed (so
+// costs are always exact when an edge is collapsed), sorted and merged back into the list. This
+// is the independent-set ordering of meshoptimizer and of "multiple choice" decimation with the
+// paper's cost: each pass spreads its collapses over the mesh. On the head scan it gives 6-11%
+// less RMS error than the one-at-a-time order at 80-98% (bench_simplify, rows booth and
+// booth-greedy), at about 1.5 times the direction costs (every stale edge is re-costed, where
+// the greedy order re-costs one only when it reaches the top).
+//
+// Order::kGreedy: a binary heap of edge costs with lazy invalidation (each vertex carries a
+// version; an entry whose endpoints changed since it was costed is re-costed when it reaches the
+// top). After every collapse the kept vertex's new and illegal edges are costed at once. Faster;
+// a stale entry waits in the heap at its old cost, so the order is not exactly the cost order.
+//
+// Both orders cache each direction's cost per halfedge: a direction depends on the fan of the
+// vertex it removes alone, so while that vertex is unchanged the other end's change re-costs
+// only its own direction.
 //
 // Legality of a collapse u -> v: the link condition (u and v share exactly the neighbours opposite
 // the edge), no tetrahedron collapse, no face normal turning by more than max_normal_change_deg, no
@@ -81,6 +98,12 @@ enum class Placement {
                 // cost at it. A border or locked endpoint stays where it is (halfedge only).
 };
 
+// The order of the collapses (see the top of this file).
+enum class Order {
+  kBatched,  // passes over the candidates sorted by cost; stale ones re-costed after each pass
+  kGreedy,   // one collapse at a time from a heap, stale edges re-costed when they reach the top
+};
+
 struct SimplifyParams {
   // Target: stop when the face count is at most target_faces. Exactly one of target_faces and rate
   // must be set; rate in [0, 1) removes that share of the faces (the paper's simplification rate).
@@ -94,8 +117,7 @@ struct SimplifyParams {
   double curvature_weight = 0.02;
   double max_normal_change_deg = 60.0;  // (0, 180]
   Placement placement = Placement::kHalfedge;
-  bool batched = false;  // experiment: passes of independent collapses
-  bool eager = false;  // experiment: re-cost every stale edge after each collapse
+  Order order = Order::kBatched;
 
   // Per-vertex Algorithm 1 constant a (see masks.hpp), empty for none; else one per vertex.
   std::span<const float> preserve;
@@ -114,7 +136,7 @@ struct SimplifyReport {
   std::size_t output_vertices = 0;
   std::size_t target_faces = 0;
   std::size_t collapses = 0;
-  std::size_t passes = 0;
+  std::size_t passes = 0;                 // Order::kBatched: passes over the candidates
   bool stopped_early = false;             // no legal collapse was left before the target
   double max_cost = 0.0;                  // the largest cost collapsed (dimensionless, see above)
   double mean_cost_start = 0.0;           // Ebar: mean cost of the non-preserved edges at the start
