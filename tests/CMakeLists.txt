@@ -102,6 +102,20 @@ foreach(slow fault.stick cli.fault_kill soak.ci)
   set_property(TEST ${slow} APPEND PROPERTY LABELS asan-slow)
 endforeach()
 
+# The long tests first. Without timings of its own (a fresh build tree, as in CI) CTest starts
+# tests in descending COST and the rest in the order they are defined, which puts these (defined
+# last) one after another at the end of `ctest -j2`, with the other CPU idle. The costs are their
+# seconds in the normal build on this 2-core machine (14 December), rounded: only their order
+# matters, and CTest replaces them with the measured times after the first run of a tree. The
+# whole normal suite: 1,009 s of tests in 566 s on two CPUs without them (the last four alone
+# took the end).
+set(booth_test_costs fault.stick 270 cli.fault_kill 210 cli.replay_fat 120 soak.ci 100 cli.replay 60
+  cli.fault_camera 42 cli.fault_spool 28 cli.fault_inputs 16 cli.fuse 15)
+while(booth_test_costs)
+  list(POP_FRONT booth_test_costs test cost)
+  set_tests_properties(${test} PROPERTIES COST ${cost})
+endwhile()
+
 # The fuzz targets: libFuzzer programs with BOOTH_FUZZ=ON, else replays of their corpus and crash
 # inputs as the ctests fuzz.* (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
