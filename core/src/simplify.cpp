@@ -811,9 +811,12 @@ void Simplifier::run_batched(std::size_t target_count, SimplifyReport& r) {
     // A candidate whose endpoint a collapse of this pass changed is stale: it waits for the
     // re-costing after the pass, so no collapse is made on a stale cost, and the collapses of a
     // pass are spread over the mesh instead of piling up where the last one made edges cheap.
+    // (Never below the goal-th cost itself: a cost can round a hair below zero, and scaled up it
+    // would then shut out even the first candidate.)
     const std::size_t goal = alive_faces_ - target_count;
-    const float limit = goal < heap_.size() ? heap_[goal].cost * kPassSlack
-                                            : std::numeric_limits<float>::infinity();
+    const float limit = goal < heap_.size()
+                            ? std::max(heap_[goal].cost, heap_[goal].cost * kPassSlack)
+                            : std::numeric_limits<float>::infinity();
     touched_.clear();
     ++pass_;
     ++r.passes;
@@ -825,6 +828,7 @@ void Simplifier::run_batched(std::size_t target_count, SimplifyReport& r) {
       // changed), so a dead entry is never collapsed.
       if (current(item.edge)) collapse_edge(item.edge, static_cast<double>(item.cost), r);
     }
+    if (alive_faces_ <= target_count) break;  // the target: no re-costing left to do
     // The rest of the list, less the entries this pass made stale or removed.
     std::size_t kept = 0;
     for (std::size_t k = i; k < heap_.size(); ++k) {

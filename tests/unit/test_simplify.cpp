@@ -111,6 +111,29 @@ TEST(Simplify, FlatGridCollapsesWithZeroGeometricError) {
   EXPECT_TRUE(t.clean()) << t.summary();
 }
 
+TEST(Simplify, TiltedFlatGridReachesItsTargetInBothOrders) {
+  // The flat square turned out of every coordinate plane (and its corners rounded to float): its
+  // collapse costs are zero only up to rounding, and 1 - cos can round a hair below zero. The
+  // batched passes' limit must not fall below the cost it is scaled from (a negative cost times
+  // the slack would, and a pass could then make no progress).
+  TriMesh flat = grid(24);
+  const Eigen::Matrix3f turn =
+      (Eigen::AngleAxisf(0.7f, Vec3f(1, 2, 3).normalized()) * Eigen::Scaling(3.0f)).matrix();
+  for (auto& p : flat.positions) p = turn * p + Vec3f(5, -7, 11);
+  for (const Order order : {Order::kBatched, Order::kGreedy}) {
+    SCOPED_TRACE(order == Order::kBatched ? "batched" : "greedy");
+    TriMesh m = flat;
+    SimplifyParams p = to_faces(8);
+    p.order = order;
+    const SimplifyReport r = simplify(m, p);
+    EXPECT_EQ(r.output_faces, 8u);
+    EXPECT_FALSE(r.stopped_early);
+    EXPECT_LT(r.max_cost, 1e-3);  // dimensionless: a collapse that bends costs order 1
+    EXPECT_NEAR(surface_area(m), 9.0, 1e-3);
+    EXPECT_TRUE(check_topology(m).clean()) << check_topology(m).summary();
+  }
+}
+
 // Flags the unit square grid's border vertices as locked; returns their positions.
 std::vector<Vec3f> lock_border(const TriMesh& m, std::vector<std::uint8_t>& locked) {
   locked.assign(m.vertex_count(), 0);

@@ -38,9 +38,9 @@
 // the pass made stale waits; after the pass every edge at a changed vertex is re-costed (so
 // costs are always exact when an edge is collapsed), sorted and merged back into the list. This
 // is the independent-set ordering of meshoptimizer and of "multiple choice" decimation with the
-// paper's cost: each pass spreads its collapses over the mesh. On the head scan it gives 6-11%
+// paper's cost: each pass spreads its collapses over the mesh. On the head scan it gives 9-11%
 // less RMS error than the one-at-a-time order at 80-98% (bench_simplify, rows booth and
-// booth-greedy), at about 1.5 times the direction costs (every stale edge is re-costed, where
+// booth-greedy), at 1.9 times the direction costs (every stale edge is re-costed, where
 // the greedy order re-costs one only when it reaches the top).
 //
 // Order::kGreedy: a binary heap of edge costs with lazy invalidation (each vertex carries a
@@ -61,11 +61,13 @@
 // boundary the input did not have.
 //
 // Fixed memory: the working set (halfedge arrays, per-vertex data, the heap) is sized from the
-// input and allocated before the first collapse; the collapse loop allocates nothing. The heap is
-// bounded: when it fills, stale entries are dropped in place. working_set_bytes() says how much it
-// needs.
+// input and allocated before the first collapse; the collapse loop allocates nothing (the heap,
+// the sorted list and the re-cost list hold at most one entry per edge). working_set_bytes() says
+// how much it needs.
 //
-// Complexity: O(F log F) time, O(V + F) memory.
+// Complexity: O(V + F) memory. Time: the greedy order O(F log F); the batched order O(F log F) for
+// the sorts and re-costs plus one sweep of the list per pass (10-20 passes on the head scan at
+// 80-98%; the number depends on the mesh).
 
 #include <cstddef>
 #include <cstdint>
@@ -111,9 +113,10 @@ struct SimplifyParams {
   std::optional<double> rate;
 
   // Weight of Ec against Es/A0. The benchmark (tests/bench/bench_simplify --sweep) chose the
-  // default: on the head scan the whole-mesh RMS rises with the weight (geometric mean over 80-98%:
-  // 1.00 at 0, 1.06 at 0.1, 1.15 at 0.3, 1.40 at 1), so Ec is kept small; at 0.02 it still breaks
-  // ties between flat-area collapses in favour of the flatter edge and guards slivers.
+  // default: on the head scan the whole-mesh RMS rises with the weight (geometric mean over 80-98%,
+  // batched order: 1.000 at 0, 1.010 at 0.02, 1.038 at 0.1, 1.116 at 0.3, 1.298 at 1; the greedy
+  // order's sweep gave 1.00 / 1.01 / 1.06 / 1.15 / 1.40), so Ec is kept small; at 0.02 it still
+  // breaks ties between flat-area collapses in favour of the flatter edge and guards slivers.
   double curvature_weight = 0.02;
   double max_normal_change_deg = 60.0;  // (0, 180]
   Placement placement = Placement::kHalfedge;
