@@ -220,8 +220,9 @@ class Simplifier {
   void try_place(std::uint32_t v);
 
   void build();
-  // One collapse of edge e in its chosen direction (link condition checked); false when illegal.
-  bool collapse_edge(std::uint32_t e, double cost, SimplifyReport& r);
+  // One collapse of edge e in its chosen direction (link condition checked): the kept vertex, or
+  // kNone when the collapse is illegal.
+  std::uint32_t collapse_edge(std::uint32_t e, double cost, SimplifyReport& r);
   void mark_changed(std::uint32_t w);
   void run_greedy(std::size_t target_count, SimplifyReport& r);
   void run_batched(std::size_t target_count, SimplifyReport& r);
@@ -252,7 +253,6 @@ class Simplifier {
   std::vector<std::uint32_t> touched_;       // batched: vertices changed in this pass
   std::vector<std::uint32_t> touched_pass_;  // batched: per vertex, the pass that last touched it
   std::uint32_t pass_ = 0;
-  std::uint32_t last_kept_ = kNone;
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
   double inv_area0_ = 1.0;
@@ -747,16 +747,16 @@ void Simplifier::try_place(std::uint32_t v) {
   if (ok) P_[v] = target_p.cast<float>().cast<double>();
 }
 
-bool Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyReport& r) {
+std::uint32_t Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyReport& r) {
   const bool flip = edge_flip_[e] == 1;
   const bool to_point = edge_flip_[e] == 2;
   const std::uint32_t u = flip ? target(e) : origin(e);
   const std::uint32_t v = flip ? origin(e) : target(e);
   const std::uint32_t huv = flip ? twin_[e] : e;
   const std::uint32_t hvu = flip ? e : twin_[e];
-  if (!link_ok(u, v, huv, hvu)) return false;  // back when a neighbour's collapse re-costs it
+  if (!link_ok(u, v, huv, hvu)) return kNone;  // back when a neighbour's collapse re-costs it
   Vec3d point;
-  if (to_point && !edge_point(u, v, point)) return false;  // cannot happen: costed with it
+  if (to_point && !edge_point(u, v, point)) return kNone;  // cannot happen: costed with it
   // What the collapse changes: the faces u had (now v's), so the fans of u's neighbours (v, the
   // two opposite vertices and the rest of u's ring). A neighbour of v that was not u's keeps
   // its fan, face for face and point for point (v does not move), so its cached costs stay
@@ -777,8 +777,7 @@ bool Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyReport& r) 
     for_each_out(v, [&](std::uint32_t h) { refresh_face(h / 3); });
   }
   mark_changed(v);
-  last_kept_ = v;
-  return true;
+  return v;
 }
 
 void Simplifier::run_greedy(std::size_t target_count, SimplifyReport& r) {
@@ -793,10 +792,11 @@ void Simplifier::run_greedy(std::size_t target_count, SimplifyReport& r) {
       continue;
     }
     heap_remove(e);
-    if (!collapse_edge(e, static_cast<double>(top.cost), r)) continue;
+    const std::uint32_t v = collapse_edge(e, static_cast<double>(top.cost), r);
+    if (v == kNone) continue;
     // v's edges still in the heap are re-costed lazily (they are stale now); the merged ones, and
     // any that were illegal before, are costed now.
-    for_each_edge(last_kept_, [&](std::uint32_t h) {
+    for_each_edge(v, [&](std::uint32_t h) {
       const std::uint32_t c = canonical(h);
       if (heap_pos_[c] == kNone) heap_set(c, cost_edge(c));
     });

@@ -454,44 +454,26 @@ void print_results(std::ostream& out, const std::vector<RowResult>& results, con
       return x && y ? x->first.rms / y->first.rms : kNaN;
     };
   };
+  auto time_ratio = [&](const char* a, const char* b) {  // a's median time over b's
+    return [=, &row](double rate) {
+      const RowResult* x = row(a, rate);
+      const RowResult* y = row(b, rate);
+      return x && y ? x->median_ms() / y->median_ms() : kNaN;
+    };
+  };
+  auto mfaces = [&](const char* a) {
+    return [=, &row](double rate) {
+      const RowResult* x = row(a, rate);
+      return x ? x->mfaces_per_s(in_faces) : kNaN;
+    };
+  };
   const std::vector<Ratio> ratios = {
-      {"booth Mfaces/s", ">= 1.5",
-       [&](double rate) {
-         const RowResult* b = row("booth", rate);
-         return b ? b->mfaces_per_s(in_faces) : kNaN;
-       },
+      {"booth Mfaces/s", ">= 1.5", mfaces("booth"),
        [](double v, double) { return std::optional<bool>(v >= 1.5); }},
-      {"booth speed / CGAL-LT speed (x)",
-       "",
-       [&](double rate) {
-         const RowResult* b = row("booth", rate);
-         const RowResult* c = row("cgal-lt", rate);
-         return b && c ? c->median_ms() / b->median_ms() : kNaN;
-       },
-       {}},
-      {"booth time / meshopt time",
-       "",
-       [&](double rate) {
-         const RowResult* b = row("booth", rate);
-         const RowResult* c = row("meshopt", rate);
-         return b && c ? b->median_ms() / c->median_ms() : kNaN;
-       },
-       {}},
-      {"booth-greedy Mfaces/s",
-       "",
-       [&](double rate) {
-         const RowResult* b = row("booth-greedy", rate);
-         return b ? b->mfaces_per_s(in_faces) : kNaN;
-       },
-       {}},
-      {"booth-greedy time / meshopt time",
-       "",
-       [&](double rate) {
-         const RowResult* b = row("booth-greedy", rate);
-         const RowResult* c = row("meshopt", rate);
-         return b && c ? b->median_ms() / c->median_ms() : kNaN;
-       },
-       {}},
+      {"booth speed / CGAL-LT speed (x)", "", time_ratio("cgal-lt", "booth"), {}},
+      {"booth time / meshopt time", "", time_ratio("booth", "meshopt"), {}},
+      {"booth-greedy Mfaces/s", "", mfaces("booth-greedy"), {}},
+      {"booth-greedy time / meshopt time", "", time_ratio("booth-greedy", "meshopt"), {}},
       {"booth RMS / OpenMesh-ModQuadric RMS", "<= 1", rms_ratio("booth", "openmesh"),
        [](double v, double) { return std::optional<bool>(v <= 1.0); }},
       {"booth RMS / CGAL-LT RMS", "<= 1.25", rms_ratio("booth", "cgal-lt"),
