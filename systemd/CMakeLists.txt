@@ -60,8 +60,12 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
 endif()
 # systemd-mount, systemd-sysusers, systemd-tmpfiles; udev for the rules; findmnt and umount for
-# booth-eject.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd (>= 252), udev, util-linux, mount")
+# booth-eject. The shared libraries come from dpkg-shlibdeps (SHLIBDEPS above), which names only
+# libEGL's dispatcher (libegl1): Mesa's EGL and its DRI drivers (llvmpipe where there is no GPU)
+# are what makes a display for the thumbnails and contact sheet on a board without another GL
+# driver, and the captions are drawn in DejaVu Sans (ui/src/text.cpp).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS
+  "systemd (>= 252), udev, util-linux, mount, libegl-mesa0, libgl1-mesa-dri, fonts-dejavu-core")
 set(BOOTH_DEB_CONTROL "${CMAKE_CURRENT_SOURCE_DIR}/debian/postinst"
   "${CMAKE_CURRENT_SOURCE_DIR}/debian/prerm" "${CMAKE_CURRENT_SOURCE_DIR}/debian/postrm")
 if(EXISTS "${PROJECT_SOURCE_DIR}/config/booth.toml")

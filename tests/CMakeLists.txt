@@ -116,6 +116,18 @@ while(booth_test_costs)
   set_tests_properties(${test} PROPERTIES COST ${cost})
 endwhile()
 
+# The repository's own promises (tests/repo/): every program the tests and scripts call comes from
+# a package that firmware/scripts/debian-packages.txt declares or a minimal Debian root has, so
+# that a fresh machine's `dev test` runs what CI runs; and the checker itself finds what it should.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME repo.declared_tools
+    COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" "${PROJECT_SOURCE_DIR}")
+  add_test(NAME repo.declared_tools_self_test
+    COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" --self-test)
+  set_tests_properties(repo.declared_tools repo.declared_tools_self_test PROPERTIES LABELS repo)
+endif()
+
 # The fuzz targets: libFuzzer programs with BOOTH_FUZZ=ON, else replays of their corpus and crash
 # inputs as the ctests fuzz.* (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)

@@ -29,7 +29,6 @@ data=$2
 boothd="$(dirname "$booth")/boothd"
 head_mesh="$data/igea-head.ply"
 [[ -f $head_mesh ]] || { echo "skip: no $head_mesh"; exit 77; }
-command -v python3 >/dev/null || { echo "skip: no python3"; exit 77; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 here="$(dirname "${BASH_SOURCE[0]}")"

@@ -18,16 +18,25 @@ expect_exit() {
   printf '%s\n' "$out"
 }
 
+# A declared tool (firmware/scripts/debian-packages.txt, the validator from `dev deps`) is missing:
+# a skip (exit 77, ctest's skip code) for a hand-run ctest, a failure under BOOTH_REQUIRE_TOOLS=1,
+# which `firmware/scripts/dev test` (and so CI) sets, so that its run checks what CI checks.
+skip_missing_tool() {
+  if [[ ${BOOTH_REQUIRE_TOOLS:-} == 1 ]]; then
+    fail "$* (declared in firmware/scripts/debian-packages.txt: run firmware/scripts/dev deps)"
+  fi
+  echo "SKIP: $*" >&2
+  exit 77
+}
+
 # The Khronos glTF-Validator (tests/support/gltf_validate.js, from $npm_dir) over FILES, which
-# must number COUNT, each with 0 errors. Without node or the validator it says SKIP and exits 77
-# (ctest's skip code): call it last.
+# must number COUNT, each with 0 errors. Without node or the validator: skip_missing_tool (call it
+# last).
 gltf_validate_or_skip() {
   local npm_dir=$1 count=$2 rc
   shift 2
-  if ! command -v node > /dev/null; then
-    echo "SKIP: node is not installed: the glTF-Validator check did not run" >&2
-    exit 77
-  fi
+  command -v node > /dev/null ||
+    skip_missing_tool "node is not installed: the glTF-Validator check did not run"
   local report
   report=$(mktemp)
   set +e
@@ -37,8 +46,7 @@ gltf_validate_or_skip() {
   cat "$report"
   if [ "$rc" -eq 77 ]; then
     rm -f "$report"
-    echo "SKIP: the glTF-Validator check did not run" >&2
-    exit 77
+    skip_missing_tool "the glTF-Validator is not installed: its check did not run"
   fi
   local valid
   valid=$(grep -c ': 0 errors, ' "$report" || true)

@@ -4,11 +4,12 @@
 
 stick_mounts=()
 
-# Exit 77 (skip) unless mkfs.vfat, fusefat, a usable /dev/fuse and root are here.
+# Exit 77 (skip) unless a usable /dev/fuse and root are here; the tools are declared packages
+# (skip_missing_tool).
 stick_require_fat() {
   local tool
   for tool in mkfs.vfat fsck.vfat fusefat fusermount python3; do
-    command -v "$tool" >/dev/null || { echo "skip: $tool not installed (dosfstools, fusefat)"; exit 77; }
+    command -v "$tool" >/dev/null || skip_missing_tool "$tool not installed (dosfstools, fusefat, python3)"
   done
   [[ -c /dev/fuse && -w /dev/fuse ]] || { echo "skip: no usable /dev/fuse"; exit 77; }
   [[ $(id -u) == 0 ]] || { echo "skip: fusefat mounts need root here"; exit 77; }

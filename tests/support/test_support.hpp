@@ -23,6 +23,13 @@ inline double time_scale() {
   return f >= 1.0 ? f : 1.0;
 }
 
+// True under BOOTH_REQUIRE_TOOLS=1 (firmware/scripts/dev test sets it, and so CI): a declared tool
+// that is missing (node, the glTF-Validator) then fails its test instead of skipping it.
+inline bool require_tools() {
+  const char* s = std::getenv("BOOTH_REQUIRE_TOOLS");
+  return s != nullptr && std::string(s) == "1";
+}
+
 inline std::filesystem::path data_path(const std::string& name) {
   return std::filesystem::path(BOOTH_TEST_DATA_DIR) / name;
 }

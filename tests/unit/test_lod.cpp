@@ -303,7 +303,10 @@ TEST(Sha256, KnownVectors) {
 // Every .glb the suite writes goes through the Khronos glTF-Validator (npm package gltf-validator,
 // installed by `firmware/scripts/dev deps`), which must report zero errors.
 TEST_F(LodHead, EveryGlbPassesTheKhronosValidator) {
-  if (std::system("node --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "node is not installed";
+  if (std::system("node --version > /dev/null 2>&1") != 0) {
+    if (test::require_tools()) FAIL() << "node is not installed (firmware/scripts/dev deps)";
+    GTEST_SKIP() << "node is not installed";
+  }
   const fs::path dir = scratch("validator") / "head-v";
   core::LodSetInfo info;
   info.set_id = "head-v";
@@ -321,7 +324,10 @@ TEST_F(LodHead, EveryGlbPassesTheKhronosValidator) {
                           (dir / "validator.txt").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   const std::string out = read(dir / "validator.txt");
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) GTEST_SKIP() << out;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) {
+    if (test::require_tools()) FAIL() << out;
+    GTEST_SKIP() << out;
+  }
   std::printf("%s", out.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
   // Six files, each "0 errors, 0 warnings"; only the chain has infos (MSFT_lod is not known to the
