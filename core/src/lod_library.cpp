@@ -29,6 +29,11 @@ constexpr const char* kCoverageFormula =
     "min(1, avatar_height_m / (2 d tan(vertical_fov_deg / 2)))";
 // A manifest or an index is a few kilobytes; anything this large is not one.
 constexpr std::size_t kMaxJsonBytes = 64u << 20;
+// The parse is bounded too, not just the file (a stick's index.json may be hostile): the booth's
+// files nest 4 deep, and an index of kMaxLibrarySets sets has about 16 values a set. The DOM of
+// kMaxJsonValues values is a few tens of MiB, inside boothd's budget.
+constexpr int kMaxJsonDepth = 32;
+constexpr std::size_t kMaxJsonValues = kMaxLibrarySets * 32;
 
 [[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why) {
   throw LodLibraryError(path.string() + ": " + std::string(operation) + ": " + why);
@@ -81,12 +86,40 @@ std::string printable(std::string_view s) {
 // ---------------------------------------------------------------------------------------------
 // Reading JSON that may be anything: every access checked, every failure a message with a path.
 
+// The parser's callback: refuses a document nested deeper than kMaxJsonDepth or holding more than
+// kMaxJsonValues values, before it is built (the DOM of 63 MB of brackets took 2.5 GB).
+class JsonBounds {
+ public:
+  JsonBounds(const fs::path& path, std::string_view operation) : path_(path), op_(operation) {}
+  bool operator()(int depth, json::parse_event_t event, json& /*parsed*/) {
+    if (depth > kMaxJsonDepth) {
+      fail(
+          path_, op_,
+          "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels: not a booth JSON file");
+    }
+    if (event == json::parse_event_t::value || event == json::parse_event_t::object_end ||
+        event == json::parse_event_t::array_end) {
+      if (++values_ > kMaxJsonValues) {
+        fail(
+            path_, op_,
+            "holds more than " + std::to_string(kMaxJsonValues) + " values: not a booth JSON file");
+      }
+    }
+    return true;
+  }
+
+ private:
+  const fs::path& path_;
+  std::string_view op_;
+  std::size_t values_ = 0;
+};
+
 json parse_json_text(const fs::path& path, std::string_view operation, const std::string& text) {
   if (text.empty()) fail(path, operation, "the file is empty");
   try {
     // nlohmann's parser keeps its own stack, so deep nesting is a parse error, not a crash. A
     // number too large for any type is out_of_range (406), not parse_error: hence the base class.
-    return json::parse(text);
+    return json::parse(text, JsonBounds(path, operation));
   } catch (const json::exception& e) {
     std::string what = e.what();
     if (const auto at = what.find("] "); at != std::string::npos) what = what.substr(at + 2);
@@ -463,6 +496,10 @@ LibraryIndex index_from_text(const fs::path& path, const std::string& text) {
   r.format(root, kLibraryFormat);
   index.updated_utc = r.string(root, "updated_utc", "");
   const json& sets = r.array(root, "sets", "");
+  if (sets.size() > kMaxLibrarySets) {
+    r.bad("sets", "lists " + std::to_string(sets.size()) + " sets, more than a library holds (" +
+                      std::to_string(kMaxLibrarySets) + ")");
+  }
   for (std::size_t i = 0; i < sets.size(); ++i) {
     const std::string where = "sets[" + std::to_string(i) + "]";
     const json& s = sets[i];
@@ -514,11 +551,15 @@ LibraryIndex add_set_in(const SafeDir& library, const fs::path& set_dir,
   LibraryIndex index = read_index_in(library);
 
   const auto same_id = [&](const LibraryEntry& e) { return e.set_id == manifest.set_id; };
-  if (const auto it = std::find_if(index.sets.begin(), index.sets.end(), same_id);
-      it != index.sets.end() && it->manifest_sha256 != manifest.manifest_sha256) {
+  const auto it = std::find_if(index.sets.begin(), index.sets.end(), same_id);
+  if (it != index.sets.end() && it->manifest_sha256 != manifest.manifest_sha256) {
     fail(library.path(), "add set",
          "set " + manifest.set_id + " is in the library already with another manifest (SHA-256 " +
              it->manifest_sha256 + "); sets are immutable: give the new one another id");
+  }
+  if (it == index.sets.end() && index.sets.size() >= kMaxLibrarySets) {
+    fail(library.path(), "add set",
+         "the library holds " + std::to_string(index.sets.size()) + " sets, the most one holds");
   }
 
   // The copy goes straight into "<library>/<set id>/": each file atomically (temp, fsync, rename),

@@ -296,6 +296,54 @@ TEST_F(HostileStick, AnIndexNamingFoldersTheBoothNeverMakes) {
   EXPECT_FALSE(fs::exists(stick_ / "booth-avatars/scan-1/manifest.json"));
 }
 
+// "[0,0,...,0]" of `n` values.
+std::string many_values(int n) {
+  std::string text = "[";
+  for (int i = 1; i < n; ++i) text += "0,";
+  text += "0]";
+  return text;
+}
+
+// A hostile index.json is refused by its parse's bounds, not by the memory it takes: 63 MB of
+// brackets took boothd to 2.5 GB before the bounds (here 8 MB of them, and of an array of numbers).
+TEST_F(HostileStick, AnIndexOfNestedBracketsOrCountlessValuesIsRefused) {
+  fs::create_directories(stick_ / "booth-avatars");
+  const std::pair<std::string, std::string> cases[] = {
+      {std::string(8u << 20, '['), "nested deeper than 32 levels"},
+      {R"({"format": "booth-lod-library/1", "sets": [)" + std::string(4u << 20, '0') + "]}",
+       "not JSON"},
+      {many_values(400000), "holds more than 320000 values"}};
+  for (const auto& [text, reason] : cases) {
+    write(stick_ / "booth-avatars/index.json", text);
+    const std::string what = add();
+    EXPECT_TRUE(contains(what, "index.json: read index: " + reason)) << what.substr(0, 200);
+    EXPECT_EQ(fs::file_size(stick_ / "booth-avatars/index.json"), text.size());  // not rewritten
+  }
+  EXPECT_FALSE(fs::exists(stick_ / "booth-avatars/scan-1/manifest.json"));
+}
+
+// An index listing more sets than a library holds is refused when read (its entries valid).
+TEST_F(HostileStick, AnIndexOfMoreSetsThanALibraryHoldsIsRefused) {
+  fs::create_directories(stick_ / "booth-avatars");
+  std::string text = R"({"format": "booth-lod-library/1", "updated_utc": "x", "sets": [)";
+  for (std::size_t i = 0; i <= core::kMaxLibrarySets; ++i) {
+    std::string id = "s";
+    id += std::to_string(i);  // (not "s" + to_string: g++ 12's -Wrestrict false positive)
+    if (i > 0) text += ",";
+    text += R"({"set_id": ")";
+    text += id;
+    text += R"(", "path": ")";
+    text += id;
+    text += R"(", "created_utc": "t", "template": null, "mask_preset": null, "faces": [10],
+            "manifest_sha256": "x"})";
+  }
+  text += "]}";
+  write(stick_ / "booth-avatars/index.json", text);
+  const std::string what = add();
+  EXPECT_TRUE(contains(what, "read index: sets: lists 10001 sets, more than a library holds"))
+      << what;
+}
+
 TEST_F(HostileStick, AManifestListingHostileNamesIsNotTheBooths) {
   // A stick's copy whose manifest lists a name outside the folder: not a whole copy; redone.
   const fs::path set = stick_ / "booth-avatars/scan-1";

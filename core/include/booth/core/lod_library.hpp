@@ -146,6 +146,10 @@ struct LibraryEntry {
   std::string manifest_sha256;
 };
 
+// The most sets one library holds: an index listing more is refused when read, and add_set refuses
+// a set beyond it (the reader's bound on a hostile stick's index.json).
+inline constexpr std::size_t kMaxLibrarySets = 10000;
+
 struct LibraryIndex {
   std::string updated_utc;
   std::vector<LibraryEntry> sets;  // sorted by id
@@ -153,8 +157,10 @@ struct LibraryIndex {
 
 // The library's index. A library without index.json (a new one) has an empty index. Throws
 // LodLibraryError "<library>/index.json: read index: <reason>" for an index that is not JSON
-// (garbage, truncated), not an index (wrong format, a missing or mistyped field, a set id that is
-// not valid, a path that is not the set's id) or a link, never crashing; FileError (file_io.hpp,
+// (garbage, truncated, nested deeper than 32 levels, more values than kMaxLibrarySets sets have),
+// not an index (wrong format, a missing or mistyped field, a set id that is not valid, a path that
+// is not the set's id, more than kMaxLibrarySets sets) or a link, never crashing, its memory
+// bounded whatever the file holds; FileError (file_io.hpp,
 // with its errno) when it cannot be read.
 [[nodiscard]] LibraryIndex read_index(const std::filesystem::path& library_dir);
 
@@ -169,7 +175,8 @@ struct LibraryIndex {
 // which the next add_set of the same set completes; one holding a whole copy is left as it is),
 // then replaces index.json atomically, its "updated_utc" set to `now_utc` (empty: the clock's
 // time). Returns the new index. Throws LodLibraryError for an invalid or unverified set, a set id
-// already in the library with another manifest, or an unreadable index (read_index); FileError
+// already in the library with another manifest, a library holding kMaxLibrarySets sets already,
+// or an unreadable index (read_index); FileError
 // when a file cannot be written.
 LibraryIndex add_set(const std::filesystem::path& library_dir, const std::filesystem::path& set_dir,
                      const std::string& now_utc = {});
