@@ -36,6 +36,7 @@ add_executable(booth
   src/cmd_replay.cpp
   src/cmd_crowd.cpp
   src/report.cpp
+  src/outputs.cpp
   src/vector_options.cpp
 )
 target_include_directories(booth PRIVATE src)

@@ -16,6 +16,7 @@
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -65,6 +66,8 @@ void run_clean(CleanOptions& opt) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   opt.params.smoothing.hold_boundary = !opt.no_hold_boundary;
+  check_outputs({opt.input},
+                {{"OUT", opt.output, mesh_extensions()}, {"--report", opt.report, kJsonExtension}});
   try {
     // Settings and the output name are checked before the input is read: a typo in a flag should
     // not cost a full read and clean. A dry run on an empty mesh runs clean()'s own validation.

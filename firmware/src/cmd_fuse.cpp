@@ -41,6 +41,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 #include "vector_options.hpp"
 
@@ -152,6 +153,9 @@ config::MaskFile fused_mask(const config::MaskFile& mask, const std::vector<std:
 void run_fuse(const FuseOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  check_outputs({o.head, o.tpl, o.mask}, {{"OUT", o.output, mesh_extensions()},
+                                          {"--mask-out", o.mask_out, kTomlExtension},
+                                          {"--report", o.report, kJsonExtension}});
   const double neck_fraction = o.neck_fraction.value_or(0.2);
   if (!(neck_fraction > 0.0 && neck_fraction < 1.0)) {
     throw CLI::ValidationError("--neck-fraction",

@@ -19,6 +19,7 @@
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -59,6 +60,7 @@ nlohmann::json error_json(const core::LodError& e) {
 int run_lod(const LodOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  check_outputs({o.in, o.ladder, o.mask}, {{"--report", o.report, kJsonExtension}});
   try {
     // Everything is validated before any work: ladder, mask, formats, id.
     config::LodLadder ladder =

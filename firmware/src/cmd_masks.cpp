@@ -22,6 +22,7 @@
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 #include "vector_options.hpp"
 
@@ -38,6 +39,8 @@ struct MasksOptions {
 
 void run_masks(const MasksOptions& o) {
   using Clock = std::chrono::steady_clock;
+  check_outputs({o.head, o.preset},
+                {{"OUT", o.out, kTomlExtension}, {"--report", o.report, kJsonExtension}});
   core::HeadFrameParams params;
   if (!o.up.empty()) {
     params.up_hint = parse_vec3(o.up);

@@ -28,6 +28,7 @@
 #include "commands.hpp"
 #include "daemon/pipeline.hpp"
 #include "daemon/settings.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -145,6 +146,8 @@ nlohmann::json crop_json(const core::ReconSettings& s) {
 }
 
 void run_reconstruct(const ReconstructOptions& o) {
+  check_outputs({o.in, o.gt_poses, o.gt_mesh, o.config_file},
+                {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
   core::ReconSettings rs;
   try {
     rs = load_recon_settings(o);

@@ -20,6 +20,7 @@
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -55,6 +56,7 @@ core::TriMesh read_any_mesh(const fs::path& path) {
 
 int run_render(const RenderCommandOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
+  check_outputs({o.input}, {{"OUT", o.output, {".png"}}});
   const bool is_set = fs::is_directory(o.input);
   const std::string view = !o.view.empty() ? o.view : is_set ? "sheet" : "three-quarter";
   std::optional<std::pair<int, int>> size;

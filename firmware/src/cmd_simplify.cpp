@@ -14,6 +14,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/simplify.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -35,6 +36,8 @@ struct SimplifyOptions {
 void run_simplify(const SimplifyOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  check_outputs({o.in, o.mask},
+                {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
   try {
     core::TriMesh mesh = core::read_mesh(o.in);
     core::SimplifyParams params;

@@ -18,6 +18,7 @@
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -94,6 +95,13 @@ nlohmann::json matrix_json(const Eigen::Isometry3d& t) {
   return m;
 }
 
+// PATH with its extension replaced by EXT (empty for an empty PATH: an output not asked for).
+std::filesystem::path beside(const std::string& path, const char* ext) {
+  if (path.empty()) return {};
+  std::filesystem::path p = std::filesystem::absolute(path);
+  return p.replace_extension(ext);
+}
+
 void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettings& s,
                         const core::TriMesh& placed, std::int64_t frames) {
   const std::filesystem::path gt = o.ground_truth;
@@ -105,8 +113,7 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
   }
   core::write_mesh(gt, ref);
 
-  std::filesystem::path poses = gt;
-  poses.replace_extension(".poses.json");
+  const std::filesystem::path poses = beside(o.ground_truth, ".poses.json");
   const device::Intrinsics k = device::virtual_kinect_intrinsics(s.width, s.height);
   nlohmann::json j = {
       {"recording", o.out},
@@ -146,6 +153,11 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
 }
 
 void run_synth(const SynthOptions& o) {
+  check_outputs({o.mesh}, {{"OUT", o.out, {".oni"}},
+                           {"--ground-truth", o.ground_truth, mesh_extensions()},
+                           {"--ground-truth's poses", beside(o.ground_truth, ".poses.json"), {}},
+                           {"--camera-config", o.camera_config, {}},
+                           {"--camera-config's mesh", beside(o.camera_config, ".ply"), {}}});
   try {
     device::VirtualKinectSettings s;
     s.width = o.resolution == "320x240" ? 320 : 640;
@@ -196,8 +208,8 @@ void run_synth(const SynthOptions& o) {
     if (!o.camera_config.empty()) {
       // The same scene as a live camera: the driver reads this file when OpenNI2 opens
       // "booth-virtual-kinect:<file>" and delivers frames in real time, without end.
-      std::filesystem::path mesh_path = std::filesystem::absolute(o.camera_config);
-      mesh_path.replace_extension(".ply");
+      const std::filesystem::path mesh_path =
+          beside(std::filesystem::absolute(o.camera_config).string(), ".ply");
       core::write_mesh(mesh_path, placed);
       device::VirtualKinectSettings live = s;
       live.mesh = mesh_path;

@@ -29,6 +29,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 #include "vector_options.hpp"
 
@@ -70,6 +71,11 @@ config::HeadScaleRange parse_scale(const std::string& text) {
   return r;
 }
 
+// The body mesh `booth template` writes beside its TOML: <OUT's stem>.ply.
+std::filesystem::path template_mesh_path(const std::filesystem::path& toml) {
+  return toml.parent_path() / (toml.stem().string() + ".ply");
+}
+
 void run_template(const TemplateOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -95,6 +101,10 @@ void run_template(const TemplateOptions& o) {
   const config::HeadScaleRange scale = parse_scale(o.head_scale);
   std::optional<core::Plane> given;
   if (!o.cut_plane.empty()) given = parse_plane("--cut-plane", o.cut_plane);
+  // Then the outputs: the TOML and the mesh beside it.
+  check_outputs({o.input}, {{"OUT", o.output, kTomlExtension},
+                            {"OUT's mesh", template_mesh_path(o.output), mesh_extensions()},
+                            {"--report", o.report, kJsonExtension}});
 
   try {
     core::TriMesh body = core::read_mesh(o.input);
@@ -162,8 +172,7 @@ void run_template(const TemplateOptions& o) {
     tpl.name = o.name.empty() ? o.input.stem().string() : o.name;
     tpl.licence = o.licence.empty() ? "unknown (no --licence given to booth template)" : o.licence;
     if (o.licence.empty()) spdlog::warn("template: no --licence given; the TOML says \"unknown\"");
-    const std::filesystem::path mesh_path =
-        o.output.parent_path() / (o.output.stem().string() + ".ply");
+    const std::filesystem::path mesh_path = template_mesh_path(o.output);
     tpl.mesh = mesh_path.filename().string();
     tpl.units = config::LengthUnit::kMetre;
     tpl.up = config::kPlusY;

@@ -1,0 +1,83 @@
+#include "outputs.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <system_error>
+
+namespace booth::firmware {
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void refuse(const OutputFile& out, const std::string& why) {
+  throw OutputError(out.flag + " " + out.path.string() + ": " + why);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// Both paths name the same file: the same inode where both exist, else the same absolute path.
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec) && !ec) return true;
+  const fs::path abs_a = fs::weakly_canonical(fs::absolute(a), ec);
+  if (ec) return false;
+  const fs::path abs_b = fs::weakly_canonical(fs::absolute(b), ec);
+  return !ec && abs_a == abs_b;
+}
+
+void check_extension(const OutputFile& out) {
+  if (out.extensions.empty()) return;
+  const std::string ext = lower(out.path.extension().string());
+  if (std::find(out.extensions.begin(), out.extensions.end(), ext) == out.extensions.end()) {
+    refuse(out, (ext.empty() ? std::string("no extension") : "the extension '" + ext + "'") +
+                    ": must be " + joined(out.extensions));
+  }
+}
+
+void check_destination(const OutputFile& out) {
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(out.path, ec);
+  if (!ec && st.type() != fs::file_type::not_found && st.type() != fs::file_type::regular) {
+    refuse(out,
+           "exists and is not a regular file (a folder, a device, a FIFO or a link): the "
+           "booth replaces only files");
+  }
+  fs::path folder = fs::absolute(out.path).parent_path();
+  if (!fs::is_directory(folder, ec))
+    refuse(out, "its folder " + folder.string() + " does not exist");
+}
+
+}  // namespace
+
+std::vector<std::string> mesh_extensions() {
+  return {".ply", ".obj"};
+}
+
+void check_outputs(const std::vector<fs::path>& inputs, const std::vector<OutputFile>& outputs) {
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const OutputFile& out = outputs[i];
+    if (out.path.empty()) continue;
+    check_destination(out);
+    check_extension(out);
+    for (const fs::path& in : inputs) {
+      if (!in.empty() && same_file(in, out.path)) refuse(out, "is an input of the command");
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      if (!outputs[k].path.empty() && same_file(outputs[k].path, out.path)) {
+        refuse(out, "is also " + outputs[k].flag);
+      }
+    }
+  }
+}
+
+}  // namespace booth::firmware

@@ -1,0 +1,38 @@
+#pragma once
+// The one check every `booth` command makes of the files it is about to write, before any work:
+// an output must not be one of the command's inputs or another of its outputs, must not be
+// something other than a regular file where it exists already (a folder, a device node, a FIFO, a
+// symbolic link), must sit in a folder that exists, and must carry one of the extensions its
+// command writes.
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace booth::firmware {
+
+// A refused output: "<flag> <path>: <reason>". main() maps it, as every bad input, to exit 3.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct OutputFile {
+  std::string flag;                     // how the user named it: "OUT", "--report"
+  std::filesystem::path path;           // empty: not asked for, not checked
+  std::vector<std::string> extensions;  // accepted, lower case with the dot; empty: any
+};
+
+// The extensions of the mesh writers (core::write_mesh), of JSON reports and of TOML files.
+std::vector<std::string> mesh_extensions();
+inline const std::vector<std::string> kJsonExtension{".json"};
+inline const std::vector<std::string> kTomlExtension{".toml"};
+
+// Throws OutputError for the first output that breaks a rule above. `inputs` are the files the
+// command reads (empty paths ignored); an output is "the same" as one when both name the same
+// file (std::filesystem::equivalent) or the same absolute path.
+void check_outputs(const std::vector<std::filesystem::path>& inputs,
+                   const std::vector<OutputFile>& outputs);
+
+}  // namespace booth::firmware
