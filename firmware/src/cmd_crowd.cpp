@@ -195,7 +195,8 @@ void add_crowd_command(CLI::App& app) {
       ->check(CLI::Range(-500.0, 500.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of the agents' placement and speeds")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_option("--report", o->report, "write a JSON report here");
   cmd->callback([o] {
     const int rc = run_crowd_command(*o);

@@ -150,6 +150,8 @@ config::MaskFile fused_mask(const config::MaskFile& mask, const std::vector<std:
   return out;
 }
 
+constexpr std::size_t kMaxBandRings = 100;
+
 void run_fuse(const FuseOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -172,6 +174,11 @@ void run_fuse(const FuseOptions& o) {
   if (!o.cut_plane.empty() && !head_frame_cut) given = parse_plane("--cut-plane", o.cut_plane);
   if (o.band_width == 0.0 && o.band_rings < 1) {
     throw CLI::ValidationError("--band-rings", "must be at least 1");
+  }
+  // A band is a few rings of faces beside its loop; a million rings runs for minutes.
+  if (o.band_rings > kMaxBandRings) {
+    throw CLI::ValidationError("--band-rings", std::to_string(o.band_rings) + ": at most " +
+                                                   std::to_string(kMaxBandRings));
   }
   if (!(o.band_width >= 0.0)) throw CLI::ValidationError("--band-width", "must be at least 0");
   const config::LengthUnit units = *config::parse_length_unit(o.units);
@@ -438,7 +445,8 @@ void add_fuse_command(CLI::App& app) {
   sub->add_option("--band-rings", opt->band_rings,
                   "with --band-width 0: width of each fusion band in rings of faces next to its "
                   "loop (default 2)")
-      ->type_name("N");
+      ->type_name("N")
+      ->check(kUnsigned);
   sub->add_option("--band-width", opt->band_width,
                   "width of each fusion band in metres along the edges from its loop (default "
                   "0.03; 0: use --band-rings)")

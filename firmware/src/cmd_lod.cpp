@@ -241,13 +241,15 @@ void add_lod_command(CLI::App& app) {
   cmd->add_option("--library", o->library,
                   "also add the set to this library folder (index.json replaced atomically)");
   cmd->add_option("--seed", o->seed, "seed of Algorithm 1's rand() and of the error samples")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_option("--samples", o->samples, "error samples per direction and level")
       ->check(CLI::Range(std::size_t{1}, std::size_t{10000000}))
       ->capture_default_str();
   cmd->add_option("--memory-budget-mb", o->memory_budget_mb,
                   "refuse a simplify step whose working set exceeds this (MiB; 0: no limit)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_option("--report", o->report, "write a JSON report here");
   cmd->callback([o] {
     const int rc = run_lod(*o);

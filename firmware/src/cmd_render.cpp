@@ -78,10 +78,6 @@ int run_render(const RenderCommandOptions& o) {
       set = ui::load_set(o.input);
       levels = set->levels();
       title = set->manifest.set_id;
-      if (o.level >= levels.size()) {
-        spdlog::error("{}: --level {}: the set has {} levels", o.input, o.level, levels.size());
-        return kExitUsage;
-      }
     } else {
       mesh = read_any_mesh(o.input);
       if (mesh.empty()) {
@@ -91,6 +87,11 @@ int run_render(const RenderCommandOptions& o) {
       title = fs::path(o.input).filename().string();
       levels.push_back(
           {fs::path(o.input).stem().string(), mesh.faces.size(), 0.0, 0.0, 0.0, &mesh});
+    }
+    if (o.level >= levels.size()) {
+      spdlog::error("{}: --level {}: the {} has {} level{}", o.input, o.level,
+                    is_set ? "set" : "mesh", levels.size(), levels.size() == 1 ? "" : "s");
+      return kExitUsage;
     }
 
     ui::Renderer renderer;
@@ -161,7 +162,8 @@ void add_render_command(CLI::App& app) {
                   "WxH pixels: of the picture (default 640x480), or with --view sheet of each "
                   "picture in the sheet (default 200x260)");
   cmd->add_option("--level", o->level, "for a set and a single view: the level to show")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->callback([o] {
     const int rc = run_render(*o);
     if (rc != kExitOk) throw CLI::RuntimeError(rc);

@@ -126,7 +126,8 @@ void add_simplify_command(CLI::App& app) {
       "detail with cost (rand() + a) * Ebar. The input must be manifold: run `booth clean` first.");
   cmd->add_option("IN", o->in, "input mesh (.ply, .obj, .off)")->required();
   cmd->add_option("OUT", o->out, "output mesh (.ply binary by default, .obj)")->required();
-  auto* faces = cmd->add_option("--faces", o->faces, "target face count (at least 4)");
+  auto* faces =
+      cmd->add_option("--faces", o->faces, "target face count (at least 4)")->check(kUnsigned);
   auto* rate = cmd->add_option("--rate", o->rate,
                                "share of faces to remove, in [0, 1): 0.9 keeps 10% (the paper's "
                                "simplification rate)")
@@ -135,7 +136,8 @@ void add_simplify_command(CLI::App& app) {
   rate->excludes(faces);
   cmd->add_option("--mask", o->mask, "preserved regions, TOML (see config/masks/)");
   cmd->add_option("--seed", o->seed, "seed of Algorithm 1's rand(); same seed, same file")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_option("--placement", o->placement,
                   "halfedge: the kept vertex stays (the paper); quadric: it then moves to the "
                   "quadric-optimal point; candidates: the paper's cost also weighs moving both "
@@ -158,7 +160,8 @@ void add_simplify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--memory-budget-mb", o->memory_budget_mb,
                   "refuse, up front, an input whose working set exceeds this (MiB; 0: no limit)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_flag("--ascii", o->ascii, "write ASCII PLY instead of binary");
   cmd->add_option("--report", o->report, "write a JSON report here");
   cmd->callback([o, faces, rate] {

@@ -152,6 +152,24 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
               poses.c_str(), static_cast<long long>(frames));
 }
 
+// The most frames one recording holds: half an hour at 30 fps (at 640x480 about 20 GB).
+constexpr std::int64_t kMaxSynthFrames = 54000;
+
+// The frames to record: --frames, else one turn at `degrees_per_frame`, which must then turn.
+std::int64_t recording_frames(const SynthOptions& o, double degrees_per_frame) {
+  if (!o.frames && std::abs(degrees_per_frame) < 360.0 / kMaxSynthFrames) {
+    throw std::invalid_argument(fmt::format(
+        "--degrees-per-frame {}: one turn would take more than {} frames; give --frames",
+        degrees_per_frame, kMaxSynthFrames));
+  }
+  const std::int64_t frames = o.frames.value_or(std::llround(360.0 / std::abs(degrees_per_frame)));
+  if (frames < 1 || frames > kMaxSynthFrames) {
+    throw std::invalid_argument("--frames " + std::to_string(frames) + ": must be 1 to " +
+                                std::to_string(kMaxSynthFrames));
+  }
+  return frames;
+}
+
 void run_synth(const SynthOptions& o) {
   check_outputs({o.mesh}, {{"OUT", o.out, {".oni"}},
                            {"--ground-truth", o.ground_truth, mesh_extensions()},
@@ -169,11 +187,7 @@ void run_synth(const SynthOptions& o) {
     s.floor_m = o.floor;
     s.noise = !o.no_noise;
     device::validate(s);
-    const std::int64_t frames =
-        o.frames.value_or(std::llround(360.0 / std::max(std::abs(s.degrees_per_frame), 1e-3)));
-    if (frames < 1) {
-      throw std::invalid_argument("--frames " + std::to_string(frames) + ": must be at least 1");
-    }
+    const std::int64_t frames = recording_frames(o, s.degrees_per_frame);
 
     const core::TriMesh placed = place(core::read_mesh(o.mesh), o);
     // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
@@ -255,7 +269,8 @@ void add_synth_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 3.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "noise seed: the same seed gives the same frames")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kUnsigned);
   cmd->add_option("--ground-truth", o->ground_truth,
                   "write the mesh as placed in the first camera frame (metres) here, and the true "
                   "camera poses beside it (GT.poses.json); the head alone, never the shoulders, "
