@@ -5,6 +5,7 @@ add_library(booth_config
   src/body_template.cpp
   src/lod_ladder.cpp
   src/booth_config.cpp
+  src/names.cpp
 )
 add_library(booth::config ALIAS booth_config)
 target_include_directories(booth_config PUBLIC include)

@@ -9,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "booth/config/names.hpp"
 #include "toml_check.hpp"
 
 namespace booth::config {
@@ -137,6 +138,25 @@ Field path_field(std::string section, std::string key, Ref<std::filesystem::path
           std::move(comment)};
 }
 
+// A folder below the stick's mount point: a relative path of plain names (names.hpp), so that no
+// setting can point the library outside the stick ("../escape", "/abs", "a/../b", ".").
+Field stick_folder_field(std::string section, std::string key, Ref<std::string> ref,
+                         std::string comment) {
+  return {section, key,
+          [ref](BoothConfig& c, const toml::node& n, const std::string& name, const Context& ctx) {
+            std::string v = string_value(n, name, ctx);
+            if (!safe_relative_path(v)) {
+              ctx.check.fail(n, name,
+                             "\"" + v +
+                                 "\" must be a folder below the stick's root: plain names joined "
+                                 "by '/' (no '.', '..', empty or absolute part, no control "
+                                 "character)");
+            }
+            ref(c) = std::move(v);
+          },
+          [ref](const BoothConfig& c) { return echo_string(cref(ref, c)); }, std::move(comment)};
+}
+
 // A GPIO line: a name or an offset (written as an integer, kept as its decimal string).
 std::string line_value(const toml::node& n, const std::string& name, const Context& ctx) {
   if (const auto* i = n.as_integer()) {
@@ -251,9 +271,9 @@ const std::vector<Field>& fields() {
           "storage", "media_root",
           [](BoothConfig& c) -> std::filesystem::path& { return c.storage.media_root; },
           "USB sticks are mounted below this folder"),
-      string_field(
+      stick_folder_field(
           "storage", "library", [](BoothConfig& c) -> std::string& { return c.storage.library; },
-          {}, false, "the avatar library's folder on the stick"),
+          "the avatar library's folder on the stick"),
       int_field(
           "storage", "min_spool_free_mb",
           [](BoothConfig& c) -> int& { return c.storage.min_spool_free_mb; }, 0, 1 << 20,
@@ -456,7 +476,36 @@ void apply_booth_override(BoothConfig& base, std::string_view assignment,
   apply_booth_config_text(base, text, source, base_dir);
 }
 
+namespace {
+
+// The path as the kernel would resolve it (links followed where they exist), for comparing.
+std::filesystem::path resolved(const std::filesystem::path& p) {
+  std::error_code ec;
+  std::filesystem::path r = std::filesystem::weakly_canonical(std::filesystem::absolute(p), ec);
+  return ec ? std::filesystem::absolute(p).lexically_normal() : r;
+}
+
+// True when `inner` is `outer` or lies below it.
+bool within(const std::filesystem::path& inner, const std::filesystem::path& outer) {
+  const auto [end, at] = std::mismatch(outer.begin(), outer.end(), inner.begin(), inner.end());
+  return end == outer.end() || (std::next(end) == outer.end() && end->empty());
+}
+
+}  // namespace
+
+void check_folders_apart(const std::string& a_name, const std::filesystem::path& a,
+                         const std::string& b_name, const std::filesystem::path& b) {
+  const std::filesystem::path ra = resolved(a);
+  const std::filesystem::path rb = resolved(b);
+  if (within(ra, rb) || within(rb, ra)) {
+    throw ConfigError(a_name + " = " + echo_string(a.string()) + ", " + b_name + " = " +
+                      echo_string(b.string()) +
+                      ": must not be the same folder or one inside the other");
+  }
+}
+
 void check_booth_config(const BoothConfig& c) {
+  check_folders_apart("storage.spool", c.storage.spool, "storage.media_root", c.storage.media_root);
   if (c.recon.crop_near_m >= c.recon.crop_far_m) {
     throw ConfigError("recon.crop_near_m = " + echo_float(c.recon.crop_near_m) +
                       ": must be less than recon.crop_far_m = " + echo_float(c.recon.crop_far_m));

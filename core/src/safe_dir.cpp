@@ -94,27 +94,6 @@ UniqueFd open_regular(const SafeDir& d, std::string_view name, std::string_view 
 
 }  // namespace
 
-bool safe_name(std::string_view name) {
-  if (name.empty() || name.size() > 255 || name == "." || name == "..") return false;
-  return std::none_of(name.begin(), name.end(), [](char c) {
-    const auto u = static_cast<unsigned char>(c);
-    return c == '/' || u < 0x20 || u == 0x7f;
-  });
-}
-
-bool safe_relative_path(std::string_view relative) {
-  if (relative.empty() || relative.front() == '/') return false;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t slash = relative.find('/', start);
-    const std::string_view part =
-        relative.substr(start, slash == std::string_view::npos ? relative.npos : slash - start);
-    if (!safe_name(part)) return false;
-    if (slash == std::string_view::npos) return true;
-    start = slash + 1;
-  }
-}
-
 SafeDir SafeDir::open_root(const fs::path& root) {
   const int fd = ::open(root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) fail(root, "open folder", std::strerror(errno), errno);

@@ -34,4 +34,18 @@ refused 2 "$booth" fuse "$head_mesh" "$data/makehuman-body.obj" "$tmp/f.ply" --b
 refused 3 "$booth" synth "$head_mesh" "$tmp/r.oni" --degrees-per-frame 0 \
   "--degrees-per-frame 0: one turn would take more than 54000 frames; give --frames"
 refused 3 "$booth" synth "$head_mesh" "$tmp/r.oni" --frames 54001 "--frames 54001: must be 1 to 54000"
+# boothd's settings, checked at start (booth replay runs boothd's code): a library folder off the
+# stick (accepted, it failed after a whole scan, on every stick) and a spool inside the media
+# root (the next start moved the stick's library into the spool's quarantine/).
+media=$(mktemp -d)
+trap 'rm -rf "$tmp" "$media"' EXIT
+for library in ../escape /abs a/../b .; do
+  refused 3 "$booth" replay "$tmp/none.oni" --media "$media" --spool "$media.spool" \
+    --set "storage.library=$library" "storage.library = \"$library\": \"$library\" must be a folder below the stick's root"
+done
+refused 3 "$booth" replay "$tmp/none.oni" --media "$media" --spool "$media/spool" \
+  "--media = \"$media\": must not be the same folder or one inside the other"
+refused 3 "$booth" replay "$tmp/none.oni" --media "$media" --spool "$media.spool" \
+  --set "storage.media_root=$media.spool/sticks" "must not be the same folder or one inside the other"
+[[ -z $(ls -A "$media") && ! -e $media.spool ]] || fail "a refused start made folders"
 echo "flags: every bad flag refused up front"

@@ -66,6 +66,52 @@ TEST(BoothConfig, ErrorsNamePlaceKeyValueAndReason) {
   EXPECT_NE(error_of("camera = 3\n").find("camera = 3: must be a table"), std::string::npos);
 }
 
+// storage.library is a folder below the stick's root, refused at start with its place in the file
+// (it was accepted and failed only after a whole scan, on every stick).
+TEST(BoothConfig, TheLibraryFolderStaysOnTheStick) {
+  for (const std::string bad : {"../escape", "/abs", "a/../b", ".", "a//b", "./a", ""}) {
+    EXPECT_EQ(error_of("[storage]\nlibrary = \"" + bad + "\"\n"),
+              "booth.toml:2:11: storage.library = \"" + bad + "\": \"" + bad +
+                  "\" must be a folder below the stick's root: plain names joined by '/' (no '.', "
+                  "'..', empty or absolute part, no control character)");
+  }
+  BoothConfig c = default_booth_config(kData);
+  apply_booth_config_text(c, "[storage]\nlibrary = \"scans/booth-avatars\"\n", "b.toml", "/");
+  EXPECT_EQ(c.storage.library, "scans/booth-avatars");
+  EXPECT_THROW(apply_booth_override(c, "storage.library=../escape", "/"), ConfigError);
+}
+
+// The spool and the media root apart: the same folder, a spool on the stick, the media root in the
+// spool are refused (the next start moved the stick's library into the spool's quarantine/).
+TEST(BoothConfig, TheSpoolAndTheMediaRootAreApart) {
+  const std::pair<std::string, std::string> overlapping[] = {
+      {"/srv/booth", "/srv/booth"},
+      {"/media/booth/stick/spool", "/media/booth"},
+      {"/var/spool/booth", "/var/spool/booth/media"},
+      {"/srv/booth/", "/srv/booth"},
+      {"/srv/a/../booth", "/srv/booth/m"}};
+  for (const auto& [spool, media] : overlapping) {
+    BoothConfig c = default_booth_config(kData);
+    c.storage.spool = spool;
+    c.storage.media_root = media;
+    try {
+      check_booth_config(c);
+      ADD_FAILURE() << spool << " and " << media << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("must not be the same folder or one inside the other"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  BoothConfig c = default_booth_config(kData);
+  c.storage.spool = "/var/spool/booth";
+  c.storage.media_root = "/media/booth";
+  EXPECT_NO_THROW(check_booth_config(c));
+  c.storage.spool = "/srv/booth-spool";  // a sibling whose name starts with the other's
+  c.storage.media_root = "/srv/booth";
+  EXPECT_NO_THROW(check_booth_config(c));
+}
+
 TEST(BoothConfig, ABadFileChangesNothing) {
   BoothConfig c = default_booth_config(kData);
   const BoothConfig before = c;

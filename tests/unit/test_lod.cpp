@@ -540,8 +540,8 @@ TEST_F(LodLibrary, GarbageIndexIsAClearErrorNeverACrash) {
   EXPECT_EQ(with_index(R"({"sets": [{"faces": [1)" + std::string(400, '8') + "]}]}")
                 .substr(0, p.size() + 30),
             p + ": read index: not JSON (number");
-  // Deep nesting: the parser keeps its own stack.
-  EXPECT_NE(with_index(std::string(200000, '[')).find(": read index: not JSON ("),
+  // Deep nesting: refused at the parse's depth bound, before the document is built.
+  EXPECT_NE(with_index(std::string(200000, '[')).find(": read index: nested deeper than 32 levels"),
             std::string::npos);
   // A garbage index also stops add_set, which would otherwise drop the sets it lists.
   write(lib / "index.json", "garbage");

@@ -97,6 +97,10 @@ int run_daemon_cli(const DaemonCli& cli) {
     const std::filesystem::path file =
         cli.config_file.empty() ? default_config_file() : cli.config_file;
     o.config = load_settings(file, overrides);
+    // --media stands in for storage.media_root: the same rule.
+    if (!cli.media.empty()) {
+      config::check_folders_apart("storage.spool", o.config.storage.spool, "--media", cli.media);
+    }
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "boothd: bad settings: %s\n", e.what());
     return kDaemonExitConfig;

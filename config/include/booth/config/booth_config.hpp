@@ -146,9 +146,15 @@ void apply_booth_config_text(BoothConfig& base, std::string_view text, std::stri
 void apply_booth_override(BoothConfig& base, std::string_view assignment,
                           const std::filesystem::path& base_dir);
 
-// Checks what no single key can: the relations between keys (crop_near < crop_far, ...) and that
-// the preset files exist. Throws ConfigError "<key>: <reason>".
+// Checks what no single key can: the relations between keys (crop_near < crop_far, the spool and
+// the media root apart, ...) and that the preset files exist. Throws ConfigError "<key>: <reason>".
 void check_booth_config(const BoothConfig& config);
+
+// Throws ConfigError "<a_name> = "<a>", <b_name> = "<b>": must not be the same folder or one
+// inside the other" when the two folders overlap (links followed where they exist): a spool on a
+// stick leaves with it, and a media root holding the spool takes the spool's folders for sticks.
+void check_folders_apart(const std::string& a_name, const std::filesystem::path& a,
+                         const std::string& b_name, const std::filesystem::path& b);
 
 // The settings as a TOML file that apply_booth_config_file reads back to the same values.
 [[nodiscard]] std::string to_toml(const BoothConfig& config);

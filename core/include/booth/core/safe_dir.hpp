@@ -19,19 +19,14 @@
 #include <string>
 #include <string_view>
 
+#include "booth/config/names.hpp"
 #include "booth/core/file_io.hpp"
 
 namespace booth::core {
 
-// True when `name` is one plain path component the booth may use on a stick: 1-255 bytes, not "."
-// or "..", no '/', no NUL, no control character (a newline in a name breaks every log and list),
-// no byte 0x7f. The booth's own names (set ids, lod0.glb, index.json) all pass; the check is for
-// names read back from the stick (index.json, manifests) and for the configured library folder.
-[[nodiscard]] bool safe_name(std::string_view name);
-
-// True when every component of `relative` (split at '/') is a safe_name; false for an empty or
-// absolute path.
-[[nodiscard]] bool safe_relative_path(std::string_view relative);
+// The stick's name rules (booth/config/names.hpp): safe_name, safe_relative_path.
+using config::safe_name;
+using config::safe_relative_path;
 
 // What is at a name, without following a link.
 enum class EntryKind { kMissing, kFile, kFolder, kLink, kOther };
