@@ -240,6 +240,9 @@ class Daemon {
   MemoryNeed need_;
   bool need_known_ = false;
   bool stick_present_ = false;
+  // Why the stick that is in refused the last export ("" when it took one or none was tried): a
+  // job that waits for a stick then waits for another one.
+  std::string stick_refusal_;
 
   std::deque<std::string> to_process_;
   std::deque<std::string> to_export_;
@@ -659,6 +662,7 @@ State Daemon::exported(const Event& e) {
     timings_.erase(e.job);  // only the summary reads them: a day of scans keeps none
   }
   to_export_.erase(std::remove(to_export_.begin(), to_export_.end(), e.job), to_export_.end());
+  stick_refusal_.clear();
   give_back_free_memory();
   const State next = next_work(State::kDone);
   return next;
@@ -666,6 +670,7 @@ State Daemon::exported(const Event& e) {
 
 State Daemon::failed(const Event& e) {
   ++jobs_failed_;
+  if (state_ == State::kExporting) stick_refusal_ = e.text;
   if (!options_.summary) timings_.erase(e.job);
   if (!e.job.empty()) {
     try {
@@ -842,6 +847,7 @@ void Daemon::poll_stick() {
   }
   if (present != stick_present_) {
     stick_present_ = present;
+    stick_refusal_.clear();
     spdlog::info("boothd: stick {}", present ? "present" : "absent");
     dispatch(Event{EventKind::kStickChanged, {}, 0.0, ui::ErrorCode::kNone, {}, present});
   }
@@ -856,8 +862,9 @@ bool Daemon::idle_and_finished() const {
   const double since_start = std::chrono::duration<double>(Clock::now() - started_).count();
   if (since_start < script_end_s_ + 3.0) return false;  // a long press lasts a while
   if (state_ == State::kError) return true;
+  // Jobs waiting for a stick are finished with too when none is in or the one in refused them.
   return (state_ == State::kIdle || state_ == State::kDone) && !busy_ && to_process_.empty() &&
-         (to_export_.empty() || !stick_present_);
+         (to_export_.empty() || !stick_present_ || !stick_refusal_.empty());
 }
 
 int Daemon::run() {
@@ -910,12 +917,20 @@ int Daemon::run() {
   if (gpio_thread_.joinable()) gpio_thread_.join();
   if (camera_script_thread_.joinable()) camera_script_thread_.join();
   if (options_.summary) print_summary();
+  if (state_ != State::kError && !to_export_.empty() && !stick_refusal_.empty()) {
+    spdlog::error("boothd: stopped with {} job(s) not exported: the stick refused them: {}",
+                  to_export_.size(), stick_refusal_);
+    return kDaemonExitError;
+  }
   return state_ == State::kError ? kDaemonExitError : kDaemonExitOk;
 }
 
 void Daemon::print_summary() const {
   if (state_ == State::kError) {
     fmt::print("booth: ended in Error: {}: {}\n", ui::error_name(indicator_.error), error_reason_);
+  } else if (!to_export_.empty() && !stick_refusal_.empty()) {
+    fmt::print("booth: ended in {} with {} job(s) waiting for another stick: {}\n",
+               state_name(state_), to_export_.size(), stick_refusal_);
   }
   for (const std::string& id : exported_jobs_) {
     const Timing& t = timings_.at(id);
