@@ -125,7 +125,13 @@ if(Python3_Interpreter_FOUND)
     COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" "${PROJECT_SOURCE_DIR}")
   add_test(NAME repo.declared_tools_self_test
     COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" --self-test)
-  set_tests_properties(repo.declared_tools repo.declared_tools_self_test PROPERTIES LABELS repo)
+  # The shell tests' Python checks are asserts: tests/support/cli.sh keeps PYTHONOPTIMIZE from
+  # voiding them. With it set, an assert that fails must still fail.
+  add_test(NAME repo.python_asserts_hold COMMAND bash -c
+    "source '${CMAKE_CURRENT_SOURCE_DIR}/support/cli.sh' && ! python3 -c 'assert False' 2>/dev/null")
+  set_tests_properties(repo.python_asserts_hold PROPERTIES ENVIRONMENT "PYTHONOPTIMIZE=1")
+  set_tests_properties(repo.declared_tools repo.declared_tools_self_test repo.python_asserts_hold
+    PROPERTIES LABELS repo)
 endif()
 
 # The fuzz targets: libFuzzer programs with BOOTH_FUZZ=ON, else replays of their corpus and crash

@@ -1,5 +1,9 @@
 # Shared by the command-line tests (tests/cli/*.sh): source it after `set -euo pipefail`.
 
+# The tests' library and manifest checks are Python `assert`s: PYTHONOPTIMIZE (or -O) would make
+# them pass unchecked, so it never reaches the Python these tests run.
+unset PYTHONOPTIMIZE
+
 fail() {
   echo "FAIL: $*" >&2
   exit 1
