@@ -18,14 +18,10 @@ trap 'rm -rf "$tmp"' EXIT
 
 source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 
-if ! "$booth" synth "$head_mesh" "$tmp/head.oni" --resolution 320x240 --degrees-per-frame 4 \
-  --frames 90 --seed 2 --ground-truth "$tmp/gt.ply" >"$tmp/synth.log" 2>&1; then
-  if grep -q "virtual Kinect" "$tmp/synth.log"; then
-    echo "skip: no virtual Kinect: $(cat "$tmp/synth.log")"
-    exit 77
-  fi
+# The virtual Kinect is in the tree: a synth that fails fails the test.
+"$booth" synth "$head_mesh" "$tmp/head.oni" --resolution 320x240 --degrees-per-frame 4 \
+  --frames 90 --seed 2 --ground-truth "$tmp/gt.ply" >"$tmp/synth.log" 2>&1 ||
   fail "synth: $(cat "$tmp/synth.log")"
-fi
 
 summary=$("$booth" reconstruct "$tmp/head.oni" "$tmp/head.ply" --report "$tmp/r.json" \
   --ground-truth-poses "$tmp/gt.poses.json") || fail "reconstruct exited $?"

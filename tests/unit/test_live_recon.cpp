@@ -43,18 +43,12 @@ class LiveRecon : public testing::Test {
     vk.height = 240;
     vk.degrees_per_frame = 4.0;
     vk.seed = 5;
-    try {
-      device::record_virtual_kinect(vk, dir_ / "turn.oni", kFrames);
-    } catch (const device::DepthSourceError& e) {
-      skip_ = e.what();
-    }
+    // The virtual Kinect is in the tree: a failure to record fails every test of the suite.
+    device::record_virtual_kinect(vk, dir_ / "turn.oni", kFrames);
   }
   static void TearDownTestSuite() {
     std::error_code ec;
     fs::remove_all(dir_, ec);
-  }
-  void SetUp() override {
-    if (!skip_.empty()) GTEST_SKIP() << "no virtual Kinect here: " << skip_;
   }
 
   static std::unique_ptr<device::DepthSource> recording() {
@@ -118,7 +112,6 @@ class LiveRecon : public testing::Test {
   }
 
   static inline fs::path dir_;
-  static inline std::string skip_;
 };
 
 TEST_F(LiveRecon, KeptUpIsTheReconstructionOfTheRecording) {

@@ -228,10 +228,8 @@ TEST(Recon, RejectsAFrameOfAnotherSize) {
 
 // The bundled head at 3 degrees a frame (Kinect v1 noise), recorded through the virtual Kinect at
 // width x (width * 3 / 4) and read back from the .oni; trajectory and surface error against the
-// ground truth. Skips when the virtual Kinect cannot be loaded here.
+// ground truth. The virtual Kinect is in the tree: a failure to record fails the test.
 struct HeadRun {
-  bool skipped = false;
-  std::string skip_reason;
   int frames = 0;
   int lost = 0;
   std::int64_t closed_at = -1;  // the frame that closed the loop, -1: none
@@ -264,13 +262,7 @@ HeadRun head_run(int width, std::int64_t frames, const ReconSettings& settings =
   vk.height = width * 3 / 4;
   vk.degrees_per_frame = 3.0;
   vk.seed = 3;
-  try {
-    device::record_virtual_kinect(vk, dir / "head.oni", frames);
-  } catch (const device::DepthSourceError& e) {
-    run.skipped = true;
-    run.skip_reason = e.what();
-    return run;
-  }
+  device::record_virtual_kinect(vk, dir / "head.oni", frames);
   auto source = device::open_depth_source("oni", {(dir / "head.oni").string()});
   Reconstructor r(settings);
   device::DepthFrame f;
@@ -306,7 +298,6 @@ HeadRun head_run(int width, std::int64_t frames, const ReconSettings& settings =
 // One turn at 320x240 (120 frames).
 TEST(Recon, HeadTurnMatchesTheGroundTruth) {
   const HeadRun run = head_run(320, 120);
-  if (run.skipped) GTEST_SKIP() << "no virtual Kinect here: " << run.skip_reason;
   ASSERT_EQ(run.frames, 120);
   EXPECT_EQ(run.lost, 0);
   // Issue 4's target is 5 mm over one turn; measured here 3.8 mm RMS, 6.6 mm at worst.
@@ -333,7 +324,6 @@ TEST(Recon, HeadTurnClosesTheLoopAndClosingLowersTheTrajectoryError) {
   ReconSettings open;
   open.loop_closure = false;
   const HeadRun closed = head_run(320, 120, ReconSettings{}, false);
-  if (closed.skipped) GTEST_SKIP() << "no virtual Kinect here: " << closed.skip_reason;
   const HeadRun plain = head_run(320, 120, open, false);
   ASSERT_EQ(closed.frames, 120);
   ASSERT_EQ(plain.frames, 120);
@@ -374,7 +364,6 @@ TEST(Recon, HeadTurnClosesTheLoopAndClosingLowersTheTrajectoryError) {
 // at worst, 0.23 mm mean and 0.28 mm RMS surface error.
 TEST(Recon, HeadTurnAt640x480MatchesTheGroundTruth) {
   const HeadRun run = head_run(640, 36);
-  if (run.skipped) GTEST_SKIP() << "no virtual Kinect here: " << run.skip_reason;
   ASSERT_EQ(run.frames, 36);
   EXPECT_EQ(run.lost, 0);
   EXPECT_LT(run.trajectory.rms_m, 0.004) << "max " << run.trajectory.max_m;
