@@ -132,6 +132,9 @@ int run_crowd_command(const CrowdCommandOptions& o) {
            {"ssim_threshold", o.ssim_threshold}});
     }
     return invisible ? kExitOk : kExitTarget;
+  } catch (const ui::NoDisplayError& e) {
+    spdlog::error("crowd: no EGL display: {}", e.what());
+    return kExitNoDisplay;
   } catch (const ui::RenderError& e) {
     spdlog::error("crowd: {}", e.what());
     return kExitDevice;

@@ -120,6 +120,9 @@ int run_render(const RenderCommandOptions& o) {
                 image.height, view.c_str(), o.input.c_str(), levels.size(),
                 levels.size() == 1 ? "" : "s", ms, renderer.description().c_str());
     return kExitOk;
+  } catch (const ui::NoDisplayError& e) {
+    spdlog::error("render {}: no EGL display: {}", o.input, e.what());
+    return kExitNoDisplay;
   } catch (const ui::RenderError& e) {
     spdlog::error("render {}: {}", o.input, e.what());
     return kExitDevice;

@@ -8,11 +8,12 @@ namespace booth::firmware {
 
 // Exit codes shared by every subcommand.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitUsage = 2;   // bad flags (CLI11 prints the message)
-inline constexpr int kExitInput = 3;   // bad input file or settings: message names it
-inline constexpr int kExitBudget = 4;  // over the memory budget
-inline constexpr int kExitTarget = 5;  // ran, but did not reach the target (report says so)
-inline constexpr int kExitDevice = 6;  // a device or its driver failed: message says which
+inline constexpr int kExitUsage = 2;      // bad flags (CLI11 prints the message)
+inline constexpr int kExitInput = 3;      // bad input file or settings: message names it
+inline constexpr int kExitBudget = 4;     // over the memory budget
+inline constexpr int kExitTarget = 5;     // ran, but did not reach the target (report says so)
+inline constexpr int kExitDevice = 6;     // a device or its driver failed: message says which
+inline constexpr int kExitNoDisplay = 7;  // no EGL display to render with (ui::NoDisplayError)
 
 // The check of every unsigned flag (counts, seeds, sizes, levels): CLI11 reads "-5" into an
 // unsigned variable as 2^64 - 5, so `--faces -5` would mean "no limit". A leading minus sign is

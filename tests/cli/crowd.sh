@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # booth crowd from the command line, small: 60 agents, 2 frames of 160x90 in both modes, the
 # frames written as PNG, the JSON report's fields, and bad input. The frame rates themselves are
-# the benchmark's (README); here they only have to be there. Without an EGL display (exit 6) the
-# test ends with 77 (skipped).
+# the benchmark's (README); here they only have to be there. Without an EGL display (exit 7) the
+# test ends with 77 (skipped), or fails under `dev test` (skip_missing_tool).
 # usage: crowd.sh BOOTH DATA_DIR
 set -euo pipefail
 booth=$1
 data=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q crowd <<<"$help" || fail "booth --help does not list crowd"
@@ -39,10 +39,8 @@ TOML
 rc=0
 "$booth" crowd "$tmp/body-1" --agents 60 --frames 2 --width 160 --height 90 --out "$tmp/frames" \
   --report "$tmp/report.json" --ssim 0 > "$tmp/out.txt" 2> "$tmp/err.txt" || rc=$?
-if [ "$rc" -eq 6 ]; then
-  echo "SKIP: no EGL display: $(cat "$tmp/err.txt")"
-  exit 77
-fi
+# Exit 7 is "no EGL display" alone (Mesa is a declared package: under `dev test` that fails).
+[ "$rc" -ne 7 ] || skip_missing_tool "no EGL display: $(cat "$tmp/err.txt")"
 cat "$tmp/out.txt"
 [ "$rc" -eq 0 ] || fail "booth crowd failed ($rc): $(cat "$tmp/err.txt")"
 grep -qE '^  auto +[0-9.]+' "$tmp/out.txt" || fail "no LOD frame rate"

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # booth render from the command line: a mesh's three views and a LOD set's contact sheet as PNG,
 # the sizes asked for, the same bytes twice, and bad input. Where no EGL display can be opened
-# (exit 6) the test ends with 77 (skipped).
+# (exit 7) the test ends with 77 (skipped), or fails under `dev test` (skip_missing_tool).
 # usage: render.sh BOOTH DATA_DIR
 set -euo pipefail
 booth=$1
 data=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 # PNG width and height from the IHDR chunk (bytes 16-23).
 png_size() { od -An -tu1 -j16 -N8 "$1" | awk '{printf "%dx%d\n", $1*16777216+$2*65536+$3*256+$4, $5*16777216+$6*65536+$7*256+$8}'; }
 
@@ -22,10 +22,8 @@ done
 rc=0
 "$booth" render "$data/makehuman-body.obj" "$tmp/body.png" --view front --size 160x120 \
   > "$tmp/out.txt" 2> "$tmp/err.txt" || rc=$?
-if [ "$rc" -eq 6 ]; then
-  echo "SKIP: no EGL display: $(cat "$tmp/err.txt")"
-  exit 77
-fi
+# Exit 7 is "no EGL display" alone (Mesa is a declared package: under `dev test` that fails).
+[ "$rc" -ne 7 ] || skip_missing_tool "no EGL display: $(cat "$tmp/err.txt")"
 [ "$rc" -eq 0 ] || fail "booth render failed ($rc): $(cat "$tmp/err.txt")"
 cat "$tmp/out.txt"
 [ "$(png_size "$tmp/body.png")" = 160x120 ] || fail "body.png is $(png_size "$tmp/body.png"), not 160x120"

@@ -97,7 +97,8 @@ TEST(CrowdRender, RunsAndChecksSwitches) {
   std::unique_ptr<booth::ui::Renderer> r;
   try {
     r = std::make_unique<booth::ui::Renderer>();
-  } catch (const booth::ui::RenderError& e) {
+  } catch (const booth::ui::NoDisplayError& e) {
+    if (booth::test::require_tools()) FAIL() << "no EGL display: " << e.what();
     GTEST_SKIP() << "no EGL display: " << e.what();
   }
   booth::ui::CrowdSet set;
@@ -150,7 +151,8 @@ TEST(CrowdRender, CullingShowsClosedMeshesWhicheverWayTheyAreWound) {
   std::unique_ptr<booth::ui::Renderer> r;
   try {
     r = std::make_unique<booth::ui::Renderer>();
-  } catch (const booth::ui::RenderError& e) {
+  } catch (const booth::ui::NoDisplayError& e) {
+    if (booth::test::require_tools()) FAIL() << "no EGL display: " << e.what();
     GTEST_SKIP() << "no EGL display: " << e.what();
   }
   booth::core::TriMesh sphere = booth::test::icosphere(3);

@@ -90,12 +90,13 @@ class Render : public ::testing::Test {
   static void SetUpTestSuite() {
     try {
       renderer_ = std::make_unique<booth::ui::Renderer>();
-    } catch (const booth::ui::RenderError& e) {
+    } catch (const booth::ui::NoDisplayError& e) {
       skip_reason_ = e.what();
     }
   }
   static void TearDownTestSuite() { renderer_.reset(); }
   void SetUp() override {
+    if (!renderer_ && booth::test::require_tools()) FAIL() << "no EGL display: " << skip_reason_;
     if (!renderer_) GTEST_SKIP() << "no EGL display: " << skip_reason_;
   }
   static booth::ui::Renderer& renderer() { return *renderer_; }

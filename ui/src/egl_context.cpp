@@ -94,7 +94,7 @@ EglContext::EglContext() : impl_(std::make_unique<Impl>()) {
   auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
       eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (get_platform_display == nullptr || !has_extension(client, "EGL_EXT_platform_base")) {
-    throw RenderError("open EGL display: libEGL has no EGL_EXT_platform_base");
+    throw NoDisplayError("open EGL display: libEGL has no EGL_EXT_platform_base");
   }
 
   // The candidates, in order: (name, platform, native display).
@@ -116,7 +116,7 @@ EglContext::EglContext() : impl_(std::make_unique<Impl>()) {
     }
   }
   if (candidates.empty()) {
-    throw RenderError(
+    throw NoDisplayError(
         "open EGL display: libEGL offers neither EGL_MESA_platform_surfaceless nor "
         "EGL_EXT_platform_device");
   }
@@ -171,7 +171,7 @@ EglContext::EglContext() : impl_(std::make_unique<Impl>()) {
     platform_ = name + " (EGL " + std::to_string(major) + "." + std::to_string(minor) + ")";
     return;
   }
-  throw RenderError("open EGL display: " + tried);
+  throw NoDisplayError("open EGL display: " + tried);
 }
 
 EglContext::~EglContext() {

@@ -37,6 +37,15 @@ class RenderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The one RenderError that says this machine has no renderer at all: no EGL display with a GLES 3
+// context could be opened (no driver, no device). Anything else (a shader that does not compile, a
+// framebuffer the driver refuses) is a plain RenderError: a defect or a limit, not a missing
+// display.
+class NoDisplayError : public RenderError {
+ public:
+  using RenderError::RenderError;
+};
+
 enum class View { kFront, kThreeQuarter, kSide };
 inline constexpr View kAllViews[] = {View::kFront, View::kThreeQuarter, View::kSide};
 
