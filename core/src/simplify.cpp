@@ -304,7 +304,7 @@ void Simplifier::build() {
     }
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
-                                  " is degenerate (repeats a vertex); run core::repair first");
+                                  " is degenerate (repeats a vertex); repair it first (`booth clean`, core::repair)");
     }
     refresh_face(static_cast<std::uint32_t>(f));
     area_sum += 0.5 * fg_[f].a2;
@@ -341,7 +341,7 @@ void Simplifier::build() {
     if (same > 1) {
       throw std::invalid_argument(
           "simplify: edge (" + std::to_string(a) + ", " + std::to_string(b) +
-          ") has more than two faces or inconsistently oriented faces; run core::repair first");
+          ") has more than two faces or inconsistently oriented faces; repair it first (`booth clean`, core::repair)");
     }
     twin_[h] = found;
   }
@@ -349,7 +349,7 @@ void Simplifier::build() {
     const std::uint32_t t0 = twin_[3 * f], t1 = twin_[3 * f + 1];
     if (t0 != kNone && t1 != kNone && t0 / 3 == t1 / 3) {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
-                                  " has a duplicate (the same three vertices); run core::repair");
+                                  " has a duplicate (the same three vertices); repair it first (`booth clean`, core::repair)");
     }
   }
 
@@ -370,8 +370,8 @@ void Simplifier::build() {
     for_each_out(v, [&](std::uint32_t) { ++walked; });
     if (borders > 1 || walked != start[v + 1] - start[v]) {
       throw std::invalid_argument("simplify: vertex " + std::to_string(v) +
-                                  " is non-manifold (its faces form more than one fan); run "
-                                  "core::repair first");
+                                  " is non-manifold (its faces form more than one fan); repair "
+                                  "it first (`booth clean`, core::repair)");
     }
   }
   changed_.assign(nv, 0);

@@ -78,6 +78,10 @@ target_link_libraries(bench_simplify PRIVATE
   CGAL::CGAL CGAL::Eigen3_support meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
   CLI11::CLI11 Threads::Threads)
 
+# The benchmark's own check of its surface-distance code on known cases, as a test.
+add_test(NAME bench.simplify_self_test COMMAND bench_simplify --self-test)
+set_tests_properties(bench.simplify_self_test PROPERTIES LABELS bench)
+
 # bench_fusion: the paper's Table 1 (original and improved FCF fusion) on the bundled head and the
 # default template, the fusion time and a whole LOD set's time; see bench_fusion.cpp.
 add_executable(bench_fusion bench_fusion.cpp)
