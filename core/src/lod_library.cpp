@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
 #include <system_error>
 #include <utility>
 
+#include "booth/config/lod_ladder.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -417,6 +419,19 @@ LodManifest read_manifest(const fs::path& set_dir) {
   return manifest_from_text(path, text);
 }
 
+// A level's switch distance as a ladder has it: LOD0 from 0 m, each next one farther.
+void check_switch_distance(const Reader& r, const std::string& where, double distance,
+                           const std::vector<ManifestLevel>& before) {
+  if (before.empty() && distance != 0.0) {
+    r.bad(where + ".switch_distance_m", "must be 0 for the first level");
+  }
+  if (!before.empty() && !(distance > before.back().switch_distance_m && std::isfinite(distance))) {
+    r.bad(where + ".switch_distance_m", "must be finite and farther than the level before it (" +
+                                            std::to_string(before.back().switch_distance_m) +
+                                            " m)");
+  }
+}
+
 std::vector<ManifestLevel> read_manifest_levels(const fs::path& set_dir) {
   const fs::path path = set_dir / "manifest.json";
   const std::string op = "read manifest";
@@ -425,6 +440,11 @@ std::vector<ManifestLevel> read_manifest_levels(const fs::path& set_dir) {
   r.format(root, kSetFormat);
   const json& levels = r.array(root, "levels", "");
   if (levels.empty()) r.bad("levels", "must not be empty");
+  // A set holds the levels of one ladder (config/lod_ladder.hpp): as many, distances as ordered.
+  if (levels.size() > config::kMaxLadderLevels) {
+    r.bad("levels", std::to_string(levels.size()) + " levels, more than a ladder has (" +
+                        std::to_string(config::kMaxLadderLevels) + ")");
+  }
   std::vector<ManifestLevel> out;
   for (std::size_t i = 0; i < levels.size(); ++i) {
     const std::string where = "levels[" + std::to_string(i) + "]";
@@ -440,10 +460,16 @@ std::vector<ManifestLevel> read_manifest_levels(const fs::path& set_dir) {
     level.rms_percent = r.number(error, "rms_percent_of_diagonal", error_where);
     level.max_percent = r.number(error, "max_percent_of_diagonal", error_where);
     level.switch_distance_m = r.number(l, "switch_distance_m", where);
+    check_switch_distance(r, where, level.switch_distance_m, out);
     const json& glb = r.field(r.field(l, "files", where), "glb", where + ".files");
     level.glb = r.string(glb, "path", where + ".files.glb");
     if (!plain_file_name(level.glb)) {
       r.bad(where + ".files.glb.path", "\"" + level.glb + "\" is not a file name");
+    }
+    for (const ManifestLevel& before : out) {
+      if (before.glb == level.glb) {
+        r.bad(where + ".files.glb.path", "\"" + level.glb + "\" is another level's file too");
+      }
     }
     out.push_back(std::move(level));
   }

@@ -101,11 +101,21 @@ int run_crowd_command(const CrowdCommandOptions& o) {
     nlohmann::json switches = nlohmann::json::array();
     bool invisible = true;
     for (const ui::SwitchCheck& c : checks) {
-      const bool ok = c.ssim >= o.ssim_threshold;
+      // An agent that covers no pixel at its switch distance cannot show that the switch is
+      // invisible: the gate fails rather than pass on an SSIM of two empty pictures.
+      const bool seen = c.agent_pixels_high > 0;
+      const bool ok = seen && c.ssim >= o.ssim_threshold;
       invisible = invisible && ok;
-      std::printf("  switch %s LOD%zu->LOD%zu at %.0f m: agent %d px high, SSIM %.4f (%s %.2f)\n",
-                  sets[c.set].name.c_str(), c.level - 1, c.level, c.distance_m, c.agent_pixels_high,
-                  c.ssim, ok ? ">=" : "<", o.ssim_threshold);
+      if (!seen) {
+        std::printf(
+            "  switch %s LOD%zu->LOD%zu at %.0f m: agent not on screen (0 px): the switch "
+            "cannot be judged at %dx%d\n",
+            sets[c.set].name.c_str(), c.level - 1, c.level, c.distance_m, o.width, o.height);
+      } else {
+        std::printf("  switch %s LOD%zu->LOD%zu at %.0f m: agent %d px high, SSIM %.4f (%s %.2f)\n",
+                    sets[c.set].name.c_str(), c.level - 1, c.level, c.distance_m,
+                    c.agent_pixels_high, c.ssim, ok ? ">=" : "<", o.ssim_threshold);
+      }
       switches.push_back({{"set", sets[c.set].name},
                           {"level", c.level},
                           {"distance_m", c.distance_m},

@@ -155,6 +155,8 @@ std::vector<SheetLevel> LoadedSet::levels() const {
 LoadedSet load_set(const std::filesystem::path& set_dir) {
   LoadedSet set;
   set.manifest = core::read_manifest(set_dir);
+  // Every file as the manifest has it: a swapped lod0.glb must not draw as the set's.
+  core::verify_set(set_dir, set.manifest);
   set.manifest_levels = core::read_manifest_levels(set_dir);
   for (const core::ManifestLevel& l : set.manifest_levels) {
     const std::filesystem::path file = set_dir / l.glb;

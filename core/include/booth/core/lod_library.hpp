@@ -120,7 +120,9 @@ LodManifest write_lod_set(const std::filesystem::path& set_dir, const LodSet& se
 
 // The levels as the set's manifest.json describes them, finest first (for viewers; read_manifest
 // reads only what the library needs). Throws LodLibraryError naming the file, the field and the
-// reason for a missing or malformed manifest or level.
+// reason for a missing or malformed manifest or level, more levels than a ladder has
+// (config::kMaxLadderLevels), a first switch distance other than 0 or one not farther than the
+// level before, or two levels naming one file.
 [[nodiscard]] std::vector<ManifestLevel> read_manifest_levels(const std::filesystem::path& set_dir);
 
 // Adds files to a finished set (previews: ui::write_set_thumbnails): writes each atomically, then

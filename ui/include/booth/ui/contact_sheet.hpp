@@ -80,8 +80,9 @@ struct LoadedSet {
   std::vector<core::TriMesh> meshes;
   [[nodiscard]] std::vector<SheetLevel> levels() const;  // pointing into `meshes`
 };
-// Throws core::LodLibraryError for a folder without a valid manifest, core::FileError or
-// core::MeshIoError for a level file that cannot be read.
+// Throws core::LodLibraryError for a folder without a valid manifest or whose files are not the
+// manifest's (verify_set: sizes and SHA-256), core::FileError or core::MeshIoError for a level
+// file that cannot be read.
 [[nodiscard]] LoadedSet load_set(const std::filesystem::path& set_dir);
 
 struct ThumbnailOptions {
