@@ -303,8 +303,9 @@ void Simplifier::build() {
       F_[3 * f + i] = t[i];
     }
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      throw std::invalid_argument("simplify: face " + std::to_string(f) +
-                                  " is degenerate (repeats a vertex); repair it first (`booth clean`, core::repair)");
+      throw std::invalid_argument(
+          "simplify: face " + std::to_string(f) +
+          " is degenerate (repeats a vertex); repair it first (`booth clean`, core::repair)");
     }
     refresh_face(static_cast<std::uint32_t>(f));
     area_sum += 0.5 * fg_[f].a2;
@@ -339,9 +340,10 @@ void Simplifier::build() {
       }
     }
     if (same > 1) {
-      throw std::invalid_argument(
-          "simplify: edge (" + std::to_string(a) + ", " + std::to_string(b) +
-          ") has more than two faces or inconsistently oriented faces; repair it first (`booth clean`, core::repair)");
+      throw std::invalid_argument("simplify: edge (" + std::to_string(a) + ", " +
+                                  std::to_string(b) +
+                                  ") has more than two faces or inconsistently oriented faces; "
+                                  "repair it first (`booth clean`, core::repair)");
     }
     twin_[h] = found;
   }
@@ -349,7 +351,8 @@ void Simplifier::build() {
     const std::uint32_t t0 = twin_[3 * f], t1 = twin_[3 * f + 1];
     if (t0 != kNone && t1 != kNone && t0 / 3 == t1 / 3) {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
-                                  " has a duplicate (the same three vertices); repair it first (`booth clean`, core::repair)");
+                                  " has a duplicate (the same three vertices); repair it first "
+                                  "(`booth clean`, core::repair)");
     }
   }
 
