@@ -50,12 +50,17 @@ refused 3 'garbage\.oni: open: not an \.oni recording' "$booth" reconstruct garb
 refused 3 'empty\.oni: open: not an \.oni recording: 0 bytes' "$booth" reconstruct empty.oni out.ply
 refused 3 'frame\.oni: (open: corrupt|frame [0-9]+ \(byte [0-9]+\): decode: corrupt)' \
   "$booth" reconstruct frame.oni out.ply
-# ... and replayed through boothd: Error "no camera" naming the file and the reason, the job kept.
+# ... and replayed through boothd: Error "recording unusable" (the log names the code the LEDs
+# blink, 10 times: Indicators.* test the counts; it said "no camera", check the cable, and
+# "internal error" for a corrupt frame) naming the file and the reason, the job kept. A recording
+# too short for a scan is one too.
+"$booth" synth "$head_mesh" short.oni --frames 5 --resolution 320x240 --seed 1 >/dev/null
 small=(--set camera.width=320 --set camera.height=240 --set storage.min_spool_free_mb=1)
 mkdir -p stick
-for f in trunc magic empty; do
-  refused 1 "no camera: capture: .*$f\.oni: open: " "$boothd" --replay "$f.oni" --gpio-sim "start@0.2s" \
-    --media stick --spool "spool-$f" --exit-when-idle "${small[@]}"
+for f in trunc magic empty frame short; do
+  refused 1 "recording unusable: capture: .*$f\.oni(: | delivered only 5 frames)" "$boothd" \
+    --replay "$f.oni" --gpio-sim "start@0.2s" --media stick --spool "spool-$f" \
+    --exit-when-idle "${small[@]}"
   grep -q '"failed": true' spool-$f/scan-*/state.json || fail "$f.oni: the job was not kept as failed"
 done
 [[ ! -e stick/booth-avatars ]] || fail "a bad recording exported something"

@@ -94,7 +94,7 @@ TEST(Indicators, DoneIsSolidGreen) {
 }
 
 TEST(Indicators, ErrorBlinksItsCountThenPauses) {
-  for (int code = 1; code <= static_cast<int>(ErrorCode::kStickUnusable); ++code) {
+  for (int code = 1; code <= static_cast<int>(booth::ui::kLastErrorCode); ++code) {
     const auto e = static_cast<ErrorCode>(code);
     const IndicatorState s{Indication::kError, 0.0, e};
     const std::int64_t cycle = booth::ui::error_cycle(e).count();
@@ -122,14 +122,14 @@ TEST(Indicators, ErrorWithoutCodeShowsInternal) {
 TEST(Indicators, CountsAndNamesAreUnique) {
   std::set<int> counts;
   std::set<std::string> names;
-  for (int code = 1; code <= static_cast<int>(ErrorCode::kStickUnusable); ++code) {
+  for (int code = 1; code <= static_cast<int>(booth::ui::kLastErrorCode); ++code) {
     const auto e = static_cast<ErrorCode>(code);
     EXPECT_EQ(booth::ui::blink_count(e), code);
     counts.insert(booth::ui::blink_count(e));
     names.insert(std::string(booth::ui::error_name(e)));
   }
-  EXPECT_EQ(counts.size(), 9u);
-  EXPECT_EQ(names.size(), 9u);
+  EXPECT_EQ(counts.size(), 10u);
+  EXPECT_EQ(names.size(), 10u);
   EXPECT_EQ(booth::ui::blink_count(ErrorCode::kNone), 0);
 }
 

@@ -14,9 +14,9 @@ using std::chrono::nanoseconds;
 constexpr Rgb kGreen{0, 255, 0};
 constexpr Rgb kAmber{255, 160, 0};
 
-// Idle's slow blink stands in for the "breathing" of ARCHITECTURE.md on LEDs that are only on or
+// Idle's slow blink is the "breathing" of docs/architecture.md on LEDs that are only on or
 // off: slow enough not to read as activity. Capturing is faster than anything else so that "hold
-// still, turning" is unmistakable. Exporting is solid, as ARCHITECTURE.md says: "writing, do not
+// still, turning" is unmistakable. Exporting is solid, per docs/architecture.md: "writing, do not
 // remove the stick" must not look like any blinking state, and an export takes seconds, so a rate
 // would tell nothing.
 constexpr LedPattern kPatterns[] = {
@@ -96,6 +96,8 @@ std::string_view error_name(ErrorCode code) {
       return "internal error";
     case ErrorCode::kStickUnusable:
       return "stick unusable";
+    case ErrorCode::kRecordingUnusable:
+      return "recording unusable";
   }
   return "unknown";
 }

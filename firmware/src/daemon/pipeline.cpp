@@ -501,11 +501,14 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
   }
   const std::string kept = o.record_path.empty() ? "none kept: the camera is a recording"
                                                  : "frames kept in " + o.record_path;
+  // A recording's failures are the file's (recording unusable), a live camera's the camera's.
+  const ui::ErrorCode source_failure =
+      recording ? ui::ErrorCode::kRecordingUnusable : ui::ErrorCode::kNoCamera;
   std::unique_ptr<device::DepthSource> source;
   try {
     source = device::open_depth_source(recording ? "oni" : cfg.camera.backend, o);
   } catch (const device::DepthSourceError& e) {
-    throw PipelineError(ui::ErrorCode::kNoCamera, std::string("capture: ") + e.what());
+    throw PipelineError(source_failure, std::string("capture: ") + e.what());
   }
   const int fps = source->info().fps > 0 ? source->info().fps : 30;
   const auto wanted = static_cast<std::int64_t>(std::lround(cfg.camera.capture_seconds * fps));
@@ -524,8 +527,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     try {
       st = source->next_frame(frame, std::chrono::milliseconds(cfg.camera.frame_timeout_ms));
     } catch (const device::DepthSourceError& e) {
-      throw PipelineError(recording ? ui::ErrorCode::kInternal : ui::ErrorCode::kNoCamera,
-                          std::string("capture: ") + e.what());
+      throw PipelineError(source_failure, std::string("capture: ") + e.what());
     }
     if (st == device::FrameStatus::kEnd) break;
     if (st == device::FrameStatus::kTimeout) {
@@ -561,7 +563,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
                std::min(1.0, static_cast<double>(result.frames) / static_cast<double>(wanted)));
   }
   if (result.frames < 30) {
-    throw PipelineError(ui::ErrorCode::kNoCamera,
+    throw PipelineError(source_failure,
                         fmt::format("capture: {} delivered only {} frames", o.uri, result.frames));
   }
   result.up = source->info().up;  // a live Kinect's accelerometer, read by now

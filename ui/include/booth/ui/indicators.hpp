@@ -35,11 +35,14 @@ enum class ErrorCode {
   // booth's (a link, an index.json that is garbage or names the booth never makes). Last so that
   // the counts above stay what the booths in the field blink.
   kStickUnusable,
+  // A replayed recording that cannot be used: it will not open, is empty or truncated (too few
+  // frames for a scan), or a frame is corrupt. Not "no camera": there is no cable to check.
+  kRecordingUnusable,
 };
+inline constexpr ErrorCode kLastErrorCode = ErrorCode::kRecordingUnusable;
 
 // The number of red blinks before each pause: the enum's value (kNoCamera 1 ... kInternal 8,
-// kStickUnusable 9);
-// 0 for kNone.
+// kStickUnusable 9, kRecordingUnusable 10); 0 for kNone.
 [[nodiscard]] int blink_count(ErrorCode code);
 [[nodiscard]] std::string_view error_name(ErrorCode code);  // "no camera", "stick full", ...
 
