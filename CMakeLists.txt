@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(booth VERSION 0.1.0 LANGUAGES CXX)
 
-# The booth: a push-button 3D scanning booth. Module layering (ARCHITECTURE.md) is enforced by the
+# The booth, a push-button 3D scanning booth. Layering (docs/architecture.md) is enforced by the
 # link graph: a module sees another's headers only when its target links it.
 #   config   <- nothing
 #   core     <- config

@@ -1,4 +1,4 @@
-# systemd/: data only (ARCHITECTURE.md). The install rules for the whole appliance live here, after
+# systemd/: data only (docs/architecture.md). The install rules of the appliance live here, after
 # every target exists: `cmake --install build` (prefix /usr) gives the layout a Debian system
 # expects, `DESTDIR=stage cmake --install build --prefix /usr` or `--prefix stage` stage it, and
 # `cpack -G DEB` (from the build dir) packs it. Relative destinations land under the prefix;

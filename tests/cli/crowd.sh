@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # booth crowd from the command line, small: 60 agents, 2 frames of 160x90 in both modes, the
 # frames written as PNG, the JSON report's fields, and bad input. The frame rates themselves are
-# the benchmark's (README); here they only have to be there. Without an EGL display (exit 7) the
+# the benchmark's (docs/findings.md); here they only have to be there. Without an EGL display (exit 7) the
 # test ends with 77 (skipped), or fails under `dev test` (skip_missing_tool).
 # usage: crowd.sh BOOTH DATA_DIR
 set -euo pipefail

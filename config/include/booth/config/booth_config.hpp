@@ -92,7 +92,7 @@ struct PipelineSettings {
   // can show, and every later step is linear or worse in it. 50k, not 150k: on a replay's head
   // the fusion took 0.18 of the time and the LOD set 0.46, and LOD0 (43k faces either way) came
   // out as close to the reconstruction (RMS 2.07 / 0.61 mm both ways against 2.60 / 1.69 mm from
-  // 150k, README "The fusion"): the 150k head gives LOD0 no detail it keeps.
+  // 150k, tests/bench/README.md "The fusion"): the 150k head gives LOD0 no detail it keeps.
   int head_faces = 50000;
   int done_timeout_s = 60;  // Done returns to Idle after this long (or when the stick goes)
   // The FCF fusion's variant (core/fusion.hpp): "improved" (the paper's) or "original" (Kanai's).
