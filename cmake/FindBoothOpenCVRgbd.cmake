@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # FindBoothOpenCVRgbd: OpenCV's rgbd module (libopencv-contrib-dev) for bench_recon's peer, as the
 # imported target BoothOpenCVRgbd::rgbd; sets BoothOpenCVRgbd_FOUND and BoothOpenCVRgbd_VERSION.
 #

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # config: settings structs with defaults and units, the TOML loaders and validators, presets.
 # Depends on nothing else in the project. toml++ is used only here.
 add_library(booth_config

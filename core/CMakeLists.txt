@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # core: the algorithms. Pure computation: no threads of its own, no devices, no GL.
 add_library(booth_core
   src/mesh.cpp

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # device: one adapter per piece of hardware, each behind a small interface with a twin.
 #
 #   booth_device_sim      the virtual Kinect's settings, scene geometry and renderer (plain C++),

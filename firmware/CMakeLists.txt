@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware: the appliance and its command-line tool.
 #
 #   booth_firmware  the daemon (src/daemon/): session state machine, job journal, pipeline,

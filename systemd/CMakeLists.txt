@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # systemd/: data only (docs/architecture.md). The install rules of the appliance live here, after
 # every target exists: `cmake --install build` (prefix /usr) gives the layout a Debian system
 # expects, `DESTDIR=stage cmake --install build --prefix /usr` or `--prefix stage` stage it, and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ui: what a person sees and touches: LED patterns as data, button gestures, the EGL renderer
 # (thumbnails, contact sheets). Links config and core only, never device or firmware.
 #

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Cross-compiling the booth for 64-bit ARM (Raspberry Pi 4/5, Rock Pi, Jetson) on a Debian 12 x86
 # machine, with Debian's multiarch: the compilers of crossbuild-essential-arm64 and the project's
 # -dev packages installed as :arm64 (firmware/scripts/cross-arm64 installs both and explains the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "booth/config/body_template.hpp"
 
 #include <fcntl.h>

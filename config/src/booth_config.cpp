@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "booth/config/booth_config.hpp"
 
 #include <toml++/toml.h>

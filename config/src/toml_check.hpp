@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What every TOML loader of config/ shares (private to config/src): echoing a value the way the
 // file wrote it, failing with "<file>:<line>:<column>: <key> = <value>: <reason>", the checks each

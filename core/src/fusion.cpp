@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "booth/core/fusion.hpp"
 
 #include <Eigen/Sparse>

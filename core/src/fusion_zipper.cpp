@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The zipper fusion the booth had before the FCF fusion (fusion.cpp), kept as its fallback for a
 // head whose neck band is no annulus (a reconstruction's noisy neck can hold a small handle): the
 // bands are cut away by planes 5 mm from each loop, and up to 4 rows placed by eq. 6 along the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The fallback of fuse() (fusion.hpp) when no band of the head or the body maps onto the strip.
 #include <cstddef>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glTF through tinygltf (Debian's libtinygltf-dev, a shared library): the only file that includes
 // <tiny_gltf.h>. It lives in core beside mesh_io.cpp because a .glb is one more mesh file format:
 // the LOD library (core) writes it, and the firmware and the tests reach it through

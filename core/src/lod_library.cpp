@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "booth/core/lod_library.hpp"
 
 #include <unistd.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Why the booth parses mesh files itself instead of reading them through OpenMesh's IO.
 //
 // An experiment with Debian 12's OpenMesh 9.0 (IO::read_mesh into PolyMesh_ArrayKernelT and into

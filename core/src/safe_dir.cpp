@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "booth/core/safe_dir.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SHA-256 through OpenSSL's EVP interface, the only file that includes an OpenSSL header.
 //
 // Why OpenSSL (libssl-dev's libcrypto) and not Crypto++ or a hash of our own: it is the most

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Number and vector formatting for the messages of core's stages (private to core/src).
 

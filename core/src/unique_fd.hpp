@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An owned POSIX file descriptor, closed on destruction (libcamera's UniqueFD, cut down); private
 // to core/src.

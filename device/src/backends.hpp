@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The backends behind open_depth_source (private to device/). Each is in its own file so that a
 // vendor library is included by exactly one source: oni_reader.cpp (none), openni2_source.cpp,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Which depth cameras are plugged in, through libusb: the one <libusb.h> user. Hotplug callbacks
 // where the platform has them (Linux: udev or netlink), else a poll of the device list once a
 // second; either way on the watch's own thread.

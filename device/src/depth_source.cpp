@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one factory of depth sources: a backend by name (depth_source.hpp lists them).
 
 #include "booth/device/depth_source.hpp"

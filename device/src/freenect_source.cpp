@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The "freenect" backend: the Xbox Kinect v1 through libfreenect, and its replay library fakenect.
 // The one source file that includes <libfreenect.h>.
 //

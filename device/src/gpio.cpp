@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The GPIO factory and the simulated twin: buttons that replay a script of presses on the steady
 // clock, LEDs that record every change.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The backends behind open_buttons / open_leds (private to device/): the simulated twin in
 // gpio.cpp, libgpiod in gpio_gpiod.cpp (the one <gpiod.hpp> user, so a move to libgpiod v2 touches

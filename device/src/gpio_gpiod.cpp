@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Buttons and LEDs on real GPIO lines through libgpiod's v1.6 C++ bindings (Debian 12). The one
 // <gpiod.hpp> user: a move to libgpiod v2 (line_request / line_config) rewrites this file only.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // systemd's notify protocol through libsystemd: the one <systemd/sd-daemon.h> user.
 
 #include "booth/device/notify.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The .oni format's constants shared by the booth's reader (oni_reader.cpp, which describes the
 // layout) and writer (oni_writer.cpp). Private to device/.

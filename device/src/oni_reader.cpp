@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The booth reads .oni files itself. What we found when OpenNI2's Recorder wrote a file that
 // Debian 12's OniFile driver would not play (issue 4; libopenni2 2.2.0.33+dfsg, whose source we
 // read: Source/Core/OniRecorder.cpp, OniDataRecords.cpp, Source/Drivers/OniFile/Player*.cpp,

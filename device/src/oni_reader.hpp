@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The booth's own .oni reader (private to device/; oni_reader.cpp says why it exists). A .oni file
 // is OpenNI's recording format: a 24-byte file header ("NI10", a version), then records, each a

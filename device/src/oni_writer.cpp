@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The booth writes .oni files itself for the backends whose library has no recorder (freenect).
 // The records are the ones OpenNI2's Recorder writes for a 1 mm depth stream (Source/Core/
 // OniRecorder.cpp and OniDataRecords.cpp, github.com/OpenNI/OpenNI2, the 2.2 source Debian 12's

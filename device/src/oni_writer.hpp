@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The booth's own .oni writer (private to device/, beside oni_reader.hpp): a depth stream recorded
 // as OpenNI2's Recorder records one, for the backends whose library has no recorder ("freenect").

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenNI2 backend: live devices through libOpenNI2, and recording the virtual Kinect through
 // OpenNI2's own openni::Recorder. The only file that includes <OpenNI.h>.
 //

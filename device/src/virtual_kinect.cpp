@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The virtual Kinect's settings, config file and scene geometry (virtual_kinect.hpp). Plain C++:
 // shared by the driver (which renders) and by booth synth and the tests (which need the poses).
 

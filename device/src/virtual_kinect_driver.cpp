@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libBoothVirtualKinect.so: an OpenNI2 driver that shows up as a Kinect v1 depth camera and
 // renders a mesh on a turntable (virtual_kinect.hpp is its contract). The only file that includes
 // <Driver/OniDriverAPI.h>; written from that API, with OpenNI2's DummyDevice as a model of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The virtual Kinect's renderer. Depth is exact per pixel centre (1/z interpolated linearly in
 // the image is exact for planar triangles), then the sensor model adds, in this order: grazing
 // dropouts and flying pixels (from the clean depth, which knows the geometry), axial noise,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The virtual Kinect's renderer (private to device/): a CPU z-buffer rasteriser of the subject
 // mesh (with its shoulders, when asked for), the wall and the floor, followed by the Kinect v1

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // boothd: the scanning booth's daemon (daemon/daemon.hpp). Run by systemd (systemd/boothd.service)
 // on the board, or by hand with --replay / --gpio-sim / --media to replay a recording.
 

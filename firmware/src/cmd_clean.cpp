@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `booth clean IN OUT`: the paper's preprocessing (section 2.1) on a mesh file.
 
 #include <spdlog/fmt/fmt.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth crowd: the crowd viewer and benchmark (ui/crowd.hpp): agents made from LOD sets walk out
 // of a teaching building, drawn with LOD and all fine on the same scene and camera path; prints
 // frames per second for both and whether each level switch shows (SSIM at the switch distance).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `booth fuse HEAD TEMPLATE OUT`: a scanned head onto a body template (issue 3, section 3). The
 // head is read, converted into the booth's frame, cut at its neck unless it already has exactly
 // one boundary loop (its other holes filled), aligned to the template's neck hole and fused

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth lod: a LOD set (the paper's section 3) from one mesh: the levels of a LOD ladder, each
 // measured against LOD0, written as the files a crowd engine loads, optionally added to a library.
 

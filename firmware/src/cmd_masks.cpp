@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `booth masks HEAD OUT.toml`: the head frame of a reconstructed head (core/head_frame.hpp) and a
 // preset's feature masks placed on its vertices, written as the mask file `booth simplify --mask`
 // takes (one "vertices" region per preset region), so that the result can be checked and edited.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth reconstruct: a .oni recording of a subject turning on the turntable into one mesh
 // (core/recon.hpp), with a JSON report and, given the true poses, the trajectory error. The
 // settings are boothd's [recon] section (daemon/settings.hpp: the code's defaults, then --config,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth render: a shaded picture of a mesh or a LOD set (ui/renderer.hpp), or a LOD set's contact
 // sheet (ui/contact_sheet.hpp), as PNG, offscreen through EGL.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth replay: the whole booth on a recording, the short form of
 //   boothd --replay REC.oni --gpio-sim "start@0.5s" --media DIR --exit-when-idle --summary
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth simplify: the paper's feature-preserving edge collapse on one mesh file.
 
 #include <spdlog/spdlog.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth synth: a synthetic scan. Places a mesh on the virtual Kinect's turntable and records one
 // turn through OpenNI2's own Recorder, so the .oni is one that any OpenNI2 player reads.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `booth template IN OUT.toml`: a body template from a whole body, by cutting its head off at the
 // neck (issue 3, section 1). Writes OUT.toml and, beside it, the body as OUT's stem + ".ply", in
 // the booth's frame (metres, +Y up, facing +Z), then loads both back as the fusion will.

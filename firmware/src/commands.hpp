@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The `booth` tool's subcommands: each file cmd_<name>.cpp registers one on the app.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // booth: the scanning booth's command-line tool. Each subcommand lives in cmd_<name>.cpp.
 
 #include <spdlog/sinks/stdout_color_sinks.h>

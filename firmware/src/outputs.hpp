@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The one check every `booth` command makes of the files it is about to write, before any work:
 // an output must not be one of the command's inputs or another of its outputs, must not be

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Benchmarks: programs that print tables beside the peer libraries, never timed tests.
 
 # bench_recon: the reconstruction (core/recon.hpp) on synthetic turns of the bundled head through

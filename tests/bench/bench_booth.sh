@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The appliance's benchmark (issue 5's targets), a program that prints a table, not a timed test:
 #   - from the end of a 12-second capture (360 frames) to a verified LOD set on the stick: <= 20 s
 #   - boothd's peak resident memory with the default budget: <= 256 MiB

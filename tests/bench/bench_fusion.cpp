@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bench_fusion: the paper's Table 1 on our meshes, and the fusion targets.
 //
 // The bundled Igea head (tests/data/igea-head.ply), simplified to --faces (default 50,000, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bench_recon: the booth's reconstruction (core/recon.hpp) on synthetic turns of the bundled head
 // (the virtual Kinect through OpenNI2's Recorder, read back from the .oni), at 320x240 and
 // 640x480, with Kinect v1 noise, beside its peers on the same frames in the same run: OpenCV's rgbd

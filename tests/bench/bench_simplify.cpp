@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bench_simplify: booth::core::simplify beside CGAL, OpenMesh and meshoptimizer on the same head
 // scan, in the same run (STYLE.md habit 11). One table of time, memory, surface error and
 // topology per method and rate, then the ratios the team's targets are stated in.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Running one measurement in a forked child, so that every row starts from the same process state
 // and its peak memory is its own: Linux's VmHWM (peak resident set) is per process, and it can be

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The simplifiers the benchmark compares, behind one small interface, so that the harness times
 // exactly the same span for each: prepare() (untimed) converts the input into the library's own

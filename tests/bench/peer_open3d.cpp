@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Open3D peer of bench_recon (recon_peers.hpp): the one source that includes Open3D.
 //
 // t::geometry::VoxelBlockGrid on the CPU with float TSDF and weight in 16^3-voxel blocks at the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCV rgbd peer of bench_recon (recon_peers.hpp): the one source that includes OpenCV.
 //
 // Tracking is cv::rgbd::FastICPOdometry frame to frame (the odometry this module offers on the

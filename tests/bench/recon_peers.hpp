@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The peers of bench_recon, each in its own source file (one per vendor library) and compiled in
 // only where CMake found the library (BOOTH_BENCH_OPENCV_RGBD, BOOTH_BENCH_OPEN3D): the product

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // bench_simplify --self-test: checks the surface-distance code on cases whose answers are known in
 // closed form, so that the benchmark's error columns can be trusted.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Surface-to-surface distance for the benchmarks (Metro-style): seeded, area-weighted random
 // samples on one surface, each measured to the closest point of the other surface's triangles

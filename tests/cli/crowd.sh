@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth crowd from the command line, small: 60 agents, 2 frames of 160x90 in both modes, the
 # frames written as PNG, the JSON report's fields, and bad input. The frame rates themselves are
 # the benchmark's (docs/findings.md); here they only have to be there. Without an EGL display (exit 7) the

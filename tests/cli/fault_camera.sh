@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Fault matrix, the camera and the button, end to end through boothd:
 #  1. a camera that never arrives: "no camera" (Error, red LED) from the start and after a press;
 #     the booth recovers (Idle) when the camera is plugged in, and the next press scans;

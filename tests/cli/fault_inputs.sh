@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Fault matrix, bad inputs: corrupt and truncated .oni recordings, malformed meshes, masks, configs
 # and presets, through the booth tool and through boothd. Each is refused with an error that names
 # the input and the reason, and the documented exit code (booth: 3 = bad input; boothd: 3 = bad

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Fault matrix: boothd killed with SIGKILL at 20+ points spread over capture, every processing step
 # and the export, each kill followed by a simulated power cut, then started again; at the end every
 # job is either on the stick exactly once (index.json lists it once, its folder is whole and

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Fault matrix, the spool and the memory budget, end to end through boothd:
 #  1. a spool whose jobs have a truncated, a garbage, a missing and a foreign state file beside a
 #     good job: boothd quarantines each damaged one (moved to spool/quarantine/, its files kept),

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # A job waiting for a stick that is in but refuses it: `boothd --exit-when-idle` (and so `booth
 # replay`) ends with the stick's reason and exit 1, also after a long press took Error back to
 # Idle (it waited there for ever: the stick was present, so the job still "waited for a stick").

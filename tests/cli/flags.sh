@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Flags checked before any work: an unsigned flag given a negative number (CLI11 read "-5" as
 # 2^64 - 5: `simplify --faces -5` did nothing and exited 0, `--memory-budget-mb -1` meant no
 # limit), a level past the input's levels (`render --level 5` of a mesh crashed), and the inputs

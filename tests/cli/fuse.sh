@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth fuse from the command line: help, the Igea head on the shipped template (closed, one
 # component, clean, with a report), a given cut plane, the head frame's cut on a reconstruction,
 # a mask carried onto the fused mesh and its LOD set through the Khronos glTF-Validator, and the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth lod from the command line: the head scan's whole LOD set once (timed), its files checked
 # against the manifest with sha256sum and through the Khronos glTF-Validator, a library, the same
 # bytes on a replay, and bad input. The validator comes from `firmware/scripts/dev deps`

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth masks end to end: the bundled head placed as the virtual Kinect sees it at frame 0 (booth
 # synth --ground-truth writes it in the first camera frame), its head frame and the default face
 # preset placed on it, the mask file read back by booth simplify --mask, and the errors (exit

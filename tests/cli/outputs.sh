@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The one output check of every `booth` command that writes (firmware/src/outputs.hpp): an output
 # equal to an input, a destination that exists and is not a regular file, a missing folder, a
 # wrong extension and two outputs on one path are refused with exit 3 before any work, naming

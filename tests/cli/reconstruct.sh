@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth reconstruct end to end: a short synthetic turn of the bundled head (booth synth, 320x240,
 # 4 degrees a frame), reconstructed into a mesh with a JSON report and the trajectory error against
 # the true poses; the settings from boothd's [recon] (--config, --set) with the effective crop in

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth render from the command line: a mesh's three views and a LOD set's contact sheet as PNG,
 # the sizes asked for, the same bytes twice, and bad input. Where no EGL display can be opened
 # (exit 7) the test ends with 77 (skipped), or fails under `dev test` (skip_missing_tool).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The whole booth replayed end to end (boothd's own code): a synthetic recording of the bundled
 # head as the camera, a simulated press, a folder as the stick. Checks the exported LOD set against
 # its manifest, the state sequence in the log and on the LEDs, a second scan appending to

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The replayed booth exporting onto a real FAT32 filesystem (mkfs.vfat, mounted through FUSE with
 # fusefat under the media root, found by boothd in the kernel's mount table), and boothd killed
 # with SIGKILL at several points of processing and export, then started again: the job finishes

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # `booth render` and `booth crowd` read a LOD set as the library does: a level file that is not
 # the manifest's (a swapped lod0.glb drew as the set's), a switch distance that is negative or out
 # of order, levels beyond a ladder's 16 or two levels on one file are refused (exit 3, naming the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth simplify and booth clean from the command line: help, reports, determinism, bad input.
 # usage: simplify.sh BOOTH DATA_DIR
 set -euo pipefail

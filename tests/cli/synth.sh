@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth synth end to end: a short recording of the bundled head through the virtual Kinect and
 # OpenNI2's Recorder, its ground truth, determinism by seed, and the errors (exit codes, messages
 # that name the input, no file left behind).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # systemd/ checked by systemd's own tools: `systemd-analyze verify` on the units (ExecStart pointed
 # at real programs: the booth binary and the source's booth-eject), `systemd-analyze security` at
 # most the exposure systemd/README.md states, sysusers and tmpfiles applied to a temporary root,

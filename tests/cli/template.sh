@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # booth template from the command line: help, the shipped default remade byte for byte, the
 # report, a plane cut, and the errors (exit codes, messages that name the input, no file left).
 # usage: template.sh BOOTH DATA_DIR

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The stick's faults (issue 7, sections 1 and 4), injected for real where they can be: FAT images
 # made with mkfs.vfat, mounted through FUSE with fusefat under the media root, found by boothd in
 # the kernel's mount table; a folder given as the stick where FAT cannot hold the fault (links).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The fuzz targets (tests/fuzz/README.md). Each fuzz_<name>.cpp defines LLVMFuzzerTestOneInput and
 # is built two ways:
 #   BOOTH_FUZZ=ON (clang, firmware/scripts/fuzz): a libFuzzer program (-fsanitize=fuzzer, with the

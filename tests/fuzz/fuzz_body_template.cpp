@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the body template parser: any input must either parse into a template that
 // keeps the contract of body_template.hpp (and reads back the same through its own formatter) or
 // throw config::ConfigError naming the source; anything else (a crash, another exception, a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The fuzz targets' reader of their input as a stream of small values: past the end every read is
 // 0, so any input, even an empty one, describes a case.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the booth's settings file (config/booth_config.hpp): any input applied over
 // the code defaults must either give settings that to_toml writes out and apply_booth_config_text
 // reads back to the same values, and that check_booth_config accepts or refuses with ConfigError,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the fusion of a head with a body (core/fusion.hpp) on small inputs built
 // from the fuzz bytes (fuzz_bytes.hpp): two "cups" as in tests/unit/test_fusion.cpp (open
 // cylinders closed at the far end by a fan, oriented outward), each with its own segment count

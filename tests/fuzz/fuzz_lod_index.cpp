@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for what the booth reads back from a stick's library (core/lod_library.hpp):
 // the input is written as both "<library>/index.json" and "<set>/manifest.json" and read with
 // read_index, read_manifest and read_manifest_levels. Each must either return values that keep

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the LOD ladder parser: any input must either parse into a ladder that keeps
 // the contract of lod_ladder.hpp or throw config::ConfigError naming the source; anything else (a
 // crash, another exception, a contract broken on success) is a finding.

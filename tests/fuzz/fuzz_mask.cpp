@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the mask file parser: any input must either parse into regions that keep
 // the contract of mask_file.hpp or throw config::ConfigError naming the source; anything else (a
 // crash, another exception, a contract broken on success) is a finding.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the mesh readers (core/mesh_io.hpp), one program per format: the build
 // defines BOOTH_FUZZ_MESH_EXT (".ply", ".obj" or ".off") and the input is written to a file of
 // that extension and read with core::read_mesh. Any input must either read into a mesh that keeps

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the booth's .oni reader (device/src/oni_reader.cpp): any file must either
 // open and play every frame, or fail with DepthSourceError (at open, or at the frame that is
 // damaged, after which the source is at its end); anything else (a crash, a hang, another

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The main of a fuzz target in the normal build (tests/fuzz/CMakeLists.txt): runs every file named
 // on the command line, and every regular file in every folder named (a missing folder is skipped:
 // a target may have no crashes yet), through LLVMFuzzerTestOneInput once, in name order, so that

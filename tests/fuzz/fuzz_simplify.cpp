@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for the simplifier (core/simplify.hpp) on small meshes built from the input
 // (fuzz_bytes.hpp): either a height field over a grid of up to 9 x 9 vertices, each quad split
 // along the diagonal the input picks, or up to 48 triangles over up to 40 vertices at grid points,

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-# SPDX-License-Identifier: MIT
+# SPDX-License-Identifier: Apache-2.0
 """Every program the booth's tests and scripts run comes from a declared Debian package.
 
     python3 tests/repo/declared_tools.py ROOT          check the tree at ROOT (exit 1 on a finding)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Linked into every target of an AddressSanitizer build (CMakeLists.txt, BOOTH_SANITIZE): dlclose
 // does nothing, so the plugins that vendor libraries load and unload themselves (OpenNI2's
 // drivers at OpenNI::shutdown, Mesa's DRI driver at eglTerminate) stay mapped until the process

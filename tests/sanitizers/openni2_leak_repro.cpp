@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Does OpenNI2 itself leak when a recording is opened and closed by the book? (tests/sanitizers/
 // README, "Found" 5; not built by CMake.) From the project root, after a normal build, with
 // R=build/device/openni2-runtime:

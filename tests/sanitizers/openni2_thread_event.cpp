@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Linked into every target of an AddressSanitizer build, beside keep_plugins_loaded.cpp
 // (CMakeLists.txt, BOOTH_SANITIZE). OpenNI2 gives every thread that waits for a stream an event of
 // its own and never frees it: OniContext::getThreadEvent creates it (xnOSCreateEvent, a 104-byte

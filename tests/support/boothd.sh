@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by the end-to-end boothd tests (tests/cli/replay_fat.sh, tests/cli/fault_*.sh,
 # tests/soak/run): source it after `set -euo pipefail` and tests/support/cli.sh.
 booth_support_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by the command-line tests (tests/cli/*.sh): source it after `set -euo pipefail`.
 
 # The tests' library and manifest checks are Python `assert`s: PYTHONOPTIMIZE (or -O) would make

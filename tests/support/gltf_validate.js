@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs the Khronos glTF-Validator (npm package gltf-validator, installed by `firmware/scripts/dev
 // deps` into <build>/npm) over .glb/.gltf files and prints each file's issue counts and messages.
 //

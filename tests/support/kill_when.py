@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """SIGKILL a process at a point of its run, for the fault tests (tests/support/boothd.sh).
 
 Usage: kill_when.py LOG CONDITION [--after-ms N] [--timeout S] -- COMMAND ARGS...

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # USB sticks for the shell tests (tests/cli/replay_fat.sh, tests/fault/stick.sh): FAT images made
 # with mkfs.vfat and mounted through FUSE with fusefat, and the check of a booth library on one.
 # Source it after tests/support/cli.sh. The caller's EXIT trap calls stick_unmount_all.

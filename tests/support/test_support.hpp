@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Small inline meshes for the tests: each is built by a formula whose expected properties are
 // stated where it is used.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Body templates: the TOML file's parser and validator (config/body_template.hpp), every error
 // message checked whole with its line and column counted by hand in the file above it; axes,
 // units and the booth frame (core/frame.hpp); loading a template's mesh (core/head.hpp), the

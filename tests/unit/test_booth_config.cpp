@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The booth's settings (config/include/booth/config/booth_config.hpp): defaults, the file, the
 // overrides, and the messages a technician reads when a value is wrong.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The camera watch: the sim twin fully; the libusb backend starts, reports what is plugged in
 // (nothing, in CI) and stops cleanly; a hardware test that skips visibly without a known camera.
 

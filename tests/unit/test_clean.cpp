@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The preprocessing chain (paper section 2.1): fragment removal, repair and Gauss-weighted Laplace
 // smoothing, on small inline meshes whose expected counts follow from how they are built.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The crowd viewer (ui/crowd.hpp): the floor plan's distance field, steering that empties the
 // building, the per-frame level choice, SSIM, and a short instanced run. Frame rates are the
 // benchmark's business (`booth crowd`), not a test's.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cutting by a plane (core/cut.hpp): exact small cases whose counts follow from how the mesh is
 // built, the degenerate case of a plane through vertices and edges, the errors, the narrowest
 // section, and the two real meshes (the MakeHuman body at its neck, the Igea head at its neck).

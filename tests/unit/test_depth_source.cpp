@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Depth sources and the virtual Kinect, end to end: recordings that OpenNI2's own Recorder makes
 // from the booth's virtual Kinect driver (libBoothVirtualKinect.so, loaded by OpenNI2 from the
 // build tree's openni2-runtime folder), read back by the booth's .oni reader and by OpenNI2's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The attached display (ui/display.hpp): the choices that need no screen (mode, card, placement,
 // the depth preview's picture, the probe of a folder without cards), and, where a /dev/dri card
 // has a connected screen, a picture shown on it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the renderer does to a mesh before drawing it many times (ui/draw_order.hpp): the vertex
 // cache order (Tipsify) and the choice of faces to cull.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The queue where boothd's threads meet (firmware/src/daemon/event_queue.hpp): events posted from
 // several threads at once all arrive, once each and in the order each thread posted them, and an
 // empty queue gives nullopt after its timeout. Under ThreadSanitizer (firmware/scripts/sanitize

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The export step (firmware/src/daemon/pipeline.hpp, export_set) on a folder standing in for the
 // stick: the reason each bad stick is refused with, as the LEDs show it, and the spool's set left
 // as it was. The real file systems (FAT through fusefat, pulled, full, read-only, corrupt) are in

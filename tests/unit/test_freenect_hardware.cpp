@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The "freenect" depth source on a real Xbox Kinect v1, when one is attached; skips visibly
 // otherwise (and under fakenect, which always pretends to have a device).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The "freenect" depth source played through libfreenect's replay library fakenect, with
 // recordings the tests write in fakenect's own format (fakenect/record.c and fakenect.c in
 // OpenKinect/libfreenect): a folder with INDEX.txt, one file name a line, "d-TIME-STAMP.pgm" for

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fusion of a head with a body template (core/fusion.hpp). The small cases are two "cups"
 // (open cylinders of radius 1 closed at the far end by a fan), whose counts follow from how they
 // are built; the large one is the Igea head on the shipped MakeHuman template.

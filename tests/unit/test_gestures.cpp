@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The start button's gestures (gestures.hpp) against a fake clock.
 
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // GPIO: the simulated twin exactly (script parsing, edge times, LED records and log), the gpiod
 // backend's errors without hardware, and the gpiod backend on the kernel's gpio-sim chip where
 // configfs offers one (skipped visibly otherwise: containers and most CI machines have none).

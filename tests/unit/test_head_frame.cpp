@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The head frame and preset masks (core/head_frame.hpp) on the bundled head scan placed as the
 // virtual Kinect sees it at frame 0 (the same placement as `booth synth --ground-truth`: the mesh
 // on the turntable, then C * S_0 into the first camera frame), where the true up and front are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Boundary loops, their measures, and Liepa-style hole filling (core/holes.hpp), plus head
 // preparation (core/head.hpp: cut at the neck, fill the rest; the Igea head's is in
 // test_body_template.cpp, before its alignment). Expected counts follow from how each mesh is

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The LED patterns (indicators.hpp) against a fake clock: the time is a plain argument, so each
 // test steps it by hand and checks the levels at the edges the table defines.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Self-intersections of a part of a mesh (core/intersect.hpp): small cases whose answer is plain
 // from the picture, the three kinds of pair (no common vertex, one, an edge), and a closed sphere
 // before and after one of its vertices is pushed through it; the local repair (core/untangle.hpp)

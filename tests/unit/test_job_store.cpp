@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The job journal in the spool (firmware/src/daemon/job_store.hpp): state files written whole,
 // read back the same, and a job whose state file is damaged quarantined and reported, not dropped.
 // A job's camera up (JobState::up) survives the journal and is the head frame's hint when the

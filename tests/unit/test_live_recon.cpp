@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reconstruction beside the capture (firmware/src/daemon/live_recon.hpp) and its continuation
 // from the recording (integrate_recording): whatever the live part reached, kept up or fell
 // behind, the volume ends up exactly as the reconstruction of the recording alone; a frame the

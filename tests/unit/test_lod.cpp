@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // LOD sets (core/lod.hpp), their files (core/lod_library.hpp, core/gltf_writer.hpp) and the
 // library's index. The head scan's set is built once for the suite from a 50,000-face
 // simplification of tests/data/igea-head.ply (the size the timing target names), with the

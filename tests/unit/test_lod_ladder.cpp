@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The LOD ladder's TOML parser and validator (config/lod_ladder.hpp) and its screen coverage.
 // Every error message is checked whole, with the line and column counted by hand in the inline
 // file above it: a value's position is where the value starts, an unknown key's is the key's, a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Preserved-region masks (the paper's Algorithm 1): the TOML mask file's parser and validator, and
 // the per-vertex weights the simplifier reads. Every error message is checked whole, with the line
 // and column counted by hand in the inline file above it.

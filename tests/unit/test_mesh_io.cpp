@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // read_mesh / write_mesh: round trips, polygon triangulation, the bundled scans, index stability on
 // non-manifold input, and one MeshIoError per kind of bad file, each naming the file and reason.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // systemd notify for real: the test plays the service manager with a unix datagram socket named by
 // NOTIFY_SOCKET and checks the exact messages libsystemd sends; WATCHDOG_USEC parsing; nothing
 // sent without NOTIFY_SOCKET; stderr_is_journal against JOURNAL_STREAM.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The board profiles in config/profiles/: each loads over the code defaults, passes the checks
 // boothd runs before opening any device, and its figures fit the memory it promises.
 

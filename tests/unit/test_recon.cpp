@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reconstruction (core/recon.hpp): TSDF fusion and marching cubes of analytic depth images
 // with known answers, ICP on a scene of spheres with known motion, the memory budget, determinism
 // across thread counts, and one whole turn of the bundled head through the virtual Kinect against

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The EGL renderer, PNG files, glb read-back and contact sheets (ui/renderer.hpp, image.hpp,
 // contact_sheet.hpp). The golden images in tests/data/golden/ were rendered by this code on
 // llvmpipe (Mesa 22.3.6, Debian 12) and checked by eye; a render passes when at most 0.5 % of its

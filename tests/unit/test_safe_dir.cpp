@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The stick is untrusted (core/safe_dir.hpp, core/lod_library.hpp): the names the booth accepts,
 // and links planted where the booth reads or writes, refused or replaced, never followed, with
 // nothing outside the library changed.

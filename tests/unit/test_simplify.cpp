@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simplifier (the paper's 2.2 and Algorithm 1): small exact cases, then the real head scan.
 
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The stick is a mount under the media root, found in the kernel's mount table
 // (device/include/booth/device/storage.hpp).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sampled surface distance (core/surface_distance.hpp): closest points on a triangle, the
 // hierarchy against a brute-force scan, area-weighted sampling, and distances whose exact value
 // follows from the geometry.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // check_topology on small inline meshes whose every count follows from how they are built.
 
 #include <gtest/gtest.h>

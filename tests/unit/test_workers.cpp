@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The long-lived workers boothd gives the reconstruction's parallel loops
 // (firmware/src/daemon/workers.hpp): every part of a loop runs exactly once, part 0 on the
 // caller, however the thread count changes from loop to loop, and no worker is started twice.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Contact sheets and thumbnails of LOD sets: see contact_sheet.hpp for the layout and the files.
 
 #include "booth/ui/contact_sheet.hpp"

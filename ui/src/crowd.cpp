@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The crowd viewer: floor plan, steering, per-frame LOD choice, instanced drawing, and the switch
 // check. See crowd.hpp for the model.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The attached display's choices that need no display: the mode, the card, the picture's place
 // and the depth preview's colours. See display.hpp.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The attached display through KMS: the one libdrm (<xf86drm.h>, <xf86drmMode.h>) and GBM
 // (<gbm.h>) user. Modeset once, then every picture is drawn into the GBM surface through EGL
 // (egl_context.cpp) and page-flipped; the display thread owns every handle. See display.hpp.

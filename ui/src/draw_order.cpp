@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tipsify: fan around a vertex, then move to the candidate vertex that will still be in the cache
 // (or, at a dead end, the most recently used vertex with faces left); and the culling choice.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // EGL: the one <EGL/egl.h> user (docs/architecture.md). Surfaceless Mesa first: it needs no window
 // system, takes the GPU's DRM render node where there is one and falls back to llvmpipe where
 // there is none; then any EGL device (EGL_EXT_platform_device), for a driver stack without the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An EGL display and a current OpenGL ES 3 context without any surface (render targets are
 // framebuffer objects). Private to ui: the EGL types stay inside egl_context.cpp, the one file

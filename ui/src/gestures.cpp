@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The start button's gestures: see gestures.hpp.
 
 #include "booth/ui/gestures.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // RAII handles for the GL objects the renderer makes, and the checks it runs. Private to ui.
 // Every handle is created and destroyed on the render thread with the context current (the

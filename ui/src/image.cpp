@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Images in memory: construction, blit, and the comparison of the golden-image tests.
 
 #include <algorithm>

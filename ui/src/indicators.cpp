@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The LED pattern table and its evaluation: see indicators.hpp and ui/README.md ("LED patterns").
 
 #include "booth/ui/indicators.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PNG through libpng's simplified API (png_image, libpng 1.6): the one <png.h> user.
 
 #include <png.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The render thread's queue: see render_thread.hpp.
 
 #include "render_thread.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A thread that runs jobs one at a time, in order: the one thread that owns the EGL context
 // (STYLE.md 8: the context stays on its own thread). Private to ui.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The mesh renderer: one EGL context on the render thread, a clay shader, a multisampled
 // framebuffer resolved and read back. See renderer.hpp for what the picture is.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // FreeType: the one <ft2build.h> user. Light hinting keeps small captions crisp without the
 // glyph distortion of full hinting; the result depends only on the font file and FreeType's
 // version, both Debian packages, so golden images stay stable on one release.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Captions: one TrueType font at one pixel size, drawn anti-aliased into an Image. Private to ui;
 // FreeType's types stay in text.cpp, the one file that includes it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The command line boothd and `booth replay` share: the options that build DaemonOptions, and the
 // logging set-up (the journal when systemd runs boothd, the terminal otherwise).

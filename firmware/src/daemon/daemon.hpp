@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // boothd: the appliance. One process, one state machine (session.cpp's transition table), threads
 // that post typed events to one queue (GPIO, camera/processing worker, stick watch), and a main

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Where the daemon's threads meet (STYLE.md 8): camera, GPIO and processing threads post typed
 // events; the main loop takes them one at a time and runs the state machine. Unbounded, but the

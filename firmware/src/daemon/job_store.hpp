@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The job journal: every scan is a folder in the spool on the board, and a small state file
 // (state.json, format "booth-job/1") written atomically (core::write_file_atomically: temp, fsync,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reconstruction beside the capture: see live_recon.hpp.
 
 #include "live_recon.hpp"

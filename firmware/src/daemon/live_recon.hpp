@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The reconstruction while the person turns. A live camera delivers 30 frames a second for the
 // whole capture (camera.capture_seconds) and the capture loop has little to do meanwhile, so the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The work of one scan, step by step (job_store.hpp names the steps and their files): capture into
 // the spool, then reconstruction, cleaning, the head frame and fusion with the body template, the

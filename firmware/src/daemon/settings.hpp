@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Where boothd and `booth` find their settings: the code's defaults (with the presets in the data
 // folder), then the config file, then --set overrides, checked as a whole before any device is

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Long-lived worker threads for the reconstruction's parallel loops (core::ReconSettings::
 // run_parallel). core keeps no threads of its own; boothd owns these for the process's life,

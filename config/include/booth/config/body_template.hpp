@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A body template: a closed body mesh with one hole at the neck, which the fusion (issue 3,
 // section 3) closes with a scanned head, plus this small TOML file that says how to read the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The booth's settings: /etc/booth/booth.toml. Defaults in code (BoothConfig below), then the file,
 // then `--set key=value` on the command line, each overriding the one before; every value is

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A LOD ladder: the levels of detail of a LOD set, how fine each is, and the viewing distance at
 // which a crowd engine switches to it (the paper's section 3 crowd experiment). The form

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Preserved feature regions (the paper's Algorithm 1) as a TOML file that technicians and tools
 // write. The form:

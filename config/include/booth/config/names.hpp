@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The names the booth may use on a USB stick, in the leaf layer so that the settings loader
 // (storage.library) and the stick's storage (core/safe_dir.hpp) apply one rule.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Preprocessing of a raw scan, the paper's section 2.1: fragment removal by depth-first search over
 // the mesh graph, repair of faces the later stages cannot take, and Gaussian-weighted Laplace

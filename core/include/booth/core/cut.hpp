@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Cutting a mesh by a plane, keeping one side: how a body template loses its head at the neck and
 // how a scanned head loses its shoulders (issue 3, sections 1 and 2).

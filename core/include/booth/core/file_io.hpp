@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Whole-file reads and crash-safe writes for the files the booth hands on (LOD sets, manifests,
 // the library's index). Power may be cut at any moment: a reader sees the old file or the new one,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The booth's frame and the conversion of meshes made in other conventions.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Fusion of an aligned head with a body template: the FCF fusion of the paper's 2.3 (eq. 6), in
 // Kanai's original form and in the paper's improved form (issue 3, section 3).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Binary glTF 2.0 (.glb) for crowd engines, written through Debian's tinygltf.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Head preparation for the fusion (issue 3, section 2), and the body template as the fusion sees
 // it: the head is cut at its neck and its other holes filled, so it has exactly one boundary

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The head frame (issue 4, section 4): where a reconstructed head looks, which way is up, its
 // crown, chin, nose tip, a neck cut plane and its chin-to-crown height; and preset feature masks

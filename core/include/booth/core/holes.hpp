@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Boundary loops and hole filling. A scan's small holes are closed before the fusion, so that the
 // head meets the body with exactly one boundary loop, its neck (issue 3, section 2).

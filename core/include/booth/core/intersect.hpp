@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Self-intersections of a part of a mesh: the product's own check of the fused seam (the tests
 // also check whole meshes with CGAL, which the arm64 build may lack).

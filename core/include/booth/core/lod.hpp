@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A LOD set: the levels of detail of one avatar, built by the feature-preserving simplifier
 // (simplify.hpp, the paper's 2.2) down a LOD ladder (config/lod_ladder.hpp), each level measured

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The files a crowd engine loads, and the library ("hierarchical database", the paper's section
 // 3) that holds them on a stick.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Preserved feature regions on a mesh: from region shapes (config::MaskFile) to a per-vertex
 // weight that the simplifier reads (the paper's Algorithm 1 constant `a`).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Reading and writing meshes: PLY (ASCII, binary of either byte order), OBJ and OFF, read by the
 // booth's own validating parsers (mesh_io.cpp says why not OpenMesh's IO), so that a bad file is an

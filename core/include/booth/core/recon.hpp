@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // KinectFusion-style reconstruction on the CPU in fixed memory: depth frames of a subject turning
 // on a turntable in front of a static camera in, one mesh of the subject out.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A folder on an untrusted file system (a USB stick), reached and changed only through a file
 // descriptor: every access is openat/mkdirat/renameat/unlinkat/fstatat of one plain name relative

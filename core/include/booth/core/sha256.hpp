@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // SHA-256 digests of bytes and files, as lowercase hex (64 characters): what a LOD set's manifest
 // records for each file and what a verified copy checks against.

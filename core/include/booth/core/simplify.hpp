@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Feature-preserving edge-collapse simplification, the paper's section 2.2 and Algorithm 1.
 //

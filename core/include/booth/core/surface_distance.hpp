@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // How far apart two surfaces are: a symmetric, sampled surface distance (the measure a LOD set
 // reports for each level against its finest one).

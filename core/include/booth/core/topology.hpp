@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Topology checks shared by the cleaner, the simplifier, the fusion, the tests and the benchmarks.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // A last, local repair of self-intersections (issue 3: the fused mesh has none): the faces
 // around each intersecting pair are taken away and the hole left is filled again with the

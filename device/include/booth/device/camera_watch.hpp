@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Which depth cameras are plugged in: a libusb hotplug watch (camera_watch.cpp is the one
 // <libusb.h> user) of the known USB ids, and a USB port reset for a camera whose stream stopped.

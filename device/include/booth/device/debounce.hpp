@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Software debounce of one input line, as the "gpiod" button backend applies it: a pure state
 // machine on edge times, so that it is tested exactly without hardware.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Depth sources: one small interface in front of every depth camera and every recording, so that
 // the pipeline takes frames without knowing where they come from. Backends, chosen by name in one

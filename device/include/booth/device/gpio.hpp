@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Buttons and LEDs on GPIO lines. Two backends behind one interface each, chosen by name in
 // open_buttons / open_leds:

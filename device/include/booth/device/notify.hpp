@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The service manager: systemd's notify protocol (READY=1, STATUS=..., WATCHDOG=1, STOPPING=1)
 // through libsystemd (notify.cpp is the one <systemd/sd-daemon.h> user). Outside systemd

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The USB stick: found as a mounted filesystem under the configured media root, from the kernel's
 // mount table (/proc/self/mountinfo), so that a folder that merely exists (an automount point

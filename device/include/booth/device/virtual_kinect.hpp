@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The virtual Kinect: the booth's own OpenNI2 driver (libBoothVirtualKinect.so, built from
 // virtual_kinect_driver.cpp) shows up as a depth camera and renders a mesh on a turntable as a

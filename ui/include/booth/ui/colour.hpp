@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An 8-bit sRGB colour: an RGB LED's, a background's, a caption's.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Contact sheets and thumbnails of a LOD set: what boothd writes into every set on the stick, and
 // what `booth render SET` shows.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The crowd viewer and benchmark (issue 6 section 3; the paper's section 3 evacuation of a teaching
 // building, rendered at 22 FPS with LOD against 7.5 FPS all fine).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An attached screen, optional (issue 6 section 2): where the board has a display, boothd shows
 // the live depth preview while capturing and the contact sheet when done, through KMS; absent a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the renderer does to a mesh it uploads for draw_scene (renderer.hpp) so that every instance
 // costs less: its faces in an order for the GPU's post-transform vertex cache, and which faces it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What a press of the booth's one start button means: a short press (start, or cancel while busy)
 // or a long press (eject: sync and unmount the stick). Fed with debounced edges and their times;

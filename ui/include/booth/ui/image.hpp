@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // An 8-bit RGBA picture in memory (what the renderer returns and the contact sheet is made of),
 // its PNG encoding (libpng) and the comparison the golden-image tests use.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // What the LEDs show in each state of the booth, as data: every pattern is a table row (period,
 // duty, which LED, colour where an RGB LED is fitted), and errors blink a count that the README's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Shaded offscreen renders of a mesh through EGL and OpenGL ES 3: surfaceless Mesa (EGL_PLATFORM_
 // SURFACELESS_MESA), which uses the board's GPU through its DRM render node where there is one and
