@@ -101,6 +101,8 @@ void run_simplify(const SimplifyOptions& o) {
       };
       write_json_report(o.report, j);
     }
+    // As `booth lod`: the mesh is written, but the target was not reached (exit 5).
+    if (r.stopped_early) throw CLI::RuntimeError(kExitTarget);
   } catch (const core::MemoryBudgetError& e) {
     spdlog::error("{}: {}", o.in, e.what());
     throw CLI::RuntimeError(kExitBudget);

@@ -81,4 +81,13 @@ set +e
 "$booth" simplify "$data/igea-head.ply" "$tmp/x.ply" 2> /dev/null; rc=$?
 set -e
 [ "$rc" -ne 0 ] || fail "no target accepted"
+# Stopped early (a tetrahedron cannot lose a face): the mesh is written and the exit is 5, as
+# `booth lod`'s for a level that stopped early (it was 0 here, 5 there).
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' > "$tmp/tet.obj"
+set +e
+"$booth" simplify "$tmp/tet.obj" "$tmp/tet.ply" --rate 0.5 2> "$tmp/err.txt"; rc=$?
+set -e
+[ "$rc" -eq 5 ] || fail "stopped early: exit $rc, expected 5"
+grep -q "stopped early at 4 faces" "$tmp/err.txt" || fail "stopped early: $(cat "$tmp/err.txt")"
+[ -s "$tmp/tet.ply" ] || fail "stopped early: the mesh was not written"
 echo "cli simplify: ok"
