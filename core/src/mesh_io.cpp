@@ -1162,7 +1162,7 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOpt
                                                           : ply_ascii(mesh);
     write_file_atomically(path, bytes);
   } catch (const FileError& e) {
-    throw MeshIoError(e.what());  // already "<path>: write: <reason>"
+    throw MeshIoError(e.what(), e.error_number());  // already "<path>: write: <reason>"
   } catch (const Failure& e) {
     throw MeshIoError(cat(path.string(), ": write: ", e.what()));
   } catch (const std::bad_alloc&) {

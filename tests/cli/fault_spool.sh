@@ -87,4 +87,29 @@ grep -q "Idle --press--> Error" <<<"$out" || fail "2: not refused at the press: 
 out=$(expect_exit 0 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.3s" --media "$tmp/stick" \
   --spool "$tmp/spool2" --exit-when-idle "${small[@]}" --set memory.budget_mb=64)
 grep -q "Exporting --exported--> Done" <<<"$out" || fail "2: a fitting budget did not scan: $out"
-echo "fault_spool: ok (4 damaged state files quarantined and reported, the good job exported; budget refused up front: needs $need MiB of 16)"
+# 3. A spool that fills mid-processing (a 2 MiB tmpfs: the 0.5 MB capture fits, the reconstructed
+# mesh does not): Error "spool full" (it was "internal error"), and the start does not count
+# towards giving the job up (three did): it waits, not failed, for room. Needs a private mount
+# namespace of our own (root, unshare -m).
+if [[ $(id -u) == 0 ]] && unshare -m true 2>/dev/null; then
+  mkdir -p "$tmp/small-spool"
+  # In the namespace: mount, run boothd, then print the job's state.json (the tmpfs goes with it).
+  in_small_spool='mount -t tmpfs -o size=2m tmpfs "$1" || exit 9
+    spool=$1; shift; rc=0; "$@" || rc=$?
+    echo "STATE $(tr -d "\n " <"$spool"/scan-*/state.json)"; exit $rc'
+  out=$(expect_exit 1 unshare -m bash -c "$in_small_spool" _ "$tmp/small-spool" "$boothd" \
+    --replay "$tmp/rec.oni" --gpio-sim "start@0.3s" --media "$tmp/stick" \
+    --spool "$tmp/small-spool" --exit-when-idle "${small[@]}")
+  grep -q "boothd: spool full: " <<<"$out" || fail "3: no 'spool full': $out"
+  grep -q "No space left on device" <<<"$out" || fail "3: the reason is not the file system's: $out"
+  ! grep -q "internal error" <<<"$out" || fail "3: still 'internal error': $out"
+  state=$(sed -n 's/^STATE //p' <<<"$out")
+  grep -q '"failed":false' <<<"$state" || fail "3: the job was given up: $state"
+  grep -q '"attempts":0' <<<"$state" || fail "3: the start counted towards giving the job up: $state"
+  [[ -z $(ls -A "$tmp/small-spool") ]] || fail "3: the tmpfs spool leaked out of its namespace"
+  spool3="spool full, the job kept, its start not counted"
+else
+  echo "note: 3 (a spool that fills) skipped: needs root and unshare -m"
+  spool3="not run (no root or unshare -m)"
+fi
+echo "fault_spool: ok (4 damaged state files quarantined and reported, the good job exported; budget refused up front: needs $need MiB of 16; spool full mid-processing: $spool3)"

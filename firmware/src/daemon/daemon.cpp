@@ -425,6 +425,10 @@ void Daemon::run_worker(std::function<void()> task) {
       queue_.post(Event{EventKind::kCancelled});
     } catch (const PipelineError& e) {
       queue_.post(Event{EventKind::kFailed, current_job_, 0.0, e.code(), e.what()});
+    } catch (const core::FileError& e) {
+      // The stick's writes are PipelineErrors (export_set): a file error here is the spool's.
+      queue_.post(
+          Event{EventKind::kFailed, current_job_, 0.0, spool_failure(e.error_number()), e.what()});
     } catch (const std::exception& e) {
       queue_.post(Event{EventKind::kFailed, current_job_, 0.0, ui::ErrorCode::kInternal, e.what()});
     }
@@ -678,6 +682,9 @@ State Daemon::failed(const Event& e) {
       if (std::filesystem::exists(store_.job_dir(e.job) / "state.json")) {
         JobState s = store_.load(e.job);
         s.error = e.text;
+        // A full spool is not the scan's fault: this start does not count towards giving it up,
+        // and the job waits in the spool for room (it resumes at the next start).
+        if (e.code == ui::ErrorCode::kSpoolFull && s.attempts > 0) s.attempts -= 1;
         // A failed export is the stick's fault, never the scan's: the job stays to be exported
         // to the next stick however often that fails (s.attempts counts processing runs).
         if (state_ == State::kCapturing ||

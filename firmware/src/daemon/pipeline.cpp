@@ -633,12 +633,22 @@ Step run_next_step(const JobState& state, const fs::path& dir, const config::Boo
     throw;
   } catch (const core::MemoryBudgetError& e) {
     throw PipelineError(ui::ErrorCode::kOverBudget, e.what());
+  } catch (const core::FileError& e) {
+    throw PipelineError(spool_failure(e.error_number()),
+                        "step after \"" + std::string(step_name(state.done)) + "\": " + e.what());
+  } catch (const core::MeshIoError& e) {
+    throw PipelineError(spool_failure(e.error_number()),
+                        "step after \"" + std::string(step_name(state.done)) + "\": " + e.what());
   } catch (const std::exception& e) {
     throw PipelineError(ui::ErrorCode::kInternal,
                         "step after \"" + std::string(step_name(state.done)) + "\": " + e.what());
   }
   throw PipelineError(ui::ErrorCode::kInternal, "job " + state.id + ": no step follows \"" +
                                                     std::string(step_name(state.done)) + "\"");
+}
+
+ui::ErrorCode spool_failure(int err) {
+  return err == ENOSPC || err == EDQUOT ? ui::ErrorCode::kSpoolFull : ui::ErrorCode::kInternal;
 }
 
 namespace {

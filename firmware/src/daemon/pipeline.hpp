@@ -168,6 +168,10 @@ struct ExportResult {
   std::uint64_t bytes = 0;
 };
 
+// What a failed write in the spool, with this errno, means at the booth: kSpoolFull for ENOSPC or
+// EDQUOT (the job waits for room; it is not the scan's fault), else kInternal.
+[[nodiscard]] ui::ErrorCode spool_failure(int error_number);
+
 // Copies the job's LOD set to the stick's library (core::add_set_beneath: every access beneath
 // the stick's root by descriptor, never following a link; every file under a temporary name,
 // fsynced, renamed, the folder fsynced, read back and compared with the manifest's SHA-256;

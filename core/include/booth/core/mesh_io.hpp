@@ -15,9 +15,15 @@ namespace booth::core {
 // A mesh file could not be read or written. what() reads
 // "<path>: <operation>: <reason>", for example
 // "head.ply: read: face 12 references vertex 9001, but the file has 500 vertices".
+// error_number() is the errno of a failed system call (ENOSPC for a full disk), else 0.
 class MeshIoError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit MeshIoError(const std::string& what, int error_number = 0)
+      : std::runtime_error(what), error_number_(error_number) {}
+  [[nodiscard]] int error_number() const { return error_number_; }
+
+ private:
+  int error_number_;
 };
 
 enum class MeshFormat { kPly, kObj, kOff };
