@@ -68,9 +68,14 @@ seq=$(states "$log")
 check_library "$tmp/s2/stick" 1 >/dev/null
 # The second, whole capture was reconstructed beside the capture (live_recon.hpp), then went on
 # from its recording: every frame of the recording in the volume once, whatever the live part
-# reached on this machine.
-grep -Eq "pipeline: reconstruction: [0-9]+ frames integrated during the capture, [0-9]+ after it" <<<"$log" ||
-  fail "2: no reconstruction beside the live capture: $log"
+# reached on this machine. On a loaded machine OpenNI2's Recorder can drop a frame the capture
+# loop integrated; the pipeline then starts over from the recording (its documented fallback),
+# which is as correct: either way the live reconstruction must have run.
+if ! grep -Eq "pipeline: reconstruction: [0-9]+ frames integrated during the capture, [0-9]+ after it" <<<"$log"; then
+  grep -Eq "pipeline: reconstruction: the recording does not hold the [1-9][0-9]* frames integrated during the capture in their order; starting over from the recording" <<<"$log" ||
+    fail "2: no reconstruction beside the live capture: $log"
+  echo "note: 2: the recording missed a frame the live reconstruction had; it started over"
+fi
 lost=$(spool_jobs "$tmp/s2/spool")
 [[ $(wc -w <<<"$lost") == 1 ]] || fail "2: expected the lost capture kept in the spool: '$lost'"
 [[ -s $tmp/s2/spool/$lost/capture.partial.oni ]] || fail "2: the frames were not kept"
