@@ -43,6 +43,8 @@ foreach(preset masks bodies ladders profiles)
     PATTERN "README.md" EXCLUDE)
 endforeach()
 install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The licence, where Debian keeps a package's (the bundled data's own licences: README.md).
+install(FILES "${PROJECT_SOURCE_DIR}/LICENSE" DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME copyright)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME systemd.md)
 
 # `cpack -G DEB` in the build folder: booth_<version>_<arch>.deb. The maintainer scripts create
