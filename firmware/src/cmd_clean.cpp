@@ -83,6 +83,11 @@ void run_clean(CleanOptions& opt) {
     const std::size_t input_vertices = mesh.vertex_count();
     const auto cleaned_start = Clock::now();
     const core::CleanReport r = core::clean(mesh, opt.params);
+    if (mesh.face_count() == 0) {
+      throw std::invalid_argument(opt.input.string() + ": no face is left after cleaning (" +
+                                  std::to_string(r.input_faces) +
+                                  " in): nothing written, the input holds no surface");
+    }
     const double clean_ms =
         std::chrono::duration<double, std::milli>(Clock::now() - cleaned_start).count();
     core::write_mesh(opt.output, mesh);

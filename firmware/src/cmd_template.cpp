@@ -72,6 +72,26 @@ config::HeadScaleRange parse_scale(const std::string& text) {
   return r;
 }
 
+// The fewest faces a whole body is made of here: a tetrahedron or a box is no body to fuse a head
+// onto (the MakeHuman body has 26,756).
+constexpr std::size_t kMinBodyFaces = 500;
+
+// A template is cut from a whole body: a closed, clean (manifold, consistently oriented) mesh of
+// at least kMinBodyFaces faces. Throws std::invalid_argument naming the file and what is missing.
+void check_whole_body(const core::TriMesh& body, const std::filesystem::path& path) {
+  const core::TopologyReport t = core::check_topology(body);
+  std::string why;
+  if (t.faces < kMinBodyFaces) {
+    why = fmt::format("{} faces, fewer than a whole body's {}", t.faces, kMinBodyFaces);
+  } else if (t.boundary_edges > 0) {
+    why = fmt::format("not closed ({} boundary edges, {} loop{}): a whole body is closed",
+                      t.boundary_edges, t.boundary_loops, t.boundary_loops == 1 ? "" : "s");
+  } else if (!t.clean()) {
+    why = "not a clean closed surface (" + t.summary() + "): repair it first (`booth clean`)";
+  }
+  if (!why.empty()) throw std::invalid_argument(path.string() + ": not a body: " + why);
+}
+
 // The body mesh `booth template` writes beside its TOML: <OUT's stem>.ply.
 std::filesystem::path template_mesh_path(const std::filesystem::path& toml) {
   return toml.parent_path() / (toml.stem().string() + ".ply");
@@ -109,6 +129,7 @@ void run_template(const TemplateOptions& o) {
 
   try {
     core::TriMesh body = core::read_mesh(o.input);
+    check_whole_body(body, o.input);
     const std::size_t input_faces = body.face_count();
     nlohmann::json cut_json;
     std::string cut_text;

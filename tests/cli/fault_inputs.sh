@@ -82,6 +82,10 @@ refused 3 'range\.ply: read: line 13: face 0 references vertex 7, but the file h
 refused 3 "bad\.obj: read: line 3: face 0: 'x' is not a vertex reference" "$booth" clean bad.obj out.ply
 refused 3 'empty\.ply: read: empty file' "$booth" clean empty.ply out.ply
 refused 3 "text\.ply: read: not a PLY file" "$booth" simplify text.ply out.ply --rate 0.5
+# A mesh of one degenerate face: clean wrote a 0-face mesh with exit 0.
+printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n' >degenerate.obj
+refused 3 'degenerate\.obj: no face is left after cleaning \(1 in\): nothing written' \
+  "$booth" clean degenerate.obj out.ply
 [[ ! -e out.ply ]] || fail "a refused input left an output"
 
 # Masks: a syntax error, an unknown key, a wrong value.

@@ -76,4 +76,18 @@ expect 2 "must be m, dm, cm or mm" "$body" "$tmp/x.toml" --cut-height 6 --units 
 expect 2 'must be on another axis than --up' "$body" "$tmp/x.toml" --cut-height 6 --up y --front -y
 expect 2 "must end in .toml" "$body" "$tmp/x.ply" --cut-height 6
 expect 2 "must be 0 < MIN <= MAX" "$body" "$tmp/x.toml" --cut-height 6 --head-scale 1.2,0.9
+# Not a whole body (both were accepted): a tetrahedron, and an open grid of 1,682 faces.
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' > "$tmp/tet.obj"
+python3 -c "
+n = 30
+print('\n'.join(f'v {x} {y} 0' for y in range(n) for x in range(n)))
+for y in range(n - 1):
+    for x in range(n - 1):
+        a = y * n + x + 1
+        print(f'f {a} {a + 1} {a + n + 1}')
+        print(f'f {a} {a + n + 1} {a + n}')" > "$tmp/grid.obj"
+expect 3 "tet.obj: not a body: 4 faces, fewer than a whole body's 500" "$tmp/tet.obj" "$tmp/x.toml" \
+  --cut-height 0.5
+expect 3 "grid.obj: not a body: not closed (116 boundary edges, 1 loop)" "$tmp/grid.obj" \
+  "$tmp/x.toml" --cut-height 10
 echo "cli template: ok"
