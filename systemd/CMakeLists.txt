@@ -12,10 +12,8 @@ set(BOOTH_TMPFILES_DIR lib/tmpfiles.d CACHE STRING "tmpfiles.d, relative to the 
 set(BOOTH_UDEV_RULES_DIR lib/udev/rules.d CACHE STRING "udev rules, relative to the prefix")
 set(BOOTH_PRESET_DIR "${CMAKE_INSTALL_DATADIR}/booth")
 
-# Binaries: the booth tool has its rule in firmware/; boothd once the lead's target exists.
-if(TARGET boothd)
-  install(TARGETS boothd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
+# Binaries: the booth tool has its rule in firmware/, the daemon here with its units.
+install(TARGETS boothd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS booth-eject DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/booth)
 
 # Units and system integration.

@@ -11,10 +11,9 @@ booth=$1
 src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../systemd" && pwd)
 build=$(cd "$(dirname "$booth")/.." && pwd)
 max_exposure=0.9  # systemd/README.md; --threshold counts tenths
-if ! command -v systemd-analyze >/dev/null; then
-  echo "skip: systemd-analyze not installed (Debian package systemd)"
-  exit 77
-fi
+source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
+command -v systemd-analyze >/dev/null ||
+  skip_missing_tool "systemd-analyze not installed (Debian package systemd)"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() {
@@ -92,7 +91,8 @@ out=$("$src/booth-eject" "$tmp/no-media" 2>&1) || fail "booth-eject with nothing
 if [[ -f $build/cmake_install.cmake ]] && command -v cmake >/dev/null; then
   stage=$tmp/stage
   DESTDIR=$stage cmake --install "$build" --prefix /usr >/dev/null || fail "cmake --install failed"
-  for f in usr/bin/booth usr/lib/systemd/system/boothd.service usr/lib/systemd/system/booth-eject.path \
+  for f in usr/bin/booth usr/bin/boothd etc/booth/booth.toml usr/share/doc/booth/copyright \
+    usr/lib/systemd/system/boothd.service usr/lib/systemd/system/booth-eject.path \
     usr/lib/systemd/system/booth-eject.service usr/lib/sysusers.d/booth.conf \
     usr/lib/tmpfiles.d/booth.conf usr/lib/udev/rules.d/59-booth.rules \
     usr/libexec/booth/booth-eject usr/share/booth/ladders/default.toml usr/share/booth/ladders/crowd.toml \
@@ -102,8 +102,8 @@ if [[ -f $build/cmake_install.cmake ]] && command -v cmake >/dev/null; then
   ls "$stage"/usr/lib/*/OpenNI2/Drivers/libBoothVirtualKinect.so.0 >/dev/null 2>&1 ||
     fail "install: no OpenNI2 driver under /usr/lib/<multiarch>/OpenNI2/Drivers"
   [[ -x $stage/usr/libexec/booth/booth-eject ]] || fail "install: booth-eject not executable"
-  [[ -e $stage/usr/bin/boothd ]] || skipped+=("/usr/bin/boothd (no boothd target yet)")
-  [[ -e $stage/etc/booth/booth.toml ]] || skipped+=("/etc/booth/booth.toml (no config/booth.toml yet)")
+  # boothd and booth.toml were "not checked" when missing: the install without its daemon passed.
+  [[ -x $stage/usr/bin/boothd ]] || fail "install: /usr/bin/boothd not executable"
   echo "install: $(find "$stage" -type f | wc -l) files under DESTDIR, in Debian's paths"
 else
   skipped+=("install layout (no cmake_install.cmake in $build)")
