@@ -106,6 +106,16 @@ if [[ -n ${BOOTH_SANITIZER:-} ]]; then
   need=4
   echo "fault_kill: under $BOOTH_SANITIZER: ${#points[@]} of the points"
 fi
+# The phase a point kills in: each must have a kill that landed (the count alone let every point
+# of one phase miss).
+phase_of() {
+  case $1 in
+    live:* | 'log:capturing from' | 'log:Capturing --captured--> Processing') echo capture ;;
+    files:* | *Exporting* | 'log:exported to') echo export ;;
+    *) echo processing ;;
+  esac
+}
+declare -A phase_kills=([capture]=0 [processing]=0 [export]=0)
 killed=0
 missed=()
 seed=1
@@ -143,6 +153,8 @@ for point in "${points[@]}"; do
   cat "$tmp/log" >>"$tmp/all.log"
   if [[ $rc == 0 ]]; then
     killed=$((killed + 1))
+    phase=$(phase_of "$point")
+    phase_kills[$phase]=$((phase_kills[$phase] + 1))
     echo "kill $killed: $point: $what"
     power_cut "$spool" "$stick" "$seed"
     seed=$((seed + 1))
@@ -182,4 +194,7 @@ done
 [[ -z $(find "$spool" -path "$spool/quarantine" -prune -o -name '*.tmp' -print) ]] ||
   fail "temporaries left in the spool"
 ((killed >= need)) || fail "only $killed kills landed, $need needed (missed: ${missed[*]})"
-echo "fault_kill: ok: $killed kills (missed ${#missed[@]}: ${missed[*]:-none}); $(wc -w <<<"$created") jobs: $on_stick on the stick exactly once, $(wc -w <<<"$kept") cut captures kept and reported"
+for phase in capture processing export; do
+  ((phase_kills[$phase] > 0)) || fail "no kill landed in the $phase (missed: ${missed[*]})"
+done
+echo "fault_kill: ok: $killed kills (capture ${phase_kills[capture]}, processing ${phase_kills[processing]}, export ${phase_kills[export]}; missed ${#missed[@]}: ${missed[*]:-none}); $(wc -w <<<"$created") jobs: $on_stick on the stick exactly once, $(wc -w <<<"$kept") cut captures kept and reported"
