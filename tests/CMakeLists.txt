@@ -67,18 +67,48 @@ if(CGAL_FOUND)
   target_compile_definitions(test_fusion PRIVATE BOOTH_TEST_HAVE_CGAL=1)
 endif()
 
+# The fault matrix's long repeats of the same daemon code run fewer times in a sanitizer build
+# (tests/sanitizers/README: 3 of fault.stick's 10 pulls, every fifth of cli.fault_kill's 28 kill
+# points, 3 of cli.replay_fat's 6 kills, 3 of soak.ci's 15 scans). The build says so itself: these
+# tests get BOOTH_SANITIZER in their environment and ".reduced" in their names, so that what
+# ctest reports is what ran.
+set(BOOTH_REDUCED_TESTS fault.stick cli.fault_kill cli.replay_fat soak.ci)
+set(BOOTH_SANITIZER_KIND "")
+if(BOOTH_SANITIZE MATCHES "thread")
+  set(BOOTH_SANITIZER_KIND thread)
+elseif(BOOTH_SANITIZE)
+  set(BOOTH_SANITIZER_KIND address)
+endif()
+# The ctest name of the test `base` in this build.
+function(booth_test_name base out)
+  if(BOOTH_SANITIZER_KIND AND base IN_LIST BOOTH_REDUCED_TESTS)
+    set(${out} "${base}.reduced" PARENT_SCOPE)
+  else()
+    set(${out} "${base}" PARENT_SCOPE)
+  endif()
+endfunction()
+# The environment of the test `base`: `env` plus BOOTH_SANITIZER where the test is reduced.
+function(booth_test_env base env out)
+  if(BOOTH_SANITIZER_KIND AND base IN_LIST BOOTH_REDUCED_TESTS)
+    list(APPEND env "BOOTH_SANITIZER=${BOOTH_SANITIZER_KIND}")
+  endif()
+  set(${out} "${env}" PARENT_SCOPE)
+endfunction()
+
 # Command-line end-to-end checks (tests/cli/*.sh), run against the built booth binary.
 file(GLOB BOOTH_CLI_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh")
 foreach(script ${BOOTH_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
-  add_test(NAME cli.${name} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
+  booth_test_name(cli.${name} test)
+  booth_test_env(cli.${name} "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}" env)
+  add_test(NAME ${test} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
   # tests/cli/fault_*.sh are issue 7's fault matrix: `ctest -L fault` runs them alone.
   set(labels cli)
   if(name MATCHES "^fault_")
     set(labels "cli;fault")
   endif()
-  set_tests_properties(cli.${name} PROPERTIES LABELS "${labels}" SKIP_RETURN_CODE 77
-    ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
+  set_tests_properties(${test} PROPERTIES LABELS "${labels}" SKIP_RETURN_CODE 77
+    ENVIRONMENT "${env}")
 endforeach()
 
 # Fault injection (issue 7): shell tests that break a real booth on purpose (tests/fault/*.sh, run
@@ -86,21 +116,29 @@ endforeach()
 file(GLOB BOOTH_FAULT_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fault/*.sh")
 foreach(script ${BOOTH_FAULT_TESTS})
   get_filename_component(name ${script} NAME_WE)
-  add_test(NAME fault.${name} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
-  set_tests_properties(fault.${name} PROPERTIES LABELS fault SKIP_RETURN_CODE 77 TIMEOUT 1800
-    ENVIRONMENT "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}")
+  booth_test_name(fault.${name} test)
+  booth_test_env(fault.${name} "BOOTH_NPM_DIR=${BOOTH_NPM_DIR}" env)
+  add_test(NAME ${test} COMMAND bash ${script} ${BOOTH_TEST_CLI} ${BOOTH_TEST_DATA_DIR})
+  set_tests_properties(${test} PROPERTIES LABELS fault SKIP_RETURN_CODE 77 TIMEOUT 1800
+    ENVIRONMENT "${env}")
 endforeach()
 
 # The soak (tests/soak/run N: N scans through one boothd, RSS and descriptors flat). CI runs 15
 # scans (about 15 s each on an idle 2-core machine); `tests/soak/run 200` is the issue's soak.
-add_test(NAME soak.ci COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 15 --build "${CMAKE_BINARY_DIR}")
-set_tests_properties(soak.ci PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
+booth_test_name(soak.ci test)
+booth_test_env(soak.ci "" env)
+add_test(NAME ${test} COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak/run" 15 --build "${CMAKE_BINARY_DIR}")
+set_tests_properties(${test} PROPERTIES LABELS "soak;fault" SKIP_RETURN_CODE 77 TIMEOUT 1800)
+if(env)
+  set_tests_properties(${test} PROPERTIES ENVIRONMENT "${env}")
+endif()
 
 # The fault matrix's long repeats of the same daemon code: under a sanitizer (BOOTH_SANITIZER,
 # firmware/scripts/sanitize) they run fewer times; `sanitize asan-ci` leaves them out. Why, and
 # what they cost: tests/sanitizers/README.
 foreach(slow fault.stick cli.fault_kill soak.ci)
-  set_property(TEST ${slow} APPEND PROPERTY LABELS asan-slow)
+  booth_test_name(${slow} test)
+  set_property(TEST ${test} APPEND PROPERTY LABELS asan-slow)
 endforeach()
 
 # The long tests first. Without timings of its own (a fresh build tree, as in CI) CTest starts
@@ -113,7 +151,8 @@ endforeach()
 set(booth_test_costs fault.stick 270 cli.fault_kill 210 cli.replay_fat 120 soak.ci 100 cli.replay 60
   cli.fault_camera 42 cli.fault_spool 28 cli.fault_inputs 16 cli.fuse 15)
 while(booth_test_costs)
-  list(POP_FRONT booth_test_costs test cost)
+  list(POP_FRONT booth_test_costs base cost)
+  booth_test_name(${base} test)
   set_tests_properties(${test} PROPERTIES COST ${cost})
 endwhile()
 
