@@ -285,7 +285,9 @@ TEST(OniRecording, HeadTurnPlaysBackFrameByFrame) {
   EXPECT_EQ(info.intrinsics.cx, 160.0);
   EXPECT_EQ(info.intrinsics.cy, 120.0);
 
-  const auto t0 = std::chrono::steady_clock::now();
+  // Never paced: every frame is there at once, with a timeout of 0 (a paced player, at the
+  // recorded 30 fps, would time out on the frames not yet due). No wall clock: timing is for the
+  // benchmarks.
   DepthFrame f;
   for (std::int64_t k = 0; k < 30; ++k) {
     ASSERT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kFrame) << k;
@@ -311,11 +313,6 @@ TEST(OniRecording, HeadTurnPlaysBackFrameByFrame) {
   }
   EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
   EXPECT_EQ(source->next_frame(f, milliseconds(0)), FrameStatus::kEnd);
-  // Never paced: played at the recorded 30 fps, the 30 frames would span 29/30 s. Read and
-  // checked as fast as the machine goes they take a fraction of that (a bound of 0.5 s failed
-  // under ThreadSanitizer on the loaded 2-core machine: 0.509 s).
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-            29.0 / 30.0);
 }
 
 TEST(OniRecording, SameSeedSameFramesOtherSeedOtherNoise) {
