@@ -674,6 +674,16 @@ LibraryIndex read_index_beneath(const fs::path& root, const std::string& library
   return read_index_in(top.open_dir(library, false));
 }
 
+LodManifest read_manifest_beneath(const fs::path& root, const std::string& library,
+                                  const std::string& set_id) {
+  if (!valid_set_id(set_id)) {
+    fail(root / library / set_id, "read manifest", "\"" + set_id + "\" is not a valid set id");
+  }
+  const SafeDir set = SafeDir::open_root(root).open_dir(library, false).open_dir(set_id, false);
+  return manifest_from_text(set.path() / "manifest.json",
+                            set.read_file("manifest.json", kMaxJsonBytes));
+}
+
 LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
                      const std::string& now_utc) {
   const LodManifest manifest = read_manifest(set_dir);

@@ -239,6 +239,21 @@ TEST_F(HostileStick, ACleanStickTakesTheSet) {
   EXPECT_EQ(add(), "(no error)");  // again: a no-op
 }
 
+// The summary reads a set's manifest back as the export wrote it: beneath the stick's root.
+TEST_F(HostileStick, TheManifestIsReadBackBeneathTheRoot) {
+  EXPECT_EQ(add(), "(no error)");
+  const core::LodManifest m = core::read_manifest_beneath(stick_, "booth-avatars", "scan-1");
+  EXPECT_EQ(m.set_id, "scan-1");
+  // A set folder swapped for a link to a copy elsewhere is refused, not followed.
+  fs::rename(stick_ / "booth-avatars/scan-1", outside_ / "scan-1");
+  fs::create_directory_symlink(outside_ / "scan-1", stick_ / "booth-avatars/scan-1");
+  EXPECT_EQ(
+      file_errno([&] { (void)core::read_manifest_beneath(stick_, "booth-avatars", "scan-1"); }),
+      ELOOP);
+  EXPECT_THROW((void)core::read_manifest_beneath(stick_, "booth-avatars", "../x"),
+               core::LodLibraryError);
+}
+
 TEST_F(HostileStick, TheLibraryFolderALink) {
   fs::create_directory_symlink(outside_, stick_ / "booth-avatars");
   EXPECT_EQ(add_errno(), ELOOP);

@@ -217,6 +217,8 @@ class Daemon {
   void show_on_display(State s);
   void print_summary() const;
   [[nodiscard]] bool idle_and_finished() const;
+  // The manifest of a set the export put at `set` on the stick, read beneath the stick's root.
+  [[nodiscard]] core::LodManifest exported_manifest(const std::filesystem::path& set) const;
 
   DaemonOptions options_;
   const config::BoothConfig& cfg_;
@@ -933,6 +935,16 @@ int Daemon::run() {
   return state_ == State::kError ? kDaemonExitError : kDaemonExitOk;
 }
 
+core::LodManifest Daemon::exported_manifest(const std::filesystem::path& set) const {
+  // <stick root>/<storage.library>/<set id>: read back as the export wrote it, beneath the
+  // stick's root by descriptor, never by the path a link on the stick could redirect.
+  std::filesystem::path root = set.parent_path();
+  for (const auto& part : std::filesystem::path(cfg_.storage.library)) {
+    if (!part.empty()) root = root.parent_path();
+  }
+  return core::read_manifest_beneath(root, cfg_.storage.library, set.filename().string());
+}
+
 void Daemon::print_summary() const {
   if (state_ == State::kError) {
     fmt::print("booth: ended in Error: {}: {}\n", ui::error_name(indicator_.error), error_reason_);
@@ -944,7 +956,7 @@ void Daemon::print_summary() const {
     const Timing& t = timings_.at(id);
     fmt::print("job {} -> {}\n", id, t.set);
     try {
-      const core::LodManifest m = core::read_manifest(t.set);
+      const core::LodManifest m = exported_manifest(t.set);
       fmt::print("  {:<8} {:>8}\n", "level", "faces");
       for (std::size_t i = 0; i < m.faces.size(); ++i) {
         fmt::print("  lod{:<5} {:>8}\n", i, m.faces[i]);

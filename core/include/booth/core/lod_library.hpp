@@ -172,6 +172,14 @@ struct LibraryIndex {
 [[nodiscard]] LibraryIndex read_index_beneath(const std::filesystem::path& root,
                                               const std::string& library);
 
+// The manifest of the set `set_id` in the library `library` beneath the trusted folder `root`,
+// read as read_index_beneath reads the index: every folder opened by descriptor, no link
+// followed. Throws what read_manifest throws, and FileError (ELOOP, ENOTDIR) for a link or a file
+// on the way.
+[[nodiscard]] LodManifest read_manifest_beneath(const std::filesystem::path& root,
+                                                const std::string& library,
+                                                const std::string& set_id);
+
 // Adds the set in `set_dir` to the library (created if missing): verifies the set's hashes,
 // copies it into "<library>/<set id>/" unless it is that folder already (each file atomically,
 // read back and verified, manifest.json last: a folder without its manifest is an unfinished copy,
