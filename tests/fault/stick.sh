@@ -243,7 +243,11 @@ for ((i = 0; i < points; i++)); do
   echo "stick: pull $i: $how at ${delay}s of ${span}s: $outcome (on the stick: $stage); resumed, exported once"
   rm -rf "$tmp/$spool"
 done
-note "pulled mid-export ($points points over ${span}s, fusefat SIGKILLed or umount -l): resumed, exported once each, $whole_at_pull whole before the pull"
+# The point of the matrix is pulls that cut an export: if every pull landed after it (a slower
+# stick, a faster export than the clean run's), nothing here was tested.
+cut=$((points - whole_at_pull))
+((cut > 0)) || fail "every one of the $points pulls landed after the export: none cut one"
+note "pulled mid-export ($points points over ${span}s, fusefat SIGKILLed or umount -l): resumed, exported once each, $cut cut mid-export, $whole_at_pull whole before the pull"
 
 # --- 2. A full stick: 1.5 MiB FAT12, a person's file filling most of it -----------------------
 stick_make "$tmp/full.img" 1536K 12 FULLSTICK
