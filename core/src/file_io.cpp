@@ -7,8 +7,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <system_error>
 
@@ -124,6 +128,59 @@ std::string read_whole_file(const fs::path& path) {
   }
   bytes.resize(done);
   return bytes;
+}
+
+namespace {
+
+// The registry of remove_on_signal: fixed slots, so that the handler only reads memory and calls
+// unlink(2), both async-signal-safe.
+constexpr std::size_t kSignalSlots = 32;
+constexpr std::size_t kSignalPathMax = 4096;
+std::array<std::array<char, kSignalPathMax>, kSignalSlots> g_signal_paths{};
+std::array<std::atomic<bool>, kSignalSlots> g_signal_used{};
+std::atomic<bool> g_signal_handlers{false};
+std::mutex g_signal_m;  // registration only: the handler takes no lock
+
+extern "C" void remove_registered_and_die(int sig) {
+  for (std::size_t i = 0; i < kSignalSlots; ++i) {
+    if (g_signal_used[i].load()) ::unlink(g_signal_paths[i].data());
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+void install_signal_handlers_once() {
+  if (g_signal_handlers.exchange(true)) return;
+  for (const int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_DFL) {
+      std::signal(sig, remove_registered_and_die);
+    }
+  }
+}
+
+}  // namespace
+
+bool remove_on_signal(const fs::path& path) {
+  const std::string s = fs::absolute(path).string();
+  if (s.size() >= kSignalPathMax) return false;
+  install_signal_handlers_once();
+  const std::lock_guard<std::mutex> lock(g_signal_m);
+  for (std::size_t i = 0; i < kSignalSlots; ++i) {
+    if (g_signal_used[i].load()) continue;
+    std::memcpy(g_signal_paths[i].data(), s.c_str(), s.size() + 1);
+    g_signal_used[i].store(true);
+    return true;
+  }
+  return false;
+}
+
+void forget_on_signal(const fs::path& path) {
+  const std::string s = fs::absolute(path).string();
+  const std::lock_guard<std::mutex> lock(g_signal_m);
+  for (std::size_t i = 0; i < kSignalSlots; ++i) {
+    if (g_signal_used[i].load() && s == g_signal_paths[i].data()) g_signal_used[i].store(false);
+  }
 }
 
 }  // namespace booth::core

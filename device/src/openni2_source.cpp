@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "backends.hpp"
+#include "booth/core/file_io.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "oni_reader.hpp"
 
@@ -330,12 +331,17 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   validate(s);
   std::filesystem::path config = final_path;
   config += ".vk.tmp";
+  // Gone whichever way the recording ends: its destructor, or a signal (core::remove_on_signal).
   struct Remove {
     std::filesystem::path path;
+    explicit Remove(std::filesystem::path p) : path(std::move(p)) { core::remove_on_signal(path); }
+    Remove(const Remove&) = delete;
+    Remove& operator=(const Remove&) = delete;
     ~Remove() {
       std::error_code ec;
       if (!path.empty()) {
         std::filesystem::remove(path, ec);
+        core::forget_on_signal(path);
       }
     }
   } remove_config{config}, remove_partial{target};
@@ -411,6 +417,7 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   if (ec) {
     throw fail("record", "cannot rename " + target.string() + " to the recording: " + ec.message());
   }
+  core::forget_on_signal(remove_partial.path);
   remove_partial.path.clear();
   report.frames = frames;
   report.bytes = std::filesystem::file_size(final_path);

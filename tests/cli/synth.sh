@@ -52,4 +52,20 @@ msg=$(expect_exit 3 "$booth" synth "$head_mesh" "$tmp/x.oni" --up y --front +y)
 msg=$(expect_exit 3 "$booth" synth "$head_mesh" "$tmp/x.oni" --distance 9)
 [[ $msg == *"distance_m = 9"* ]] || fail "distance: $msg"
 [[ ! -e $tmp/x.oni ]] || fail "a failed synth left x.oni"
+
+# SIGTERM mid-recording: no temporary is left (the recording's .tmp, the driver's settings, the
+# placed mesh), nor a partial recording; the exit is the signal's. (They were all left.)
+mkdir "$tmp/term"
+"$booth" synth "$head_mesh" "$tmp/term/r.oni" --frames 54000 --resolution 320x240 >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 600); do
+  [[ -e $tmp/term/r.oni.tmp ]] && break
+  sleep 0.05
+done
+[[ -e $tmp/term/r.oni.tmp ]] || fail "SIGTERM: the recording never began"
+kill -TERM "$pid"
+rc=0
+wait "$pid" || rc=$?
+[[ $rc == 143 ]] || fail "SIGTERM: exit $rc, expected 143"
+[[ -z $(ls -A "$tmp/term") ]] || fail "SIGTERM left $(ls "$tmp/term")"
 echo "ok"

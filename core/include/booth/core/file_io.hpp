@@ -43,4 +43,12 @@ std::uint64_t copy_file_atomically(const std::filesystem::path& from,
 // FileError when the folder cannot be opened or synced.
 void sync_directory(const std::filesystem::path& dir);
 
+// Temporaries that must not outlive a command ended by a signal: `path` is unlinked if SIGTERM,
+// SIGINT or SIGHUP ends the process before forget_on_signal(path). The first call installs a
+// handler for each of those signals that is still at its default (a program with its own, as
+// boothd's graceful stop, keeps it); the handler unlinks, then ends the process by the signal.
+// At most 32 paths at once (more are not registered: false), each under 4,096 bytes.
+bool remove_on_signal(const std::filesystem::path& path);
+void forget_on_signal(const std::filesystem::path& path);
+
 }  // namespace booth::core
