@@ -236,7 +236,8 @@ struct HeadRun {
   std::int64_t closed_at = -1;  // the frame that closed the loop, -1: none
   std::vector<Eigen::Isometry3d> poses, truth;
   TrajectoryError trajectory;
-  OneSidedDistance surface;
+  OneSidedDistance surface;         // the reconstruction to the truth: how accurate
+  OneSidedDistance truth_to_recon;  // the truth to the reconstruction: how much of it is covered
   ReconReport report;
 };
 
@@ -292,7 +293,14 @@ HeadRun head_run(int width, std::int64_t frames, const ReconSettings& settings =
     sp.samples = 20000;
     sp.include_vertices = false;
     run.surface = one_sided_distance(mesh, TriangleBvh(gt), sp);
+    run.truth_to_recon = one_sided_distance(gt, TriangleBvh(mesh), sp);
   }
+  std::printf(
+      "head run %dx%d: trajectory rms %.2f max %.2f mm; recon->truth mean %.3f rms %.3f "
+      "mm; truth->recon mean %.3f rms %.3f max %.2f mm\n",
+      width, width * 3 / 4, 1e3 * run.trajectory.rms_m, 1e3 * run.trajectory.max_m,
+      1e3 * run.surface.mean, 1e3 * run.surface.rms, 1e3 * run.truth_to_recon.mean,
+      1e3 * run.truth_to_recon.rms, 1e3 * run.truth_to_recon.max);
   return run;
 }
 
@@ -301,13 +309,18 @@ TEST(Recon, HeadTurnMatchesTheGroundTruth) {
   const HeadRun run = head_run(320, 120);
   ASSERT_EQ(run.frames, 120);
   EXPECT_EQ(run.lost, 0);
-  // Issue 4's target is 5 mm over one turn; measured here 3.8 mm RMS, 6.6 mm at worst.
+  // Issue 4's target is 5 mm over one turn; measured (24 December) 3.2 mm RMS, 5.6 mm at worst.
   EXPECT_LT(run.trajectory.rms_m, 0.005) << "max " << run.trajectory.max_m;
   EXPECT_LT(run.trajectory.max_m, 0.008);
-  // Target 1.0 mm mean, 1.5 mm RMS; measured here 0.36 mm mean, 0.48 mm RMS.
+  // Both directions, bound at about 1.8 times what was measured (24 December): the
+  // reconstruction against the truth (how accurate: 0.30 mm mean, 0.41 mm RMS; issue 4's target
+  // 1.0 / 1.5 mm) and the truth against the reconstruction (how much of the head it covers: 0.61
+  // mm mean, 1.9 mm RMS; a reconstruction of part of the head fails here, not above).
   EXPECT_GT(run.surface.samples, 0u);
-  EXPECT_LT(run.surface.mean, 0.001);
-  EXPECT_LT(run.surface.rms, 0.0015);
+  EXPECT_LT(run.surface.mean, 0.00055);
+  EXPECT_LT(run.surface.rms, 0.00075);
+  EXPECT_LT(run.truth_to_recon.mean, 0.0011);
+  EXPECT_LT(run.truth_to_recon.rms, 0.0035);
   EXPECT_LE(run.report.volume_bytes, std::size_t{64} << 20);
 }
 
@@ -361,8 +374,10 @@ TEST(Recon, HeadTurnClosesTheLoopAndClosingLowersTheTrajectoryError) {
 // estimate at 90). Tracking runs on the input reduced to 320x240 against the raycast at that
 // size; until the raycast's zero crossing was interpolated from the samples that found it, the
 // one-frame model at 640x480 had holes on 60% of the head and every frame after the first lost
-// track (24% ICP inliers against the 25% needed). Measured here: no loss, 2.1 mm RMS and 4.5 mm
-// at worst, 0.23 mm mean and 0.28 mm RMS surface error.
+// track (24% ICP inliers against the 25% needed). Measured (24 December): no loss, 2.0 mm RMS and
+// 3.4 mm at worst, 0.19 mm mean and 0.24 mm RMS from the reconstruction to the truth, and from
+// the truth to it 12 mm mean and 23 mm RMS (105 degrees of the turn see only part of the head);
+// bound at about 1.8 times those.
 TEST(Recon, HeadTurnAt640x480MatchesTheGroundTruth) {
   const HeadRun run = head_run(640, 36);
   ASSERT_EQ(run.frames, 36);
@@ -371,8 +386,10 @@ TEST(Recon, HeadTurnAt640x480MatchesTheGroundTruth) {
   EXPECT_LT(run.trajectory.max_m, 0.006);
   EXPECT_TRUE(run.report.axis_estimated) << run.report.note;
   EXPECT_GT(run.surface.samples, 0u);
-  EXPECT_LT(run.surface.mean, 0.001);
-  EXPECT_LT(run.surface.rms, 0.0015);
+  EXPECT_LT(run.surface.mean, 0.00035);
+  EXPECT_LT(run.surface.rms, 0.00045);
+  EXPECT_LT(run.truth_to_recon.mean, 0.020);
+  EXPECT_LT(run.truth_to_recon.rms, 0.040);
 }
 
 }  // namespace
