@@ -142,10 +142,12 @@ std::atomic<bool> g_signal_handlers{false};
 std::mutex g_signal_m;  // registration only: the handler takes no lock
 
 extern "C" void remove_registered_and_die(int sig) {
+  const int saved_errno = errno;  // a handler leaves errno as it found it
   for (std::size_t i = 0; i < kSignalSlots; ++i) {
     if (g_signal_used[i].load()) ::unlink(g_signal_paths[i].data());
   }
   std::signal(sig, SIG_DFL);
+  errno = saved_errno;
   std::raise(sig);
 }
 
