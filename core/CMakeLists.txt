@@ -3,6 +3,9 @@
 add_library(booth_core
   src/mesh.cpp
   src/mesh_io.cpp
+  src/mesh_io/ply.cpp
+  src/mesh_io/obj.cpp
+  src/mesh_io/off.cpp
   src/clean.cpp
   src/simplify.cpp
   src/masks.cpp
