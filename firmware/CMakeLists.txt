@@ -36,6 +36,7 @@ add_executable(booth
   src/cmd_render.cpp
   src/cmd_replay.cpp
   src/cmd_crowd.cpp
+  src/cmd_regress.cpp
   src/report.cpp
   src/outputs.cpp
   src/vector_options.cpp

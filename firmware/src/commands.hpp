@@ -39,5 +39,6 @@ void add_reconstruct_command(CLI::App& app);
 void add_replay_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_crowd_command(CLI::App& app);
+void add_regress_command(CLI::App& app);
 
 }  // namespace booth::firmware

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   booth::firmware::add_replay_command(app);
   booth::firmware::add_render_command(app);
   booth::firmware::add_crowd_command(app);
+  booth::firmware::add_regress_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit code, message already logged

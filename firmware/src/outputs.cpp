@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "outputs.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 namespace booth::firmware {
@@ -56,6 +60,9 @@ void check_destination(const OutputFile& out) {
   fs::path folder = fs::absolute(out.path).parent_path();
   if (!fs::is_directory(folder, ec))
     refuse(out, "its folder " + folder.string() + " does not exist");
+  if (::access(folder.c_str(), W_OK) != 0) {
+    refuse(out, "cannot write in its folder " + folder.string() + ": " + std::strerror(errno));
+  }
 }
 
 }  // namespace

@@ -3,8 +3,8 @@
 // The one check every `booth` command makes of the files it is about to write, before any work:
 // an output must not be one of the command's inputs or another of its outputs, must not be
 // something other than a regular file where it exists already (a folder, a device node, a FIFO, a
-// symbolic link), must sit in a folder that exists, and must carry one of the extensions its
-// command writes.
+// symbolic link), must sit in a folder that exists and that the command may write in, and must
+// carry one of the extensions its command writes.
 
 #include <filesystem>
 #include <stdexcept>
