@@ -58,7 +58,7 @@ msg=$(expect_exit 3 "$booth" synth "$head_mesh" "$tmp/x.oni" --distance 9)
 mkdir "$tmp/term"
 "$booth" synth "$head_mesh" "$tmp/term/r.oni" --frames 54000 --resolution 320x240 >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 600); do
+for _ in $(seq 2400); do  # up to 2 minutes: the recorder starts slowly under a sanitizer
   [[ -e $tmp/term/r.oni.tmp ]] && break
   sleep 0.05
 done
