@@ -16,6 +16,9 @@ add_library(booth_core
   src/frame.cpp
   src/head.cpp
   src/fusion.cpp
+  src/fusion/band.cpp
+  src/fusion/strip.cpp
+  src/fusion/overlay.cpp
   src/fusion_zipper.cpp
   src/intersect.cpp
   src/untangle.cpp
@@ -27,6 +30,7 @@ add_library(booth_core
   src/file_io.cpp
   src/safe_dir.cpp
   src/recon.cpp
+  src/recon/marching_cubes.cpp
 )
 add_library(booth::core ALIAS booth_core)
 target_include_directories(booth_core PUBLIC include)
