@@ -15,15 +15,6 @@
 
 namespace booth::test {
 
-// The factor by which a test's wall-time limits are stretched: BOOTH_TEST_TIME_SCALE from the
-// environment (firmware/scripts/cross-arm64 sets 20 for the tests under qemu-user, which runs
-// arm64 code about ten times slower than the host), else 1.
-inline double time_scale() {
-  const char* s = std::getenv("BOOTH_TEST_TIME_SCALE");
-  const double f = s != nullptr ? std::atof(s) : 0.0;
-  return f >= 1.0 ? f : 1.0;
-}
-
 // True under BOOTH_REQUIRE_TOOLS=1 (firmware/scripts/dev test sets it, and so CI): a declared tool
 // that is missing (node, the glTF-Validator) then fails its test instead of skipping it.
 inline bool require_tools() {

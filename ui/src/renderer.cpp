@@ -313,8 +313,9 @@ struct GlState {
     glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
     gl::check("set up the renderer");
     if (max_samples < kSamples) {
-      throw RenderError("set up the renderer: the driver offers " + std::to_string(max_samples) +
-                        " samples, the renderer needs " + std::to_string(kSamples));
+      // A display the renderer cannot use (softpipe under qemu-user): as good as none here.
+      throw NoDisplayError("set up the renderer: the driver offers " + std::to_string(max_samples) +
+                           " samples, the renderer needs " + std::to_string(kSamples));
     }
     const auto str = [](GLenum e) {
       const auto* s = reinterpret_cast<const char*>(glGetString(e));

@@ -38,10 +38,10 @@ class RenderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The one RenderError that says this machine has no renderer at all: no EGL display with a GLES 3
-// context could be opened (no driver, no device). Anything else (a shader that does not compile, a
-// framebuffer the driver refuses) is a plain RenderError: a defect or a limit, not a missing
-// display.
+// The one RenderError that says this machine has no renderer the booth can use: no EGL display
+// with a GLES 3 context could be opened (no driver, no device), or its driver lacks what the
+// renderer needs (4x multisampling; softpipe has none). Anything else (a shader that does not
+// compile, a framebuffer the driver refuses) is a plain RenderError: a defect or a limit.
 class NoDisplayError : public RenderError {
  public:
   using RenderError::RenderError;
