@@ -15,6 +15,7 @@
 #include <mutex>
 #include <string>
 #include <system_error>
+#include <utility>
 
 namespace booth::core {
 namespace {
@@ -183,6 +184,22 @@ void forget_on_signal(const fs::path& path) {
   for (std::size_t i = 0; i < kSignalSlots; ++i) {
     if (g_signal_used[i].load() && s == g_signal_paths[i].data()) g_signal_used[i].store(false);
   }
+}
+
+TemporaryFile::TemporaryFile(fs::path path) : path_(std::move(path)) {
+  remove_on_signal(path_);
+}
+
+TemporaryFile::~TemporaryFile() {
+  if (path_.empty()) return;
+  std::error_code ec;
+  fs::remove(path_, ec);
+  forget_on_signal(path_);
+}
+
+void TemporaryFile::keep() {
+  forget_on_signal(path_);
+  path_.clear();
 }
 
 }  // namespace booth::core

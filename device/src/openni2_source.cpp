@@ -331,20 +331,9 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   validate(s);
   std::filesystem::path config = final_path;
   config += ".vk.tmp";
-  // Gone whichever way the recording ends: its destructor, or a signal (core::remove_on_signal).
-  struct Remove {
-    std::filesystem::path path;
-    explicit Remove(std::filesystem::path p) : path(std::move(p)) { core::remove_on_signal(path); }
-    Remove(const Remove&) = delete;
-    Remove& operator=(const Remove&) = delete;
-    ~Remove() {
-      std::error_code ec;
-      if (!path.empty()) {
-        std::filesystem::remove(path, ec);
-        core::forget_on_signal(path);
-      }
-    }
-  } remove_config{config}, remove_partial{target};
+  // Gone whichever way the recording ends (core::TemporaryFile), the recording kept once renamed.
+  const core::TemporaryFile remove_config(config);
+  core::TemporaryFile remove_partial(target);
   {
     std::ofstream c(config, std::ios::trunc);
     c << format_virtual_kinect_config(s);
@@ -417,8 +406,7 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   if (ec) {
     throw fail("record", "cannot rename " + target.string() + " to the recording: " + ec.message());
   }
-  core::forget_on_signal(remove_partial.path);
-  remove_partial.path.clear();
+  remove_partial.keep();
   report.frames = frames;
   report.bytes = std::filesystem::file_size(final_path);
   report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

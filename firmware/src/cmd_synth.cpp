@@ -194,20 +194,8 @@ void run_synth(const SynthOptions& o) {
     // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
     const std::filesystem::path placed_path =
         std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
-    // Removed afterwards, or by a signal that ends the recording (core::remove_on_signal).
-    struct Remove {
-      std::filesystem::path path;
-      explicit Remove(std::filesystem::path p) : path(std::move(p)) {
-        core::remove_on_signal(path);
-      }
-      Remove(const Remove&) = delete;
-      Remove& operator=(const Remove&) = delete;
-      ~Remove() {
-        std::error_code ec;
-        std::filesystem::remove(path, ec);
-        core::forget_on_signal(path);
-      }
-    } remove_placed{placed_path};
+    // Removed afterwards, or by a signal that ends the recording (core::TemporaryFile).
+    const core::TemporaryFile remove_placed(placed_path);
     core::write_mesh(placed_path, placed);
     s.mesh = placed_path;
     if (o.shoulders) {

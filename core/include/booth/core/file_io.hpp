@@ -51,4 +51,20 @@ void sync_directory(const std::filesystem::path& dir);
 bool remove_on_signal(const std::filesystem::path& path);
 void forget_on_signal(const std::filesystem::path& path);
 
+// A temporary file of the caller's: removed when the object goes, or by a signal that ends the
+// process first (remove_on_signal). keep() hands the file over (renamed into place, say): then
+// nothing is removed.
+class TemporaryFile {
+ public:
+  explicit TemporaryFile(std::filesystem::path path);
+  TemporaryFile(const TemporaryFile&) = delete;
+  TemporaryFile& operator=(const TemporaryFile&) = delete;
+  ~TemporaryFile();
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  void keep();
+
+ private:
+  std::filesystem::path path_;
+};
+
 }  // namespace booth::core
