@@ -20,6 +20,7 @@ add_library(booth_core
   src/fusion/strip.cpp
   src/fusion/overlay.cpp
   src/fusion_zipper.cpp
+  src/avatar/assemble.cpp
   src/intersect.cpp
   src/untangle.cpp
   src/surface_distance.cpp
@@ -36,7 +37,7 @@ add_library(booth::core ALIAS booth_core)
 target_include_directories(booth_core PUBLIC include)
 target_link_libraries(booth_core
   PUBLIC booth::config Eigen3::Eigen
-  PRIVATE booth_warnings OpenMeshCore)
+  PRIVATE booth_warnings OpenMeshCore fmt::fmt)
 
 # The LOD set's files: glTF through Debian's tinygltf (a shared library; only src/gltf_writer.cpp
 # includes it), SHA-256 through OpenSSL's libcrypto (only src/sha256.cpp), manifests and the

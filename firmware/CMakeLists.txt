@@ -12,6 +12,7 @@ add_library(booth_firmware STATIC
   src/daemon/daemon.cpp
   src/daemon/settings.cpp
   src/daemon/cli.cpp
+  src/guard.cpp
 )
 target_include_directories(booth_firmware PUBLIC src)
 target_compile_definitions(booth_firmware PRIVATE

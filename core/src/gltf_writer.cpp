@@ -18,6 +18,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh_io.hpp"
 
 namespace booth::core {
@@ -169,7 +170,7 @@ std::string encode(tinygltf::Model& model) {
   std::ostringstream out;
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToStream(&model, out, false, true)) {
-    throw std::runtime_error("glTF: tinygltf could not serialise the model");
+    throw booth::InternalError("glTF: tinygltf could not serialise the model");
   }
   return std::move(out).str();
 }

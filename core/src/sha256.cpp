@@ -10,6 +10,8 @@
 
 #include "booth/core/sha256.hpp"
 
+#include "booth/config/errors.hpp"
+
 #include <openssl/evp.h>
 #include <unistd.h>
 
@@ -34,20 +36,21 @@ using Ctx = std::unique_ptr<EVP_MD_CTX, CtxFree>;
 Ctx start() {
   Ctx ctx(EVP_MD_CTX_new());
   if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1) {
-    throw std::runtime_error("sha256: OpenSSL could not start a SHA-256 digest");
+    throw booth::InternalError("sha256: OpenSSL could not start a SHA-256 digest");
   }
   return ctx;
 }
 
 void update(EVP_MD_CTX* ctx, const char* data, std::size_t n) {
-  if (EVP_DigestUpdate(ctx, data, n) != 1) throw std::runtime_error("sha256: digest update failed");
+  if (EVP_DigestUpdate(ctx, data, n) != 1)
+    throw booth::InternalError("sha256: digest update failed");
 }
 
 std::string finish(EVP_MD_CTX* ctx) {
   std::array<unsigned char, EVP_MAX_MD_SIZE> digest{};
   unsigned int size = 0;
   if (EVP_DigestFinal_ex(ctx, digest.data(), &size) != 1) {
-    throw std::runtime_error("sha256: digest final failed");
+    throw booth::InternalError("sha256: digest final failed");
   }
   static constexpr char kHex[] = "0123456789abcdef";
   std::string out;

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "daemon/cli.hpp"
+#include "guard.hpp"
 
 int main(int argc, char** argv) {
   booth::firmware::DaemonCli cli;
@@ -22,6 +23,10 @@ int main(int argc, char** argv) {
                "exit once the button script is over and nothing is left to do");
   app.add_flag("--summary", cli.summary, "print what was exported at the end");
   app.add_flag("-v,--verbose", cli.verbose, "log debug detail");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return booth::firmware::exit_code_for_parse_error(app, e);
+  }
   return booth::firmware::run_daemon_cli(cli);
 }

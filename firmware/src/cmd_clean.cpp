@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -69,66 +70,58 @@ void run_clean(CleanOptions& opt) {
   opt.params.smoothing.hold_boundary = !opt.no_hold_boundary;
   check_outputs({opt.input},
                 {{"OUT", opt.output, mesh_extensions()}, {"--report", opt.report, kJsonExtension}});
-  try {
-    // Settings and the output name are checked before the input is read: a typo in a flag should
-    // not cost a full read and clean. A dry run on an empty mesh runs clean()'s own validation.
-    core::TriMesh dry_run;
-    core::clean(dry_run, opt.params);
-    if (core::format_from_path(opt.output) == core::MeshFormat::kOff) {
-      throw core::MeshIoError(opt.output.string() +
-                              ": write: OFF output is not supported; use .ply or .obj");
-    }
+  // Settings and the output name are checked before the input is read: a typo in a flag should
+  // not cost a full read and clean. A dry run on an empty mesh runs clean()'s own validation.
+  core::TriMesh dry_run;
+  core::clean(dry_run, opt.params);
+  if (core::format_from_path(opt.output) == core::MeshFormat::kOff) {
+    throw core::MeshIoError(opt.output.string() +
+                            ": write: OFF output is not supported; use .ply or .obj");
+  }
 
-    core::TriMesh mesh = core::read_mesh(opt.input);
-    const std::size_t input_vertices = mesh.vertex_count();
-    const auto cleaned_start = Clock::now();
-    const core::CleanReport r = core::clean(mesh, opt.params);
-    if (mesh.face_count() == 0) {
-      throw std::invalid_argument(opt.input.string() + ": no face is left after cleaning (" +
-                                  std::to_string(r.input_faces) +
-                                  " in): nothing written, the input holds no surface");
-    }
-    const double clean_ms =
-        std::chrono::duration<double, std::milli>(Clock::now() - cleaned_start).count();
-    core::write_mesh(opt.output, mesh);
-    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  core::TriMesh mesh = core::read_mesh(opt.input);
+  const std::size_t input_vertices = mesh.vertex_count();
+  const auto cleaned_start = Clock::now();
+  const core::CleanReport r = core::clean(mesh, opt.params);
+  if (mesh.face_count() == 0) {
+    throw booth::InputError(opt.input.string() + ": no face is left after cleaning (" +
+                            std::to_string(r.input_faces) +
+                            " in): nothing written, the input holds no surface");
+  }
+  const double clean_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - cleaned_start).count();
+  core::write_mesh(opt.output, mesh);
+  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 
-    fmt::print("{} -> {}: {} -> {} faces, {} -> {} vertices\n", opt.input.string(),
-               opt.output.string(), r.input_faces, r.output_faces, input_vertices,
-               mesh.vertex_count());
-    fmt::print(
-        "  repair:    dropped {} degenerate, {} duplicate, {} non-manifold-edge faces; "
-        "split {} non-manifold vertices\n",
-        r.repair.degenerate_faces_removed, r.repair.duplicate_faces_removed,
-        r.repair.non_manifold_faces_removed, r.repair.non_manifold_vertices_split);
-    fmt::print(
-        "  fragments: {} components found, {} removed ({} faces); {} unused vertices dropped\n",
-        r.fragments.components_found, r.fragments.components_removed, r.fragments.faces_removed,
-        r.fragments.vertices_removed);
-    fmt::print(
-        "  smoothing: {} iterations{}, sigma {:.6g}, displacement mean {:.6g} max {:.6g} "
-        "(mesh units)\n",
-        r.smoothing.iterations, opt.params.smoothing.taubin ? " (Taubin)" : "", r.smoothing.sigma,
-        r.smoothing.mean_displacement, r.smoothing.max_displacement);
-    fmt::print("  time:      {:.1f} ms total, {:.1f} ms cleaning, peak RSS {:.1f} MiB\n", total_ms,
-               clean_ms, peak_rss_mb());
+  fmt::print("{} -> {}: {} -> {} faces, {} -> {} vertices\n", opt.input.string(),
+             opt.output.string(), r.input_faces, r.output_faces, input_vertices,
+             mesh.vertex_count());
+  fmt::print(
+      "  repair:    dropped {} degenerate, {} duplicate, {} non-manifold-edge faces; "
+      "split {} non-manifold vertices\n",
+      r.repair.degenerate_faces_removed, r.repair.duplicate_faces_removed,
+      r.repair.non_manifold_faces_removed, r.repair.non_manifold_vertices_split);
+  fmt::print(
+      "  fragments: {} components found, {} removed ({} faces); {} unused vertices dropped\n",
+      r.fragments.components_found, r.fragments.components_removed, r.fragments.faces_removed,
+      r.fragments.vertices_removed);
+  fmt::print(
+      "  smoothing: {} iterations{}, sigma {:.6g}, displacement mean {:.6g} max {:.6g} "
+      "(mesh units)\n",
+      r.smoothing.iterations, opt.params.smoothing.taubin ? " (Taubin)" : "", r.smoothing.sigma,
+      r.smoothing.mean_displacement, r.smoothing.max_displacement);
+  fmt::print("  time:      {:.1f} ms total, {:.1f} ms cleaning, peak RSS {:.1f} MiB\n", total_ms,
+             clean_ms, peak_rss_mb());
 
-    if (!opt.report.empty()) {
-      nlohmann::json j = to_json(r);
-      j["input"] = opt.input.string();
-      j["output"] = opt.output.string();
-      j["params"] = to_json(opt.params);
-      j["clean_ms"] = clean_ms;
-      j["total_ms"] = total_ms;
-      j["peak_rss_mb"] = peak_rss_mb();
-      write_json_report(opt.report, j);
-    }
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("clean: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("clean: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+  if (!opt.report.empty()) {
+    nlohmann::json j = to_json(r);
+    j["input"] = opt.input.string();
+    j["output"] = opt.output.string();
+    j["params"] = to_json(opt.params);
+    j["clean_ms"] = clean_ms;
+    j["total_ms"] = total_ms;
+    j["peak_rss_mb"] = peak_rss_mb();
+    write_json_report(opt.report, j);
   }
 }
 

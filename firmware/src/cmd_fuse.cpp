@@ -29,7 +29,9 @@
 #include <vector>
 
 #include "booth/config/body_template.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/config/mask_file.hpp"
+#include "booth/core/avatar.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/frame.hpp"
@@ -153,6 +155,34 @@ config::MaskFile fused_mask(const config::MaskFile& mask, const std::vector<std:
 
 constexpr std::size_t kMaxBandRings = 100;
 
+// The avatar chain's parameters for `booth fuse`: the head is in the booth's frame already (HEAD
+// taken through `to_out`). Without --cut-plane a head with one boundary loop keeps it as its neck;
+// a plane given is taken from HEAD's units and axes into that frame; head-frame looks for the
+// frame with +Y up, from a viewpoint in front of the head's box.
+core::AvatarParams avatar_params(const FuseOptions& o, const core::TriMesh& head,
+                                 const std::optional<core::Plane>& given,
+                                 const Eigen::Affine3d& to_out, double neck_fraction) {
+  core::AvatarParams p;
+  p.fusion.band_rings = o.band_rings;
+  p.fusion.band_width = o.band_width;
+  p.fusion.variant = core::parse_fusion_variant(o.fusion);
+  p.neck_fraction = neck_fraction;
+  if (o.cut_plane.empty()) {
+    p.neck =
+        core::boundary_loops(head).size() == 1 ? core::NeckCut::kOwnLoop : core::NeckCut::kFraction;
+  } else if (given) {
+    p.neck = core::NeckCut::kPlane;
+    p.plane.point = to_out * given->point;
+    p.plane.normal = (to_out.linear() * given->normal).normalized();
+  } else {
+    p.neck = core::NeckCut::kHeadFrame;
+    p.head_frame.up_hint = core::Vec3d::UnitY();
+    const core::Aabb box = core::bounding_box(head);
+    p.head_frame.viewpoint = 0.5 * (box.min + box.max).cast<double>() + core::Vec3d(0.0, 0.0, 1.0);
+  }
+  return p;
+}
+
 void run_fuse(const FuseOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -189,200 +219,115 @@ void run_fuse(const FuseOptions& o) {
     throw CLI::ValidationError(
         "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
   }
-  try {
-    const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
-    core::TriMesh head = core::read_mesh(o.head);
-    const std::size_t head_faces_in = head.face_count();
-    // The mask's regions as per-vertex weights of HEAD as read, before anything moves it.
-    config::MaskFile mask;
-    std::vector<std::uint8_t> in_flags;  // per vertex of HEAD, see region_flags
-    if (!o.mask.empty()) {
-      mask = config::load_mask_file(o.mask);
-      if (mask.frame != config::MaskFrame::kMesh) {
-        throw config::ConfigError(o.mask.string() +
-                                  ": a preset (frame = \"head\"), not a mask of this head: "
-                                  "`booth masks` places a preset on a head");
-      }
-      if (mask.regions.size() > 255) {
-        throw config::ConfigError(o.mask.string() + ": " + std::to_string(mask.regions.size()) +
-                                  " regions: booth fuse carries at most 255");
-      }
-      in_flags = region_flags(head, mask, false);
+  const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
+  core::TriMesh head = core::read_mesh(o.head);
+  // The mask's regions as per-vertex weights of HEAD as read, before anything moves it.
+  config::MaskFile mask;
+  std::vector<std::uint8_t> in_flags;  // per vertex of HEAD, see region_flags
+  if (!o.mask.empty()) {
+    mask = config::load_mask_file(o.mask);
+    if (mask.frame != config::MaskFrame::kMesh) {
+      throw config::ConfigError(o.mask.string() +
+                                ": a preset (frame = \"head\"), not a mask of this head: "
+                                "`booth masks` places a preset on a head");
     }
-    Eigen::Affine3d to_out = core::to_booth_frame(head, up, front, units);
-    if (o.height > 0.0) {
-      // Scale to a chin-to-crown height along +Y (as booth synth --height), for heads that are
-      // not in real units, such as a sculpture's scan.
-      const core::Aabb box = core::bounding_box(head);
-      const float extent = box.max.y() - box.min.y();
-      if (!(extent > 0.0f))
-        throw std::invalid_argument(o.head.string() + ": --height: the head is flat");
-      const float s = static_cast<float>(o.height) / extent;
-      core::scale(head, s);
-      to_out = Eigen::Scaling(static_cast<double>(s)) * to_out;
+    if (mask.regions.size() > 255) {
+      throw config::ConfigError(o.mask.string() + ": " + std::to_string(mask.regions.size()) +
+                                " regions: booth fuse carries at most 255");
     }
+    in_flags = region_flags(head, mask, false);
+  }
+  Eigen::Affine3d to_out = core::to_booth_frame(head, up, front, units);
+  if (o.height > 0.0) {
+    // Scale to a chin-to-crown height along +Y (as booth synth --height), for heads that are
+    // not in real units, such as a sculpture's scan.
+    const core::Aabb box = core::bounding_box(head);
+    const float extent = box.max.y() - box.min.y();
+    if (!(extent > 0.0f)) throw booth::InputError(o.head.string() + ": --height: the head is flat");
+    const float s = static_cast<float>(o.height) / extent;
+    core::scale(head, s);
+    to_out = Eigen::Scaling(static_cast<double>(s)) * to_out;
+  }
 
-    const core::TriMesh converted = o.mask.empty() ? core::TriMesh{} : head;
-    core::BoundaryLoop neck;
-    std::string prep_text;
-    const std::vector<core::BoundaryLoop> loops = core::boundary_loops(head);
-    if (loops.size() == 1 && o.cut_plane.empty()) {
-      neck = loops[0];
-      prep_text = "one boundary loop already: used as the neck";
-    } else {
-      core::Plane plane;
-      core::PrepareParams prepare;
-      std::string where;
-      if (given) {
-        // From HEAD's units and axes into the frame the head is in now.
-        plane.point = to_out * given->point;
-        plane.normal = (to_out.linear() * given->normal).normalized();
-        where = "at the plane given";
-      } else if (head_frame_cut) {
-        core::HeadFrameParams hp;
-        hp.up_hint = core::Vec3d::UnitY();
-        const core::Aabb box = core::bounding_box(head);
-        hp.viewpoint = 0.5 * (box.min + box.max).cast<double>() + core::Vec3d(0.0, 0.0, 1.0);
-        core::HeadFrameReport hf;
-        try {
-          hf = core::head_frame(head, hp);
-        } catch (const core::HeadFrameError& e) {
-          throw std::invalid_argument(o.head.string() + ": --cut-plane head-frame: " + e.what());
-        }
-        plane = hf.frame.neck;
-        prepare = core::reconstruction_prepare_params(hf.frame);
-        where =
-            fmt::format("at the head frame's neck plane (head height {:.3g} m)", hf.frame.height);
-      } else {
-        plane = core::head_neck_plane(head, neck_fraction);
-        where = fmt::format("at {:.3g} of its height", neck_fraction);
-      }
-      const core::PrepareReport prep = core::prepare_head(head, plane, prepare);
-      neck = prep.neck;
-      prep_text = fmt::format("cut {} ({} faces split), {} other hole{} filled", where,
-                              prep.cut.faces_split, prep.fill.loops_filled,
-                              prep.fill.loops_filled == 1 ? "" : "s");
-    }
+  const core::TriMesh converted = o.mask.empty() ? core::TriMesh{} : head;
+  core::AvatarParams params = avatar_params(o, head, given, to_out, neck_fraction);
+  if (!o.mask.empty()) {
     // Before the alignment moves the head: the flags are found by position.
-    const std::vector<std::uint8_t> flags =
-        o.mask.empty() ? std::vector<std::uint8_t>{}
-                       : prepared_flags(head, converted, in_flags, to_out, mask);
-    const core::AlignReport align = core::align_head_to_template(head, neck, body.neck);
-    if (align.clamped) spdlog::warn("fuse: {}", align.reason);
-
-    core::FusionParams params;
-    params.band_rings = o.band_rings;
-    params.band_width = o.band_width;
-    params.variant = core::parse_fusion_variant(o.fusion);
-    const core::FusionResult fused =
-        core::fuse(head, neck, body.mesh, body.neck_loop, params, flags);
-    core::write_mesh(o.output, fused.mesh);
-    std::size_t masked = 0;
-    if (!o.mask_out.empty()) {
-      const config::MaskFile out = fused_mask(mask, fused.flags, masked);
-      core::write_file_atomically(
-          o.mask_out, config::format_mask(out, "the mask " + o.mask.string() + " on " +
-                                                   o.output.string() + ", written by booth fuse"));
-    }
-    const core::FusionReport& r = fused.report;
-    const core::TopologyReport topo = core::check_topology(fused.mesh);
-    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-
-    fmt::print("{} + {} -> {}\n", o.head.string(), o.tpl.string(), o.output.string());
-    fmt::print("  head:   {} faces; {}; scale {:.4g}{}\n", head_faces_in, prep_text, align.scale,
-               align.clamped ? " (clamped)" : "");
-    auto band = [&](std::size_t rings) {
-      return o.band_width > 0.0 ? fmt::format("within {:.4g} m of the loop: {} ring{}",
-                                              o.band_width, rings, rings == 1 ? "" : "s")
-                                : fmt::format("{} ring{}", rings, rings == 1 ? "" : "s");
+    params.head_flags = [&](const core::TriMesh& prepared) {
+      return prepared_flags(prepared, converted, in_flags, to_out, mask);
     };
-    fmt::print("  F1:     {} vertices, {} faces ({})\n", r.f1_vertices, r.f1_faces,
-               band(r.head_rings));
-    fmt::print("  F2:     {} vertices, {} faces ({})\n", r.f2_vertices, r.f2_faces,
-               band(r.body_rings));
-    fmt::print(
-        "  Fc:     {} vertices, {} faces ({} fusion: {} of F1, {} of F2, {} added at crossings; "
-        "{} rim faces split)\n",
-        r.fc_vertices, r.fc_faces, core::to_string(r.variant), r.inherited_f1, r.inherited_f2,
-        r.vertices_added, r.rim_faces_split);
-    fmt::print(
-        "  rims:   largest normal angle across A and B {:.1f} deg (inputs there {:.1f} deg)\n",
-        r.rim_angle_deg, r.input_rim_angle_deg);
-    if (!r.fallback.empty()) spdlog::warn("fuse: no FCF fusion, fell back to the {}", r.fallback);
-    fmt::print("  seam:   {} self-intersecting face pair{} ({:.1f} ms)", r.seam_intersections,
-               r.seam_intersections == 1 ? "" : "s", r.seam_check_ms);
-    if (r.untangle.pairs_before > 0) {
-      fmt::print("; the fusion made {}, repaired in {} round{} ({} faces taken away and refilled)",
-                 r.untangle.pairs_before, r.untangle.rounds, r.untangle.rounds == 1 ? "" : "s",
-                 r.untangle.faces_removed);
-    }
-    fmt::print("\n");
-    fmt::print("  result: {} vertices, {} faces; {}\n", r.output_vertices, r.output_faces,
-               topo.summary());
-    if (!o.mask_out.empty()) {
-      fmt::print("  mask:   {} vertices of the fused mesh in the regions of {} -> {}\n", masked,
-                 o.mask.string(), o.mask_out.string());
-    }
-    fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
-               total_ms, peak_rss_mb());
-    if (!o.report.empty()) {
-      const nlohmann::json j = {
-          {"head", o.head.string()},
-          {"template", o.tpl.string()},
-          {"output", o.output.string()},
-          {"scale", align.scale},
-          {"scale_clamped", align.clamped},
-          {"fusion", core::to_string(r.variant)},
-          {"F1", {{"vertices", r.f1_vertices}, {"faces", r.f1_faces}, {"rings", r.head_rings}}},
-          {"F2", {{"vertices", r.f2_vertices}, {"faces", r.f2_faces}, {"rings", r.body_rings}}},
-          {"Fc",
-           {{"vertices", r.fc_vertices},
-            {"faces", r.fc_faces},
-            {"inherited_f1", r.inherited_f1},
-            {"inherited_f2", r.inherited_f2}}},
-          {"vertices_added", r.vertices_added},
-          {"vertex_change", r.vertex_change},
-          {"rim_faces_split", r.rim_faces_split},
-          {"fallback", r.fallback},
-          {"rim_angle_deg", r.rim_angle_deg},
-          {"input_rim_angle_deg", r.input_rim_angle_deg},
-          {"cut",
-           o.cut_plane.empty() ? fmt::format("neck-fraction {}", neck_fraction) : o.cut_plane},
-          {"mask", o.mask.string()},
-          {"mask_out", o.mask_out.string()},
-          {"masked_vertices", masked},
-          {"seam_intersections", r.seam_intersections},
-          {"seam_check_ms", r.seam_check_ms},
-          {"seam_repair",
-           {{"pairs_before", r.untangle.pairs_before},
-            {"rounds", r.untangle.rounds},
-            {"faces_removed", r.untangle.faces_removed},
-            {"holes_filled", r.untangle.holes_filled}}},
-          {"output_vertices", r.output_vertices},
-          {"output_faces", r.output_faces},
-          {"boundary_edges", topo.boundary_edges},
-          {"components", topo.components},
-          {"clean", topo.clean()},
-          {"fuse_ms", r.fuse_ms},
-          {"total_ms", total_ms},
-          {"peak_rss_mb", peak_rss_mb()},
-      };
-      write_json_report(o.report, j);
-    }
-    if (r.seam_intersections > 0) {
-      spdlog::error("fuse: {}: {} self-intersecting face pair{} left at the seam after the repair",
-                    o.output.string(), r.seam_intersections, r.seam_intersections == 1 ? "" : "s");
-      throw CLI::RuntimeError(kExitTarget);
-    }
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("fuse: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const core::CutError& e) {
-    spdlog::error("fuse: {}: {}", o.head.string(), e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {  // FusionError, TemplateError, ConfigError, ...
-    spdlog::error("fuse: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+  }
+  const core::Avatar fused = core::assemble_avatar(std::move(head), body, params);
+  core::write_mesh(o.output, fused.mesh);
+  std::size_t masked = 0;
+  if (!o.mask_out.empty()) {
+    const config::MaskFile out = fused_mask(mask, fused.flags, masked);
+    core::write_file_atomically(
+        o.mask_out, config::format_mask(out, "the mask " + o.mask.string() + " on " +
+                                                 o.output.string() + ", written by booth fuse"));
+  }
+  const core::FusionReport& r = fused.report.fusion;
+  const core::AlignReport& align = fused.report.align;
+  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+  fmt::print("{} + {} -> {}\n", o.head.string(), o.tpl.string(), o.output.string());
+  for (const std::string& line : fused.report.head.summary()) fmt::print("  {}\n", line);
+  for (const std::string& line : fused.report.summary()) fmt::print("  {}\n", line);
+  for (const std::string& line : fused.report.head.warnings()) spdlog::warn("fuse: {}", line);
+  for (const std::string& line : fused.report.warnings()) spdlog::warn("fuse: {}", line);
+  if (!o.mask_out.empty()) {
+    fmt::print("  mask:   {} vertices of the fused mesh in the regions of {} -> {}\n", masked,
+               o.mask.string(), o.mask_out.string());
+  }
+  fmt::print("  time:   fuse {:.1f} ms, total {:.1f} ms, peak RSS {:.1f} MiB\n", r.fuse_ms,
+             total_ms, peak_rss_mb());
+  if (!o.report.empty()) {
+    const nlohmann::json j = {
+        {"head", o.head.string()},
+        {"template", o.tpl.string()},
+        {"output", o.output.string()},
+        {"scale", align.scale},
+        {"scale_clamped", align.clamped},
+        {"fusion", core::to_string(r.variant)},
+        {"F1", {{"vertices", r.f1_vertices}, {"faces", r.f1_faces}, {"rings", r.head_rings}}},
+        {"F2", {{"vertices", r.f2_vertices}, {"faces", r.f2_faces}, {"rings", r.body_rings}}},
+        {"Fc",
+         {{"vertices", r.fc_vertices},
+          {"faces", r.fc_faces},
+          {"inherited_f1", r.inherited_f1},
+          {"inherited_f2", r.inherited_f2}}},
+        {"vertices_added", r.vertices_added},
+        {"vertex_change", r.vertex_change},
+        {"rim_faces_split", r.rim_faces_split},
+        {"fallback", r.fallback},
+        {"rim_angle_deg", r.rim_angle_deg},
+        {"input_rim_angle_deg", r.input_rim_angle_deg},
+        {"cut", o.cut_plane.empty() ? fmt::format("neck-fraction {}", neck_fraction) : o.cut_plane},
+        {"mask", o.mask.string()},
+        {"mask_out", o.mask_out.string()},
+        {"masked_vertices", masked},
+        {"seam_intersections", r.seam_intersections},
+        {"seam_check_ms", r.seam_check_ms},
+        {"seam_repair",
+         {{"pairs_before", r.untangle.pairs_before},
+          {"rounds", r.untangle.rounds},
+          {"faces_removed", r.untangle.faces_removed},
+          {"holes_filled", r.untangle.holes_filled}}},
+        {"output_vertices", r.output_vertices},
+        {"output_faces", r.output_faces},
+        {"boundary_edges", fused.report.topology.boundary_edges},
+        {"components", fused.report.topology.components},
+        {"clean", fused.report.topology.clean()},
+        {"fuse_ms", r.fuse_ms},
+        {"total_ms", total_ms},
+        {"peak_rss_mb", peak_rss_mb()},
+    };
+    write_json_report(o.report, j);
+  }
+  if (r.seam_intersections > 0) {
+    spdlog::error("fuse: {}: {} self-intersecting face pair{} left at the seam after the repair",
+                  o.output.string(), r.seam_intersections, r.seam_intersections == 1 ? "" : "s");
+    throw CLI::RuntimeError(kExitTarget);
   }
 }
 

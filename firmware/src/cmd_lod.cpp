@@ -62,153 +62,133 @@ int run_lod(const LodOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   check_outputs({o.in, o.ladder, o.mask}, {{"--report", o.report, kJsonExtension}});
-  try {
-    // Everything is validated before any work: ladder, mask, formats, id.
-    config::LodLadder ladder =
-        o.ladder.empty() ? config::default_ladder() : config::load_lod_ladder(o.ladder);
-    const fs::path mask_path = !o.mask.empty() ? fs::path(o.mask) : ladder.mask;
-    std::optional<config::MaskFile> mask;
-    if (!mask_path.empty()) mask = config::load_mask_file(mask_path);
-    core::LodFormats formats;
-    for (const std::string& f : o.formats) {
-      if (f == "obj") formats.obj = true;
-      if (f == "ply") formats.ply = true;
-    }
-    const fs::path out_dir = fs::path(o.out).lexically_normal();
-    // "out/scan-7/" normalises to "out/scan-7/" with an empty filename: take the folder's name.
-    const fs::path folder = out_dir.has_filename() ? out_dir : out_dir.parent_path();
-    const std::string set_id = !o.id.empty() ? o.id : folder.filename().string();
-    if (!core::valid_set_id(set_id)) {
-      spdlog::error(
-          "{}: the set id \"{}\" (the folder's name unless --id gives one) must be 1-64 "
-          "letters, digits, '.', '_' or '-', not starting with '.' or '-'",
-          o.out, set_id);
-      return kExitUsage;
-    }
-
-    const core::TriMesh mesh = core::read_mesh(o.in);
-    core::LodParams params;
-    params.seed = o.seed;
-    params.error.seed = o.seed;
-    params.error.samples = o.samples;
-    params.memory_budget_bytes = o.memory_budget_mb << 20;
-    std::vector<float> preserve;
-    if (mask) {
-      preserve = core::vertex_preserve_weights(mesh, *mask);
-      params.preserve = preserve;
-    }
-    const auto t_read = Clock::now();
-    const core::LodSet set = core::build_lod_set(mesh, ladder, params);
-    const auto t_built = Clock::now();
-
-    core::LodSetInfo info;
-    info.set_id = set_id;
-    info.created_utc = now_utc();
-    info.template_name = o.template_name;
-    info.mask_preset = mask ? mask_path.stem().string() : std::string();
-    info.source = fs::path(o.in).filename().string();
-    info.ladder = ladder;
-    const core::LodManifest manifest = core::write_lod_set(out_dir, set, info, formats);
-    const auto t_written = Clock::now();
-    if (!o.library.empty()) core::add_set(o.library, out_dir, info.created_utc);
-    const auto t_done = Clock::now();
-    const auto ms = [](Clock::time_point a, Clock::time_point b) {
-      return std::chrono::duration<double, std::milli>(b - a).count();
-    };
-
-    std::printf("%s: %zu faces -> LOD set %s in %s (%zu files)\n", o.in.c_str(), set.input_faces,
-                set_id.c_str(), out_dir.c_str(), manifest.files.size() + 1);
-    std::printf("  %-3s %-10s %8s %8s %10s %10s %8s %8s %9s\n", "lod", "name", "faces", "verts",
-                "rms_mm", "max_mm", "rms_%", "from_m", "coverage");
-    bool stopped_early = false;
-    for (std::size_t i = 0; i < set.levels.size(); ++i) {
-      const core::LodLevel& l = set.levels[i];
-      stopped_early = stopped_early || l.simplify.stopped_early;
-      std::printf("  %-3zu %-10s %8zu %8zu %10.4f %10.4f %8.4f %8.1f %9.5f\n", i, l.name.c_str(),
-                  l.mesh.faces.size(), l.mesh.positions.size(), 1000.0 * l.error.rms_m,
-                  1000.0 * l.error.max_m, l.error.rms_percent, l.switch_distance_m,
-                  l.screen_coverage);
-    }
-    std::printf("  built in %.1f ms (simplify + errors), written in %.1f ms, total %.1f ms\n",
-                ms(t_read, t_built), ms(t_built, t_written), ms(t0, t_done));
-
-    if (!o.report.empty()) {
-      nlohmann::json levels = nlohmann::json::array();
-      for (const core::LodLevel& l : set.levels) {
-        levels.push_back({{"name", l.name},
-                          {"target_faces", l.target_faces ? nlohmann::json(*l.target_faces)
-                                                          : nlohmann::json("full")},
-                          {"faces", l.mesh.faces.size()},
-                          {"vertices", l.mesh.positions.size()},
-                          {"simplified", l.simplified},
-                          {"stopped_early", l.simplify.stopped_early},
-                          {"collapses", l.simplify.collapses},
-                          {"preserved_vertices", l.preserved_vertices},
-                          {"error", error_json(l.error)},
-                          {"switch_distance_m", l.switch_distance_m},
-                          {"screen_coverage", l.screen_coverage},
-                          {"build_ms", l.build_ms},
-                          {"error_ms", l.error_ms}});
-      }
-      nlohmann::json files = nlohmann::json::array();
-      for (const core::SetFile& f : manifest.files) {
-        files.push_back({{"path", f.path}, {"bytes", f.bytes}, {"sha256", f.sha256}});
-      }
-      const nlohmann::json j = {
-          {"input", o.in},
-          {"output", out_dir.string()},
-          {"set_id", set_id},
-          {"ladder", o.ladder.empty() ? nlohmann::json("(default)") : nlohmann::json(o.ladder)},
-          {"mask", mask ? nlohmann::json(mask_path.string()) : nlohmann::json(nullptr)},
-          {"input_faces", set.input_faces},
-          {"input_vertices", set.input_vertices},
-          {"levels", levels},
-          {"lod0_error_vs_input",
-           set.lod0_vs_input ? error_json(*set.lod0_vs_input) : nlohmann::json(nullptr)},
-          {"faces_decrease", set.faces_decrease},
-          {"errors_rise", set.errors_rise},
-          {"order_problems", set.order_problems},
-          {"files", files},
-          {"manifest_sha256", manifest.manifest_sha256},
-          {"library", o.library.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.library)},
-          {"read_ms", ms(t0, t_read)},
-          {"build_ms", ms(t_read, t_built)},
-          {"write_ms", ms(t_built, t_written)},
-          {"library_ms", ms(t_written, t_done)},
-          {"total_ms", ms(t0, t_done)},
-          {"peak_rss_mb", peak_rss_mb()},
-          {"seed", o.seed},
-      };
-      write_json_report(o.report, j);
-    }
-    if (!set.faces_decrease || !set.errors_rise) {
-      spdlog::warn("{}: the levels are out of order: {}", o.in, set.order_problems);
-      return kExitTarget;
-    }
-    if (stopped_early) {
-      spdlog::warn("{}: a level stopped early: no legal collapse was left before its target", o.in);
-      return kExitTarget;
-    }
-    return kExitOk;
-  } catch (const core::MemoryBudgetError& e) {
-    spdlog::error("{}: {}", o.in, e.what());
-    return kExitBudget;
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::LodLibraryError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::FileError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("{}: {}", o.in, e.what());
-    return kExitInput;
+  // Everything is validated before any work: ladder, mask, formats, id.
+  config::LodLadder ladder =
+      o.ladder.empty() ? config::default_ladder() : config::load_lod_ladder(o.ladder);
+  const fs::path mask_path = !o.mask.empty() ? fs::path(o.mask) : ladder.mask;
+  std::optional<config::MaskFile> mask;
+  if (!mask_path.empty()) mask = config::load_mask_file(mask_path);
+  core::LodFormats formats;
+  for (const std::string& f : o.formats) {
+    if (f == "obj") formats.obj = true;
+    if (f == "ply") formats.ply = true;
   }
+  const fs::path out_dir = fs::path(o.out).lexically_normal();
+  // "out/scan-7/" normalises to "out/scan-7/" with an empty filename: take the folder's name.
+  const fs::path folder = out_dir.has_filename() ? out_dir : out_dir.parent_path();
+  const std::string set_id = !o.id.empty() ? o.id : folder.filename().string();
+  if (!core::valid_set_id(set_id)) {
+    spdlog::error(
+        "{}: the set id \"{}\" (the folder's name unless --id gives one) must be 1-64 "
+        "letters, digits, '.', '_' or '-', not starting with '.' or '-'",
+        o.out, set_id);
+    return kExitUsage;
+  }
+
+  const core::TriMesh mesh = core::read_mesh(o.in);
+  core::LodParams params;
+  params.seed = o.seed;
+  params.error.seed = o.seed;
+  params.error.samples = o.samples;
+  params.memory_budget_bytes = o.memory_budget_mb << 20;
+  std::vector<float> preserve;
+  if (mask) {
+    preserve = core::vertex_preserve_weights(mesh, *mask);
+    params.preserve = preserve;
+  }
+  const auto t_read = Clock::now();
+  const core::LodSet set = core::build_lod_set(mesh, ladder, params);
+  const auto t_built = Clock::now();
+
+  core::LodSetInfo info;
+  info.set_id = set_id;
+  info.created_utc = now_utc();
+  info.template_name = o.template_name;
+  info.mask_preset = mask ? mask_path.stem().string() : std::string();
+  info.source = fs::path(o.in).filename().string();
+  info.ladder = ladder;
+  const core::LodManifest manifest = core::write_lod_set(out_dir, set, info, formats);
+  const auto t_written = Clock::now();
+  if (!o.library.empty()) core::add_set(o.library, out_dir, info.created_utc);
+  const auto t_done = Clock::now();
+  const auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+
+  std::printf("%s: %zu faces -> LOD set %s in %s (%zu files)\n", o.in.c_str(), set.input_faces,
+              set_id.c_str(), out_dir.c_str(), manifest.files.size() + 1);
+  std::printf("  %-3s %-10s %8s %8s %10s %10s %8s %8s %9s\n", "lod", "name", "faces", "verts",
+              "rms_mm", "max_mm", "rms_%", "from_m", "coverage");
+  bool stopped_early = false;
+  for (std::size_t i = 0; i < set.levels.size(); ++i) {
+    const core::LodLevel& l = set.levels[i];
+    stopped_early = stopped_early || l.simplify.stopped_early;
+    std::printf("  %-3zu %-10s %8zu %8zu %10.4f %10.4f %8.4f %8.1f %9.5f\n", i, l.name.c_str(),
+                l.mesh.faces.size(), l.mesh.positions.size(), 1000.0 * l.error.rms_m,
+                1000.0 * l.error.max_m, l.error.rms_percent, l.switch_distance_m,
+                l.screen_coverage);
+  }
+  std::printf("  built in %.1f ms (simplify + errors), written in %.1f ms, total %.1f ms\n",
+              ms(t_read, t_built), ms(t_built, t_written), ms(t0, t_done));
+
+  if (!o.report.empty()) {
+    nlohmann::json levels = nlohmann::json::array();
+    for (const core::LodLevel& l : set.levels) {
+      levels.push_back({{"name", l.name},
+                        {"target_faces",
+                         l.target_faces ? nlohmann::json(*l.target_faces) : nlohmann::json("full")},
+                        {"faces", l.mesh.faces.size()},
+                        {"vertices", l.mesh.positions.size()},
+                        {"simplified", l.simplified},
+                        {"stopped_early", l.simplify.stopped_early},
+                        {"collapses", l.simplify.collapses},
+                        {"preserved_vertices", l.preserved_vertices},
+                        {"error", error_json(l.error)},
+                        {"switch_distance_m", l.switch_distance_m},
+                        {"screen_coverage", l.screen_coverage},
+                        {"build_ms", l.build_ms},
+                        {"error_ms", l.error_ms}});
+    }
+    nlohmann::json files = nlohmann::json::array();
+    for (const core::SetFile& f : manifest.files) {
+      files.push_back({{"path", f.path}, {"bytes", f.bytes}, {"sha256", f.sha256}});
+    }
+    const nlohmann::json j = {
+        {"input", o.in},
+        {"output", out_dir.string()},
+        {"set_id", set_id},
+        {"ladder", o.ladder.empty() ? nlohmann::json("(default)") : nlohmann::json(o.ladder)},
+        {"mask", mask ? nlohmann::json(mask_path.string()) : nlohmann::json(nullptr)},
+        {"input_faces", set.input_faces},
+        {"input_vertices", set.input_vertices},
+        {"levels", levels},
+        {"lod0_error_vs_input",
+         set.lod0_vs_input ? error_json(*set.lod0_vs_input) : nlohmann::json(nullptr)},
+        {"faces_decrease", set.faces_decrease},
+        {"errors_rise", set.errors_rise},
+        {"order_problems", set.order_problems},
+        {"files", files},
+        {"manifest_sha256", manifest.manifest_sha256},
+        {"library", o.library.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.library)},
+        {"read_ms", ms(t0, t_read)},
+        {"build_ms", ms(t_read, t_built)},
+        {"write_ms", ms(t_built, t_written)},
+        {"library_ms", ms(t_written, t_done)},
+        {"total_ms", ms(t0, t_done)},
+        {"peak_rss_mb", peak_rss_mb()},
+        {"seed", o.seed},
+    };
+    write_json_report(o.report, j);
+  }
+  if (!set.faces_decrease || !set.errors_rise) {
+    spdlog::warn("{}: the levels are out of order: {}", o.in, set.order_problems);
+    return kExitTarget;
+  }
+  if (stopped_early) {
+    spdlog::warn("{}: a level stopped early: no legal collapse was left before its target", o.in);
+    return kExitTarget;
+  }
+  return kExitOk;
 }
 
 }  // namespace

@@ -53,98 +53,84 @@ void run_masks(const MasksOptions& o) {
   params.use_symmetry = !o.no_symmetry;
   params.neck_below_chin = o.neck_below_chin;
   params.max_yaw_deg = o.max_yaw;
-  try {
-    // Everything is read and validated before any work.
-    const config::MaskFile preset =
-        o.preset.empty() ? config::default_face_preset() : config::load_mask_file(o.preset);
-    if (preset.frame != config::MaskFrame::kHead) {
-      throw config::ConfigError(o.preset.string() +
-                                ": not a preset: a preset says frame = \"head\" (its regions are "
-                                "in head-normalised coordinates); this is a mesh's mask file");
-    }
-    const core::TriMesh head = core::read_mesh(o.head);
-    const auto t1 = Clock::now();
-    const core::HeadFrameReport hf = core::head_frame(head, params);
-    const core::MaskMapReport mapped = core::map_mask_preset(head, hf.frame, preset);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
-    const core::HeadFrame& f = hf.frame;
+  // Everything is read and validated before any work.
+  const config::MaskFile preset =
+      o.preset.empty() ? config::default_face_preset() : config::load_mask_file(o.preset);
+  if (preset.frame != config::MaskFrame::kHead) {
+    throw config::ConfigError(o.preset.string() +
+                              ": not a preset: a preset says frame = \"head\" (its regions are "
+                              "in head-normalised coordinates); this is a mesh's mask file");
+  }
+  const core::TriMesh head = core::read_mesh(o.head);
+  const auto t1 = Clock::now();
+  const core::HeadFrameReport hf = core::head_frame(head, params);
+  const core::MaskMapReport mapped = core::map_mask_preset(head, hf.frame, preset);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+  const core::HeadFrame& f = hf.frame;
 
-    const std::string preset_name = o.preset.empty() ? "(default face preset)" : o.preset.string();
-    const std::string header = fmt::format(
-        "Feature masks of {} from the preset {}, written by booth masks.\n"
-        "Head frame (mesh coordinates): up ({:.4f}, {:.4f}, {:.4f}), front ({:.4f}, {:.4f}, "
-        "{:.4f}), height {:.4g}.\n"
-        "Vertex indices refer to {}; {} of {} vertices are masked.",
-        o.head.string(), preset_name, f.up.x(), f.up.y(), f.up.z(), f.front.x(), f.front.y(),
-        f.front.z(), f.height, o.head.filename().string(), mapped.masked_vertices,
-        head.vertex_count());
-    core::write_file_atomically(o.out, config::format_mask(mapped.mask, header));
+  const std::string preset_name = o.preset.empty() ? "(default face preset)" : o.preset.string();
+  const std::string header = fmt::format(
+      "Feature masks of {} from the preset {}, written by booth masks.\n"
+      "Head frame (mesh coordinates): up ({:.4f}, {:.4f}, {:.4f}), front ({:.4f}, {:.4f}, "
+      "{:.4f}), height {:.4g}.\n"
+      "Vertex indices refer to {}; {} of {} vertices are masked.",
+      o.head.string(), preset_name, f.up.x(), f.up.y(), f.up.z(), f.front.x(), f.front.y(),
+      f.front.z(), f.height, o.head.filename().string(), mapped.masked_vertices,
+      head.vertex_count());
+  core::write_file_atomically(o.out, config::format_mask(mapped.mask, header));
 
-    fmt::print("{} -> {}\n", o.head.string(), o.out.string());
-    fmt::print("  up     ({:.4f}, {:.4f}, {:.4f}) from {}, changed {:.2f} deg\n", f.up.x(),
-               f.up.y(), f.up.z(), hf.up_source, hf.up_change_deg);
-    fmt::print("  front  ({:.4f}, {:.4f}, {:.4f}), {:.2f} deg from the viewpoint's direction\n",
-               f.front.x(), f.front.y(), f.front.z(), hf.front_change_deg);
-    fmt::print("  height {:.4g} (chin to crown), symmetry RMS {:.3g} ({:.2f}% of the height)\n",
-               f.height, hf.symmetry_rms, 100.0 * hf.symmetry_rms_rel);
-    fmt::print("  neck   plane {:.4g} below the chin{}; {} of {} vertices above it\n",
-               (f.chin - f.neck.point).dot(f.up),
-               hf.neck_clamped ? " (clamped: the mesh ends)" : "", hf.head_vertices, hf.vertices);
+  fmt::print("{} -> {}\n", o.head.string(), o.out.string());
+  fmt::print("  up     ({:.4f}, {:.4f}, {:.4f}) from {}, changed {:.2f} deg\n", f.up.x(), f.up.y(),
+             f.up.z(), hf.up_source, hf.up_change_deg);
+  fmt::print("  front  ({:.4f}, {:.4f}, {:.4f}), {:.2f} deg from the viewpoint's direction\n",
+             f.front.x(), f.front.y(), f.front.z(), hf.front_change_deg);
+  fmt::print("  height {:.4g} (chin to crown), symmetry RMS {:.3g} ({:.2f}% of the height)\n",
+             f.height, hf.symmetry_rms, 100.0 * hf.symmetry_rms_rel);
+  fmt::print("  neck   plane {:.4g} below the chin{}; {} of {} vertices above it\n",
+             (f.chin - f.neck.point).dot(f.up), hf.neck_clamped ? " (clamped: the mesh ends)" : "",
+             hf.head_vertices, hf.vertices);
+  for (const core::MappedRegion& r : mapped.regions) {
+    fmt::print("  region {:<12} {} vertices{}\n", r.name, r.vertices,
+               r.vertices == 0 ? " (none: left out)" : "");
+  }
+  fmt::print("  masked {} of {} vertices in {:.0f} ms\n", mapped.masked_vertices,
+             head.vertex_count(), ms);
+  for (const core::MappedRegion& r : mapped.regions) {
+    if (r.vertices == 0) spdlog::warn("masks: region '{}' holds no vertex of the head", r.name);
+  }
+
+  if (!o.report.empty()) {
+    nlohmann::json regions = nlohmann::json::array();
     for (const core::MappedRegion& r : mapped.regions) {
-      fmt::print("  region {:<12} {} vertices{}\n", r.name, r.vertices,
-                 r.vertices == 0 ? " (none: left out)" : "");
+      regions.push_back({{"name", r.name}, {"vertices", r.vertices}});
     }
-    fmt::print("  masked {} of {} vertices in {:.0f} ms\n", mapped.masked_vertices,
-               head.vertex_count(), ms);
-    for (const core::MappedRegion& r : mapped.regions) {
-      if (r.vertices == 0) spdlog::warn("masks: region '{}' holds no vertex of the head", r.name);
-    }
-
-    if (!o.report.empty()) {
-      nlohmann::json regions = nlohmann::json::array();
-      for (const core::MappedRegion& r : mapped.regions) {
-        regions.push_back({{"name", r.name}, {"vertices", r.vertices}});
-      }
-      const nlohmann::json j = {
-          {"head", o.head.string()},
-          {"output", o.out.string()},
-          {"preset", preset_name},
-          {"up", vec_json(f.up)},
-          {"front", vec_json(f.front)},
-          {"left", vec_json(f.left)},
-          {"origin", vec_json(f.origin)},
-          {"crown", vec_json(f.crown)},
-          {"chin", vec_json(f.chin)},
-          {"nose_tip", vec_json(f.nose_tip)},
-          {"height", f.height},
-          {"neck_plane", {{"point", vec_json(f.neck.point)}, {"normal", vec_json(f.neck.normal)}}},
-          {"neck_clamped", hf.neck_clamped},
-          {"up_source", hf.up_source},
-          {"up_change_deg", hf.up_change_deg},
-          {"front_change_deg", hf.front_change_deg},
-          {"symmetry_rms", hf.symmetry_rms},
-          {"symmetry_rms_rel", hf.symmetry_rms_rel},
-          {"vertices", hf.vertices},
-          {"head_vertices", hf.head_vertices},
-          {"masked_vertices", mapped.masked_vertices},
-          {"regions", regions},
-          {"ms", ms},
-          {"peak_rss_mb", peak_rss_mb()},
-      };
-      write_json_report(o.report, j);
-    }
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("masks: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const core::HeadFrameError& e) {
-    spdlog::error("masks: {}: {}", o.head.string(), e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {  // ConfigError
-    spdlog::error("masks: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::runtime_error& e) {  // FileError, the report
-    spdlog::error("masks: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+    const nlohmann::json j = {
+        {"head", o.head.string()},
+        {"output", o.out.string()},
+        {"preset", preset_name},
+        {"up", vec_json(f.up)},
+        {"front", vec_json(f.front)},
+        {"left", vec_json(f.left)},
+        {"origin", vec_json(f.origin)},
+        {"crown", vec_json(f.crown)},
+        {"chin", vec_json(f.chin)},
+        {"nose_tip", vec_json(f.nose_tip)},
+        {"height", f.height},
+        {"neck_plane", {{"point", vec_json(f.neck.point)}, {"normal", vec_json(f.neck.normal)}}},
+        {"neck_clamped", hf.neck_clamped},
+        {"up_source", hf.up_source},
+        {"up_change_deg", hf.up_change_deg},
+        {"front_change_deg", hf.front_change_deg},
+        {"symmetry_rms", hf.symmetry_rms},
+        {"symmetry_rms_rel", hf.symmetry_rms_rel},
+        {"vertices", hf.vertices},
+        {"head_vertices", hf.head_vertices},
+        {"masked_vertices", mapped.masked_vertices},
+        {"regions", regions},
+        {"ms", ms},
+        {"peak_rss_mb", peak_rss_mb()},
+    };
+    write_json_report(o.report, j);
   }
 }
 

@@ -21,6 +21,7 @@
 
 #include "booth/config/booth_config.hpp"
 #include "booth/config/config_error.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
 #include "booth/core/simplify.hpp"
@@ -48,26 +49,12 @@ struct ReconstructOptions {
   double turn_sigma_deg = core::ReconSettings{}.prior_sigma_turn_deg;
 };
 
-// The camera_to_reference poses of a `booth synth --ground-truth` poses file.
-std::vector<Eigen::Isometry3d> read_poses(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw std::invalid_argument(path + ": cannot open the ground-truth poses");
-  }
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const nlohmann::json::exception& e) {
-    throw std::invalid_argument(path + ": not JSON: " + e.what());
-  }
+std::vector<Eigen::Isometry3d> poses_of(const nlohmann::json& list, const std::string& path) {
   std::vector<Eigen::Isometry3d> poses;
-  if (!j.contains("poses") || !j["poses"].is_array()) {
-    throw std::invalid_argument(path + ": no \"poses\" array");
-  }
-  for (const auto& p : j["poses"]) {
+  for (const auto& p : list) {
     const auto& m = p.at("camera_to_reference");
     if (!m.is_array() || m.size() != 16) {
-      throw std::invalid_argument(path + ": camera_to_reference must hold 16 numbers");
+      throw booth::InputError(path + ": camera_to_reference must hold 16 numbers");
     }
     Eigen::Matrix4d t;
     for (int i = 0; i < 16; ++i) t(i / 4, i % 4) = m[static_cast<std::size_t>(i)].get<double>();
@@ -76,6 +63,49 @@ std::vector<Eigen::Isometry3d> read_poses(const std::string& path) {
     poses.push_back(iso);
   }
   return poses;
+}
+
+// The camera_to_reference poses of a `booth synth --ground-truth` poses file.
+std::vector<Eigen::Isometry3d> read_poses(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw booth::InputError(path + ": cannot open the ground-truth poses");
+  }
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::exception& e) {
+    throw booth::InputError(path + ": not JSON: " + e.what());
+  }
+  if (!j.contains("poses") || !j["poses"].is_array()) {
+    throw booth::InputError(path + ": no \"poses\" array");
+  }
+  try {
+    return poses_of(j["poses"], path);
+  } catch (const nlohmann::json::exception& e) {  // a missing key, a value not a number
+    throw booth::InputError(path + ": " + e.what());
+  }
+}
+
+// The recording is this command's input: a depth source's failure here is the recording's
+// (exit 3), not a device's.
+std::unique_ptr<device::DepthSource> open_recording(const std::string& path) {
+  device::DepthSourceOptions so;
+  so.uri = path;
+  so.min_frames = 2;
+  try {
+    return device::open_depth_source("oni", so);
+  } catch (const device::DepthSourceError& e) {
+    throw booth::InputError(e.what());
+  }
+}
+
+device::FrameStatus next_recorded_frame(device::DepthSource& source, device::DepthFrame& frame) {
+  try {
+    return source.next_frame(frame, std::chrono::milliseconds(1000));
+  } catch (const device::DepthSourceError& e) {
+    throw booth::InputError(e.what());
+  }
 }
 
 // Accuracy of the reconstruction: from 100,000 area-weighted samples of `mesh` to the surface of
@@ -153,123 +183,104 @@ void run_reconstruct(const ReconstructOptions& o) {
   try {
     rs = load_recon_settings(o);
   } catch (const config::ConfigError& e) {
-    spdlog::error("reconstruct: bad settings: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+    throw booth::InputError(std::string("bad settings: ") + e.what());
   }
-  try {
-    std::vector<Eigen::Isometry3d> truth;
-    if (!o.gt_poses.empty()) truth = read_poses(o.gt_poses);
-    device::DepthSourceOptions so;
-    so.uri = o.in;
-    so.min_frames = 2;
-    const auto source = device::open_depth_source("oni", so);
-    rs.turntable = !o.no_turntable;
-    rs.axis_estimation_deg = o.axis_estimation_deg;
-    rs.prior_sigma_turn_deg = o.turn_sigma_deg;
-    core::Reconstructor recon(rs);
+  std::vector<Eigen::Isometry3d> truth;
+  if (!o.gt_poses.empty()) truth = read_poses(o.gt_poses);
+  const auto source = open_recording(o.in);
+  rs.turntable = !o.no_turntable;
+  rs.axis_estimation_deg = o.axis_estimation_deg;
+  rs.prior_sigma_turn_deg = o.turn_sigma_deg;
+  core::Reconstructor recon(rs);
 
-    device::DepthFrame frame;
-    core::DepthImage image;
-    std::int64_t losses_in_row = 0, max_losses_in_row = 0;
-    while (source->next_frame(frame, std::chrono::milliseconds(1000)) ==
-           device::FrameStatus::kFrame) {
-      to_depth_image(frame, image);
-      const core::FrameResult r = recon.add_frame(image);
-      losses_in_row = r.tracked ? 0 : losses_in_row + 1;
-      max_losses_in_row = std::max(max_losses_in_row, losses_in_row);
-      spdlog::debug("frame {}: tracked {} turn {:.2f} deg, {} inliers, rms {:.2f} mm", frame.index,
-                    r.tracked, r.turn_deg, r.inliers, r.icp_rms_m * 1e3);
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    const core::TriMesh mesh = recon.extract_mesh();
-    const double extract_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (mesh.empty()) {
-      spdlog::error(
-          "{}: reconstruct: no surface in the volume: is the subject inside the crop? ({}: "
-          "recon.crop_radius_m, crop_near_m, crop_far_m)",
-          o.in, crop_text(rs));
-      throw CLI::RuntimeError(kExitTarget);
-    }
-    core::write_mesh(o.out, mesh);
-    const core::ReconReport rep = recon.report();
-    std::printf(
-        "%s: %lld frames, %lld tracked (%lld losses), %.1f fps, turn %.1f deg, volume %.1f MiB; "
-        "%s: %zu vertices, %zu faces\n",
-        o.in.c_str(), static_cast<long long>(rep.frames),
-        static_cast<long long>(rep.tracked_frames), static_cast<long long>(rep.tracking_losses),
-        rep.fps, rep.turn_deg, static_cast<double>(rep.volume_bytes) / (1 << 20), o.out.c_str(),
-        mesh.vertex_count(), mesh.face_count());
-    std::printf("crop: %s\n", crop_text(rs).c_str());
-    nlohmann::json j = {
-        {"input", o.in},
-        {"output", o.out},
-        {"frames", rep.frames},
-        {"tracked_frames", rep.tracked_frames},
-        {"tracking_losses", rep.tracking_losses},
-        {"longest_loss_run", max_losses_in_row},
-        {"fps", rep.fps},
-        {"threads", rs.threads},
-        {"crop", crop_json(rs)},
-        {"track_seconds", rep.track_seconds},
-        {"integrate_seconds", rep.integrate_seconds},
-        {"extract_seconds", extract_s},
-        {"volume_bytes", rep.volume_bytes},
-        {"volume_mib", static_cast<double>(rep.volume_bytes) / (1 << 20)},
-        {"memory_bytes", rep.memory_bytes},
-        {"volume_resolution", rep.volume_resolution},
-        {"voxel_size_m", rep.voxel_size_m},
-        {"turn_deg", rep.turn_deg},
-        {"axis_estimated", rep.axis_estimated},
-        {"axis_point_m", vec_json(rep.axis_point_m)},
-        {"axis_direction", vec_json(rep.axis_direction)},
-        {"loop_closed", rep.loop_closed},
-        {"loop_drift_deg", rep.loop_drift_deg},
-        {"note", rep.note},
-        {"vertices", mesh.vertex_count()},
-        {"faces", mesh.face_count()},
-        {"peak_rss_mb", peak_rss_mb()},
-    };
-    if (!truth.empty()) {
-      const core::TrajectoryError e = core::trajectory_error(recon.poses(), truth);
-      j["trajectory_error"] = {{"frames", e.frames},
-                               {"rms_mm", e.rms_m * 1e3},
-                               {"max_mm", e.max_m * 1e3},
-                               {"max_rot_deg", e.max_rot_deg}};
-      nlohmann::json per_frame = nlohmann::json::array();
-      for (std::size_t i = 0; i < e.frames; ++i) {
-        per_frame.push_back((recon.poses()[i].translation() - truth[i].translation()).norm() * 1e3);
-      }
-      j["trajectory_error"]["per_frame_mm"] = std::move(per_frame);
-      std::printf("trajectory error over %zu frames: rms %.2f mm, max %.2f mm, max %.3f deg\n",
-                  e.frames, e.rms_m * 1e3, e.max_m * 1e3, e.max_rot_deg);
-    }
-    nlohmann::json poses = nlohmann::json::array();
-    for (const auto& p : recon.poses()) {
-      nlohmann::json m = nlohmann::json::array();
-      for (int i = 0; i < 16; ++i) m.push_back(p.matrix()(i / 4, i % 4));
-      poses.push_back(std::move(m));
-    }
-    j["camera_to_reference"] = std::move(poses);
-    if (!o.gt_mesh.empty()) {
-      j["surface_error"] = surface_error_json(mesh, core::read_mesh(o.gt_mesh));
-      std::printf("surface error (reconstruction to ground truth): %s\n",
-                  j["surface_error"].dump().c_str());
-    }
-    if (!o.report.empty()) write_json_report(o.report, j);
-  } catch (const core::MemoryBudgetError& e) {
-    spdlog::error("{}: {}", o.in, e.what());
-    throw CLI::RuntimeError(kExitBudget);
-  } catch (const device::DepthSourceError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("reconstruct: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+  device::DepthFrame frame;
+  core::DepthImage image;
+  std::int64_t losses_in_row = 0, max_losses_in_row = 0;
+  while (next_recorded_frame(*source, frame) == device::FrameStatus::kFrame) {
+    to_depth_image(frame, image);
+    const core::FrameResult r = recon.add_frame(image);
+    losses_in_row = r.tracked ? 0 : losses_in_row + 1;
+    max_losses_in_row = std::max(max_losses_in_row, losses_in_row);
+    spdlog::debug("frame {}: tracked {} turn {:.2f} deg, {} inliers, rms {:.2f} mm", frame.index,
+                  r.tracked, r.turn_deg, r.inliers, r.icp_rms_m * 1e3);
   }
+  const auto t0 = std::chrono::steady_clock::now();
+  const core::TriMesh mesh = recon.extract_mesh();
+  const double extract_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (mesh.empty()) {
+    spdlog::error(
+        "{}: reconstruct: no surface in the volume: is the subject inside the crop? ({}: "
+        "recon.crop_radius_m, crop_near_m, crop_far_m)",
+        o.in, crop_text(rs));
+    throw CLI::RuntimeError(kExitTarget);
+  }
+  core::write_mesh(o.out, mesh);
+  const core::ReconReport rep = recon.report();
+  std::printf(
+      "%s: %lld frames, %lld tracked (%lld losses), %.1f fps, turn %.1f deg, volume %.1f MiB; "
+      "%s: %zu vertices, %zu faces\n",
+      o.in.c_str(), static_cast<long long>(rep.frames), static_cast<long long>(rep.tracked_frames),
+      static_cast<long long>(rep.tracking_losses), rep.fps, rep.turn_deg,
+      static_cast<double>(rep.volume_bytes) / (1 << 20), o.out.c_str(), mesh.vertex_count(),
+      mesh.face_count());
+  std::printf("crop: %s\n", crop_text(rs).c_str());
+  nlohmann::json j = {
+      {"input", o.in},
+      {"output", o.out},
+      {"frames", rep.frames},
+      {"tracked_frames", rep.tracked_frames},
+      {"tracking_losses", rep.tracking_losses},
+      {"longest_loss_run", max_losses_in_row},
+      {"fps", rep.fps},
+      {"threads", rs.threads},
+      {"crop", crop_json(rs)},
+      {"track_seconds", rep.track_seconds},
+      {"integrate_seconds", rep.integrate_seconds},
+      {"extract_seconds", extract_s},
+      {"volume_bytes", rep.volume_bytes},
+      {"volume_mib", static_cast<double>(rep.volume_bytes) / (1 << 20)},
+      {"memory_bytes", rep.memory_bytes},
+      {"volume_resolution", rep.volume_resolution},
+      {"voxel_size_m", rep.voxel_size_m},
+      {"turn_deg", rep.turn_deg},
+      {"axis_estimated", rep.axis_estimated},
+      {"axis_point_m", vec_json(rep.axis_point_m)},
+      {"axis_direction", vec_json(rep.axis_direction)},
+      {"loop_closed", rep.loop_closed},
+      {"loop_drift_deg", rep.loop_drift_deg},
+      {"note", rep.note},
+      {"vertices", mesh.vertex_count()},
+      {"faces", mesh.face_count()},
+      {"peak_rss_mb", peak_rss_mb()},
+  };
+  if (!truth.empty()) {
+    const core::TrajectoryError e = core::trajectory_error(recon.poses(), truth);
+    j["trajectory_error"] = {{"frames", e.frames},
+                             {"rms_mm", e.rms_m * 1e3},
+                             {"max_mm", e.max_m * 1e3},
+                             {"max_rot_deg", e.max_rot_deg}};
+    nlohmann::json per_frame = nlohmann::json::array();
+    for (std::size_t i = 0; i < e.frames; ++i) {
+      per_frame.push_back((recon.poses()[i].translation() - truth[i].translation()).norm() * 1e3);
+    }
+    j["trajectory_error"]["per_frame_mm"] = std::move(per_frame);
+    std::printf("trajectory error over %zu frames: rms %.2f mm, max %.2f mm, max %.3f deg\n",
+                e.frames, e.rms_m * 1e3, e.max_m * 1e3, e.max_rot_deg);
+  }
+  nlohmann::json poses = nlohmann::json::array();
+  for (const auto& p : recon.poses()) {
+    nlohmann::json m = nlohmann::json::array();
+    for (int i = 0; i < 16; ++i) m.push_back(p.matrix()(i / 4, i % 4));
+    poses.push_back(std::move(m));
+  }
+  j["camera_to_reference"] = std::move(poses);
+  if (!o.gt_mesh.empty()) {
+    j["surface_error"] = surface_error_json(mesh, core::read_mesh(o.gt_mesh));
+    std::printf("surface error (reconstruction to ground truth): %s\n",
+                j["surface_error"].dump().c_str());
+  }
+  if (!o.report.empty()) write_json_report(o.report, j);
 }
 
 }  // namespace

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "booth/config/config_error.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod_library.hpp"
@@ -102,8 +103,7 @@ struct Child {
 // ---- flags and inputs, all checked before any work ----------------------------------------
 
 [[noreturn]] void refuse_input(const std::string& why) {
-  spdlog::error("booth regress: {}", why);
-  throw CLI::RuntimeError(kExitInput);
+  throw booth::InputError(why);
 }
 
 std::optional<std::size_t> parse_count(const std::string& s) {
@@ -146,13 +146,9 @@ std::vector<fs::path> take_shard(const std::vector<fs::path>& all, const Shard& 
 }
 
 void check_output_files(const RegressOptions& o) {
-  try {
-    std::vector<OutputFile> outs{{"--junit", o.junit, {".xml"}}};
-    if (o.update) outs.push_back({"--expect", o.expect, kJsonExtension});
-    check_outputs({}, outs);
-  } catch (const OutputError& e) {
-    refuse_input(e.what());
-  }
+  std::vector<OutputFile> outs{{"--junit", o.junit, {".xml"}}};
+  if (o.update) outs.push_back({"--expect", o.expect, kJsonExtension});
+  check_outputs({}, outs);
 }
 
 config::BoothConfig effective_settings(const RegressOptions& o) {

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod_library.hpp"
@@ -69,80 +70,53 @@ int run_render(const RenderCommandOptions& o) {
       return kExitUsage;
     }
   }
-  try {
-    // Inputs first, then the display: a bad file is reported as such even without EGL.
-    std::optional<ui::LoadedSet> set;
-    core::TriMesh mesh;
-    std::vector<ui::SheetLevel> levels;
-    std::string title;
-    if (is_set) {
-      set = ui::load_set(o.input);
-      levels = set->levels();
-      title = set->manifest.set_id;
-    } else {
-      mesh = read_any_mesh(o.input);
-      if (mesh.empty()) {
-        spdlog::error("{}: the mesh has no faces", o.input);
-        return kExitInput;
-      }
-      title = fs::path(o.input).filename().string();
-      levels.push_back(
-          {fs::path(o.input).stem().string(), mesh.faces.size(), 0.0, 0.0, 0.0, &mesh});
-    }
-    if (o.level >= levels.size()) {
-      spdlog::error("{}: --level {}: the {} has {} level{}", o.input, o.level,
-                    is_set ? "set" : "mesh", levels.size(), levels.size() == 1 ? "" : "s");
-      return kExitUsage;
-    }
-
-    ui::Renderer renderer;
-    ui::Image image;
-    if (view == "sheet") {
-      ui::SheetOptions so;
-      so.title = title;
-      if (size) std::tie(so.cell_width, so.cell_height) = *size;
-      image = ui::render_contact_sheet(renderer, levels, so);
-    } else {
-      ui::RenderOptions ro;
-      ro.view = *ui::parse_view(view);  // CLI11 checked the name
-      if (size) {
-        std::tie(ro.width, ro.height) = *size;
-      } else {
-        ro.width = 640;
-        ro.height = 480;
-      }
-      ro.frame = core::bounding_box(*levels[0].mesh);  // a set's levels at LOD0's scale
-      image = renderer.render(*levels[o.level].mesh, ro);
-    }
-    ui::write_png(o.output, image);
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s: %dx%d, %s of %s (%zu level%s), %.0f ms on %s\n", o.output.c_str(), image.width,
-                image.height, view.c_str(), o.input.c_str(), levels.size(),
-                levels.size() == 1 ? "" : "s", ms, renderer.description().c_str());
-    return kExitOk;
-  } catch (const ui::NoDisplayError& e) {
-    spdlog::error("render {}: no EGL display: {}", o.input, e.what());
-    return kExitNoDisplay;
-  } catch (const ui::RenderError& e) {
-    spdlog::error("render {}: {}", o.input, e.what());
-    return kExitDevice;
-  } catch (const ui::PngError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::LodLibraryError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const core::FileError& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("{}: {}", o.input, e.what());
-    return kExitInput;
+  // Inputs first, then the display: a bad file is reported as such even without EGL.
+  std::optional<ui::LoadedSet> set;
+  core::TriMesh mesh;
+  std::vector<ui::SheetLevel> levels;
+  std::string title;
+  if (is_set) {
+    set = ui::load_set(o.input);
+    levels = set->levels();
+    title = set->manifest.set_id;
+  } else {
+    mesh = read_any_mesh(o.input);
+    if (mesh.empty()) throw booth::InputError(o.input + ": the mesh has no faces");
+    title = fs::path(o.input).filename().string();
+    levels.push_back({fs::path(o.input).stem().string(), mesh.faces.size(), 0.0, 0.0, 0.0, &mesh});
   }
+  if (o.level >= levels.size()) {
+    spdlog::error("{}: --level {}: the {} has {} level{}", o.input, o.level,
+                  is_set ? "set" : "mesh", levels.size(), levels.size() == 1 ? "" : "s");
+    return kExitUsage;
+  }
+
+  ui::Renderer renderer;
+  ui::Image image;
+  if (view == "sheet") {
+    ui::SheetOptions so;
+    so.title = title;
+    if (size) std::tie(so.cell_width, so.cell_height) = *size;
+    image = ui::render_contact_sheet(renderer, levels, so);
+  } else {
+    ui::RenderOptions ro;
+    ro.view = *ui::parse_view(view);  // CLI11 checked the name
+    if (size) {
+      std::tie(ro.width, ro.height) = *size;
+    } else {
+      ro.width = 640;
+      ro.height = 480;
+    }
+    ro.frame = core::bounding_box(*levels[0].mesh);  // a set's levels at LOD0's scale
+    image = renderer.render(*levels[o.level].mesh, ro);
+  }
+  ui::write_png(o.output, image);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s: %dx%d, %s of %s (%zu level%s), %.0f ms on %s\n", o.output.c_str(), image.width,
+              image.height, view.c_str(), o.input.c_str(), levels.size(),
+              levels.size() == 1 ? "" : "s", ms, renderer.description().c_str());
+  return kExitOk;
 }
 
 }  // namespace

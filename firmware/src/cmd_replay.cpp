@@ -38,8 +38,8 @@ void add_replay_command(CLI::App& app) {
     c.exit_when_idle = true;
     c.summary = true;
     const int rc = run_daemon_cli(c);
-    if (rc != kDaemonExitOk)
-      throw CLI::RuntimeError(rc == kDaemonExitConfig ? kExitInput : kExitTarget);
+    // Ended in Error: ran, but no avatar (5); bad settings, a device: the daemon's own code.
+    if (rc != kExitOk) throw CLI::RuntimeError(rc == kExitFailed ? kExitTarget : rc);
   });
 }
 

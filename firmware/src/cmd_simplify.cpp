@@ -39,83 +39,69 @@ void run_simplify(const SimplifyOptions& o) {
   const auto t0 = Clock::now();
   check_outputs({o.in, o.mask},
                 {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
-  try {
-    core::TriMesh mesh = core::read_mesh(o.in);
-    core::SimplifyParams params;
-    params.target_faces = o.faces;
-    params.rate = o.rate;
-    params.seed = o.seed;
-    params.curvature_weight = o.curvature_weight;
-    params.max_normal_change_deg = o.max_normal_change;
-    params.placement = o.placement == "quadric"      ? core::Placement::kQuadric
-                       : o.placement == "candidates" ? core::Placement::kCandidates
-                                                     : core::Placement::kHalfedge;
-    params.order = o.order == "greedy" ? core::Order::kGreedy : core::Order::kBatched;
-    params.memory_budget_bytes = o.memory_budget_mb << 20;
-    std::vector<float> preserve;
-    if (!o.mask.empty()) {
-      preserve = core::vertex_preserve_weights(mesh, config::load_mask_file(o.mask));
-      params.preserve = preserve;
-    }
-    const core::SimplifyReport r = core::simplify(mesh, params);
-    core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii});
-    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-
-    std::printf(
-        "%s: %zu -> %zu faces (target %zu), %zu collapses in %.1f ms (%.2f M input faces/s)\n",
-        o.in.c_str(), r.input_faces, r.output_faces, r.target_faces, r.collapses, r.simplify_ms,
-        static_cast<double>(r.input_faces) / r.simplify_ms / 1000.0);
-    if (!o.mask.empty()) {
-      std::printf("preserved regions: %zu of %zu masked vertices kept\n", r.preserved_vertices_kept,
-                  r.preserved_vertices_in);
-    }
-    if (r.stopped_early) {
-      spdlog::warn("{}: stopped early at {} faces: no legal collapse was left before the target {}",
-                   o.in, r.output_faces, r.target_faces);
-    }
-    if (!o.report.empty()) {
-      nlohmann::json j = {
-          {"input", o.in},
-          {"output", o.out},
-          {"input_faces", r.input_faces},
-          {"output_faces", r.output_faces},
-          {"input_vertices", r.input_vertices},
-          {"output_vertices", r.output_vertices},
-          {"target_faces", r.target_faces},
-          {"collapses", r.collapses},
-          {"order", o.order},
-          {"passes", r.passes},
-          {"stopped_early", r.stopped_early},
-          {"max_cost", r.max_cost},
-          {"mean_cost_start", r.mean_cost_start},
-          {"preserved_vertices_in", r.preserved_vertices_in},
-          {"preserved_vertices_kept", r.preserved_vertices_kept},
-          {"working_set_mb", static_cast<double>(r.working_set_bytes) / (1 << 20)},
-          {"setup_ms", r.setup_ms},
-          {"simplify_ms", r.simplify_ms},
-          {"total_ms", total_ms},
-          {"peak_rss_mb", peak_rss_mb()},
-          {"seed", o.seed},
-          {"placement", o.placement},
-          {"curvature_weight", o.curvature_weight},
-      };
-      write_json_report(o.report, j);
-    }
-    // As `booth lod`: the mesh is written, but the target was not reached (exit 5).
-    if (r.stopped_early) throw CLI::RuntimeError(kExitTarget);
-  } catch (const core::MemoryBudgetError& e) {
-    spdlog::error("{}: {}", o.in, e.what());
-    throw CLI::RuntimeError(kExitBudget);
-  } catch (const config::ConfigError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("{}: {}", o.in, e.what());
-    throw CLI::RuntimeError(kExitInput);
+  core::TriMesh mesh = core::read_mesh(o.in);
+  core::SimplifyParams params;
+  params.target_faces = o.faces;
+  params.rate = o.rate;
+  params.seed = o.seed;
+  params.curvature_weight = o.curvature_weight;
+  params.max_normal_change_deg = o.max_normal_change;
+  params.placement = o.placement == "quadric"      ? core::Placement::kQuadric
+                     : o.placement == "candidates" ? core::Placement::kCandidates
+                                                   : core::Placement::kHalfedge;
+  params.order = o.order == "greedy" ? core::Order::kGreedy : core::Order::kBatched;
+  params.memory_budget_bytes = o.memory_budget_mb << 20;
+  std::vector<float> preserve;
+  if (!o.mask.empty()) {
+    preserve = core::vertex_preserve_weights(mesh, config::load_mask_file(o.mask));
+    params.preserve = preserve;
   }
+  const core::SimplifyReport r = core::simplify(mesh, params);
+  core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii});
+  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+  std::printf(
+      "%s: %zu -> %zu faces (target %zu), %zu collapses in %.1f ms (%.2f M input faces/s)\n",
+      o.in.c_str(), r.input_faces, r.output_faces, r.target_faces, r.collapses, r.simplify_ms,
+      static_cast<double>(r.input_faces) / r.simplify_ms / 1000.0);
+  if (!o.mask.empty()) {
+    std::printf("preserved regions: %zu of %zu masked vertices kept\n", r.preserved_vertices_kept,
+                r.preserved_vertices_in);
+  }
+  if (r.stopped_early) {
+    spdlog::warn("{}: stopped early at {} faces: no legal collapse was left before the target {}",
+                 o.in, r.output_faces, r.target_faces);
+  }
+  if (!o.report.empty()) {
+    nlohmann::json j = {
+        {"input", o.in},
+        {"output", o.out},
+        {"input_faces", r.input_faces},
+        {"output_faces", r.output_faces},
+        {"input_vertices", r.input_vertices},
+        {"output_vertices", r.output_vertices},
+        {"target_faces", r.target_faces},
+        {"collapses", r.collapses},
+        {"order", o.order},
+        {"passes", r.passes},
+        {"stopped_early", r.stopped_early},
+        {"max_cost", r.max_cost},
+        {"mean_cost_start", r.mean_cost_start},
+        {"preserved_vertices_in", r.preserved_vertices_in},
+        {"preserved_vertices_kept", r.preserved_vertices_kept},
+        {"working_set_mb", static_cast<double>(r.working_set_bytes) / (1 << 20)},
+        {"setup_ms", r.setup_ms},
+        {"simplify_ms", r.simplify_ms},
+        {"total_ms", total_ms},
+        {"peak_rss_mb", peak_rss_mb()},
+        {"seed", o.seed},
+        {"placement", o.placement},
+        {"curvature_weight", o.curvature_weight},
+    };
+    write_json_report(o.report, j);
+  }
+  // As `booth lod`: the mesh is written, but the target was not reached (exit 5).
+  if (r.stopped_early) throw CLI::RuntimeError(kExitTarget);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/device/depth_source.hpp"
@@ -66,24 +67,19 @@ core::TriMesh place(core::TriMesh mesh, const SynthOptions& o) {
   const auto up = parse_axis(o.up);
   const auto front = parse_axis(o.front);
   if (!up) {
-    throw std::invalid_argument("--up " + o.up + ": expected one of +x -x +y -y +z -z");
+    throw booth::InputError("--up " + o.up + ": expected one of +x -x +y -y +z -z");
   }
   if (!front) {
-    throw std::invalid_argument("--front " + o.front + ": expected one of +x -x +y -y +z -z");
+    throw booth::InputError("--front " + o.front + ": expected one of +x -x +y -y +z -z");
   }
   if (std::abs(up->dot(*front)) > 0.5f) {
-    throw std::invalid_argument("--up " + o.up + " --front " + o.front +
-                                ": must be different axes");
+    throw booth::InputError("--up " + o.up + " --front " + o.front + ": must be different axes");
   }
   device::MeshConvention c;
   c.up = *up;
   c.front = *front;
   c.metres_per_unit = o.units == "mm" ? 0.001 : 1.0;
-  try {
-    return device::place_on_turntable(std::move(mesh), c, o.height);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(o.mesh + ": " + e.what());
-  }
+  return device::place_on_turntable(std::move(mesh), c, o.height);  // the guard names o.mesh
 }
 
 nlohmann::json matrix_json(const Eigen::Isometry3d& t) {
@@ -159,14 +155,14 @@ constexpr std::int64_t kMaxSynthFrames = 54000;
 // The frames to record: --frames, else one turn at `degrees_per_frame`, which must then turn.
 std::int64_t recording_frames(const SynthOptions& o, double degrees_per_frame) {
   if (!o.frames && std::abs(degrees_per_frame) < 360.0 / kMaxSynthFrames) {
-    throw std::invalid_argument(fmt::format(
+    throw booth::InputError(fmt::format(
         "--degrees-per-frame {}: one turn would take more than {} frames; give --frames",
         degrees_per_frame, kMaxSynthFrames));
   }
   const std::int64_t frames = o.frames.value_or(std::llround(360.0 / std::abs(degrees_per_frame)));
   if (frames < 1 || frames > kMaxSynthFrames) {
-    throw std::invalid_argument("--frames " + std::to_string(frames) + ": must be 1 to " +
-                                std::to_string(kMaxSynthFrames));
+    throw booth::InputError("--frames " + std::to_string(frames) + ": must be 1 to " +
+                            std::to_string(kMaxSynthFrames));
   }
   return frames;
 }
@@ -177,68 +173,57 @@ void run_synth(const SynthOptions& o) {
                            {"--ground-truth's poses", beside(o.ground_truth, ".poses.json"), {}},
                            {"--camera-config", o.camera_config, {}},
                            {"--camera-config's mesh", beside(o.camera_config, ".ply"), {}}});
-  try {
-    device::VirtualKinectSettings s;
-    s.width = o.resolution == "320x240" ? 320 : 640;
-    s.height = o.resolution == "320x240" ? 240 : 480;
-    s.seed = o.seed;
-    s.degrees_per_frame = o.degrees_per_frame;
-    s.distance_m = o.distance;
-    s.wall_m = o.wall;
-    s.floor_m = o.floor;
-    s.noise = !o.no_noise;
+  device::VirtualKinectSettings s;
+  s.width = o.resolution == "320x240" ? 320 : 640;
+  s.height = o.resolution == "320x240" ? 240 : 480;
+  s.seed = o.seed;
+  s.degrees_per_frame = o.degrees_per_frame;
+  s.distance_m = o.distance;
+  s.wall_m = o.wall;
+  s.floor_m = o.floor;
+  s.noise = !o.no_noise;
+  device::validate(s);
+  const std::int64_t frames = recording_frames(o, s.degrees_per_frame);
+
+  const core::TriMesh placed = place(core::read_mesh(o.mesh), o);
+  // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
+  const std::filesystem::path placed_path =
+      std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
+  // Removed afterwards, or by a signal that ends the recording (core::TemporaryFile).
+  const core::TemporaryFile remove_placed(placed_path);
+  core::write_mesh(placed_path, placed);
+  s.mesh = placed_path;
+  if (o.shoulders) {
+    // 0.43 m under a 0.23 m head, scaled with the head as placed (its extent along up).
+    const core::Aabb box = core::bounding_box(placed);
+    s.shoulders_m = 0.43 / 0.23 * (box.max.y() - box.min.y());
     device::validate(s);
-    const std::int64_t frames = recording_frames(o, s.degrees_per_frame);
+  }
 
-    const core::TriMesh placed = place(core::read_mesh(o.mesh), o);
-    // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
-    const std::filesystem::path placed_path =
-        std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
-    // Removed afterwards, or by a signal that ends the recording (core::TemporaryFile).
-    const core::TemporaryFile remove_placed(placed_path);
-    core::write_mesh(placed_path, placed);
-    s.mesh = placed_path;
-    if (o.shoulders) {
-      // 0.43 m under a 0.23 m head, scaled with the head as placed (its extent along up).
-      const core::Aabb box = core::bounding_box(placed);
-      s.shoulders_m = 0.43 / 0.23 * (box.max.y() - box.min.y());
-      device::validate(s);
-    }
-
-    const device::RecordingReport r = device::record_virtual_kinect(s, o.out, frames);
-    std::printf(
-        "%s: %lld frames of %dx%d depth (one turn is %.0f frames), %.1f MB in %.2f s, "
-        "recorded by OpenNI2's Recorder from the virtual Kinect (%s)\n",
-        o.out.c_str(), static_cast<long long>(r.frames), s.width, s.height,
-        360.0 / std::abs(s.degrees_per_frame), static_cast<double>(r.bytes) / 1e6, r.seconds,
-        r.driver_path.c_str());
-    if (!o.ground_truth.empty()) {
-      write_ground_truth(o, s, placed, frames);
-    }
-    if (!o.camera_config.empty()) {
-      // The same scene as a live camera: the driver reads this file when OpenNI2 opens
-      // "booth-virtual-kinect:<file>" and delivers frames in real time, without end.
-      const std::filesystem::path mesh_path =
-          beside(std::filesystem::absolute(o.camera_config).string(), ".ply");
-      core::write_mesh(mesh_path, placed);
-      device::VirtualKinectSettings live = s;
-      live.mesh = mesh_path;
-      live.pace = device::Pace::kRealtime;
-      live.frames = 0;
-      core::write_file_atomically(o.camera_config, device::format_virtual_kinect_config(live));
-      std::printf("live camera: %s (open \"%s:%s\"), scene mesh %s\n", o.camera_config.c_str(),
-                  std::string(device::kVirtualKinectUri).c_str(),
-                  std::filesystem::absolute(o.camera_config).c_str(), mesh_path.c_str());
-    }
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const device::DepthSourceError& e) {
-    spdlog::error("{}", e.what());
-    throw CLI::RuntimeError(kExitDevice);
-  } catch (const std::invalid_argument& e) {  // also VirtualKinectConfigError
-    spdlog::error("synth: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+  const device::RecordingReport r = device::record_virtual_kinect(s, o.out, frames);
+  std::printf(
+      "%s: %lld frames of %dx%d depth (one turn is %.0f frames), %.1f MB in %.2f s, "
+      "recorded by OpenNI2's Recorder from the virtual Kinect (%s)\n",
+      o.out.c_str(), static_cast<long long>(r.frames), s.width, s.height,
+      360.0 / std::abs(s.degrees_per_frame), static_cast<double>(r.bytes) / 1e6, r.seconds,
+      r.driver_path.c_str());
+  if (!o.ground_truth.empty()) {
+    write_ground_truth(o, s, placed, frames);
+  }
+  if (!o.camera_config.empty()) {
+    // The same scene as a live camera: the driver reads this file when OpenNI2 opens
+    // "booth-virtual-kinect:<file>" and delivers frames in real time, without end.
+    const std::filesystem::path mesh_path =
+        beside(std::filesystem::absolute(o.camera_config).string(), ".ply");
+    core::write_mesh(mesh_path, placed);
+    device::VirtualKinectSettings live = s;
+    live.mesh = mesh_path;
+    live.pace = device::Pace::kRealtime;
+    live.frames = 0;
+    core::write_file_atomically(o.camera_config, device::format_virtual_kinect_config(live));
+    std::printf("live camera: %s (open \"%s:%s\"), scene mesh %s\n", o.camera_config.c_str(),
+                std::string(device::kVirtualKinectUri).c_str(),
+                std::filesystem::absolute(o.camera_config).c_str(), mesh_path.c_str());
   }
 }
 

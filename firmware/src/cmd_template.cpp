@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "booth/config/body_template.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/head.hpp"
@@ -89,7 +90,7 @@ void check_whole_body(const core::TriMesh& body, const std::filesystem::path& pa
   } else if (!t.clean()) {
     why = "not a clean closed surface (" + t.summary() + "): repair it first (`booth clean`)";
   }
-  if (!why.empty()) throw std::invalid_argument(path.string() + ": not a body: " + why);
+  if (!why.empty()) throw booth::InputError(path.string() + ": not a body: " + why);
 }
 
 // The body mesh `booth template` writes beside its TOML: <OUT's stem>.ply.
@@ -127,158 +128,147 @@ void run_template(const TemplateOptions& o) {
                             {"OUT's mesh", template_mesh_path(o.output), mesh_extensions()},
                             {"--report", o.report, kJsonExtension}});
 
+  core::TriMesh body = core::read_mesh(o.input);
+  check_whole_body(body, o.input);
+  const std::size_t input_faces = body.face_count();
+  nlohmann::json cut_json;
+  std::string cut_text;
+  core::Plane plane;
+  if (given) {
+    plane = *given;
+    cut_text = fmt::format("the plane through {} with normal {} ({} units)", vec_text(plane.point),
+                           vec_text(plane.normal), o.units);
+    cut_json = {
+        {"mode", "plane"}, {"point", vec_json(plane.point)}, {"normal", vec_json(plane.normal)}};
+  } else {
+    core::SectionSearch s;
+    s.up = core::axis_vector(up);
+    s.height = *o.cut_height;
+    s.search = o.search;
+    const core::SectionFit fit = core::fit_narrowest_section(body, s);
+    plane = fit.plane;
+    cut_text = o.search > 0.0
+                   ? fmt::format(
+                         "the narrowest section between heights {:.6g} and {:.6g} {} along {}: "
+                         "at {:.6g}, perimeter {:.6g} {}, {} curve{}",
+                         fit.window_min, fit.window_max, o.units, o.up, fit.height, fit.perimeter,
+                         o.units, fit.curves, fit.curves == 1 ? "" : "s")
+                   : fmt::format(
+                         "the section at height {:.6g} {} along {}: perimeter {:.6g} {}, {} "
+                         "curve{}",
+                         fit.height, o.units, o.up, fit.perimeter, o.units, fit.curves,
+                         fit.curves == 1 ? "" : "s");
+    cut_json = {{"mode", "height"},
+                {"height", fit.height},
+                {"window_min", fit.window_min},
+                {"window_max", fit.window_max},
+                {"samples", fit.samples},
+                {"section_perimeter", fit.perimeter},
+                {"section_curves", fit.curves}};
+  }
+  const core::CutReport cut = core::cut_by_plane(body, plane);  // keeps the largest component
+  if (cut.components_dropped > 0) {
+    spdlog::warn(
+        "template: the cut left {} parts on the kept side; kept the largest, dropped {} "
+        "(the plane also crosses arms or hands?)",
+        cut.components_found, cut.components_dropped);
+  }
+  core::to_booth_frame(body, up, front, units);
+  const core::TopologyReport topo = core::check_topology(body);
+  core::LoopShape neck = core::measure_loop(body, cut.loop);
+  // Components below 1e-12 (metres, or of a unit normal) are rounding noise of a cut along an
+  // axis, far below float resolution: written as 0 so the file reads as what it is.
+  auto tidy = [](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; };
+  neck.centroid = neck.centroid.unaryExpr(tidy);
+  neck.normal = neck.normal.unaryExpr(tidy).normalized();
+  if (topo.boundary_loops != 1) {
+    // The cut made one loop; others are holes the input had: a template has only its neck.
+    throw core::CutError(fmt::format(
+        "{}: the body has {} boundary loops after the cut (the neck and {} hole{} it had "
+        "before): fill them first (a template has exactly one, its neck)",
+        o.input.string(), topo.boundary_loops, topo.boundary_loops - 1,
+        topo.boundary_loops == 2 ? "" : "s"));
+  }
+
+  config::BodyTemplate tpl;
+  tpl.name = o.name.empty() ? o.input.stem().string() : o.name;
+  tpl.licence = o.licence.empty() ? "unknown (no --licence given to booth template)" : o.licence;
+  if (o.licence.empty()) spdlog::warn("template: no --licence given; the TOML says \"unknown\"");
+  const std::filesystem::path mesh_path = template_mesh_path(o.output);
+  tpl.mesh = mesh_path.filename().string();
+  tpl.units = config::LengthUnit::kMetre;
+  tpl.up = config::kPlusY;
+  tpl.front = config::kPlusZ;
+  tpl.neck.center = {neck.centroid.x(), neck.centroid.y(), neck.centroid.z()};
+  tpl.neck.normal = {neck.normal.x(), neck.normal.y(), neck.normal.z()};
+  tpl.neck.radius = neck.radius;
+  tpl.head_scale = scale;
+  std::string cut_lines = cut_text;  // "...: at ..." on two lines
+  if (const std::size_t colon = cut_lines.find(": "); colon != std::string::npos) {
+    cut_lines.replace(colon, 2, ":\n  ");
+  }
+  const std::string comment = fmt::format(
+      "Made by `booth template` from {} ({}, up {}, front {}).\nCut at {}.\n"
+      "Then converted to the booth's frame: metres, +Y up, facing +Z.",
+      o.input.filename().string(), o.units, o.up, o.front, cut_lines);
+
+  core::write_mesh(mesh_path, body);  // the mesh first: the TOML names a whole file
+  core::LoadedTemplate loaded;
   try {
-    core::TriMesh body = core::read_mesh(o.input);
-    check_whole_body(body, o.input);
-    const std::size_t input_faces = body.face_count();
-    nlohmann::json cut_json;
-    std::string cut_text;
-    core::Plane plane;
-    if (given) {
-      plane = *given;
-      cut_text = fmt::format("the plane through {} with normal {} ({} units)",
-                             vec_text(plane.point), vec_text(plane.normal), o.units);
-      cut_json = {
-          {"mode", "plane"}, {"point", vec_json(plane.point)}, {"normal", vec_json(plane.normal)}};
-    } else {
-      core::SectionSearch s;
-      s.up = core::axis_vector(up);
-      s.height = *o.cut_height;
-      s.search = o.search;
-      const core::SectionFit fit = core::fit_narrowest_section(body, s);
-      plane = fit.plane;
-      cut_text = o.search > 0.0
-                     ? fmt::format(
-                           "the narrowest section between heights {:.6g} and {:.6g} {} along {}: "
-                           "at {:.6g}, perimeter {:.6g} {}, {} curve{}",
-                           fit.window_min, fit.window_max, o.units, o.up, fit.height, fit.perimeter,
-                           o.units, fit.curves, fit.curves == 1 ? "" : "s")
-                     : fmt::format(
-                           "the section at height {:.6g} {} along {}: perimeter {:.6g} {}, {} "
-                           "curve{}",
-                           fit.height, o.units, o.up, fit.perimeter, o.units, fit.curves,
-                           fit.curves == 1 ? "" : "s");
-      cut_json = {{"mode", "height"},
-                  {"height", fit.height},
-                  {"window_min", fit.window_min},
-                  {"window_max", fit.window_max},
-                  {"samples", fit.samples},
-                  {"section_perimeter", fit.perimeter},
-                  {"section_curves", fit.curves}};
-    }
-    const core::CutReport cut = core::cut_by_plane(body, plane);  // keeps the largest component
-    if (cut.components_dropped > 0) {
-      spdlog::warn(
-          "template: the cut left {} parts on the kept side; kept the largest, dropped {} "
-          "(the plane also crosses arms or hands?)",
-          cut.components_found, cut.components_dropped);
-    }
-    core::to_booth_frame(body, up, front, units);
-    const core::TopologyReport topo = core::check_topology(body);
-    core::LoopShape neck = core::measure_loop(body, cut.loop);
-    // Components below 1e-12 (metres, or of a unit normal) are rounding noise of a cut along an
-    // axis, far below float resolution: written as 0 so the file reads as what it is.
-    auto tidy = [](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; };
-    neck.centroid = neck.centroid.unaryExpr(tidy);
-    neck.normal = neck.normal.unaryExpr(tidy).normalized();
-    if (topo.boundary_loops != 1) {
-      // The cut made one loop; others are holes the input had: a template has only its neck.
-      throw core::CutError(fmt::format(
-          "{}: the body has {} boundary loops after the cut (the neck and {} hole{} it had "
-          "before): fill them first (a template has exactly one, its neck)",
-          o.input.string(), topo.boundary_loops, topo.boundary_loops - 1,
-          topo.boundary_loops == 2 ? "" : "s"));
-    }
+    config::write_body_template(o.output, tpl, comment);
+    // Read both back as the fusion will: the template is checked, not just written.
+    loaded = core::load_template(config::load_body_template(o.output));
+  } catch (...) {
+    // Not a template after all: leave nothing that looks like one.
+    std::error_code ec;
+    std::filesystem::remove(o.output, ec);
+    std::filesystem::remove(mesh_path, ec);
+    throw;
+  }
+  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
-    config::BodyTemplate tpl;
-    tpl.name = o.name.empty() ? o.input.stem().string() : o.name;
-    tpl.licence = o.licence.empty() ? "unknown (no --licence given to booth template)" : o.licence;
-    if (o.licence.empty()) spdlog::warn("template: no --licence given; the TOML says \"unknown\"");
-    const std::filesystem::path mesh_path = template_mesh_path(o.output);
-    tpl.mesh = mesh_path.filename().string();
-    tpl.units = config::LengthUnit::kMetre;
-    tpl.up = config::kPlusY;
-    tpl.front = config::kPlusZ;
-    tpl.neck.center = {neck.centroid.x(), neck.centroid.y(), neck.centroid.z()};
-    tpl.neck.normal = {neck.normal.x(), neck.normal.y(), neck.normal.z()};
-    tpl.neck.radius = neck.radius;
-    tpl.head_scale = scale;
-    std::string cut_lines = cut_text;  // "...: at ..." on two lines
-    if (const std::size_t colon = cut_lines.find(": "); colon != std::string::npos) {
-      cut_lines.replace(colon, 2, ":\n  ");
-    }
-    const std::string comment = fmt::format(
-        "Made by `booth template` from {} ({}, up {}, front {}).\nCut at {}.\n"
-        "Then converted to the booth's frame: metres, +Y up, facing +Z.",
-        o.input.filename().string(), o.units, o.up, o.front, cut_lines);
+  fmt::print("{} -> {} + {}\n", o.input.string(), o.output.string(), mesh_path.string());
+  fmt::print("  cut:   {}\n", cut_text);
+  fmt::print("  body:  {} -> {} faces ({} split, {} vertices added, {} snapped); {}\n", input_faces,
+             cut.output_faces, cut.faces_split, cut.vertices_added, cut.vertices_snapped,
+             topo.summary());
+  fmt::print(
+      "  neck:  {} loop vertices, centre {} m, normal {}, radius {:.6g} m, perimeter "
+      "{:.6g} m\n",
+      cut.loop.vertices.size(), vec_text(neck.centroid), vec_text(neck.normal), neck.radius,
+      neck.perimeter);
+  fmt::print("  frame: {} -> m, up {} -> +y, front {} -> +z; head scale [{:.6g}, {:.6g}]\n",
+             o.units, o.up, o.front, scale.min, scale.max);
+  fmt::print("  time:  {:.1f} ms, peak RSS {:.1f} MiB\n", total_ms, peak_rss_mb());
 
-    core::write_mesh(mesh_path, body);  // the mesh first: the TOML names a whole file
-    core::LoadedTemplate loaded;
-    try {
-      config::write_body_template(o.output, tpl, comment);
-      // Read both back as the fusion will: the template is checked, not just written.
-      loaded = core::load_template(config::load_body_template(o.output));
-    } catch (...) {
-      // Not a template after all: leave nothing that looks like one.
-      std::error_code ec;
-      std::filesystem::remove(o.output, ec);
-      std::filesystem::remove(mesh_path, ec);
-      throw;
-    }
-    const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-
-    fmt::print("{} -> {} + {}\n", o.input.string(), o.output.string(), mesh_path.string());
-    fmt::print("  cut:   {}\n", cut_text);
-    fmt::print("  body:  {} -> {} faces ({} split, {} vertices added, {} snapped); {}\n",
-               input_faces, cut.output_faces, cut.faces_split, cut.vertices_added,
-               cut.vertices_snapped, topo.summary());
-    fmt::print(
-        "  neck:  {} loop vertices, centre {} m, normal {}, radius {:.6g} m, perimeter "
-        "{:.6g} m\n",
-        cut.loop.vertices.size(), vec_text(neck.centroid), vec_text(neck.normal), neck.radius,
-        neck.perimeter);
-    fmt::print("  frame: {} -> m, up {} -> +y, front {} -> +z; head scale [{:.6g}, {:.6g}]\n",
-               o.units, o.up, o.front, scale.min, scale.max);
-    fmt::print("  time:  {:.1f} ms, peak RSS {:.1f} MiB\n", total_ms, peak_rss_mb());
-
-    if (!o.report.empty()) {
-      nlohmann::json j = {
-          {"input", o.input.string()},
-          {"output", o.output.string()},
-          {"mesh", mesh_path.string()},
-          {"cut", cut_json},
-          {"input_faces", input_faces},
-          {"output_faces", cut.output_faces},
-          {"output_vertices", cut.output_vertices},
-          {"faces_split", cut.faces_split},
-          {"vertices_added", cut.vertices_added},
-          {"vertices_snapped", cut.vertices_snapped},
-          {"components_dropped", cut.components_dropped},
-          {"boundary_loops", topo.boundary_loops},
-          {"components", topo.components},
-          {"clean", topo.clean()},
-          {"neck",
-           {{"center", vec_json(neck.centroid)},
-            {"normal", vec_json(neck.normal)},
-            {"radius", neck.radius},
-            {"perimeter", neck.perimeter},
-            {"loop_vertices", cut.loop.vertices.size()}}},
-          {"head_scale", {scale.min, scale.max}},
-          {"template_faces", loaded.mesh.face_count()},
-          {"total_ms", total_ms},
-          {"peak_rss_mb", peak_rss_mb()},
-      };
-      write_json_report(o.report, j);
-    }
-  } catch (const core::MeshIoError& e) {
-    spdlog::error("template: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const core::CutError& e) {  // names the plane, not the file
-    spdlog::error("template: {}: {}", o.input.string(), e.what());
-    throw CLI::RuntimeError(kExitInput);
-  } catch (const std::invalid_argument& e) {  // CutError, ConfigError, TemplateError, ...
-    spdlog::error("template: {}", e.what());
-    throw CLI::RuntimeError(kExitInput);
+  if (!o.report.empty()) {
+    nlohmann::json j = {
+        {"input", o.input.string()},
+        {"output", o.output.string()},
+        {"mesh", mesh_path.string()},
+        {"cut", cut_json},
+        {"input_faces", input_faces},
+        {"output_faces", cut.output_faces},
+        {"output_vertices", cut.output_vertices},
+        {"faces_split", cut.faces_split},
+        {"vertices_added", cut.vertices_added},
+        {"vertices_snapped", cut.vertices_snapped},
+        {"components_dropped", cut.components_dropped},
+        {"boundary_loops", topo.boundary_loops},
+        {"components", topo.components},
+        {"clean", topo.clean()},
+        {"neck",
+         {{"center", vec_json(neck.centroid)},
+          {"normal", vec_json(neck.normal)},
+          {"radius", neck.radius},
+          {"perimeter", neck.perimeter},
+          {"loop_vertices", cut.loop.vertices.size()}}},
+        {"head_scale", {scale.min, scale.max}},
+        {"template_faces", loaded.mesh.face_count()},
+        {"total_ms", total_ms},
+        {"peak_rss_mb", peak_rss_mb()},
+    };
+    write_json_report(o.report, j);
   }
 }
 

@@ -1,20 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// The `booth` tool's subcommands: each file cmd_<name>.cpp registers one on the app.
+// The `booth` tool's subcommands: each file cmd_<name>.cpp registers one on the app. A subcommand's
+// body returns its result (kExitOk, kExitTarget, kExitUsage; CLI::RuntimeError(code) carries a
+// non-zero one out of its callback) and throws on failure: main()'s one guard (guard.hpp) logs
+// the error once and maps its kind to the exit code. A body catches an error only to add what it
+// alone knows.
 
 #include <CLI/CLI.hpp>
 #include <string>
 
-namespace booth::firmware {
+#include "guard.hpp"
 
-// Exit codes shared by every subcommand.
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitUsage = 2;      // bad flags (CLI11 prints the message)
-inline constexpr int kExitInput = 3;      // bad input file or settings: message names it
-inline constexpr int kExitBudget = 4;     // over the memory budget
-inline constexpr int kExitTarget = 5;     // ran, but did not reach the target (report says so)
-inline constexpr int kExitDevice = 6;     // a device or its driver failed: message says which
-inline constexpr int kExitNoDisplay = 7;  // no EGL display to render with (ui::NoDisplayError)
+namespace booth::firmware {
 
 // The check of every unsigned flag (counts, seeds, sizes, levels): CLI11 reads "-5" into an
 // unsigned variable as 2^64 - 5, so `--faces -5` would mean "no limit". A leading minus sign is

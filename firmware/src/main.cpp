@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
-#include <exception>
 
 #include "commands.hpp"
 
@@ -33,13 +32,13 @@ int main(int argc, char** argv) {
   booth::firmware::add_regress_command(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit code, message already logged
+  } catch (const CLI::RuntimeError& e) {  // a subcommand's own result, its message logged
     return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? booth::firmware::kExitOk : booth::firmware::kExitUsage;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return booth::firmware::kExitInput;
+    return booth::firmware::exit_code_for_parse_error(app, e);
+  } catch (...) {  // the one guard: the error taxonomy to the exit codes
+    return booth::firmware::exit_code_for_current_exception(booth::firmware::parsed_subcommand(app),
+                                                            booth::firmware::first_argument(app));
   }
   return booth::firmware::kExitOk;
 }

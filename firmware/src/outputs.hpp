@@ -10,13 +10,14 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::firmware {
 
 // A refused output: "<flag> <path>: <reason>". main() maps it, as every bad input, to exit 3.
-class OutputError : public std::runtime_error {
+class OutputError : public booth::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::InputError::InputError;
 };
 
 struct OutputFile {

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "booth/config/errors.hpp"
+
 namespace booth::firmware {
 
 double peak_rss_mb() {
@@ -22,15 +24,15 @@ void write_json_report(const std::filesystem::path& path, const nlohmann::json& 
   {
     std::ofstream out(tmp, std::ios::trunc);
     if (!out) {
-      throw std::runtime_error(path.string() + ": write report: " + std::strerror(errno));
+      throw booth::InputError(path.string() + ": write report: " + std::strerror(errno));
     }
     out << report.dump(2) << '\n';
     out.flush();
-    if (!out) throw std::runtime_error(path.string() + ": write report: write failed");
+    if (!out) throw booth::InputError(path.string() + ": write report: write failed");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw std::runtime_error(path.string() + ": write report: " + ec.message());
+  if (ec) throw booth::InputError(path.string() + ": write report: " + ec.message());
 }
 
 }  // namespace booth::firmware

@@ -22,7 +22,7 @@
 # Kinect (30 fps in real time), so that the kill lands inside a capture that lasts 3 s.
 # Usage: fault_kill.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
 # Under a sanitizer (BOOTH_SANITIZER, set by firmware/scripts/sanitize) every fifth point only,
-# spread over capture, processing and export: the same code as the 28, which is what the
+# spread over capture, processing and export: the same code as the 27, which is what the
 # sanitizer checks, at 2 to 10 times the time; at least 4 of those 6 kills must land.
 set -euo pipefail
 booth=$1
@@ -59,8 +59,12 @@ live=(--set camera.backend=openni2 --set "camera.uri=booth-virtual-kinect:$tmp/v
 # the export points after them found no job to export (18 of 25 landed).
 # The points, in the order a job passes them (at most four in one step, counting a kill on the
 # line that ends the step before it, which lands in this step's first start: a step started five
-# times without finishing gives its job up, as a crash loop would). "live:" points capture from the live virtual Kinect;
-# "+N" kills N ms after the condition. JOB stands for the job being resumed.
+# times without finishing gives its job up, as a crash loop would). The LOD step has no
+# 'step "masked" done' point: with it, "pipeline: masks" landing after the save (the step's first
+# start), that point, the LOD set, the thumbnails and their line made five kills in one step, and
+# the sixth start gave the job up (the full run of 24 December 2026, on a loaded machine).
+# "live:" points capture from the live virtual Kinect; "+N" kills N ms after the condition. JOB
+# stands for the job being resumed.
 points=(
   'live:log:capturing from'
   'live:log:capturing from+300'
@@ -80,7 +84,6 @@ points=(
   'log:pipeline: fused'
   'log:step "fused" done|resumes after step "fused"'
   'log:pipeline: masks'
-  'log:step "masked" done|resumes after step "masked"'
   'log:building the LOD set'
   'log:drawing thumbnails'
   'log:pipeline: thumbnails'

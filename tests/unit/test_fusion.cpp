@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "booth/config/body_template.hpp"
+#include "booth/core/avatar.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
@@ -422,23 +423,22 @@ TEST(Fusion, IgeaOnTheShippedTemplateInBothVariants) {
 TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   const core::LoadedTemplate tpl = core::load_template(
       config::load_body_template(test::data_path("../../config/bodies/makehuman/makehuman.toml")));
-  TriMesh head = core::read_mesh(test::data_path("igea-recon-30k.ply"));
-  const core::HeadFrameReport hf = core::head_frame(head);
-  ASSERT_TRUE(hf.neck_clamped);  // the case: the mesh ends above the wanted neck plane
-  Eigen::Matrix3d r0;
-  r0.row(0) = hf.frame.left.transpose();
-  r0.row(1) = hf.frame.up.transpose();
-  r0.row(2) = hf.frame.front.transpose();
-  for (core::Vec3f& p : head.positions) p = (r0 * p.cast<double>()).cast<float>();
-  const core::Plane neck_plane{r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal};
-  const core::PrepareParams prepare = core::reconstruction_prepare_params(hf.frame);
-  const core::PrepareReport prep = core::prepare_head(head, neck_plane, prepare);
+  // boothd's own chain (core/avatar.hpp) with its parameters for a scan.
+  core::AvatarParams scan;
+  scan.neck = core::NeckCut::kHeadFrame;
+  scan.orient_by_head_frame = true;
+  const core::PreparedHead prepared =
+      core::prepare_avatar_head(core::read_mesh(test::data_path("igea-recon-30k.ply")), scan);
+  ASSERT_TRUE(prepared.report.head_frame->neck_clamped);  // the case: the mesh ends above the
+                                                          // wanted neck plane
+  const core::PrepareReport& prep = *prepared.report.prepare;
   EXPECT_GT(prep.neck_roundness, 0.6);
   const core::LoopShape& neck = prep.neck_shape;
   EXPECT_LT(neck.perimeter, 1.5 * 2.0 * kPi * neck.radius) << neck.vertices << " vertices";
   EXPECT_GT(prep.untangle.pairs_before, 0u);  // the case: something crossed before the repair
   EXPECT_EQ(prep.untangle.pairs_after, 0u);
-  (void)core::align_head_to_template(head, prep.neck, tpl.neck);
+  TriMesh head = prepared.mesh;
+  (void)core::align_head_to_template(head, prepared.neck, tpl.neck);
   const std::optional<std::size_t> head_pairs = self_intersections(head);
   if (head_pairs) {
     EXPECT_EQ(*head_pairs, 0u);  // CGAL agrees
@@ -447,9 +447,14 @@ TEST(Fusion, AReconstructedHeadGetsTheFcfFusionNotTheFallback) {
   for (const core::FusionVariant variant :
        {core::FusionVariant::kImproved, core::FusionVariant::kOriginal}) {
     SCOPED_TRACE(core::to_string(variant));
-    core::FusionParams params;
-    params.variant = variant;
-    const core::FusionResult r = core::fuse(head, prep.neck, tpl.mesh, tpl.neck_loop, params);
+    scan.fusion.variant = variant;
+    const core::Avatar a = core::fuse_avatar_head(prepared, tpl, scan);
+    const struct {
+      const TriMesh& mesh;
+      const std::vector<std::uint8_t>& flags;
+      const core::FusionReport& report;
+    } r{a.mesh, a.flags, a.report.fusion};
+    ASSERT_TRUE(a.frame.has_value());
     EXPECT_EQ(r.report.fallback, "");
     EXPECT_GT(r.report.f1_faces, 0u);
     EXPECT_GT(r.report.head_rings, 1u);

@@ -104,25 +104,25 @@ int run_daemon_cli(const DaemonCli& cli) {
     }
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "boothd: bad settings: %s\n", e.what());
-    return kDaemonExitConfig;
+    return kExitInput;
   }
   try {
     (void)device::parse_camera_script(cli.camera_script);
     (void)device::parse_press_script(cli.gpio_script);
   } catch (const std::runtime_error& e) {  // CameraWatchError, GpioError
     std::fprintf(stderr, "boothd: bad settings: %s\n", e.what());
-    return kDaemonExitConfig;
+    return kExitInput;
   }
   if (cli.print_config) {
     std::fputs(config::to_toml(o.config).c_str(), stdout);
-    return kDaemonExitOk;
+    return kExitOk;
   }
   set_up_daemon_logging(o.config.log_level, cli.verbose);
   if (!cli.replay.empty()) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(cli.replay, ec)) {
       spdlog::error("boothd: --replay {}: no such file", cli.replay.string());
-      return kDaemonExitConfig;
+      return kExitInput;
     }
   }
   o.replay = cli.replay;
@@ -134,10 +134,8 @@ int run_daemon_cli(const DaemonCli& cli) {
   o.summary = cli.summary;
   try {
     return run_daemon(o);
-  } catch (
-      const std::exception& e) {  // a device that cannot be opened, a spool that cannot be made
-    spdlog::error("boothd: {}", e.what());
-    return kDaemonExitError;
+  } catch (...) {  // a device that cannot be opened (6), a spool that cannot be made (3)
+    return exit_code_for_current_exception("boothd", "");
   }
 }
 

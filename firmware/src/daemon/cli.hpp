@@ -35,7 +35,7 @@ void add_common_daemon_options(CLI::App& app, DaemonCli& cli);
 void set_up_daemon_logging(const std::string& level, bool verbose);
 
 // Loads and checks the settings, prints them for --print-config, runs the daemon. Returns the
-// exit code (kDaemonExitConfig for bad settings, before any device is opened).
+// exit code (kExitInput for bad settings, before any device is opened).
 int run_daemon_cli(const DaemonCli& cli);
 
 }  // namespace booth::firmware

@@ -930,9 +930,9 @@ int Daemon::run() {
   if (state_ != State::kError && !to_export_.empty() && !stick_refusal_.empty()) {
     spdlog::error("boothd: stopped with {} job(s) not exported: the stick refused them: {}",
                   to_export_.size(), stick_refusal_);
-    return kDaemonExitError;
+    return kExitFailed;
   }
-  return state_ == State::kError ? kDaemonExitError : kDaemonExitOk;
+  return state_ == State::kError ? kExitFailed : kExitOk;
 }
 
 core::LodManifest Daemon::exported_manifest(const std::filesystem::path& set) const {

@@ -13,12 +13,9 @@
 #include <vector>
 
 #include "booth/config/booth_config.hpp"
+#include "guard.hpp"  // the exit codes: kExitOk, kExitFailed (ended in Error), kExitInput
 
 namespace booth::firmware {
-
-inline constexpr int kDaemonExitOk = 0;
-inline constexpr int kDaemonExitError = 1;   // replay ended in Error: the log and LEDs say which
-inline constexpr int kDaemonExitConfig = 3;  // bad settings: refused before any device was opened
 
 struct DaemonOptions {
   config::BoothConfig config;     // effective settings, already checked
@@ -40,7 +37,7 @@ struct DaemonOptions {
 // sets): a budget too small is Error "over memory budget" with the figures, and no job is made.
 // The camera: a USB camera is watched through libusb (camera_script: the sim watch); no camera
 // shows Error "no camera" at once, and the booth returns to Idle when one is plugged in. Returns
-// the process exit code: kDaemonExitOk, or kDaemonExitError when a replay ended in Error.
+// the process exit code: kExitOk, or kExitFailed when a replay ended in Error.
 int run_daemon(const DaemonOptions& options);
 
 // The last time mentioned in a button script, in seconds ("start@0.5s,long@3s" -> 3.0); 0 when

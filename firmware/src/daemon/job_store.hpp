@@ -26,12 +26,13 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::firmware {
 
-class JobError : public std::runtime_error {
+class JobError : public booth::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::InputError::InputError;
 };
 
 // The steps of a job, in order; a job's `done` is the last one that finished.

@@ -21,8 +21,10 @@
 #include <system_error>
 
 #include "booth/config/body_template.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
+#include "booth/core/avatar.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/file_io.hpp"
@@ -103,31 +105,7 @@ core::HeadFrame parse_frame_json(const fs::path& path) try {
   return f;
 } catch (const nlohmann::json::exception& e) {
   // The job's own file, written by the step before: damaged means the spool was tampered with.
-  throw std::runtime_error(path.string() + ": not a head frame (" + e.what() + ")");
-}
-
-// p' = s R p + t applied to a head frame (directions turn, points move, lengths scale).
-core::HeadFrame transform(const core::HeadFrame& f, double s, const Eigen::Matrix3d& r,
-                          const core::Vec3d& t) {
-  core::HeadFrame o = f;
-  auto point = [&](const core::Vec3d& p) -> core::Vec3d { return s * (r * p) + t; };
-  o.up = r * f.up;
-  o.front = r * f.front;
-  o.left = r * f.left;
-  o.origin = point(f.origin);
-  o.crown = point(f.crown);
-  o.chin = point(f.chin);
-  o.nose_tip = point(f.nose_tip);
-  o.neck.point = point(f.neck.point);
-  o.neck.normal = r * f.neck.normal;
-  o.height = s * f.height;
-  return o;
-}
-
-void transform(core::TriMesh& m, double s, const Eigen::Matrix3d& r, const core::Vec3d& t) {
-  for (core::Vec3f& p : m.positions) {
-    p = (s * (r * p.cast<double>()) + t).cast<float>();
-  }
+  throw booth::InputError(path.string() + ": not a head frame (" + e.what() + ")");
 }
 
 // fsync(2) of a file written by someone else (the Recorder). Throws PipelineError naming it.
@@ -240,108 +218,56 @@ void clean(const fs::path& dir, const config::BoothConfig& cfg) {
                simplified);
 }
 
-void fuse(const fs::path& dir, const config::BoothConfig& cfg,
-          const std::optional<std::array<double, 3>>& up) {
-  core::TriMesh head = core::read_mesh(dir / "head.ply");
-  core::HeadFrameParams params;
-  // The accelerometer's up is already "up" (against gravity: the backend turned the reading round)
-  // and in the camera frame; the camera stands still while the person turns about the vertical, so
-  // it is up in the first camera frame too, the frame head-raw.ply was reconstructed in.
-  if (up) params.up_hint = core::Vec3d((*up)[0], (*up)[1], (*up)[2]);
-  core::HeadFrameReport hf;
+// The avatar chain's parameters for a scan: the head frame's neck plane, the head turned from the
+// camera's frame into the booth's by its own frame. The accelerometer's up is already "up"
+// (against gravity: the backend turned the reading round) and in the camera frame; the camera
+// stands still while the person turns about the vertical, so it is up in the first camera frame
+// too, the frame head-raw.ply was reconstructed in.
+core::AvatarParams scan_avatar_params(const config::BoothConfig& cfg,
+                                      const std::optional<std::array<double, 3>>& up) {
+  core::AvatarParams p;
+  p.neck = core::NeckCut::kHeadFrame;
+  p.orient_by_head_frame = true;
+  p.head_height_m = cfg.pipeline.head_height_m;
+  if (up) p.head_frame.up_hint = core::Vec3d((*up)[0], (*up)[1], (*up)[2]);
+  p.fusion.variant = core::parse_fusion_variant(cfg.pipeline.fusion);
+  return p;
+}
+
+void log_lines(const std::vector<std::string>& info, const std::vector<std::string>& warnings) {
+  for (const std::string& line : info) spdlog::info("pipeline: {}", line);
+  for (const std::string& line : warnings) spdlog::warn("pipeline: {}", line);
+}
+
+core::PreparedHead prepare_scanned_head(core::TriMesh head, const core::AvatarParams& params) {
   try {
-    hf = core::head_frame(head, params);
+    return core::prepare_avatar_head(std::move(head), params);
   } catch (const core::HeadFrameError& e) {
     throw PipelineError(ui::ErrorCode::kTrackingLost,
                         std::string("head frame: the scan is not a usable head: ") + e.what());
   }
-  spdlog::info("pipeline: head frame: up from {} ({:.1f} deg from it after the symmetry)",
-               up ? "the camera's accelerometer" : hf.up_source, hf.up_change_deg);
-  const core::Vec3d camera_up = hf.frame.up;
-  // Into the booth's frame: x = the person's left, y = up, z = front.
-  Eigen::Matrix3d r0;
-  r0.row(0) = hf.frame.left.transpose();
-  r0.row(1) = hf.frame.up.transpose();
-  r0.row(2) = hf.frame.front.transpose();
-  transform(head, 1.0, r0, core::Vec3d::Zero());
-  core::HeadFrame frame = transform(hf.frame, 1.0, r0, core::Vec3d::Zero());
-  if (cfg.pipeline.head_height_m > 0.0) {
-    const double s = cfg.pipeline.head_height_m / frame.height;
-    transform(head, s, Eigen::Matrix3d::Identity(), core::Vec3d::Zero());
-    frame = transform(frame, s, Eigen::Matrix3d::Identity(), core::Vec3d::Zero());
-  }
+}
+
+void fuse(const fs::path& dir, const config::BoothConfig& cfg,
+          const std::optional<std::array<double, 3>>& up) {
+  const core::AvatarParams params = scan_avatar_params(cfg, up);
+  if (up) spdlog::info("pipeline: the up hint is the camera's accelerometer");
   const core::LoadedTemplate body =
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
-  // The reconstruction's preparation (core/head.hpp says why each setting is what it is).
-  const core::PrepareParams prepare = core::reconstruction_prepare_params(frame);
-  const core::PrepareReport prep = core::prepare_head(head, frame.neck, prepare);
-  if (prep.reopened > 0) {
-    spdlog::warn("pipeline: {} round{} of opening pinched or folded holes wider", prep.reopened,
-                 prep.reopened == 1 ? "" : "s");
-  }
-  spdlog::info(
-      "pipeline: neck cut {:.1f} mm above the head frame's plane ({} heights tried): one loop of "
-      "{} vertices, radius {:.1f} mm, roundness {:.2f}",
-      prep.neck_shift * 1e3, prep.sections_tried, prep.neck.vertices.size(),
-      prep.neck_shape.radius * 1e3, prep.neck_roundness);
-  if (prep.fill.loops_filled > 0) {
-    spdlog::info("pipeline: {} hole{} filled (largest {} vertices, {:.1f} cm^2)",
-                 prep.fill.loops_filled, prep.fill.loops_filled == 1 ? "" : "s",
-                 prep.fill.largest_loop, prep.fill.area_added * 1e4);
-  }
-  if (prep.fill.patches_remade > 0) {
-    spdlog::info("pipeline: {} hole patch{} made another way (the first crossed the head)",
-                 prep.fill.patches_remade, prep.fill.patches_remade == 1 ? "" : "es");
-  }
-  if (prep.untangle.pairs_before > 0) {
-    spdlog::info(
-        "pipeline: the prepared head self-intersected ({} face pair{}, {} of them in {} hole "
-        "patch{} that crossed whichever way made): {} round{} of local repair took {} faces away "
-        "and refilled {} hole{}",
-        prep.untangle.pairs_before, prep.untangle.pairs_before == 1 ? "" : "s",
-        prep.fill.intersections, prep.fill.patches_crossing,
-        prep.fill.patches_crossing == 1 ? "" : "es", prep.untangle.rounds,
-        prep.untangle.rounds == 1 ? "" : "s", prep.untangle.faces_removed,
-        prep.untangle.holes_filled, prep.untangle.holes_filled == 1 ? "" : "s");
-  }
-  if (prep.untangle.pairs_after > 0) {
-    spdlog::warn("pipeline: the head self-intersects: {} face pair{} left after the repair",
-                 prep.untangle.pairs_after, prep.untangle.pairs_after == 1 ? "" : "s");
-  }
-  const core::AlignReport align = core::align_head_to_template(head, prep.neck, body.neck);
-  if (align.clamped) spdlog::warn("pipeline: {}", align.reason);
-  frame = transform(frame, align.scale, align.rotation, align.translation);
-  core::FusionParams fusion;
-  fusion.variant = core::parse_fusion_variant(cfg.pipeline.fusion);
-  const core::FusionResult fused = core::fuse(head, prep.neck, body.mesh, body.neck_loop, fusion);
-  if (!fused.report.fallback.empty()) {
-    spdlog::warn("pipeline: no FCF fusion, fell back to the {}", fused.report.fallback);
-  }
-  const core::UntangleReport& seam = fused.report.untangle;
-  if (seam.pairs_before > 0) {
-    spdlog::info(
-        "pipeline: the fused seam self-intersected ({} face pair{}): {} round{} of local repair "
-        "took {} faces away and refilled {} hole{}",
-        seam.pairs_before, seam.pairs_before == 1 ? "" : "s", seam.rounds,
-        seam.rounds == 1 ? "" : "s", seam.faces_removed, seam.holes_filled,
-        seam.holes_filled == 1 ? "" : "s");
-  }
-  if (fused.report.seam_intersections > 0) {
-    spdlog::warn(
-        "pipeline: the fused seam self-intersects: {} face pair{} left ({} transition faces "
-        "checked in {:.0f} ms)",
-        fused.report.seam_intersections, fused.report.seam_intersections == 1 ? "" : "s",
-        fused.report.fc_faces, fused.report.seam_check_ms);
-  }
-  nlohmann::json frame_file = frame_json(frame);
+  core::PreparedHead head = prepare_scanned_head(core::read_mesh(dir / "head.ply"), params);
+  log_lines(head.report.summary(), head.report.warnings());
+  const core::Vec3d camera_up = head.report.head_frame->frame.up;
+  const core::Avatar avatar = core::fuse_avatar_head(std::move(head), body, params);
+  log_lines(avatar.report.summary(), avatar.report.warnings());
+  nlohmann::json frame_file = frame_json(*avatar.frame);
   // Where up came from, and the up found in the reconstruction's frame (the first camera frame):
   // the rest of frame.json is in the booth's frame, where up is +y whatever the hint.
   frame_file["up_source"] = up ? "accelerometer" : "camera -y";
   frame_file["camera_up"] = {camera_up.x(), camera_up.y(), camera_up.z()};
   write_json_atomically(dir / "frame.json", frame_file);
-  core::write_mesh(dir / "avatar.ply", fused.mesh);
-  spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", align.scale,
-               fused.mesh.face_count());
+  core::write_mesh(dir / "avatar.ply", avatar.mesh);
+  spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", avatar.report.align.scale,
+               avatar.mesh.face_count());
 }
 
 void place_masks(const fs::path& dir, const config::BoothConfig& cfg) {

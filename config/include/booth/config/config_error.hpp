@@ -3,14 +3,15 @@
 // The error every settings loader of config/ throws.
 
 #include <stdexcept>
+#include "booth/config/errors.hpp"
 
 namespace booth::config {
 
 // A settings file is wrong. what() reads "<file>:<line>:<column>: <key> = <value>: <reason>",
 // for example "mask.toml:4:10: region[0].radius = -1: must be greater than 0".
-class ConfigError : public std::invalid_argument {
+class ConfigError : public booth::InputError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::InputError::InputError;
 };
 
 }  // namespace booth::config

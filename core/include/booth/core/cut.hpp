@@ -25,6 +25,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
 
@@ -75,9 +76,9 @@ struct CutReport {
 // A cut that cannot give what was asked for. what() says which cut and why, for example
 // "cut: plane through (0, 6, 0) with normal (0, 1, 0): the kept part has 3 boundary loops on the
 // plane, expected 1 (the plane crosses the mesh in 3 places: move or tilt it)".
-class CutError : public std::invalid_argument {
+class CutError : public booth::DataError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::DataError::DataError;
 };
 
 // Cuts `mesh` in place. The input must be manifold and consistently oriented (check_topology's

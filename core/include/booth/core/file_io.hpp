@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include "booth/config/errors.hpp"
 
 namespace booth::core {
 
@@ -16,10 +17,10 @@ namespace booth::core {
 // "lod/manifest.json: write: cannot sync lod/manifest.json.tmp: No space left on device".
 // error_number() is the errno of the failed call (ENOSPC, EROFS, ELOOP, ENOTCONN, ...), 0 when the
 // failure was not a system call's (a file that is not regular, too large, a bad name).
-class FileError : public std::runtime_error {
+class FileError : public booth::InputError {
  public:
   explicit FileError(const std::string& what, int error_number = 0)
-      : std::runtime_error(what), error_number_(error_number) {}
+      : booth::InputError(what), error_number_(error_number) {}
   [[nodiscard]] int error_number() const { return error_number_; }
 
  private:

@@ -54,6 +54,7 @@
 #include <string>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/untangle.hpp"
@@ -63,9 +64,9 @@ namespace booth::core {
 // Bad fusion input (not one loop, not manifold, loops that do not face each other, a band that
 // is no annulus) or a result that would not be closed and manifold. what() starts with "fuse: "
 // and names the mesh.
-class FusionError : public std::invalid_argument {
+class FusionError : public booth::InputError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::InputError::InputError;
 };
 
 enum class FusionVariant {

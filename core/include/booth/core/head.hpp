@@ -25,6 +25,7 @@
 #include <string>
 
 #include "booth/config/body_template.hpp"
+#include "booth/config/errors.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
@@ -44,9 +45,9 @@ struct TemplateNeck {
 };
 
 // A body template does not hold what its TOML says. what() names the file and the reason.
-class TemplateError : public std::invalid_argument {
+class TemplateError : public booth::InputError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::InputError::InputError;
 };
 
 // The TOML's neck hole converted into the booth's frame (its centre, normal and radius are in the

@@ -49,6 +49,7 @@
 #include <string>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/config/mask_file.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/mesh.hpp"
@@ -57,9 +58,9 @@ namespace booth::core {
 
 // The mesh cannot give a head frame (empty, too few vertices, no chin in the profile, a zero or
 // non-finite hint, ...). what() names the operation and the reason with the values involved.
-class HeadFrameError : public std::invalid_argument {
+class HeadFrameError : public booth::DataError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::DataError::DataError;
 };
 
 struct HeadFrameParams {

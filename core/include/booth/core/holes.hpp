@@ -30,6 +30,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
 
 namespace booth::core {
@@ -71,9 +72,9 @@ struct LoopShape {
 
 // A hole could not be filled (too large, or no triangulation keeps the mesh manifold). what()
 // names the loop (its size and first vertex) and the reason.
-class HoleError : public std::invalid_argument {
+class HoleError : public booth::DataError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::DataError::DataError;
 };
 
 struct FillParams {

@@ -40,15 +40,16 @@
 #include <string>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/lod.hpp"
 
 namespace booth::core {
 
 // A set or library is wrong or cannot be written. what() reads "<path>: <operation>: <reason>",
 // for example "lib/index.json: read index: not JSON: syntax error at byte 17 ...".
-class LodLibraryError : public std::runtime_error {
+class LodLibraryError : public booth::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::InputError::InputError;
 };
 
 struct LodSetInfo {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
 
 namespace booth::core {
@@ -16,10 +17,10 @@ namespace booth::core {
 // "<path>: <operation>: <reason>", for example
 // "head.ply: read: face 12 references vertex 9001, but the file has 500 vertices".
 // error_number() is the errno of a failed system call (ENOSPC for a full disk), else 0.
-class MeshIoError : public std::runtime_error {
+class MeshIoError : public booth::InputError {
  public:
   explicit MeshIoError(const std::string& what, int error_number = 0)
-      : std::runtime_error(what), error_number_(error_number) {}
+      : booth::InputError(what), error_number_(error_number) {}
   [[nodiscard]] int error_number() const { return error_number_; }
 
  private:

@@ -76,14 +76,15 @@
 #include <span>
 #include <stdexcept>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
 
 namespace booth::core {
 
 // The input would not fit the memory budget; what() says how much it needs and the budget.
-class MemoryBudgetError : public std::runtime_error {
+class MemoryBudgetError : public booth::BudgetError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::BudgetError::BudgetError;
 };
 
 enum class Placement {

@@ -12,12 +12,13 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::device {
 
-class CameraWatchError : public std::runtime_error {
+class CameraWatchError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 struct UsbId {

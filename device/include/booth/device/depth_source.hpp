@@ -36,15 +36,16 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::device {
 
 // A depth camera could not be opened or a recording could not be read. what() reads
 // "<uri or path>: <operation>: <reason>", for example
 // "scan.oni: open: truncated at byte 163840 inside a NEW_DATA record (frame 12); 11 whole frames".
-class DepthSourceError : public std::runtime_error {
+class DepthSourceError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 // Pinhole intrinsics of the depth image in pixels (see the back-projection above).

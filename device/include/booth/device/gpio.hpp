@@ -20,14 +20,15 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::device {
 
 // A GPIO line could not be opened or used, or a simulation script is malformed. what() reads
 // "<chip>/<line>: <operation>: <reason>" or "gpio-sim script \"...\": <reason>".
-class GpioError : public std::runtime_error {
+class GpioError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 // The line's bias, set when it is requested (libgpiod 1.5+, Linux 5.5+). A button wired to ground

@@ -14,12 +14,13 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "booth/config/errors.hpp"
 
 namespace booth::device {
 
-class StorageError : public std::runtime_error {
+class StorageError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 // One line of /proc/self/mountinfo, the parts the booth reads.

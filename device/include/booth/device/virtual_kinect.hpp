@@ -52,6 +52,7 @@
 #include <string>
 #include <string_view>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/device/depth_source.hpp"
 
@@ -71,9 +72,9 @@ inline constexpr double kKinectMaxDepth = 4.0;    // m
 
 // A config file or settings value is wrong. what() reads "<file>:<line>: <key> = <value>: <reason>"
 // for a file, "<key> = <value>: <reason>" for a settings value.
-class VirtualKinectConfigError : public std::invalid_argument {
+class VirtualKinectConfigError : public booth::InputError {
  public:
-  using std::invalid_argument::invalid_argument;
+  using booth::InputError::InputError;
 };
 
 enum class Pace {

@@ -23,15 +23,16 @@
 #include <string_view>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/ui/image.hpp"
 
 namespace booth::ui {
 
 // A connected display that cannot be driven: what() names the card, the step and the reason,
 // e.g. "display /dev/dri/card0: drmModeSetCrtc: Permission denied".
-class DisplayError : public std::runtime_error {
+class DisplayError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 // One mode a connector offers.

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/ui/colour.hpp"
 
 namespace booth::ui {
@@ -43,9 +44,9 @@ inline constexpr int kMaxImageSide = 16384;
 void blit(Image& dst, const Image& src, int x, int y);
 
 // A PNG could not be encoded, decoded, read or written. what() names the file (or "PNG") and why.
-class PngError : public std::runtime_error {
+class PngError : public booth::InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::InputError::InputError;
 };
 
 // 8-bit RGBA PNG bytes of `image`, deflate level 6, no time stamp or text chunks: the same image

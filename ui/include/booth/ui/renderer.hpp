@@ -25,6 +25,7 @@
 #include <string_view>
 #include <vector>
 
+#include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/ui/image.hpp"
 
@@ -33,9 +34,9 @@ namespace booth::ui {
 // No EGL display or GLES 3 context can be had, or a GL call failed. what() says which step and
 // the EGL/GL error, e.g. "open EGL display: surfaceless Mesa: eglInitialize failed:
 // EGL_NOT_INITIALIZED".
-class RenderError : public std::runtime_error {
+class RenderError : public booth::DeviceError {
  public:
-  using std::runtime_error::runtime_error;
+  using booth::DeviceError::DeviceError;
 };
 
 // The one RenderError that says this machine has no renderer the booth can use: no EGL display
