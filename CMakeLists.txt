@@ -68,7 +68,7 @@ endif()
 if(BOOTH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # g++ 12's flow analysis sees the sanitizers' instrumentation: -fsanitize=address,undefined gives
   # -Wmaybe-uninitialized in code that warns nowhere else (OpenMesh's PropertyT::push_back copying
-  # a default VectorT, inlined into core/src/holes.cpp). The normal build keeps the warning, with
+  # a default VectorT, inlined into core/src/preprocess/holes.cpp). The normal build keeps the warning, with
   # -Werror in CI; the sanitizer builds are there for the runtime checks.
   target_compile_options(booth_warnings INTERFACE -Wno-maybe-uninitialized)
 endif()

@@ -1,47 +1,54 @@
 # SPDX-License-Identifier: Apache-2.0
 # core: the algorithms. Pure computation: no threads of its own, no devices, no GL.
+# The sources follow the paper: mesh/ (the mesh, its files, topology and distances), preprocess/
+# (2.1: cleaning, cuts, holes), simplify/ (2.2 and its preserved regions), avatar/ (2.3: the head
+# frame, the head's preparation, FCF fusion and the chain that assembles them), recon/ (the scan's
+# reconstruction), lod/ (3: the levels and their glTF), and storage/ (files written atomically,
+# safe folders, SHA-256, the LOD library on a stick: the only part that touches the file system
+# beyond reading and writing one mesh).
 add_library(booth_core
-  src/mesh.cpp
-  src/mesh_io.cpp
-  src/mesh_io/ply.cpp
-  src/mesh_io/obj.cpp
-  src/mesh_io/off.cpp
-  src/clean.cpp
-  src/simplify.cpp
-  src/masks.cpp
-  src/head_frame.cpp
-  src/topology.cpp
-  src/cut.cpp
-  src/holes.cpp
-  src/frame.cpp
-  src/head.cpp
-  src/fusion.cpp
-  src/fusion/band.cpp
-  src/fusion/strip.cpp
-  src/fusion/overlay.cpp
-  src/fusion_zipper.cpp
+  src/mesh/mesh.cpp
+  src/mesh/mesh_io.cpp
+  src/mesh/mesh_io/ply.cpp
+  src/mesh/mesh_io/obj.cpp
+  src/mesh/mesh_io/off.cpp
+  src/mesh/topology.cpp
+  src/mesh/intersect.cpp
+  src/mesh/surface_distance.cpp
+  src/preprocess/clean.cpp
+  src/preprocess/cut.cpp
+  src/preprocess/holes.cpp
+  src/preprocess/untangle.cpp
+  src/simplify/simplify.cpp
+  src/simplify/masks.cpp
+  src/avatar/head_frame.cpp
+  src/avatar/frame.cpp
+  src/avatar/head.cpp
+  src/avatar/fusion.cpp
+  src/avatar/fusion/band.cpp
+  src/avatar/fusion/strip.cpp
+  src/avatar/fusion/overlay.cpp
+  src/avatar/fusion_zipper.cpp
   src/avatar/assemble.cpp
-  src/intersect.cpp
-  src/untangle.cpp
-  src/surface_distance.cpp
-  src/lod.cpp
-  src/lod_library.cpp
-  src/gltf_writer.cpp
-  src/sha256.cpp
-  src/file_io.cpp
-  src/safe_dir.cpp
-  src/recon.cpp
+  src/recon/recon.cpp
   src/recon/marching_cubes.cpp
+  src/lod/lod.cpp
+  src/lod/gltf_writer.cpp
+  src/storage/lod_library.cpp
+  src/storage/file_io.cpp
+  src/storage/safe_dir.cpp
+  src/storage/sha256.cpp
 )
 add_library(booth::core ALIAS booth_core)
-target_include_directories(booth_core PUBLIC include)
+target_include_directories(booth_core PUBLIC include PRIVATE src)
 target_link_libraries(booth_core
   PUBLIC booth::config Eigen3::Eigen
   PRIVATE booth_warnings OpenMeshCore fmt::fmt)
 
-# The LOD set's files: glTF through Debian's tinygltf (a shared library; only src/gltf_writer.cpp
-# includes it), SHA-256 through OpenSSL's libcrypto (only src/sha256.cpp), manifests and the
-# library index through nlohmann/json (only src/lod_library.cpp).
+# The LOD set's files: glTF through Debian's tinygltf (a shared library; only
+# src/lod/gltf_writer.cpp includes it), SHA-256 through OpenSSL's libcrypto (only
+# src/storage/sha256.cpp), manifests and the library index through nlohmann/json (only
+# src/storage/lod_library.cpp).
 find_package(TinyGLTF REQUIRED)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF OpenSSL::Crypto

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// Shared by the mesh formats' readers and writers (core/src/mesh_io/*.cpp) and their dispatch
-// (core/src/mesh_io.cpp): the failure every parser throws, the text helpers and the validation of
+// Shared by the mesh formats' readers and writers (core/src/mesh/mesh_io/*.cpp) and their dispatch
+// (core/src/mesh/mesh_io.cpp): the failure every parser throws, the text helpers and the validation of
 // vertices and faces that every format applies alike. Internal to booth_core.
 
 #include <algorithm>

@@ -23,7 +23,7 @@
 // takes milliseconds, and going through an OpenMesh mesh would run add_face again and split the
 // non-manifold input that the cleaner has not repaired yet.
 //
-// The formats live in core/src/mesh_io/ (ply.cpp, obj.cpp, off.cpp, with what they share in
+// The formats live in core/src/mesh/mesh_io/ (ply.cpp, obj.cpp, off.cpp, with what they share in
 // formats.hpp); this file is the one dispatch: reading the file, the format from the extension,
 // the checks every written mesh passes.
 
