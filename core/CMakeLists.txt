@@ -2,7 +2,8 @@
 # core: the algorithms. Pure computation: no threads of its own, no devices, no GL.
 # The sources follow the paper: mesh/ (the mesh, its files, topology and distances), preprocess/
 # (2.1: cleaning, cuts, holes), simplify/ (2.2 and its preserved regions), avatar/ (2.3: the head
-# frame, the head's preparation, FCF fusion and the chain that assembles them), recon/ (the scan's
+# frame, the head's preparation, FCF fusion and the chain that assembles them), rig/ (skeletons,
+# skin weights and MakeHuman's rigged bodies), recon/ (the scan's
 # reconstruction), lod/ (3: the levels and their glTF), and storage/ (files written atomically,
 # safe folders, SHA-256, the LOD library on a stick: the only part that touches the file system
 # beyond reading and writing one mesh).
@@ -30,6 +31,9 @@ add_library(booth_core
   src/avatar/fusion/overlay.cpp
   src/avatar/fusion_zipper.cpp
   src/avatar/assemble.cpp
+  src/rig/skin.cpp
+  src/rig/makehuman.cpp
+  src/rig/animation.cpp
   src/recon/recon.cpp
   src/recon/marching_cubes.cpp
   src/lod/lod.cpp
@@ -47,8 +51,8 @@ target_link_libraries(booth_core
 
 # The LOD set's files: glTF through Debian's tinygltf (a shared library; only
 # src/lod/gltf_writer.cpp includes it), SHA-256 through OpenSSL's libcrypto (only
-# src/storage/sha256.cpp), manifests and the library index through nlohmann/json (only
-# src/storage/lod_library.cpp).
+# src/storage/sha256.cpp), manifests and the library index through nlohmann/json (and MakeHuman's
+# rig and weights files, src/rig/makehuman.cpp).
 find_package(TinyGLTF REQUIRED)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF OpenSSL::Crypto

@@ -21,7 +21,10 @@ namespace {
 using detail::echo_float;
 using detail::echo_string;
 
-constexpr std::string_view kRootKeys = "name, licence, mesh, units, up, front, neck, head_scale";
+constexpr std::string_view kRootKeys =
+    "name, licence, mesh, units, up, front, neck, head_scale, rig";
+constexpr std::string_view kRigKeys = "name, head, joint";
+constexpr std::string_view kJointKeys = "name, parent, position";
 constexpr std::string_view kNeckKeys = "center, normal, radius";
 constexpr std::string_view kScaleKeys = "min, max";
 constexpr std::string_view kUnitNames = R"("m", "dm", "cm", "mm")";
@@ -38,23 +41,8 @@ class Validator : public detail::TomlChecker {
     t.name = text(root, "name", "every body template needs a display name");
     t.licence = text(root, "licence", "every body template needs the licence line of its mesh");
 
-    const toml::node& mesh = require(root, "mesh", "the body mesh file, relative to this file");
-    t.mesh = text(root, "mesh", "");
-    const std::filesystem::path rel(t.mesh);
-    if (rel.is_absolute()) fail(mesh, "mesh", "must be relative to the template file's folder");
-    std::string ext = rel.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext != ".ply" && ext != ".obj" && ext != ".off") {
-      fail(mesh, "mesh", "must name a .ply, .obj or .off file");
-    }
-    t.mesh_path = base_dir_ / rel;
-    if (check_mesh_) {
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(t.mesh_path, ec)) {
-        fail(mesh, "mesh", "no such file (looked for " + t.mesh_path.string() + ")");
-      }
-    }
+    t.mesh = text(root, "mesh", "the body mesh file, relative to this file");
+    t.mesh_path = mesh_file(*root.get("mesh"), "mesh", t.mesh, ".ply, .obj or .off");
 
     const toml::node& units = require(root, "units", "must be one of " + std::string(kUnitNames));
     const std::optional<LengthUnit> unit = parse_length_unit(units.value_or(std::string_view{}));
@@ -99,10 +87,79 @@ class Validator : public detail::TomlChecker {
              "must be at least head_scale.min = " + echo_float(t.head_scale.min));
       }
     }
+    if (const toml::node* rig_node = root.get("rig")) t.rig = rig(*rig_node);
+    if (t.rig && !has_extension(t.mesh, ".ply")) {
+      fail(*root.get("mesh"), "mesh", "must be a .ply file with [rig]: it carries the weights");
+    }
     return t;
   }
 
  private:
+  static bool has_extension(const std::filesystem::path& file, std::string_view accepted) {
+    std::string ext = file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return !ext.empty() && accepted.find(ext) != std::string_view::npos;
+  }
+
+  // A mesh file named by `key`: relative, of an accepted extension, existing where checked.
+  std::filesystem::path mesh_file(const toml::node& node, const std::string& key,
+                                  const std::string& value, std::string_view accepted) const {
+    const std::filesystem::path rel(value);
+    if (rel.is_absolute()) fail(node, key, "must be relative to the template file's folder");
+    if (!has_extension(rel, accepted)) {
+      fail(node, key, "must name a " + std::string(accepted) + " file");
+    }
+    std::filesystem::path path = base_dir_ / rel;
+    if (check_mesh_) {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(path, ec)) {
+        fail(node, key, "no such file (looked for " + path.string() + ")");
+      }
+    }
+    return path;
+  }
+
+  TemplateRig rig(const toml::node& node) const {
+    const toml::table* tbl = node.as_table();
+    if (tbl == nullptr) fail(node, "rig", "must be a table: write [rig]");
+    reject_unknown(*tbl, "rig.", kRigKeys, "accepted:");
+    TemplateRig r;
+    r.name = text(*tbl, "name", "the rig's name", "rig.");
+    r.head = text(*tbl, "head", "the template's own head, with its weights", "rig.");
+    r.head_path = mesh_file(*tbl->get("head"), "rig.head", r.head, ".ply");
+    const toml::node& joints_node =
+        require(*tbl, "joint", "a rig needs its joints: [[rig.joint]]", "rig.");
+    const toml::array* joints = joints_node.as_array();
+    if (joints == nullptr || joints->empty() || !joints->is_array_of_tables()) {
+      fail(joints_node, "rig.joint", "must be an array of tables: write [[rig.joint]]");
+    }
+    for (std::size_t i = 0; i < joints->size(); ++i) {
+      r.joints.push_back(joint(*joints->get(i)->as_table(), r.joints));
+    }
+    return r;
+  }
+
+  RigJointSpec joint(const toml::table& tbl, const std::vector<RigJointSpec>& before) const {
+    reject_unknown(tbl, "rig.joint.", kJointKeys, "accepted:");
+    RigJointSpec j;
+    j.name = text(tbl, "name", "every joint needs a name", "rig.joint.");
+    const bool taken = std::any_of(before.begin(), before.end(),
+                                   [&j](const RigJointSpec& b) { return b.name == j.name; });
+    if (taken) fail(*tbl.get("name"), "rig.joint.name", "is the name of an earlier joint");
+    if (tbl.get("parent") != nullptr) {
+      j.parent = text(tbl, "parent", "", "rig.joint.");
+      const bool known = std::any_of(before.begin(), before.end(),
+                                     [&j](const RigJointSpec& b) { return b.name == j.parent; });
+      if (!known) {
+        fail(*tbl.get("parent"), "rig.joint.parent",
+             "is not a joint before this one (parents come first)");
+      }
+    }
+    j.position = vec3(require(tbl, "position", "required", "rig.joint."), "rig.joint.position");
+    return j;
+  }
+
   // `intro` begins the list of accepted keys in the message: "a body template holds only" or
   // "accepted:".
   void reject_unknown(const toml::table& tbl, const std::string& prefix, std::string_view allowed,
@@ -132,11 +189,13 @@ class Validator : public detail::TomlChecker {
     return *node;
   }
 
-  std::string text(const toml::table& tbl, std::string_view key, const std::string& reason) const {
-    const toml::node& node = require(tbl, key, reason);
-    if (!node.is_string()) fail(node, std::string(key), "must be a string");
+  std::string text(const toml::table& tbl, std::string_view key, const std::string& reason,
+                   const std::string& prefix = "") const {
+    const toml::node& node = require(tbl, key, reason, prefix);
+    const std::string name = prefix + std::string(key);
+    if (!node.is_string()) fail(node, name, "must be a string");
     std::string s = node.as_string()->get();
-    if (s.empty()) fail(node, std::string(key), "must not be empty");
+    if (s.empty()) fail(node, name, "must not be empty");
     return s;
   }
 
@@ -164,6 +223,23 @@ std::string vec3_text(const std::array<double, 3>& v) {
     s += echo_float(v[i]);
   }
   s += "]";
+  return s;
+}
+
+std::string format_rig(const TemplateRig& r) {
+  std::string s =
+      "\n# The skeleton that rigs the mesh: each joint's bind position in the mesh's units and "
+      "axes,\n# every parent before its children. Both meshes carry their skin weights as PLY "
+      "vertex\n# properties joint0..3 and weight0..3; `head` is the body's own head, what a "
+      "scanned head binds to.\n";
+  s += "[rig]\n";
+  s += "name = " + echo_string(r.name) + "\n";
+  s += "head = " + echo_string(r.head) + "\n";
+  for (const RigJointSpec& j : r.joints) {
+    s += "\n[[rig.joint]]\nname = " + echo_string(j.name) + "\n";
+    if (!j.parent.empty()) s += "parent = " + echo_string(j.parent) + "\n";
+    s += "position = " + vec3_text(j.position) + "\n";
+  }
   return s;
 }
 
@@ -267,6 +343,7 @@ std::string format_body_template(const BodyTemplate& t, std::string_view comment
   s += "[head_scale]\n";
   s += "min = " + echo_float(t.head_scale.min) + "\n";
   s += "max = " + echo_float(t.head_scale.max) + "\n";
+  if (t.rig) s += format_rig(*t.rig);
   return s;
 }
 

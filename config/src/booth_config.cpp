@@ -139,6 +139,68 @@ Field path_field(std::string section, std::string key, Ref<std::filesystem::path
           std::move(comment)};
 }
 
+// pipeline.body: a name of the body library; sets body_template to its file.
+Field body_field() {
+  return {"pipeline", "body",
+          [](BoothConfig& c, const toml::node& n, const std::string& name, const Context& ctx) {
+            std::string v = string_value(n, name, ctx);
+            // "" (as --print-config writes it for a template of one's own): body_template stays.
+            if (!v.empty() && (!safe_relative_path(v) || v.find('/') != std::string::npos)) {
+              ctx.check.fail(n, name, "must be the plain name of a body of the library");
+            }
+            if (!v.empty()) c.pipeline.body_template = c.pipeline.body_library / v / (v + ".toml");
+            c.pipeline.body = std::move(v);
+          },
+          [](const BoothConfig& c) { return echo_string(c.pipeline.body); },
+          "body from the library the head is fused onto (\"\": body_template's own)"};
+}
+
+// pipeline.bodies: plain names, none twice (check_body_choices checks them against the library).
+Field bodies_field() {
+  return {"pipeline", "bodies",
+          [](BoothConfig& c, const toml::node& n, const std::string& name, const Context& ctx) {
+            const auto* arr = n.as_array();
+            if (arr == nullptr) ctx.check.fail(n, name, "must be an array of body names");
+            std::vector<std::string> out;
+            for (std::size_t i = 0; i < arr->size(); ++i) {
+              const toml::node& item = *arr->get(i);
+              const std::string item_name = name + "[" + std::to_string(i) + "]";
+              std::string v = string_value(item, item_name, ctx);
+              if (v.empty() || !safe_relative_path(v) || v.find('/') != std::string::npos) {
+                ctx.check.fail(item, item_name, "must be the plain name of a body of the library");
+              }
+              if (std::find(out.begin(), out.end(), v) != out.end()) {
+                ctx.check.fail(item, item_name, "is named twice");
+              }
+              out.push_back(std::move(v));
+            }
+            c.pipeline.bodies = std::move(out);
+          },
+          [](const BoothConfig& c) {
+            std::string s = "[";
+            for (const std::string& b : c.pipeline.bodies) {
+              s += (s.size() > 1 ? ", " : "") + echo_string(b);
+            }
+            return s + "]";
+          },
+          "the bodies the body button steps through; [] for none"};
+}
+
+// pipeline.body_template: a template file of the technician's own; clears body.
+Field body_template_field() {
+  Field f = path_field(
+      "pipeline", "body_template",
+      [](BoothConfig& c) -> std::filesystem::path& { return c.pipeline.body_template; },
+      "body template the head is fused onto");
+  auto set_path = f.set;
+  f.set = [set_path](BoothConfig& c, const toml::node& n, const std::string& name,
+                     const Context& ctx) {
+    set_path(c, n, name, ctx);
+    c.pipeline.body.clear();
+  };
+  return f;
+}
+
 // A folder below the stick's mount point: a relative path of plain names (names.hpp), so that no
 // setting can point the library outside the stick ("../escape", "/abs", "a/../b", ".").
 Field stick_folder_field(std::string section, std::string key, Ref<std::string> ref,
@@ -182,6 +244,20 @@ Field line_field(std::string section, std::string key, Ref<std::string> ref, std
             ref(c) = line_value(n, name, ctx);
           },
           [ref](const BoothConfig& c) { return echo_line(cref(ref, c)); }, std::move(comment)};
+}
+
+// A line, or "" for none.
+Field optional_line_field(std::string section, std::string key, Ref<std::string> ref,
+                          std::string comment) {
+  return {section, key,
+          [ref](BoothConfig& c, const toml::node& n, const std::string& name, const Context& ctx) {
+            const auto* s = n.as_string();
+            ref(c) = s != nullptr && s->get().empty() ? std::string() : line_value(n, name, ctx);
+          },
+          [ref](const BoothConfig& c) {
+            return cref(ref, c).empty() ? std::string("\"\"") : echo_line(cref(ref, c));
+          },
+          std::move(comment)};
 }
 
 Field lines_field(std::string section, std::string key, Ref<std::vector<std::string>> ref,
@@ -247,6 +323,9 @@ const std::vector<Field>& fields() {
       line_field(
           "gpio", "button", [](BoothConfig& c) -> std::string& { return c.gpio.button; },
           "start / cancel / long press = eject"),
+      optional_line_field(
+          "gpio", "body_button", [](BoothConfig& c) -> std::string& { return c.gpio.body_button; },
+          "picks the next of pipeline.bodies in Idle and Done; \"\": none"),
       lines_field(
           "gpio", "leds", [](BoothConfig& c) -> std::vector<std::string>& { return c.gpio.leds; },
           3, "ready (green), busy (amber), error (red)"),
@@ -309,10 +388,10 @@ const std::vector<Field>& fields() {
           "pipeline", "mask_preset",
           [](BoothConfig& c) -> std::filesystem::path& { return c.pipeline.mask_preset; },
           "feature mask preset placed on the face"),
-      path_field(
-          "pipeline", "body_template",
-          [](BoothConfig& c) -> std::filesystem::path& { return c.pipeline.body_template; },
-          "body template the head is fused onto"),
+      // body_template first: printed and read back, body (when from the library) sets it again.
+      body_template_field(),
+      body_field(),
+      bodies_field(),
       path_field(
           "pipeline", "ladder",
           [](BoothConfig& c) -> std::filesystem::path& { return c.pipeline.ladder; },
@@ -331,6 +410,9 @@ const std::vector<Field>& fields() {
       string_field(
           "pipeline", "fusion", [](BoothConfig& c) -> std::string& { return c.pipeline.fusion; },
           {"improved", "original"}, false, "FCF fusion variant: improved or original"),
+      bool_field(
+          "pipeline", "require_rig", [](BoothConfig& c) -> bool& { return c.pipeline.require_rig; },
+          "refuse a body template without a rig (else: a static avatar)"),
       // memory
       int_field(
           "memory", "budget_mb", [](BoothConfig& c) -> int& { return c.memory.budget_mb; }, 16,
@@ -417,6 +499,7 @@ BoothConfig default_booth_config(const std::filesystem::path& data_dir) {
   BoothConfig c;
   c.pipeline.mask_preset = (data_dir / c.pipeline.mask_preset).lexically_normal();
   c.pipeline.body_template = (data_dir / c.pipeline.body_template).lexically_normal();
+  c.pipeline.body_library = (data_dir / c.pipeline.body_library).lexically_normal();
   c.pipeline.ladder = (data_dir / c.pipeline.ladder).lexically_normal();
   return c;
 }
@@ -505,6 +588,45 @@ void check_folders_apart(const std::string& a_name, const std::filesystem::path&
   }
 }
 
+// pipeline.body names a body of the library: else the error lists the choices.
+static std::string library_list(const std::filesystem::path& library) {
+  std::string list;
+  for (const auto& b : body_choices(library)) list += (list.empty() ? "" : ", ") + b;
+  return list.empty() ? "none" : list;
+}
+
+static void check_body(const PipelineSettings& p) {
+  std::error_code ec;
+  if (!p.body.empty() && !std::filesystem::is_regular_file(p.body_template, ec)) {
+    throw ConfigError("pipeline.body = " + echo_string(p.body) + ": no such body in " +
+                      p.body_library.string() + " (the choices: " + library_list(p.body_library) +
+                      ")");
+  }
+  for (const std::string& b : p.bodies) {
+    if (!std::filesystem::is_regular_file(p.body_library / b / (b + ".toml"), ec)) {
+      throw ConfigError("pipeline.bodies: \"" + b + "\": no such body in " +
+                        p.body_library.string() + " (the choices: " + library_list(p.body_library) +
+                        ")");
+    }
+  }
+  if (!p.bodies.empty() && std::find(p.bodies.begin(), p.bodies.end(), p.body) == p.bodies.end()) {
+    throw ConfigError("pipeline.body = " + echo_string(p.body) +
+                      ": must be one of pipeline.bodies, the body each scan starts from");
+  }
+}
+
+// A body button needs bodies to step through.
+static void check_body_button(const BoothConfig& c) {
+  if (!c.gpio.body_button.empty() && c.pipeline.bodies.size() < 2) {
+    throw ConfigError("gpio.body_button = " + echo_line(c.gpio.body_button) +
+                      ": needs pipeline.bodies with two or more bodies to choose from");
+  }
+  if (!c.gpio.body_button.empty() && c.gpio.body_button == c.gpio.button) {
+    throw ConfigError("gpio.body_button = " + echo_line(c.gpio.body_button) +
+                      ": is the start button's line too");
+  }
+}
+
 void check_booth_config(const BoothConfig& c) {
   check_folders_apart("storage.spool", c.storage.spool, "storage.media_root", c.storage.media_root);
   if (c.recon.crop_near_m >= c.recon.crop_far_m) {
@@ -522,6 +644,8 @@ void check_booth_config(const BoothConfig& c) {
     throw ConfigError("display.device = " + echo_string(c.display.device) +
                       ": must be a DRM card, /dev/dri/cardN, or empty for the first connected one");
   }
+  check_body(c.pipeline);
+  check_body_button(c);
   std::error_code ec;
   for (const auto& [key, path] : {std::pair<std::string, std::filesystem::path>{
                                       "pipeline.mask_preset", c.pipeline.mask_preset},
@@ -544,6 +668,19 @@ std::string to_toml(const BoothConfig& c) {
     out += f.key + " = " + f.get(c) + "  # " + f.comment + "\n";
   }
   return out;
+}
+
+std::vector<std::string> body_choices(const std::filesystem::path& library) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(library, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (std::filesystem::is_regular_file(entry.path() / (name + ".toml"), ec)) {
+      names.push_back(name);
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 std::vector<std::string> booth_config_keys() {

@@ -42,6 +42,7 @@
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
@@ -183,6 +184,19 @@ core::AvatarParams avatar_params(const FuseOptions& o, const core::TriMesh& head
   return p;
 }
 
+// The avatar, with its skin where it is rigged and OUT is a PLY (the only format that holds it).
+void write_avatar(const std::filesystem::path& out, const core::Avatar& avatar) {
+  if (avatar.rig && core::format_from_path(out) == core::MeshFormat::kPly) {
+    core::write_skinned_mesh(out, avatar.mesh, avatar.rig->skin);
+    return;
+  }
+  if (avatar.rig) {
+    spdlog::warn("fuse: {} holds no skin weights: write a .ply to keep the rig (booth lod --rig)",
+                 out.string());
+  }
+  core::write_mesh(out, avatar.mesh);
+}
+
 void run_fuse(const FuseOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -258,7 +272,7 @@ void run_fuse(const FuseOptions& o) {
     };
   }
   const core::Avatar fused = core::assemble_avatar(std::move(head), body, params);
-  core::write_mesh(o.output, fused.mesh);
+  write_avatar(o.output, fused);
   std::size_t masked = 0;
   if (!o.mask_out.empty()) {
     const config::MaskFile out = fused_mask(mask, fused.flags, masked);

@@ -12,13 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "booth/config/body_template.hpp"
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
 #include "booth/core/file_io.hpp"
+#include "booth/core/head.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/skin.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -29,7 +32,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LodOptions {
-  std::string in, out, ladder, mask, report, id, template_name, library;
+  std::string in, out, ladder, mask, report, id, template_name, library, rig;
   std::vector<std::string> formats{"glb"};
   std::uint64_t seed = core::LodParams{}.seed;
   std::size_t samples = core::SurfaceDistanceParams{}.samples;
@@ -61,7 +64,7 @@ nlohmann::json error_json(const core::LodError& e) {
 int run_lod(const LodOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  check_outputs({o.in, o.ladder, o.mask}, {{"--report", o.report, kJsonExtension}});
+  check_outputs({o.in, o.ladder, o.mask, o.rig}, {{"--report", o.report, kJsonExtension}});
   // Everything is validated before any work: ladder, mask, formats, id.
   config::LodLadder ladder =
       o.ladder.empty() ? config::default_ladder() : config::load_lod_ladder(o.ladder);
@@ -85,8 +88,25 @@ int run_lod(const LodOptions& o) {
     return kExitUsage;
   }
 
-  const core::TriMesh mesh = core::read_mesh(o.in);
+  // --rig: the skeleton of the template the mesh was fused onto, the skin from the mesh's PLY.
+  std::optional<core::TemplateRigging> rig;
+  if (!o.rig.empty()) {
+    core::LoadedTemplate tpl = core::load_template(config::load_body_template(o.rig));
+    if (!tpl.rig) {
+      throw booth::InputError(o.rig + ": the template has no [rig]: nothing to rig the set with");
+    }
+    rig = std::move(tpl.rig);
+  }
+  core::SkinnedMesh skinned;
+  if (rig) {
+    skinned = core::read_skinned_mesh(o.in);
+    core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(), o.in);
+  } else {
+    skinned.mesh = core::read_mesh(o.in);
+  }
+  const core::TriMesh& mesh = skinned.mesh;
   core::LodParams params;
+  params.skin = skinned.skin;
   params.seed = o.seed;
   params.error.seed = o.seed;
   params.error.samples = o.samples;
@@ -107,6 +127,11 @@ int run_lod(const LodOptions& o) {
   info.mask_preset = mask ? mask_path.stem().string() : std::string();
   info.source = fs::path(o.in).filename().string();
   info.ladder = ladder;
+  if (rig) {
+    info.skeleton = &rig->skeleton;
+    info.rig_name = rig->name;
+    if (info.template_name.empty()) info.template_name = fs::path(o.rig).stem().string();
+  }
   const core::LodManifest manifest = core::write_lod_set(out_dir, set, info, formats);
   const auto t_written = Clock::now();
   if (!o.library.empty()) core::add_set(o.library, out_dir, info.created_utc);
@@ -219,6 +244,10 @@ void add_lod_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--id", o->id, "set id (default: OUTDIR's name)");
   cmd->add_option("--template", o->template_name, "body template name, for the manifest");
+  cmd->add_option("--rig", o->rig,
+                  "the rigged body template MESH was fused onto (`booth fuse` writes the skin "
+                  "into a .ply): every level gets its skeleton, skin, walk and idle")
+      ->type_name("TEMPLATE.toml");
   cmd->add_option("--library", o->library,
                   "also add the set to this library folder (index.json replaced atomically)");
   cmd->add_option("--seed", o->seed, "seed of Algorithm 1's rand() and of the error samples")

@@ -57,7 +57,7 @@ void run_simplify(const SimplifyOptions& o) {
     params.preserve = preserve;
   }
   const core::SimplifyReport r = core::simplify(mesh, params);
-  core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii});
+  core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii, .columns = {}});
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   std::printf(

@@ -27,8 +27,10 @@
 #include "booth/core/frame.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/holes.hpp"
+#include "booth/core/makehuman.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/topology.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
@@ -52,7 +54,113 @@ struct TemplateOptions {
   std::string head_scale =
       fmt::format("{},{}", config::HeadScaleRange{}.min, config::HeadScaleRange{}.max);
   std::filesystem::path report;
+  // A rigged body from MakeHuman's assets (IN is then its base.obj).
+  std::filesystem::path rig;
+  std::filesystem::path weights;
+  std::filesystem::path groups;
+  std::optional<double> gender;
+  std::string ethnic = "1/3,1/3,1/3";
+  std::filesystem::path macro_targets;
+  std::vector<std::string> targets;  // FILE or FILE:WEIGHT
 };
+
+bool rigged(const TemplateOptions& o) {
+  return !o.rig.empty();
+}
+
+// "1/3" or "0.25": a share of the ethnic mix.
+double parse_share(const std::string& text) {
+  std::size_t used = 0;
+  const std::size_t slash = text.find('/');
+  try {
+    if (slash == std::string::npos) {
+      const double v = std::stod(text, &used);
+      if (used == text.size()) return v;
+    } else {
+      const double a = std::stod(text.substr(0, slash), &used);
+      if (used != slash) throw std::invalid_argument("trailing text");
+      const double b = std::stod(text.substr(slash + 1), &used);
+      if (used == text.size() - slash - 1 && b != 0.0) return a / b;
+    }
+  } catch (const std::exception&) {
+  }
+  throw CLI::ValidationError("--ethnic", "\"" + text + "\": not a number or a fraction A/B");
+}
+
+std::array<double, 3> parse_ethnic(const std::string& text) {
+  std::array<double, 3> mix{};
+  std::size_t start = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::size_t comma = text.find(',', start);
+    if ((k < 2) == (comma == std::string::npos)) {
+      throw CLI::ValidationError("--ethnic",
+                                 "\"" + text + "\": expected AFRICAN,ASIAN,CAUCASIAN shares");
+    }
+    mix[k] = parse_share(text.substr(start, comma == std::string::npos ? comma : comma - start));
+    start = comma + 1;
+  }
+  return mix;
+}
+
+// "FILE" (weight 1) or "FILE:WEIGHT".
+core::WeightedTarget parse_target(const std::string& text) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos) return {text, 1.0};
+  std::size_t used = 0;
+  try {
+    const double w = std::stod(text.substr(colon + 1), &used);
+    if (used == text.size() - colon - 1 && std::isfinite(w)) return {text.substr(0, colon), w};
+  } catch (const std::exception&) {
+  }
+  throw CLI::ValidationError("--target", "\"" + text + "\": expected FILE or FILE:WEIGHT");
+}
+
+// The rig flags go together, and with a MakeHuman base mesh only.
+void check_rig_flags(const TemplateOptions& o) {
+  const bool any_body_flag = o.gender || !o.macro_targets.empty() || !o.targets.empty();
+  if (!rigged(o)) {
+    if (any_body_flag || !o.weights.empty() || !o.groups.empty()) {
+      throw CLI::ValidationError("--weights, --groups, --gender, --macro-targets, --target",
+                                 "need --rig: they make a rigged MakeHuman body");
+    }
+    return;
+  }
+  if (o.weights.empty() || o.groups.empty()) {
+    throw CLI::ValidationError("--rig", "needs --weights and --groups as well");
+  }
+  if (o.gender.has_value() != !o.macro_targets.empty()) {
+    throw CLI::ValidationError("--gender, --macro-targets", "give both or neither");
+  }
+  if (o.gender) {
+    core::MacroBody macro;
+    macro.gender = *o.gender;
+    macro.ethnic = parse_ethnic(o.ethnic);
+    static_cast<void>(core::macro_targets(macro));  // the gender and mix checked before the work
+  }
+  for (const std::string& t : o.targets) static_cast<void>(parse_target(t));
+}
+
+// The targets a rigged body is morphed by: the macro model's, then the technician's own.
+std::vector<core::WeightedTarget> body_targets(const TemplateOptions& o) {
+  std::vector<core::WeightedTarget> out;
+  if (o.gender) {
+    core::MacroBody macro;
+    macro.gender = *o.gender;
+    macro.ethnic = parse_ethnic(o.ethnic);
+    macro.targets_dir = o.macro_targets;
+    out = core::macro_targets(macro);
+  }
+  for (const std::string& t : o.targets) out.push_back(parse_target(t));
+  return out;
+}
+
+std::vector<std::filesystem::path> rig_inputs(const TemplateOptions& o) {
+  std::vector<std::filesystem::path> in = {o.input};
+  if (!rigged(o)) return in;
+  in.insert(in.end(), {o.rig, o.weights, o.groups});
+  for (const core::WeightedTarget& t : body_targets(o)) in.push_back(t.file);
+  return in;
+}
 
 config::HeadScaleRange parse_scale(const std::string& text) {
   const std::size_t comma = text.find(',');
@@ -98,6 +206,66 @@ std::filesystem::path template_mesh_path(const std::filesystem::path& toml) {
   return toml.parent_path() / (toml.stem().string() + ".ply");
 }
 
+// With a rig, the body's own head beside it: <OUT's stem>-head.ply.
+std::filesystem::path template_head_path(const std::filesystem::path& toml) {
+  return toml.parent_path() / (toml.stem().string() + "-head.ply");
+}
+
+// What a rigged template carries beyond the body: the skeleton, the body's skin, its own head.
+struct CutRig {
+  core::Skeleton skeleton;
+  core::SkinWeights body_skin;
+  core::TriMesh head;
+  core::SkinWeights head_skin;
+  std::string name;
+};
+
+// The head above the cut plane of the uncut rigged body, and both parts' skins from its surface.
+CutRig cut_rig(const core::RiggedBody& whole, const core::TriMesh& body, const core::Plane& plane) {
+  CutRig r;
+  r.skeleton = whole.skeleton;
+  r.name = whole.rig_name;
+  r.head = whole.mesh;
+  core::Plane up_side = plane;
+  up_side.normal = -plane.normal;
+  core::cut_by_plane(r.head, up_side);  // keeps the largest part above: the head
+  r.body_skin = core::transfer_skin(whole.mesh, whole.skin, body);
+  r.head_skin = core::transfer_skin(whole.mesh, whole.skin, r.head);
+  return r;
+}
+
+config::TemplateRig template_rig(const CutRig& r, const std::filesystem::path& head_path) {
+  config::TemplateRig rig;
+  rig.name = r.name;
+  rig.head = head_path.filename().string();
+  for (const core::Joint& j : r.skeleton.joints) {
+    config::RigJointSpec spec;
+    spec.name = j.name;
+    if (j.parent >= 0) spec.parent = r.skeleton.joints[static_cast<std::size_t>(j.parent)].name;
+    spec.position = {j.position.x(), j.position.y(), j.position.z()};
+    rig.joints.push_back(std::move(spec));
+  }
+  return rig;
+}
+
+// The whole body to cut: IN as it is, or MakeHuman's base mesh morphed and rigged.
+struct WholeBody {
+  core::TriMesh mesh;
+  std::optional<core::RiggedBody> rigged;
+};
+
+WholeBody read_whole_body(const TemplateOptions& o) {
+  WholeBody w;
+  if (rigged(o)) {
+    const core::MakeHumanFiles files{o.input, o.groups, o.rig, o.weights};
+    w.rigged = core::load_makehuman_body(files, body_targets(o));
+    w.mesh = w.rigged->mesh;
+  } else {
+    w.mesh = core::read_mesh(o.input);
+  }
+  return w;
+}
+
 void run_template(const TemplateOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -123,12 +291,17 @@ void run_template(const TemplateOptions& o) {
   const config::HeadScaleRange scale = parse_scale(o.head_scale);
   std::optional<core::Plane> given;
   if (!o.cut_plane.empty()) given = parse_plane("--cut-plane", o.cut_plane);
-  // Then the outputs: the TOML and the mesh beside it.
-  check_outputs({o.input}, {{"OUT", o.output, kTomlExtension},
-                            {"OUT's mesh", template_mesh_path(o.output), mesh_extensions()},
-                            {"--report", o.report, kJsonExtension}});
+  check_rig_flags(o);
+  // Then the outputs: the TOML and the meshes beside it.
+  std::vector<OutputFile> outputs = {
+      {"OUT", o.output, kTomlExtension},
+      {"OUT's mesh", template_mesh_path(o.output), mesh_extensions()},
+      {"--report", o.report, kJsonExtension}};
+  if (rigged(o)) outputs.push_back({"OUT's head", template_head_path(o.output), {".ply"}});
+  check_outputs(rig_inputs(o), outputs);
 
-  core::TriMesh body = core::read_mesh(o.input);
+  WholeBody whole = read_whole_body(o);
+  core::TriMesh& body = whole.mesh;
   check_whole_body(body, o.input);
   const std::size_t input_faces = body.face_count();
   nlohmann::json cut_json;
@@ -173,7 +346,13 @@ void run_template(const TemplateOptions& o) {
         "(the plane also crosses arms or hands?)",
         cut.components_found, cut.components_dropped);
   }
-  core::to_booth_frame(body, up, front, units);
+  std::optional<CutRig> rig;
+  if (whole.rigged) rig = cut_rig(*whole.rigged, body, plane);
+  const Eigen::Affine3d to_booth = core::to_booth_frame(body, up, front, units);
+  if (rig) {
+    core::apply_transform(rig->head, to_booth);
+    core::transform_skeleton(rig->skeleton, to_booth);
+  }
   const core::TopologyReport topo = core::check_topology(body);
   core::LoopShape neck = core::measure_loop(body, cut.loop);
   // Components below 1e-12 (metres, or of a unit normal) are rounding noise of a cut along an
@@ -203,6 +382,8 @@ void run_template(const TemplateOptions& o) {
   tpl.neck.normal = {neck.normal.x(), neck.normal.y(), neck.normal.z()};
   tpl.neck.radius = neck.radius;
   tpl.head_scale = scale;
+  const std::filesystem::path head_path = template_head_path(o.output);
+  if (rig) tpl.rig = template_rig(*rig, head_path);
   std::string cut_lines = cut_text;  // "...: at ..." on two lines
   if (const std::size_t colon = cut_lines.find(": "); colon != std::string::npos) {
     cut_lines.replace(colon, 2, ":\n  ");
@@ -212,7 +393,13 @@ void run_template(const TemplateOptions& o) {
       "Then converted to the booth's frame: metres, +Y up, facing +Z.",
       o.input.filename().string(), o.units, o.up, o.front, cut_lines);
 
-  core::write_mesh(mesh_path, body);  // the mesh first: the TOML names a whole file
+  // The meshes first: the TOML names whole files.
+  if (rig) {
+    core::write_skinned_mesh(mesh_path, body, rig->body_skin);
+    core::write_skinned_mesh(head_path, rig->head, rig->head_skin);
+  } else {
+    core::write_mesh(mesh_path, body);
+  }
   core::LoadedTemplate loaded;
   try {
     config::write_body_template(o.output, tpl, comment);
@@ -223,6 +410,7 @@ void run_template(const TemplateOptions& o) {
     std::error_code ec;
     std::filesystem::remove(o.output, ec);
     std::filesystem::remove(mesh_path, ec);
+    if (rig) std::filesystem::remove(head_path, ec);
     throw;
   }
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -239,6 +427,12 @@ void run_template(const TemplateOptions& o) {
       neck.perimeter);
   fmt::print("  frame: {} -> m, up {} -> +y, front {} -> +z; head scale [{:.6g}, {:.6g}]\n",
              o.units, o.up, o.front, scale.min, scale.max);
+  if (rig) {
+    fmt::print("  rig:   {}, {} joints; head {} faces -> {}\n", rig->name, rig->skeleton.size(),
+               rig->head.face_count(), head_path.string());
+  } else {
+    fmt::print("  rig:   none (a static body: give --rig to make one an engine can animate)\n");
+  }
   fmt::print("  time:  {:.1f} ms, peak RSS {:.1f} MiB\n", total_ms, peak_rss_mb());
 
   if (!o.report.empty()) {
@@ -265,6 +459,11 @@ void run_template(const TemplateOptions& o) {
           {"loop_vertices", cut.loop.vertices.size()}}},
         {"head_scale", {scale.min, scale.max}},
         {"template_faces", loaded.mesh.face_count()},
+        {"rig", rig ? nlohmann::json{{"name", rig->name},
+                                     {"joints", rig->skeleton.size()},
+                                     {"head", head_path.string()},
+                                     {"head_faces", rig->head.face_count()}}
+                    : nlohmann::json(nullptr)},
         {"total_ms", total_ms},
         {"peak_rss_mb", peak_rss_mb()},
     };
@@ -323,6 +522,28 @@ void add_template_command(CLI::App& app) {
       ->type_name("MIN,MAX");
   sub->add_option("--report", opt->report, "also write a JSON report to this file")
       ->type_name("FILE.json");
+  sub->add_option("--rig", opt->rig,
+                  "MakeHuman rig (rig.<name>.json): IN is then MakeHuman's base.obj, the body its "
+                  "group \"body\", and the template carries the skeleton and skin weights")
+      ->type_name("FILE.json");
+  sub->add_option("--weights", opt->weights, "with --rig: its weights (weights.<name>.json)")
+      ->type_name("FILE.json");
+  sub->add_option("--groups", opt->groups,
+                  "with --rig: the base mesh's vertex groups (basemesh_vertex_groups.json)")
+      ->type_name("FILE.json");
+  sub->add_option(
+         "--gender", opt->gender,
+         "with --rig: MakeHuman's macro gender, 0 female .. 1 male (needs --macro-targets)")
+      ->type_name("G");
+  sub->add_option("--ethnic", opt->ethnic,
+                  "with --gender: the african, asian, caucasian shares (default 1/3,1/3,1/3)")
+      ->type_name("A,B,C");
+  sub->add_option("--macro-targets", opt->macro_targets,
+                  "with --gender: the folder of the six <ethnic>-<male|female>-young.target files")
+      ->type_name("DIR");
+  sub->add_option("--target", opt->targets,
+                  "with --rig: a further MakeHuman target (repeatable), with an optional weight")
+      ->type_name("FILE[:W]");
   sub->callback([opt] { run_template(*opt); });
 }
 

@@ -12,7 +12,9 @@
 # reconstruction comes after the capture. Times are medians over --runs runs; the CPU time of
 # boothd from the capture's end is printed beside them, since the machine is shared.
 # Usage: bench_booth.sh BUILD_DIR [--runs N] [--resolution 640x480|320x240] [--idle-seconds S]
-#                      [--source live|replay]
+#                      [--source live|replay] [--set KEY=VALUE ...]
+# --set passes settings to every boothd run (for example --set pipeline.body=makehuman against the
+# rigged default, to see what the rig adds).
 set -euo pipefail
 build=${1:?usage: bench_booth.sh BUILD_DIR [--runs N] [--resolution WxH] [--idle-seconds S]}
 shift
@@ -20,8 +22,10 @@ runs=3
 resolution=640x480
 idle_s=20
 source=live
+settings=()
 while [[ $# -gt 0 ]]; do
   case $1 in
+    --set) settings+=(--set "$2"); shift 2 ;;
     --runs) runs=$2; shift 2 ;;
     --resolution) resolution=$2; shift 2 ;;
     --idle-seconds) idle_s=$2; shift 2 ;;
@@ -54,7 +58,7 @@ for i in $(seq "$runs"); do
   mkdir -p "$tmp/stick"
   /usr/bin/time -f "%M" -o "$tmp/rss.$i" "$boothd" "${camera[@]}" --gpio-sim "start@0.5s" \
     --media "$tmp/stick" --spool "$tmp/spool" --exit-when-idle --summary \
-    --set camera.width="$w" --set camera.height="$h" >"$tmp/out.$i" 2>"$tmp/log.$i" || {
+    --set camera.width="$w" --set camera.height="$h" "${settings[@]}" >"$tmp/out.$i" 2>"$tmp/log.$i" || {
     echo "run $i failed:" >&2
     tail -5 "$tmp/log.$i" >&2
     exit 1
@@ -65,6 +69,9 @@ for i in $(seq "$runs"); do
   sed -n 's/.*reconstruction: \([0-9]*\) frames integrated during the capture.*/\1/p' \
     "$tmp/log.$i" >"$tmp/live.$i"
   [[ -s $tmp/live.$i ]] || echo 0 >"$tmp/live.$i"
+  # The avatar's skin (a rigged body only): its own time, inside the fused step.
+  sed -n 's/.*pipeline: rig: .* (\([0-9.]*\) ms)$/\1/p' "$tmp/log.$i" >"$tmp/skin.$i"
+  [[ -s $tmp/skin.$i ]] || echo 0 >"$tmp/skin.$i"
   # Per-step times from the log's timestamps: the step's "done" line minus the previous one.
   python3 - "$tmp/log.$i" >"$tmp/steps.$i" <<'EOF'
 import re, sys, datetime
@@ -85,6 +92,7 @@ verified=$(for i in $(seq "$runs"); do cut -d' ' -f2 "$tmp/t.$i"; done | median)
 rss_kb=$(cat "$tmp"/rss.* | median)
 cpu=$(cat "$tmp"/cpu.* | median)
 live=$(cat "$tmp"/live.* | median)
+skin_ms=$(cat "$tmp"/skin.* | median)
 load=$(cut -d' ' -f1-3 /proc/loadavg)
 
 # Idle: boothd started with nothing to do, CPU time over idle_s seconds of wall time.
@@ -102,12 +110,13 @@ hz=$(getconf CLK_TCK)
 idle_pct=$(awk -v a="$t0" -v b="$t1" -v hz="$hz" -v s="$idle_s" 'BEGIN {printf "%.2f", 100 * (b - a) / hz / s}')
 
 echo
-echo "| step (median of $runs, $resolution, $source) | seconds |"
+echo "| step (median of $runs, $resolution, $source${settings[*]:+, ${settings[*]}}) | seconds |"
 echo "|---|---|"
 for step in reconstructed cleaned fused masked built export; do
   v=$(for i in $(seq "$runs"); do awk -v s="$step" '$1 == s {print $2}' "$tmp/steps.$i"; done | median)
   echo "| $step | $v |"
 done
+echo "| of fused: the avatar's skin (0: a static body) | $(awk -v v="$skin_ms" 'BEGIN {printf "%.2f", v / 1000}') |"
 echo
 echo "load average at the end: $load on $(nproc) cores (wall times stretch with it; the CPU time does not)"
 echo

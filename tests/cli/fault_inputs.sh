@@ -116,6 +116,16 @@ refused 3 'pipeline\.body_template = ".*key\.toml": .*key\.toml' \
   "$boothd" --set pipeline.body_template=key.toml --print-config
 refused 3 'pipeline\.body_template = "/nonexistent\.toml": no such file' \
   "$boothd" --set pipeline.body_template=/nonexistent.toml --print-config
+refused 3 'pipeline\.body = "giraffe": no such body in .*bodies \(the choices: female, makehuman, male\)' \
+  "$boothd" --set pipeline.body=giraffe --print-config
+refused 3 'pipeline\.require_rig = true: the body template ".*makehuman\.toml" has no \[rig\]' \
+  "$boothd" --set pipeline.require_rig=true --print-config
+"$boothd" --set pipeline.require_rig=true --set pipeline.body=female --print-config > /dev/null ||
+  fail "require_rig refused a rigged body"
+printed=$("$boothd" --set pipeline.body=male --print-config)
+grep -q '^body = "male"' <<<"$printed" || fail "print-config does not show the body picked: $printed"
+grep -q '^body_template = ".*bodies/male/male.toml"' <<<"$printed" ||
+  fail "print-config does not show the body's template: $printed"
 refused 3 'bad settings: camera-sim script "absent@x": event 1 "absent@x": the time needs a unit' \
   "$boothd" --camera-sim "absent@x" --print-config
 refused 3 'bad settings: gpio-sim script "start@x": event 1' "$boothd" --replay rec.oni --gpio-sim "start@x" --media stick --spool spool-g

@@ -104,6 +104,38 @@ expect 2 "give both or neither" "$head" "$tpl" "$tmp/x.ply" --mask "$root/config
 expect 3 "a preset" "$head" "$tpl" "$tmp/x.ply" --mask "$root/config/masks/presets/default-face.toml" \
   --mask-out "$tmp/x.toml"
 
-# Last, the Khronos glTF-Validator over the fused avatar's LOD set: zero errors.
-gltf_validate_or_skip "$npm_dir" 4 "$tmp/set"/*.glb
+# A rigged body: booth fuse writes the skin into the PLY, booth lod --rig makes a skinned set with
+# the walk and the idle; a static mesh or a template without a rig is refused, naming the file.
+female="$root/config/bodies/female/female.toml"
+"$booth" fuse "$data/igea-recon-30k.ply" "$female" "$tmp/rigged.ply" --up -y --front -z \
+  --cut-plane head-frame > "$tmp/rig.txt" 2> /dev/null
+grep -q "rig: rig.game_engine, 53 joints, four weights on every vertex" "$tmp/rig.txt" ||
+  fail "the rigged fusion says nothing of its rig: $(cat "$tmp/rig.txt")"
+"$booth" fuse "$head" "$tpl" "$tmp/static.ply" > "$tmp/static.txt" 2> /dev/null
+grep -q "rig: none (the body template has no \[rig\]): a static avatar" "$tmp/static.txt" ||
+  fail "the static fusion does not say it is static: $(cat "$tmp/static.txt")"
+"$booth" lod "$tmp/rigged.ply" "$tmp/rigset" --rig "$female" > /dev/null
+python3 - "$tmp/rigset/manifest.json" <<'EOF' || fail "the rigged set's manifest has no rig"
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert m["template"] == "female" and m["rig"]["name"] == "rig.game_engine", m["rig"]
+assert [a["name"] for a in m["rig"]["animations"]] == ["walk", "idle"], m["rig"]
+EOF
+set +e
+"$booth" lod "$tmp/fused.ply" "$tmp/x-set" --rig "$female" > /dev/null 2> "$tmp/err.txt"
+rc=$?
+set -e
+[ "$rc" -eq 3 ] && grep -q "fused.ply: read: the vertex element has no 'joint0' property" "$tmp/err.txt" ||
+  fail "lod --rig on a static mesh: exit $rc: $(cat "$tmp/err.txt")"
+set +e
+"$booth" lod "$tmp/rigged.ply" "$tmp/x-set" --rig "$tpl" > /dev/null 2> "$tmp/err.txt"
+rc=$?
+set -e
+[ "$rc" -eq 3 ] && grep -q "makehuman.toml: the template has no \[rig\]" "$tmp/err.txt" ||
+  fail "lod --rig with a static template: exit $rc: $(cat "$tmp/err.txt")"
+
+# Last, the Khronos glTF-Validator over both LOD sets (zero errors), and three.js playing the walk
+# on every file of the rigged one.
+gltf_validate_or_skip "$npm_dir" 8 "$tmp/set"/*.glb "$tmp/rigset"/*.glb
+three_play_or_skip "$npm_dir" 53 walk,idle "$tmp/rigset"/*.glb
 echo "cli fuse: ok"

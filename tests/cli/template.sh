@@ -15,7 +15,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 help=$("$booth" --help)  # whole: grep -q would close the pipe early (SIGPIPE, pipefail)
 grep -q template <<<"$help" || fail "booth --help does not list template"
 "$booth" template --help > "$tmp/help.txt" || fail "booth template --help failed"
-for flag in --cut-plane --cut-height --search --units --up --front --name --licence --head-scale --report; do
+for flag in --cut-plane --cut-height --search --units --up --front --name --licence --head-scale --report \
+    --rig --weights --groups --gender --ethnic --macro-targets --target; do
   grep -q -- "$flag" "$tmp/help.txt" || fail "booth template --help does not document $flag"
 done
 
@@ -30,6 +31,23 @@ cmp -s "$tmp/default/makehuman.ply" "$root/config/bodies/makehuman/makehuman.ply
   fail "the remade default mesh differs from config/bodies/makehuman/makehuman.ply"
 grep -q "1 component, 92 boundary edges in 1 loop; clean" "$tmp/out.txt" ||
   fail "summary does not say one clean loop: $(cat "$tmp/out.txt")"
+
+# The rigged bodies of the library, remade with the commands config/bodies/README.md gives.
+mh="$data/makehuman"
+rig_flags=(--rig "$mh/rig.game_engine.json" --weights "$mh/weights.game_engine.json"
+  --groups "$mh/basemesh_vertex_groups.json" --macro-targets "$mh/targets" --units dm)
+rig_licence="CC0 1.0 Universal: MakeHuman base mesh, rig.game_engine and macro targets, makehumancommunity/makehuman and makehumancommunity/mpfb2 (see tests/data/makehuman/LICENSE.ASSETS.md)"
+for spec in female:0:5.33 male:1:6.71; do
+  IFS=: read -r name gender height <<<"$spec"
+  mkdir "$tmp/$name"
+  "$booth" template "$mh/base.obj" "$tmp/$name/$name.toml" "${rig_flags[@]}" --gender "$gender" \
+    --cut-height "$height" --name "MakeHuman $name" --licence "$rig_licence" > "$tmp/out.txt"
+  for f in "$name.toml" "$name.ply" "$name-head.ply"; do
+    cmp -s "$tmp/$name/$f" "$root/config/bodies/$name/$f" ||
+      fail "the remade $name body's $f differs from config/bodies/$name/$f"
+  done
+  grep -q "rig:   rig.game_engine, 53 joints" "$tmp/out.txt" || fail "$name: no rig in the summary"
+done
 
 # The narrowest section near a height, with a report; no --licence: a warning, and the TOML says so.
 "$booth" template "$body" "$tmp/fit.toml" --cut-height 6 --search 0.1 --units dm \
@@ -90,4 +108,27 @@ expect 3 "tet.obj: not a body: 4 faces, fewer than a whole body's 500" "$tmp/tet
   --cut-height 0.5
 expect 3 "grid.obj: not a body: not closed (116 boundary edges, 1 loop)" "$tmp/grid.obj" \
   "$tmp/x.toml" --cut-height 10
+# Bad MakeHuman input: the flags that need --rig, and files that are not what they say.
+expect 2 "need --rig" "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 --units dm --gender 0
+expect 2 "needs --weights and --groups" "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 --units dm \
+  --rig "$mh/rig.game_engine.json"
+expect 2 "give both or neither" "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 \
+  "${rig_flags[@]:0:6}" --units dm --gender 0
+expect 3 "gender 2: must be in \[0, 1\]" "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 \
+  "${rig_flags[@]}" --gender 2
+expect 3 "ethnic shares sum to 1.2" "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 \
+  "${rig_flags[@]}" --gender 0 --ethnic 0.4,0.4,0.4
+printf '10 0.1 0 0\n25000 0.1 0 0\n' > "$tmp/alien.target"
+expect 3 "alien.target: line 2: vertex 25000, but the base mesh has 19158: a target of another mesh" \
+  "$mh/base.obj" "$tmp/x.toml" --cut-height 5.33 "${rig_flags[@]}" --gender 0 \
+  --target "$tmp/alien.target:0.5"
+printf '{"weights": {"head": [[0, 1.0]]}}' > "$tmp/weights.json"
+expect 3 "weights.json: the weights do not cover the body: base-mesh vertex 1 has no weight" \
+  "$mh/base.obj" "$tmp/x.toml" --cut-height 5.95 --units dm --rig "$mh/rig.game_engine.json" \
+  --weights "$tmp/weights.json" --groups "$mh/basemesh_vertex_groups.json"
+printf '{"weights": {"jaw": [[0, 1.0]]}}' > "$tmp/weights.json"
+expect 3 "weights.json: bone 'jaw' is not in the rig" \
+  "$mh/base.obj" "$tmp/x.toml" --cut-height 5.95 --units dm --rig "$mh/rig.game_engine.json" \
+  --weights "$tmp/weights.json" --groups "$mh/basemesh_vertex_groups.json"
+[ ! -e "$tmp/x-head.ply" ] || fail "a refused rigged template left its head"
 echo "cli template: ok"

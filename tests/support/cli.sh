@@ -59,3 +59,19 @@ gltf_validate_or_skip() {
   [ "$rc" -eq 0 ] || fail "the glTF-Validator found errors"
   [ "$valid" -eq "$count" ] || fail "$valid of $count files validated"
 }
+
+# three.js (tests/support/three_play.mjs, from $npm_dir) loads FILES as SkinnedMeshes of BONES
+# bones with the clips CLIPS (comma-separated) and plays the walk. Without node or three:
+# skip_missing_tool (call it last).
+three_play_or_skip() {
+  local npm_dir=$1 bones=$2 clips=$3 rc
+  shift 3
+  command -v node > /dev/null ||
+    skip_missing_tool "node is not installed: the three.js check did not run"
+  set +e
+  node "$(dirname "${BASH_SOURCE[0]}")/three_play.mjs" "$npm_dir" "$bones" "$clips" "$@"
+  rc=$?
+  set -e
+  [ "$rc" -ne 77 ] || skip_missing_tool "three.js is not installed: its check did not run"
+  [ "$rc" -eq 0 ] || fail "three.js did not play every file"
+}

@@ -201,7 +201,7 @@ TEST(BodyTemplateFile, ValueErrors) {
 TEST(BodyTemplateFile, UnknownKeys) {
   EXPECT_EQ(error_of("colour = \"red\"\n" + std::string(kGood)),
             "body.toml:1:1: colour = \"red\": unknown key (a body template holds only name, "
-            "licence, mesh, units, up, front, neck, head_scale)");
+            "licence, mesh, units, up, front, neck, head_scale, rig)");
   EXPECT_EQ(error_of(replaced("center = [", "centre = [")),
             "body.toml:9:1: neck.centre = [0, -0.2, 15]: unknown key (accepted: center, normal, "
             "radius)");

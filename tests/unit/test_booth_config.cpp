@@ -197,9 +197,19 @@ TEST(BoothConfig, PrintedSettingsReadBackToTheSame) {
   apply_booth_override(c, "camera.height=240", "/");
   apply_booth_override(c, "gpio.button=17", "/");
   apply_booth_override(c, "display.device=/dev/dri/card2", "/");
-  const std::string text = to_toml(c);
+  // A body of the library reads back as the same name, found in the reading booth's library.
   BoothConfig back = default_booth_config("/elsewhere");
+  apply_booth_config_text(back, to_toml(c), "printed.toml", "/");
+  EXPECT_EQ(back.pipeline.body, "makehuman");
+  EXPECT_EQ(back.pipeline.body_template, "/elsewhere/bodies/makehuman/makehuman.toml");
+  // Everything else, a template of one's own included, reads back to the same (the library folder
+  // is the installation's, not a setting).
+  apply_booth_override(c, "pipeline.body_template=/etc/booth/bodies/mine/mine.toml", "/");
+  EXPECT_EQ(c.pipeline.body, "");
+  const std::string text = to_toml(c);
+  back = default_booth_config("/elsewhere");
   apply_booth_config_text(back, text, "printed.toml", "/");
+  back.pipeline.body_library = c.pipeline.body_library;
   EXPECT_EQ(back, c) << text;
 }
 

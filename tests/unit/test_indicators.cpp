@@ -46,6 +46,30 @@ TEST(Indicators, IdleBlinksReadySlowly) {
   EXPECT_EQ(rising_edges(idle, booth::ui::kReadyLed, 10000), 5);
 }
 
+TEST(Indicators, AChosenBodyBlinksItsPlaceOnTheReadyLed) {
+  IndicatorState done{Indication::kDone};
+  done.choice_blinks = 3;
+  done.choice_at = milliseconds{5000};
+  // Before the choice: Done's solid green; then 400 ms dark and 3 quick blinks (150 on, 150 off).
+  EXPECT_EQ(at(done, 4999), (LedLevels{true, false, false}));
+  EXPECT_EQ(at(done, 5000), (LedLevels{false, false, false}));
+  EXPECT_EQ(at(done, 5399), (LedLevels{false, false, false}));
+  EXPECT_EQ(at(done, 5400), (LedLevels{true, false, false}));
+  EXPECT_EQ(at(done, 5550), (LedLevels{false, false, false}));
+  EXPECT_EQ(at(done, 5700), (LedLevels{true, false, false}));
+  EXPECT_EQ(at(done, 5000 + 1299), (LedLevels{false, false, false}));
+  EXPECT_EQ(at(done, 5000 + 1300), (LedLevels{true, false, false}));  // solid again
+  EXPECT_EQ(booth::ui::choice_cycle(3), milliseconds{1300});
+  int edges = 0;
+  bool before = false;
+  for (std::int64_t t = 5000; t < 6300; ++t) {
+    const bool now = at(done, t)[booth::ui::kReadyLed];
+    if (now && !before) ++edges;
+    before = now;
+  }
+  EXPECT_EQ(edges, 3);
+}
+
 TEST(Indicators, CapturingBlinksBusyFast) {
   const IndicatorState s{Indication::kCapturing};
   EXPECT_EQ(rising_edges(s, booth::ui::kBusyLed, 1000), 4);  // 250 ms period

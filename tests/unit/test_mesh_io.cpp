@@ -123,7 +123,7 @@ TEST_F(MeshIo, BinaryPlyRoundTripIsExact) {
 
 TEST_F(MeshIo, AsciiPlyRoundTripIsExact) {
   const TriMesh m = awkward_tetrahedron();
-  write_mesh(path("t.ply"), m, {.binary = false});
+  write_mesh(path("t.ply"), m, {.binary = false, .columns = {}});
   EXPECT_TRUE(slurp(path("t.ply")).starts_with("ply\nformat ascii 1.0\n"));
   expect_same(read_mesh(path("t.ply")), m);
 }
@@ -495,7 +495,7 @@ TEST_F(MeshIo, CorruptedFilesNeverCrash) {
   quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   quad.faces = {{0, 1, 2}, {0, 2, 3}};
   write_mesh(path("bin.ply"), quad);
-  write_mesh(path("asc.ply"), quad, {.binary = false});
+  write_mesh(path("asc.ply"), quad, {.binary = false, .columns = {}});
   write_mesh(path("txt.obj"), quad);
   const std::string off = "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
   file("txt.off", off);

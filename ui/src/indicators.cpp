@@ -120,9 +120,22 @@ milliseconds pattern_period(const LedPattern& pattern, double progress) {
   return pattern.period - span * step / kProgressSteps;
 }
 
+std::chrono::milliseconds choice_cycle(int blinks) {
+  if (blinks <= 0) return std::chrono::milliseconds{0};
+  return blinks * (kChoiceBlinkOn + kChoiceBlinkOff) + kChoicePause;
+}
+
 LedLevels led_levels(const IndicatorState& state, nanoseconds t) {
   t = std::max(t, nanoseconds{0});
   LedLevels levels{};
+  if (state.choice_blinks > 0 && t >= state.choice_at &&
+      t - state.choice_at < nanoseconds(choice_cycle(state.choice_blinks))) {
+    // Dark first, so that every blink is seen as one even where the LED was lit.
+    const nanoseconds phase = t - state.choice_at - nanoseconds(kChoicePause);
+    const nanoseconds blink = kChoiceBlinkOn + kChoiceBlinkOff;
+    levels[kReadyLed] = phase >= nanoseconds{0} && phase % blink < nanoseconds(kChoiceBlinkOn);
+    return levels;
+  }
   if (state.indication == Indication::kError) {
     const ErrorCode code = shown_error(state.error);
     const nanoseconds phase = t % nanoseconds(error_cycle(code));

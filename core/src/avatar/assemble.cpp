@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <stdexcept>
 #include <utility>
 
@@ -118,6 +119,14 @@ std::string band_text(std::size_t rings, double band_width) {
                           : fmt::format("{} ring{}", rings, plural_s(rings));
 }
 
+std::string rig_text(const AvatarRigReport& rig) {
+  if (!rig.rigged) return "rig: none (the body template has no [rig]): a static avatar";
+  return fmt::format(
+      "rig: {}, {} joints, four weights on every vertex; {:.1f}% of the head above the neck "
+      "follows the head or neck joint ({:.0f} ms)",
+      rig.name, rig.joints, 100.0 * rig.head_on_head_or_neck, rig.skin_ms);
+}
+
 std::string seam_text(const FusionReport& r) {
   std::string s =
       fmt::format("seam: {} self-intersecting face pair{} ({:.1f} ms)", r.seam_intersections,
@@ -174,6 +183,80 @@ PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params) {
   return out;
 }
 
+namespace {
+
+// Head vertices this far above the template's neck plane are counted in the report's share; below
+// it the neck's base follows the upper spine, on the template's head as on its body.
+constexpr double kAboveNeckM = 0.02;
+
+// Jacobi steps of smooth_skin over the head and the seam: enough to spread a jump in the
+// transferred weights over about a centimetre of a scan's 2-4 mm edges.
+constexpr int kSkinSmoothing = 30;
+
+// The smoothing leaves the seam as transferred: the fusion's vertices there sit between the
+// template's, often microns apart, and only the transfer's interpolation keeps such neighbours'
+// weights consistent. Above this height over the template's neck plane the head is smoothed.
+constexpr double kSmoothAboveNeckM = 0.01;
+
+// One flag per avatar vertex: 1 where its transferred skin stays as it is: the template's body
+// (fuse() keeps its vertices) and everything below kSmoothAboveNeckM over the neck plane.
+std::vector<std::uint8_t> kept_skin(const TriMesh& avatar, const TemplateNeck& neck) {
+  std::vector<std::uint8_t> fixed(avatar.vertex_count(), 0);
+  for (std::size_t v = 0; v < fixed.size(); ++v) {
+    const Vec3d p = avatar.positions[v].cast<double>();
+    fixed[v] = (p - neck.center).dot(neck.normal) < kSmoothAboveNeckM ? 1 : 0;
+  }
+  return fixed;
+}
+
+// The template's body and its own head as one surface, with their skins: what the avatar's
+// vertices bind to.
+SkinnedMesh binding_surface(const LoadedTemplate& body) {
+  SkinnedMesh out;
+  out.mesh = body.mesh;
+  out.skin = body.rig->skin;
+  const auto offset = static_cast<std::uint32_t>(out.mesh.vertex_count());
+  out.mesh.positions.insert(out.mesh.positions.end(), body.rig->head.positions.begin(),
+                            body.rig->head.positions.end());
+  for (const Face& f : body.rig->head.faces) {
+    out.mesh.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
+  }
+  out.skin.insert(out.skin.end(), body.rig->head_skin.begin(), body.rig->head_skin.end());
+  return out;
+}
+
+// The avatar's rig from its template's, and the report of it.
+AvatarRig rig_avatar(const TriMesh& avatar, const LoadedTemplate& body, AvatarRigReport& report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SkinnedMesh surface = binding_surface(body);
+  AvatarRig rig;
+  rig.name = body.rig->name;
+  rig.skeleton = body.rig->skeleton;
+  rig.skin = transfer_skin(surface.mesh, surface.skin, avatar);
+  smooth_skin(avatar, rig.skin, kept_skin(avatar, body.neck), rig.skeleton.size(), kSkinSmoothing);
+  report.rigged = true;
+  report.name = rig.name;
+  report.joints = rig.skeleton.size();
+  const auto head_joint = rig.skeleton.find("head");
+  const auto neck_joint = rig.skeleton.find("neck_01");
+  std::size_t head_vertices = 0;
+  std::size_t on_head = 0;
+  for (std::size_t v = 0; v < rig.skin.size(); ++v) {
+    const Vec3d p = avatar.positions[v].cast<double>();
+    if ((p - body.neck.center).dot(body.neck.normal) < kAboveNeckM) continue;
+    ++head_vertices;
+    const std::size_t j = dominant_joint(rig.skin[v]);
+    if (j == head_joint || j == neck_joint) ++on_head;
+  }
+  report.head_on_head_or_neck =
+      head_vertices > 0 ? static_cast<double>(on_head) / static_cast<double>(head_vertices) : 0.0;
+  report.skin_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return rig;
+}
+
+}  // namespace
+
 Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body, const AvatarParams& params) {
   Avatar out;
   out.report.head = std::move(head.report);
@@ -187,6 +270,7 @@ Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body, const Ava
   out.report.fusion = fused.report;
   out.report.band_width = params.fusion.band_width;
   out.report.topology = check_topology(out.mesh);
+  if (body.rig) out.rig = rig_avatar(out.mesh, body, out.report.rig);
   return out;
 }
 
@@ -246,6 +330,7 @@ std::vector<std::string> AvatarReport::summary() const {
   out.push_back(seam_text(r));
   out.push_back(fmt::format("result: {} vertices, {} faces; {}", r.output_vertices, r.output_faces,
                             topology.summary()));
+  out.push_back(rig_text(rig));
   return out;
 }
 

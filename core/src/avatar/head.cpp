@@ -15,6 +15,7 @@
 #include "booth/core/clean.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/topology.hpp"
 #include "text_format.hpp"
 
@@ -46,7 +47,6 @@ Eigen::Matrix3d frame_of(const Vec3d& up, const Vec3d& front, const char* what) 
   m.col(0) = up.cross(m.col(2));
   return m;
 }
-
 }  // namespace
 
 TemplateNeck template_neck(const config::BodyTemplate& tpl) {
@@ -63,11 +63,60 @@ TemplateNeck template_neck(const config::BodyTemplate& tpl) {
   return neck;
 }
 
+namespace {
+
+// The TOML's joints as a skeleton: parent names to indices (the loader checked that each parent
+// comes first), positions in the mesh file's frame.
+Skeleton skeleton_of(const config::TemplateRig& rig) {
+  Skeleton skeleton;
+  for (const config::RigJointSpec& spec : rig.joints) {
+    Joint j;
+    j.name = spec.name;
+    j.parent = -1;
+    if (!spec.parent.empty()) j.parent = static_cast<int>(*skeleton.find(spec.parent));
+    j.position = Vec3d(spec.position[0], spec.position[1], spec.position[2]);
+    skeleton.joints.push_back(std::move(j));
+  }
+  return skeleton;
+}
+
+// The rig of a template whose mesh has been read with its skin: the skeleton and the head, both
+// moved into the booth's frame by `to_booth`, every skin checked against the skeleton.
+TemplateRigging load_rigging(const config::TemplateRig& rig, SkinWeights body_skin,
+                             const TriMesh& body, const std::string& body_name,
+                             const Eigen::Affine3d& to_booth) {
+  TemplateRigging out;
+  out.name = rig.name;
+  out.skeleton = skeleton_of(rig);
+  check_skeleton(out.skeleton, rig.head_path.parent_path().string() + " [rig]");
+  transform_skeleton(out.skeleton, to_booth);
+  check_skin(body_skin, body.vertex_count(), out.skeleton.size(), body_name);
+  out.skin = std::move(body_skin);
+  SkinnedMesh head = read_skinned_mesh(rig.head_path);
+  check_skin(head.skin, head.mesh.vertex_count(), out.skeleton.size(), rig.head_path.string());
+  if (head.mesh.empty())
+    throw TemplateError(rig.head_path.string() + ": the rig's head has no faces");
+  apply_transform(head.mesh, to_booth);
+  out.head = std::move(head.mesh);
+  out.head_skin = std::move(head.skin);
+  return out;
+}
+
+}  // namespace
+
 LoadedTemplate load_template(const config::BodyTemplate& tpl) {
   const std::string name = tpl.mesh_path.string();
   LoadedTemplate out;
-  out.mesh = read_mesh(tpl.mesh_path);
-  to_booth_frame(out.mesh, tpl.up, tpl.front, tpl.units);
+  SkinWeights body_skin;
+  if (tpl.rig) {
+    SkinnedMesh skinned = read_skinned_mesh(tpl.mesh_path);
+    out.mesh = std::move(skinned.mesh);
+    body_skin = std::move(skinned.skin);
+  } else {
+    out.mesh = read_mesh(tpl.mesh_path);
+  }
+  const Eigen::Affine3d to_booth = to_booth_frame(out.mesh, tpl.up, tpl.front, tpl.units);
+  if (tpl.rig) out.rig = load_rigging(*tpl.rig, std::move(body_skin), out.mesh, name, to_booth);
   out.neck = template_neck(tpl);
   const TopologyReport topo = check_topology(out.mesh);
   if (!topo.clean()) {

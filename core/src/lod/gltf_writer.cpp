@@ -80,11 +80,69 @@ int add_accessor(tinygltf::Model& model, int view, int component, std::size_t co
   return static_cast<int>(model.accessors.size() - 1);
 }
 
+// Appends `values` as a buffer view (no target: not vertex data) and an accessor over it.
+template <class T>
+int add_data(tinygltf::Model& model, const std::vector<T>& values, int component, std::size_t count,
+             int type, int target = 0) {
+  std::vector<unsigned char>& data = model.buffers[0].data;
+  pad4(data);
+  const std::size_t at = data.size();
+  append(data, values.data(), values.size());
+  const int view = add_view(model, at, values.size() * sizeof(T), target);
+  return add_accessor(model, view, component, count, type);
+}
+
+void check_skin_for(const TriMesh& mesh, const SkinWeights* skin, const GltfRig& rig,
+                    const std::string& name) {
+  if (skin == nullptr || skin->size() != mesh.vertex_count()) {
+    throw std::invalid_argument("glTF: skinned level \"" + name + "\" needs one skin a vertex");
+  }
+  for (const VertexSkin& s : *skin) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      if (s.weights[k] > 0.0f && s.joints[k] >= rig.skeleton->size()) {
+        throw std::invalid_argument("glTF: level \"" + name + "\": joint " +
+                                    std::to_string(s.joints[k]) + " beyond the skeleton");
+      }
+    }
+  }
+}
+
+// JOINTS_0 and WEIGHTS_0 of the vertices kept (old index of each new vertex in `kept_from`).
+void add_skin_attributes(tinygltf::Model& model, tinygltf::Primitive& prim, const SkinWeights& skin,
+                         const std::vector<std::uint32_t>& new_index, std::size_t v_count,
+                         std::size_t joint_count) {
+  std::vector<VertexSkin> kept(v_count);
+  for (std::size_t v = 0; v < new_index.size(); ++v) {
+    if (new_index[v] != UINT32_MAX) kept[new_index[v]] = skin[v];
+  }
+  std::vector<float> weights;
+  weights.reserve(4 * v_count);
+  for (const VertexSkin& s : kept)
+    weights.insert(weights.end(), s.weights.begin(), s.weights.end());
+  if (joint_count <= 256) {
+    std::vector<std::uint8_t> joints;
+    for (const VertexSkin& s : kept) {
+      for (const std::uint16_t j : s.joints) joints.push_back(static_cast<std::uint8_t>(j));
+    }
+    prim.attributes["JOINTS_0"] = add_data(model, joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                           v_count, TINYGLTF_TYPE_VEC4, kArrayBuffer);
+  } else {
+    std::vector<std::uint16_t> joints;
+    for (const VertexSkin& s : kept) joints.insert(joints.end(), s.joints.begin(), s.joints.end());
+    prim.attributes["JOINTS_0"] = add_data(model, joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                                           v_count, TINYGLTF_TYPE_VEC4, kArrayBuffer);
+  }
+  prim.attributes["WEIGHTS_0"] = add_data(model, weights, TINYGLTF_COMPONENT_TYPE_FLOAT, v_count,
+                                          TINYGLTF_TYPE_VEC4, kArrayBuffer);
+}
+
 // Appends one level's mesh (buffer data, views, accessors, mesh, node); returns the node index.
-int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& name) {
+int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& name,
+              const SkinWeights* skin = nullptr, const GltfRig* rig = nullptr) {
   check_mesh(input, name);
+  if (rig != nullptr) check_skin_for(input, skin, *rig, name);
   TriMesh mesh = input;
-  remove_unreferenced_vertices(mesh);
+  const std::vector<std::uint32_t> new_index = remove_unreferenced_vertices(mesh);
   const std::vector<Vec3f> normals = vertex_normals(mesh);
   std::vector<unsigned char>& data = model.buffers[0].data;
 
@@ -141,6 +199,9 @@ int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& n
   prim.attributes["NORMAL"] = nrm;
   prim.indices = idx;
   prim.mode = TINYGLTF_MODE_TRIANGLES;
+  if (rig != nullptr) {
+    add_skin_attributes(model, prim, *skin, new_index, v_count, rig->skeleton->size());
+  }
   tinygltf::Mesh gmesh;
   gmesh.name = name;
   gmesh.primitives.push_back(prim);
@@ -149,8 +210,101 @@ int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& n
   tinygltf::Node node;
   node.name = name;
   node.mesh = static_cast<int>(model.meshes.size() - 1);
+  if (rig != nullptr) node.skin = 0;  // the one skin add_skeleton adds
   model.nodes.push_back(node);
   return static_cast<int>(model.nodes.size() - 1);
+}
+
+// The joints as nodes (a tree, each at its bind translation from its parent) and the skin over
+// them; returns the first joint node's index.
+int add_skeleton(tinygltf::Model& model, const Skeleton& skeleton) {
+  const int base = static_cast<int>(model.nodes.size());
+  for (const Joint& j : skeleton.joints) {
+    tinygltf::Node node;
+    node.name = j.name;
+    const Vec3d parent_at = j.parent >= 0
+                                ? skeleton.joints[static_cast<std::size_t>(j.parent)].position
+                                : Vec3d::Zero();
+    const Vec3f t = j.position.cast<float>() - parent_at.cast<float>();
+    node.translation = {t.x(), t.y(), t.z()};
+    model.nodes.push_back(node);
+  }
+  tinygltf::Skin skin;
+  skin.name = "skin";
+  std::vector<float> inverse_bind;
+  for (std::size_t j = 0; j < skeleton.size(); ++j) {
+    const Joint& joint = skeleton.joints[j];
+    if (joint.parent >= 0) {
+      model.nodes[static_cast<std::size_t>(base + joint.parent)].children.push_back(
+          base + static_cast<int>(j));
+    } else if (skin.skeleton < 0) {
+      skin.skeleton = base + static_cast<int>(j);
+    }
+    skin.joints.push_back(base + static_cast<int>(j));
+    // Column-major: the identity with the translation -position in the last column.
+    const Vec3f p = joint.position.cast<float>();
+    const float m[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -p.x(), -p.y(), -p.z(), 1};
+    inverse_bind.insert(inverse_bind.end(), std::begin(m), std::end(m));
+  }
+  skin.inverseBindMatrices = add_data(model, inverse_bind, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                      skeleton.size(), TINYGLTF_TYPE_MAT4);
+  model.skins.push_back(skin);
+  return base;
+}
+
+// One clip as an animation of the joint nodes from `base` on.
+void add_animation(tinygltf::Model& model, const AnimationClip& clip, const Skeleton& skeleton,
+                   int base) {
+  tinygltf::Animation anim;
+  anim.name = clip.name;
+  const int input = add_data(model, clip.times, TINYGLTF_COMPONENT_TYPE_FLOAT, clip.times.size(),
+                             TINYGLTF_TYPE_SCALAR);
+  model.accessors[static_cast<std::size_t>(input)].minValues = {clip.times.front()};
+  model.accessors[static_cast<std::size_t>(input)].maxValues = {clip.times.back()};
+  auto add_channel = [&](int output, int joint, const char* path) {
+    tinygltf::AnimationSampler sampler;
+    sampler.input = input;
+    sampler.output = output;
+    sampler.interpolation = "LINEAR";
+    anim.samplers.push_back(sampler);
+    tinygltf::AnimationChannel channel;
+    channel.sampler = static_cast<int>(anim.samplers.size() - 1);
+    channel.target_node = base + joint;
+    channel.target_path = path;
+    anim.channels.push_back(channel);
+  };
+  for (const JointRotationTrack& track : clip.rotations) {
+    std::vector<float> q;
+    for (const Eigen::Quaternionf& r : track.rotations)
+      q.insert(q.end(), {r.x(), r.y(), r.z(), r.w()});
+    add_channel(add_data(model, q, TINYGLTF_COMPONENT_TYPE_FLOAT, track.rotations.size(),
+                         TINYGLTF_TYPE_VEC4),
+                static_cast<int>(track.joint), "rotation");
+  }
+  if (clip.translated_joint && !clip.translations.empty()) {
+    const std::size_t j = *clip.translated_joint;
+    const Joint& joint = skeleton.joints[j];
+    const Vec3d parent_at = joint.parent >= 0
+                                ? skeleton.joints[static_cast<std::size_t>(joint.parent)].position
+                                : Vec3d::Zero();
+    const Vec3f bind = joint.position.cast<float>() - parent_at.cast<float>();
+    std::vector<float> t;
+    for (const Vec3f& d : clip.translations)
+      t.insert(t.end(), {bind.x() + d.x(), bind.y() + d.y(), bind.z() + d.z()});
+    add_channel(add_data(model, t, TINYGLTF_COMPONENT_TYPE_FLOAT, clip.translations.size(),
+                         TINYGLTF_TYPE_VEC3),
+                static_cast<int>(j), "translation");
+  }
+  model.animations.push_back(std::move(anim));
+}
+
+// The skeleton, skin and animations of a rig, after the levels.
+void add_rig(tinygltf::Model& model, const GltfRig& rig, std::vector<int>& scene_nodes) {
+  const int base = add_skeleton(model, *rig.skeleton);
+  for (std::size_t j = 0; j < rig.skeleton->size(); ++j) {
+    if (rig.skeleton->joints[j].parent < 0) scene_nodes.push_back(base + static_cast<int>(j));
+  }
+  for (const AnimationClip& clip : rig.animations) add_animation(model, clip, *rig.skeleton, base);
 }
 
 tinygltf::Model new_model() {
@@ -161,10 +315,10 @@ tinygltf::Model new_model() {
   return model;
 }
 
-std::string encode(tinygltf::Model& model) {
+std::string encode(tinygltf::Model& model, std::vector<int> scene_nodes = {0}) {
   pad4(model.buffers[0].data);
   tinygltf::Scene scene;
-  scene.nodes = {0};
+  scene.nodes = std::move(scene_nodes);
   model.scenes.push_back(scene);
   model.defaultScene = 0;
   std::ostringstream out;
@@ -204,8 +358,17 @@ std::string encode_glb(const TriMesh& mesh, const std::string& name) {
   return encode(model);
 }
 
+std::string encode_glb(const GltfLevel& level, const GltfRig* rig) {
+  if (level.mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
+  tinygltf::Model model = new_model();
+  add_level(model, *level.mesh, level.name, level.skin, rig);
+  std::vector<int> scene_nodes = {0};
+  if (rig != nullptr) add_rig(model, *rig, scene_nodes);
+  return encode(model, scene_nodes);
+}
+
 std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
-                                 std::span<const double> screen_coverage) {
+                                 std::span<const double> screen_coverage, const GltfRig* rig) {
   if (levels.empty()) throw std::invalid_argument("glTF: a LOD chain needs at least one level");
   if (screen_coverage.size() != levels.size()) {
     throw std::invalid_argument("glTF: " + std::to_string(levels.size()) + " levels but " +
@@ -224,7 +387,7 @@ std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
   tinygltf::Value::Array ids;
   for (std::size_t i = 0; i < levels.size(); ++i) {
     if (levels[i].mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
-    const int node = add_level(model, *levels[i].mesh, levels[i].name);
+    const int node = add_level(model, *levels[i].mesh, levels[i].name, levels[i].skin, rig);
     if (i > 0) ids.emplace_back(node);
   }
   if (levels.size() > 1) {
@@ -238,7 +401,9 @@ std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
     model.nodes[0].extras = tinygltf::Value(std::move(extras));
     model.extensionsUsed.push_back("MSFT_lod");
   }
-  return encode(model);
+  std::vector<int> scene_nodes = {0};
+  if (rig != nullptr) add_rig(model, *rig, scene_nodes);
+  return encode(model, scene_nodes);
 }
 
 namespace {

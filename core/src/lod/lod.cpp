@@ -68,6 +68,11 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
                                 " lock flags for " + std::to_string(nv) + " vertices");
   }
 
+  if (!params.skin.empty() && params.skin.size() != nv) {
+    throw std::invalid_argument("lod: " + std::to_string(params.skin.size()) + " skins for " +
+                                std::to_string(nv) + " vertices");
+  }
+
   LodSet set;
   set.input_faces = input.faces.size();
   set.input_vertices = input.positions.size();
@@ -124,6 +129,10 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
       for (std::uint32_t o : origin) level.preserved_vertices += params.preserve[o] >= 0.0f;
     }
     level.mesh = current;
+    if (!params.skin.empty()) {
+      level.skin.reserve(origin.size());
+      for (const std::uint32_t o : origin) level.skin.push_back(params.skin[o]);
+    }
     set.levels.push_back(std::move(level));
   }
 

@@ -142,7 +142,35 @@ void check_writable(const TriMesh& mesh) {
   }
 }
 
-// Shortest text that reads back as exactly the same float.
+// Columns PLY can hold: one value per vertex, finite, within the type's range; named, not x/y/z,
+// no name twice.
+void check_columns(const TriMesh& mesh, std::span<const VertexColumn> columns) {
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const VertexColumn& col = columns[c];
+    if (col.name.empty() || col.name == "x" || col.name == "y" || col.name == "z" ||
+        col.name.find_first_of(" \t\n") != std::string::npos) {
+      fail("a vertex column may not be named '", col.name, "'");
+    }
+    for (std::size_t d = 0; d < c; ++d) {
+      if (columns[d].name == col.name) {
+        fail("the vertex column '", col.name, "' is given twice");
+      }
+    }
+    if (col.values.size() != mesh.positions.size()) {
+      fail("the vertex column '", col.name, "' has ", col.values.size(), " values for ",
+           mesh.positions.size(), " vertices");
+    }
+    const double top = col.type == VertexColumn::Type::kUInt8    ? 255.0
+                       : col.type == VertexColumn::Type::kUInt16 ? 65535.0
+                                                                 : 0x1.fffffep127;
+    const double bottom = col.type == VertexColumn::Type::kFloat32 ? -top : 0.0;
+    for (std::size_t v = 0; v < col.values.size(); ++v) {
+      if (!std::isfinite(col.values[v]) || col.values[v] < bottom || col.values[v] > top) {
+        fail("vertex ", v, ": ", col.name, " = ", col.values[v], " does not fit its type");
+      }
+    }
+  }
+}
 
 std::optional<MeshFormat> format_of(const fs::path& path) {
   std::string ext = path.extension().string();
@@ -204,6 +232,26 @@ TriMesh read_mesh(const std::filesystem::path& path) {
   }
 }
 
+TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
+                          std::vector<std::vector<double>>& columns) {
+  try {
+    if (format_of(path) != MeshFormat::kPly) {
+      fail("vertex properties beside the positions are read from PLY only");
+    }
+    const std::string bytes = read_file(path);
+    if (bytes.empty()) {
+      fail("empty file");
+    }
+    return read_ply(bytes, names, &columns);
+  } catch (const Failure& e) {
+    throw MeshIoError(cat(path.string(), ": read: ", e.what()));
+  } catch (const std::bad_alloc&) {
+    throw MeshIoError(cat(path.string(), ": read: out of memory"));
+  } catch (const std::length_error&) {
+    throw MeshIoError(cat(path.string(), ": read: out of memory"));
+  }
+}
+
 void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOptions options) {
   try {
     const auto format = format_of(path);
@@ -213,10 +261,14 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOpt
     if (*format == MeshFormat::kOff) {
       fail("writing OFF is not supported (write .ply or .obj)");
     }
+    if (*format != MeshFormat::kPly && !options.columns.empty()) {
+      fail("vertex properties beside the positions are written to PLY only");
+    }
     check_writable(mesh);
+    check_columns(mesh, options.columns);
     const std::string bytes = *format == MeshFormat::kObj ? obj_text(mesh)
-                              : options.binary            ? ply_binary(mesh)
-                                                          : ply_ascii(mesh);
+                              : options.binary            ? ply_binary(mesh, options.columns)
+                                                          : ply_ascii(mesh, options.columns);
     write_file_atomically(path, bytes);
   } catch (const FileError& e) {
     throw MeshIoError(e.what(), e.error_number());  // already "<path>: write: <reason>"

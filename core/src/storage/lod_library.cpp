@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "booth/config/lod_ladder.hpp"
+#include "booth/core/animation.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -261,6 +262,23 @@ std::vector<double> chain_screen_coverage(const LodSet& set) {
   return out;
 }
 
+// The manifest's "rig": null for a static set, else the rig, its joints and the clips.
+json rig_json(const LodSetInfo& info, const std::vector<AnimationClip>& clips) {
+  if (info.skeleton == nullptr) return nullptr;
+  json animations = json::array();
+  for (const AnimationClip& c : clips) {
+    animations.push_back(
+        {{"name", c.name}, {"duration_s", c.duration_s}, {"loop", true}, {"stride_m", c.stride_m}});
+  }
+  json joints = json::array();
+  for (const Joint& j : info.skeleton->joints) joints.push_back(j.name);
+  return {{"name", info.rig_name},
+          {"joints", joints},
+          {"influences", kSkinInfluences},
+          {"bind_pose", "the body template's"},
+          {"animations", animations}};
+}
+
 LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodSetInfo& info,
                           const LodFormats& formats) {
   if (!valid_set_id(info.set_id)) {
@@ -279,12 +297,22 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
   manifest.template_name = info.template_name;
   manifest.mask_preset = info.mask_preset;
 
+  std::vector<AnimationClip> clips;
+  GltfRig rig_storage;
+  const GltfRig* rig = nullptr;
+  if (info.skeleton != nullptr) {
+    clips = {walk_cycle(*info.skeleton), idle_loop(*info.skeleton)};
+    rig_storage = {info.skeleton, clips};
+    rig = &rig_storage;
+  }
+
   json levels = json::array();
   for (std::size_t i = 0; i < set.levels.size(); ++i) {
     const LodLevel& l = set.levels[i];
     const std::string stem = "lod" + std::to_string(i);
     json files = json::object();
-    const SetFile glb = write_file(set_dir, stem + ".glb", encode_glb(l.mesh, l.name));
+    const GltfLevel level{l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr};
+    const SetFile glb = write_file(set_dir, stem + ".glb", encode_glb(level, rig));
     manifest.files.push_back(glb);
     files["glb"] = file_json(glb);
     for (const auto& [wanted, ext] :
@@ -318,9 +346,12 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
   }
 
   std::vector<GltfLevel> chain;
-  for (const LodLevel& l : set.levels) chain.push_back({l.name, &l.mesh});
+  for (const LodLevel& l : set.levels) {
+    chain.push_back({l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr});
+  }
   const std::vector<double> coverage = chain_screen_coverage(set);
-  const SetFile chain_file = write_file(set_dir, "lods.glb", encode_glb_lod_chain(chain, coverage));
+  const SetFile chain_file =
+      write_file(set_dir, "lods.glb", encode_glb_lod_chain(chain, coverage, rig));
   manifest.files.push_back(chain_file);
 
   json files = json::array();
@@ -331,6 +362,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
       {"created_utc", info.created_utc},
       {"template", null_or(info.template_name)},
       {"mask_preset", null_or(info.mask_preset)},
+      {"rig", rig_json(info, clips)},
       {"units", {{"length", "m"}, {"up", "+Y"}, {"switch_distance", "m"}}},
       {"ladder",
        {{"name", info.ladder.name},

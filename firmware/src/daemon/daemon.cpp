@@ -116,12 +116,19 @@ enum class EventKind {
   kStickChanged,  // a stick arrived (`present`) or went
   kCameraChanged,
   kTimeout,  // the state's timeout passed (Done, Error)
+  kBody,     // a press of the body button: the next body for the next scan
 };
 
+// The place of pipeline.body in pipeline.bodies (check_booth_config makes sure it is there).
+std::size_t default_body_index(const config::PipelineSettings& p) {
+  const auto it = std::find(p.bodies.begin(), p.bodies.end(), p.body);
+  return it == p.bodies.end() ? 0 : static_cast<std::size_t>(it - p.bodies.begin());
+}
+
 std::string_view event_name(EventKind k) {
-  constexpr std::array<std::string_view, 12> names = {
-      "start",    "press",  "long-press", "captured", "progress", "processed",
-      "exported", "failed", "cancelled",  "stick",    "camera",   "timeout"};
+  constexpr std::array<std::string_view, 13> names = {
+      "start",  "press",     "long-press", "captured", "progress", "processed", "exported",
+      "failed", "cancelled", "stick",      "camera",   "timeout",  "body"};
   return names[static_cast<std::size_t>(k)];
 }
 
@@ -198,6 +205,8 @@ class Daemon {
   State camera_changed(const Event&);
   State acknowledge(const Event&);
   State eject(const Event&);
+  State choose_body(const Event&);
+  void forget_stale_body_choice(Clock::time_point now);
   State stay(const Event&) { return state_; }
   State to_idle(const Event&) { return no_camera_or(State::kIdle); }
 
@@ -271,6 +280,10 @@ class Daemon {
   std::unique_ptr<LiveReconstruction> live_;
   std::vector<std::string> exported_jobs_;
   int jobs_failed_ = 0;
+  // The body chosen for the next scan: an index into cfg_.pipeline.bodies (when not empty),
+  // back to the default (pipeline.body) when a scan starts or the choice is left standing.
+  std::size_t body_choice_ = 0;
+  Clock::time_point body_chosen_at_{};
 };
 
 const std::vector<Daemon::Row>& Daemon::table() {
@@ -280,6 +293,7 @@ const std::vector<Daemon::Row>& Daemon::table() {
       {S::kIdle, E::kStart, &Daemon::resume, "Processing | Exporting | Idle | Error"},
       {S::kIdle, E::kPress, &Daemon::start_capture, "Capturing | Error"},
       {S::kIdle, E::kLongPress, &Daemon::eject, "Idle"},
+      {S::kIdle, E::kBody, &Daemon::choose_body, "Idle"},
       {S::kIdle, E::kStickChanged, &Daemon::stick_changed, "Exporting | Idle"},
       {S::kIdle, E::kCameraChanged, &Daemon::camera_changed, "Idle | Error"},
       {S::kCapturing, E::kCaptured, &Daemon::captured, "Processing"},
@@ -295,6 +309,7 @@ const std::vector<Daemon::Row>& Daemon::table() {
       {S::kExporting, E::kFailed, &Daemon::failed, "Error"},
       {S::kDone, E::kPress, &Daemon::start_capture, "Capturing | Error"},
       {S::kDone, E::kLongPress, &Daemon::eject, "Idle"},
+      {S::kDone, E::kBody, &Daemon::choose_body, "Done"},
       {S::kDone, E::kStickChanged, &Daemon::stick_changed, "Idle | Exporting"},
       {S::kDone, E::kTimeout, &Daemon::to_idle, "Idle | Error"},
       {S::kError, E::kPress, &Daemon::acknowledge, "Idle | Processing | Exporting | Error"},
@@ -348,9 +363,12 @@ Daemon::Daemon(const DaemonOptions& options)
   };
   device::ButtonOptions bo;
   bo.lines = {line(cfg_.gpio.button)};
+  if (!cfg_.gpio.body_button.empty()) bo.lines.push_back(line(cfg_.gpio.body_button));
   // check_booth_config allows only the names parse_gpio_bias knows.
-  bo.lines[0].bias =
-      device::parse_gpio_bias(cfg_.gpio.button_bias).value_or(device::GpioBias::kAsIs);
+  for (device::GpioLine& l : bo.lines) {
+    l.bias = device::parse_gpio_bias(cfg_.gpio.button_bias).value_or(device::GpioBias::kAsIs);
+  }
+  body_choice_ = default_body_index(cfg_.pipeline);
   bo.debounce = milliseconds(cfg_.gpio.debounce_ms);
   bo.script = options_.gpio_script;
   device::LedOptions lo;
@@ -527,9 +545,16 @@ State Daemon::start_capture(const Event&) {
   }
   const std::string source = options_.replay.empty() ? cfg_.camera.backend + ":" + cfg_.camera.uri
                                                      : options_.replay.string();
-  const JobState job = store_.create(unix_now(), source);
+  JobState job = store_.create(unix_now(), source);
+  if (!cfg_.pipeline.bodies.empty()) {
+    // The visitor's choice goes with the job; the next visitor starts from the default again.
+    job.body = cfg_.pipeline.bodies[body_choice_];
+    store_.save(job);
+    body_choice_ = default_body_index(cfg_.pipeline);
+  }
   current_job_ = job.id;
-  spdlog::info("boothd: job {}: capturing from {}", job.id, source);
+  spdlog::info("boothd: job {}: capturing from {}{}", job.id, source,
+               job.body.empty() ? std::string() : ", body " + job.body);
   run_worker([this, job] {
     const std::filesystem::path dir = store_.job_dir(job.id);
     CaptureCamera camera;
@@ -799,6 +824,7 @@ void Daemon::show_on_display(State s) {
 
 void Daemon::enter(State s) {
   show_on_display(s);
+  indicator_.choice_blinks = 0;  // a new state's pattern; the choice itself stays
   if (s != State::kError) indicator_.error = ui::ErrorCode::kNone;
   if (s != State::kProcessing && s != State::kExporting) indicator_.progress = 0.0;
   state_ = s;
@@ -831,18 +857,50 @@ void Daemon::dispatch(const Event& e) {
 void Daemon::gpio_loop() {
   ui::GestureOptions go;
   go.long_press = milliseconds(cfg_.gpio.long_press_ms);
-  ui::GestureRecognizer gestures(go);
+  ui::GestureRecognizer start(go);  // button 0: start, cancel, long press = eject
+  ui::GestureRecognizer body(go);   // button 1 (gpio.body_button): a press picks the next body
   while (!stopping_) {
-    std::optional<ui::Gesture> g;
     if (const auto edge = buttons_->wait_edge(milliseconds(20))) {
-      g = gestures.on_edge(edge->pressed, edge->time);
+      if (edge->button == 1) {
+        if (body.on_edge(edge->pressed, edge->time) == ui::Gesture::kPress) {
+          queue_.post(Event{EventKind::kBody});
+        }
+        continue;
+      }
+      if (const auto g = start.on_edge(edge->pressed, edge->time)) {
+        queue_.post(Event{*g == ui::Gesture::kPress ? EventKind::kPress : EventKind::kLongPress});
+      }
     } else {
-      g = gestures.on_tick(buttons_->now());
-    }
-    if (g) {
-      queue_.post(Event{*g == ui::Gesture::kPress ? EventKind::kPress : EventKind::kLongPress});
+      if (start.on_tick(buttons_->now()) == ui::Gesture::kLongPress) {
+        queue_.post(Event{EventKind::kLongPress});
+      }
+      static_cast<void>(body.on_tick(buttons_->now()));  // a long hold of it means nothing
     }
   }
+}
+
+// A choice nobody started a scan with (the visitor walked away) goes back to the default after
+// pipeline.done_timeout_s, so that the next visitor does not inherit it.
+void Daemon::forget_stale_body_choice(Clock::time_point now) {
+  const std::size_t fallback = default_body_index(cfg_.pipeline);
+  if (body_choice_ == fallback || (state_ != State::kIdle && state_ != State::kDone)) return;
+  if (now - body_chosen_at_ < std::chrono::seconds(cfg_.pipeline.done_timeout_s)) return;
+  body_choice_ = fallback;
+  spdlog::info("boothd: body: back to {} (no scan started within {} s)",
+               cfg_.pipeline.bodies[fallback], cfg_.pipeline.done_timeout_s);
+}
+
+// The visitor steps to the next body; the ready LED blinks its place in the list.
+State Daemon::choose_body(const Event&) {
+  const std::vector<std::string>& bodies = cfg_.pipeline.bodies;
+  if (bodies.size() < 2) return state_;
+  body_choice_ = (body_choice_ + 1) % bodies.size();
+  body_chosen_at_ = Clock::now();
+  indicator_.choice_blinks = static_cast<int>(body_choice_ + 1);
+  indicator_.choice_at = body_chosen_at_ - entered_;
+  spdlog::info("boothd: body: {} ({} of {}), for the next scan", bodies[body_choice_],
+               body_choice_ + 1, bodies.size());
+  return state_;
 }
 
 void Daemon::poll_stick() {
@@ -909,6 +967,7 @@ int Daemon::run() {
         now - entered_ >= std::chrono::seconds(cfg_.pipeline.done_timeout_s)) {
       dispatch(Event{EventKind::kTimeout});
     }
+    forget_stale_body_choice(now);
     update_leds();
     if (watchdog_every && now - last_watchdog >= *watchdog_every) {
       notifier_.watchdog();

@@ -59,6 +59,7 @@ std::string format_job_state(const JobState& s) {
       {"exported_to", s.exported_to},
   };
   if (s.up) j["up"] = *s.up;
+  if (!s.body.empty()) j["body"] = s.body;
   return j.dump(2) + "\n";
 }
 
@@ -116,6 +117,12 @@ JobState parse_job_state(std::string_view text) {
       throw JobError("\"up\" = " + u.dump() + " is not a direction [x, y, z]");
     }
     s.up = up;
+  }
+  if (j.contains("body")) {
+    if (!j["body"].is_string() || j["body"].get<std::string>().empty()) {
+      throw JobError("\"body\" = " + j["body"].dump() + " is not a body's name");
+    }
+    s.body = j["body"].get<std::string>();
   }
   return s;
 }

@@ -66,6 +66,9 @@ struct JobState {
   // up hint; nullopt when the camera has none (then camera -y). Journalled as "up": [x, y, z],
   // left out when absent (state files written before it have none: read as nullopt).
   std::optional<std::array<double, 3>> up;
+  // The body of the library the visitor chose with the body button (pipeline.bodies), "" for the
+  // settings' body. Journalled as "body" when chosen, so a resumed job keeps it.
+  std::string body;
 };
 
 struct QuarantinedJob {

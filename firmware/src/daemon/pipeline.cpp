@@ -38,6 +38,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
 #include "booth/core/simplify.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "live_recon.hpp"
@@ -83,6 +84,38 @@ nlohmann::json frame_json(const core::HeadFrame& f) {
           {"neck_point", v(f.neck.point)},
           {"neck_normal", v(f.neck.normal)},
           {"height", f.height}};
+}
+
+// The avatar's skeleton as stored in rig.json beside a rigged avatar.ply (metres, booth's frame).
+nlohmann::json rig_json(const core::AvatarRig& rig) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const core::Joint& j : rig.skeleton.joints) {
+    joints.push_back({{"name", j.name},
+                      {"parent", j.parent},
+                      {"position", {j.position.x(), j.position.y(), j.position.z()}}});
+  }
+  return {{"name", rig.name}, {"joints", joints}};
+}
+
+struct StoredRig {
+  std::string name;
+  core::Skeleton skeleton;
+};
+
+StoredRig parse_rig_json(const fs::path& path) try {
+  const nlohmann::json j = nlohmann::json::parse(core::read_whole_file(path));
+  StoredRig rig;
+  rig.name = j.at("name").get<std::string>();
+  for (const nlohmann::json& joint : j.at("joints")) {
+    const auto& p = joint.at("position");
+    rig.skeleton.joints.push_back(
+        {joint.at("name").get<std::string>(), joint.at("parent").get<int>(),
+         core::Vec3d(p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>())});
+  }
+  core::check_skeleton(rig.skeleton, path.string());
+  return rig;
+} catch (const nlohmann::json::exception& e) {
+  throw booth::InputError(path.string() + ": not a rig (" + e.what() + ")");
 }
 
 core::HeadFrame parse_frame_json(const fs::path& path) try {
@@ -265,7 +298,16 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg,
   frame_file["up_source"] = up ? "accelerometer" : "camera -y";
   frame_file["camera_up"] = {camera_up.x(), camera_up.y(), camera_up.z()};
   write_json_atomically(dir / "frame.json", frame_file);
-  core::write_mesh(dir / "avatar.ply", avatar.mesh);
+  // The rig first, then the avatar that the next steps start from: a rigged avatar.ply always has
+  // its rig.json; a static one never has a stale one.
+  std::error_code ec;
+  if (avatar.rig) {
+    write_json_atomically(dir / "rig.json", rig_json(*avatar.rig));
+    core::write_skinned_mesh(dir / "avatar.ply", avatar.mesh, avatar.rig->skin);
+  } else {
+    fs::remove(dir / "rig.json", ec);
+    core::write_mesh(dir / "avatar.ply", avatar.mesh);
+  }
   spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", avatar.report.align.scale,
                avatar.mesh.face_count());
 }
@@ -284,12 +326,23 @@ void place_masks(const fs::path& dir, const config::BoothConfig& cfg) {
 
 void build_set(const fs::path& dir, const std::string& job_id, const config::BoothConfig& cfg,
                const std::atomic<bool>& cancel, const Progress& progress, ui::Renderer* renderer) {
-  const core::TriMesh avatar = core::read_mesh(dir / "avatar.ply");
+  std::optional<StoredRig> rig;
+  core::SkinnedMesh skinned;
+  if (fs::exists(dir / "rig.json")) {
+    rig = parse_rig_json(dir / "rig.json");
+    skinned = core::read_skinned_mesh(dir / "avatar.ply");
+    core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(),
+                     (dir / "avatar.ply").string());
+  } else {
+    skinned.mesh = core::read_mesh(dir / "avatar.ply");
+  }
+  const core::TriMesh& avatar = skinned.mesh;
   const config::MaskFile mask = config::load_mask_file(dir / "masks.toml");
   const std::vector<float> preserve = core::vertex_preserve_weights(avatar, mask);
   const config::LodLadder ladder = config::load_lod_ladder(cfg.pipeline.ladder);
   core::LodParams params;
   params.preserve = preserve;
+  params.skin = skinned.skin;
   params.memory_budget_bytes = budget_bytes(cfg);
   if (cancel) throw Cancelled();
   progress("building the LOD set", kProgressMasks + 0.05);
@@ -309,6 +362,10 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
   info.mask_preset = cfg.pipeline.mask_preset.stem().string();
   info.source = "capture.oni";
   info.ladder = ladder;
+  if (rig) {
+    info.skeleton = &rig->skeleton;
+    info.rig_name = rig->name;
+  }
   core::LodFormats formats;
   formats.obj = cfg.storage.obj;
   formats.ply = cfg.storage.ply;
@@ -526,9 +583,24 @@ MemoryNeed memory_need(const config::BoothConfig& cfg) {
   return need;
 }
 
-Step run_next_step(const JobState& state, const fs::path& dir, const config::BoothConfig& cfg,
+namespace {
+
+// The settings a job runs with: the booth's, with the body the visitor chose, if any.
+config::BoothConfig job_settings(const config::BoothConfig& cfg, const JobState& state) {
+  config::BoothConfig job = cfg;
+  if (!state.body.empty()) {
+    job.pipeline.body = state.body;
+    job.pipeline.body_template = cfg.pipeline.body_library / state.body / (state.body + ".toml");
+  }
+  return job;
+}
+
+}  // namespace
+
+Step run_next_step(const JobState& state, const fs::path& dir, const config::BoothConfig& booth,
                    const std::atomic<bool>& cancel, const Progress& progress,
                    ui::Renderer* renderer, LiveReconstruction* live) {
+  const config::BoothConfig cfg = job_settings(booth, state);
   try {
     switch (state.done) {
       case Step::kCaptured:

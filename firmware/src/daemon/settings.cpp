@@ -52,6 +52,12 @@ config::BoothConfig load_settings(const std::filesystem::path& file,
   preset("pipeline.ladder", c.pipeline.ladder, config::load_lod_ladder);
   preset("pipeline.mask_preset", c.pipeline.mask_preset, config::load_mask_file);
   preset("pipeline.body_template", c.pipeline.body_template, config::load_body_template);
+  if (c.pipeline.require_rig && !config::load_body_template(c.pipeline.body_template).rig) {
+    throw config::ConfigError("pipeline.require_rig = true: the body template \"" +
+                              c.pipeline.body_template.string() +
+                              "\" has no [rig] (the rigged ones: pipeline.body = \"female\" or "
+                              "\"male\")");
+  }
   return c;
 }
 

@@ -33,6 +33,18 @@
 // or tiny head. Default range: adult neck circumferences span about 32 to 43 cm, a ratio of 1.34
 // from the thinnest to the thickest; [0.8, 1.25] lets any adult neck meet an average one.
 //
+//   [rig]                                 # optional: the skeleton that rigs the mesh (issue 16)
+//   name = "rig.game_engine"              # the rig's name, not empty
+//   head = "female-head.ply"              # the head the body's was, cut off at the neck, with
+//                                         #   its weights: what a scanned head's vertices bind to
+//   [[rig.joint]]                         # one per joint, every parent before its children
+//   name = "pelvis"                       # unique, not empty
+//   parent = "Root"                       # absent for a root
+//   position = [0.0, 0.95, 0.01]          # bind pose, in the mesh file's units and axes
+//
+// With [rig] both meshes are PLY files that carry each vertex's skin as vertex properties joint0..3
+// and weight0..3 (core/include/booth/core/skin.hpp); core::load_template reads and checks them.
+//
 // Unknown keys are errors, as are a missing name, licence, mesh, units, up, front or [neck].
 
 #include <array>
@@ -40,6 +52,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "booth/config/config_error.hpp"
 
@@ -78,6 +91,19 @@ struct HeadScaleRange {
   double max = 1.25;  // >= min
 };
 
+struct RigJointSpec {
+  std::string name;
+  std::string parent;                             // empty for a root
+  std::array<double, 3> position{0.0, 0.0, 0.0};  // mesh units and axes
+};
+
+struct TemplateRig {
+  std::string name;
+  std::string head;                  // as written: relative to the template file's folder
+  std::filesystem::path head_path;   // resolved
+  std::vector<RigJointSpec> joints;  // parents first
+};
+
 struct BodyTemplate {
   std::string name;
   std::string licence;
@@ -88,6 +114,7 @@ struct BodyTemplate {
   Axis front = kPlusZ;
   NeckHole neck;
   HeadScaleRange head_scale;
+  std::optional<TemplateRig> rig;  // nullopt: a static body (the avatar is not rigged)
 };
 
 // Reads and validates a template file; also checks that its mesh file exists (the message then

@@ -7,11 +7,12 @@
 //
 //   log_level = "info"                 # trace, debug, info, warn, error
 //   [camera]   backend, uri, width, height, capture_seconds, frame_timeout_ms, restarts
-//   [gpio]     backend, chip, button, leds, active_low, button_bias, debounce_ms, long_press_ms
+//   [gpio]     backend, chip, button, body_button, leds, active_low, button_bias, debounce_ms,
+//              long_press_ms
 //   [storage]  spool, media_root, library, min_spool_free_mb, formats
 //   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads
-//   [pipeline] mask_preset, body_template, ladder, head_height_m, head_faces, done_timeout_s,
-//              fusion
+//   [pipeline] mask_preset, body, body_template, bodies, ladder, head_height_m, head_faces,
+//              done_timeout_s, fusion, require_rig
 //   [memory]   budget_mb
 //   [display]  enabled, device
 //
@@ -49,6 +50,9 @@ struct GpioSettings {
   std::string backend = "gpiod";  // gpiod | sim
   std::string chip = "gpiochip0";
   std::string button = "GPIO17";  // the start / cancel / eject button
+  // The body button, "" for none: in Idle and Done a press picks the next of pipeline.bodies for
+  // the next scan (ui/README.md, "Choosing a body"). Same chip, polarity and bias.
+  std::string body_button;
   std::vector<std::string> leds = {"GPIO22", "GPIO23", "GPIO24"};  // ready, busy, error
   bool active_low = true;
   // The button line's bias when boothd requests it: pull-up | pull-down | disable | as-is. The
@@ -82,7 +86,16 @@ struct ReconSettings {
 
 struct PipelineSettings {
   std::filesystem::path mask_preset = "masks/presets/default-face.toml";
+  // The body the head is fused onto: a name in the body library (the booth's bodies/ folder:
+  // bodies/NAME/NAME.toml), or a template file of the technician's own (body_template). Setting
+  // either sets the other: body_template to the library's file, or body to "" (not from the
+  // library); the last one set wins, so `--set pipeline.body=male` overrides the file's choice.
+  std::string body = "makehuman";
   std::filesystem::path body_template = "bodies/makehuman/makehuman.toml";
+  std::filesystem::path body_library = "bodies";  // not a key: the installed library
+  // The bodies a visitor steps through with gpio.body_button, in order; `body` is the one each
+  // scan starts from and must be one of them. Empty: only `body` (no choice at the booth).
+  std::vector<std::string> bodies;
   // The appliance's ladder: the paper's distances with 1,200 / 800 faces for the coarse levels,
   // chosen by `booth crowd` for crowds drawn in software (config/ladders/crowd.toml says why).
   // `booth lod`'s default is the paper's own ladder (config::default_ladder(), default.toml).
@@ -98,6 +111,9 @@ struct PipelineSettings {
   int done_timeout_s = 60;  // Done returns to Idle after this long (or when the stick goes)
   // The FCF fusion's variant (core/fusion.hpp): "improved" (the paper's) or "original" (Kanai's).
   std::string fusion = "improved";
+  // True: a body template without a [rig] is refused at start (every avatar must be animatable);
+  // false: such a body gives a static avatar, which the log and the report say.
+  bool require_rig = false;
   bool operator==(const PipelineSettings&) const = default;
 };
 
@@ -162,5 +178,8 @@ void check_folders_apart(const std::string& a_name, const std::filesystem::path&
 
 // Every key apply_* accepts, "section.key", in file order.
 [[nodiscard]] std::vector<std::string> booth_config_keys();
+
+// The bodies of a library: the names NAME of its folders that hold NAME/NAME.toml, sorted.
+[[nodiscard]] std::vector<std::string> body_choices(const std::filesystem::path& library);
 
 }  // namespace booth::config

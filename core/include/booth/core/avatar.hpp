@@ -21,6 +21,7 @@
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/topology.hpp"
 
 namespace booth::core {
@@ -76,12 +77,30 @@ struct PreparedHead {
   PreparedHeadReport report;
 };
 
+// The avatar's rig: the template's skeleton and a skin for every vertex of the avatar.
+struct AvatarRig {
+  std::string name;  // the template's rig
+  Skeleton skeleton;
+  SkinWeights skin;  // one per vertex of Avatar::mesh
+};
+
+struct AvatarRigReport {
+  bool rigged = false;  // false: the template has no rig, the avatar is static
+  std::string name;
+  std::size_t joints = 0;
+  // Of the avatar's vertices from the head: the share whose strongest joint is the head or the
+  // neck (the rest lie at the neck's base, following the upper spine as the body there does).
+  double head_on_head_or_neck = 0.0;
+  double skin_ms = 0.0;
+};
+
 struct AvatarReport {
   PreparedHeadReport head;
   AlignReport align;
   FusionReport fusion;
   double band_width = 0.0;  // the fusion's band_width (0: bands of band_rings rings)
   TopologyReport topology;  // of the avatar
+  AvatarRigReport rig;
   // The second half's lines (head.summary() has the first's): the alignment and the fusion (F1,
   // F2, Fc, the rims, the seam, the result's topology); warnings(): a clamped scale, a fallback,
   // a seam that still self-intersects.
@@ -93,6 +112,7 @@ struct Avatar {
   TriMesh mesh;                     // closed and manifold (fuse()'s promise), booth's frame
   std::vector<std::uint8_t> flags;  // fuse()'s flags, one per vertex of mesh
   std::optional<HeadFrame> frame;   // kHeadFrame: the head's frame on the avatar
+  std::optional<AvatarRig> rig;     // when the template has a rig
   AvatarReport report;
 };
 
@@ -102,6 +122,10 @@ struct Avatar {
 [[nodiscard]] PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params);
 
 // The second half: aligns the prepared head onto the template's neck hole and fuses the two.
+// With a rigged template the avatar is rigged too: every vertex takes the skin of the closest
+// point of the template's body or of its own head (skin.hpp, transfer_skin), so the body's
+// vertices keep theirs exactly, the head's follow the head and neck joints as the template's head
+// did, and the vertices the fusion made or moved interpolate across the seam.
 // Throws FusionError (fuse()) and std::invalid_argument (align_head_to_template).
 [[nodiscard]] Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body,
                                       const AvatarParams& params);

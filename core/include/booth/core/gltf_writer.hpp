@@ -22,24 +22,41 @@
 #include <string_view>
 #include <vector>
 
+#include "booth/core/animation.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/skin.hpp"
 
 namespace booth::core {
 
 struct GltfLevel {
-  std::string name;               // the node's and mesh's name
-  const TriMesh* mesh = nullptr;  // not owned; must outlive the call
+  std::string name;                   // the node's and mesh's name
+  const TriMesh* mesh = nullptr;      // not owned; must outlive the call
+  const SkinWeights* skin = nullptr;  // with a GltfRig: one per vertex of mesh; not owned
+};
+
+// A skinned file (issue 16): the skeleton as a tree of joint nodes named as its joints (each at
+// its bind position relative to its parent, no rotation), one skin that every level's node uses
+// (its inverse bind matrices undo the bind positions), JOINTS_0 (unsigned byte up to 256 joints,
+// else unsigned short) and WEIGHTS_0 (float) on every vertex, and each clip as an animation of
+// the joint nodes' rotations (and the translated joint's translation), LINEAR, times in seconds.
+// The joint roots are scene nodes beside node 0.
+struct GltfRig {
+  const Skeleton* skeleton = nullptr;         // not owned
+  std::span<const AnimationClip> animations;  // made for that skeleton
 };
 
 // One mesh as a .glb file's bytes. Throws std::invalid_argument for a mesh without faces, a face
-// referencing a vertex out of range or a non-finite position.
+// referencing a vertex out of range or a non-finite position, and with a rig for a level without
+// one skin a vertex or a joint index beyond the skeleton.
 [[nodiscard]] std::string encode_glb(const TriMesh& mesh, const std::string& name);
+[[nodiscard]] std::string encode_glb(const GltfLevel& level, const GltfRig* rig);
 
 // Levels finest first, chained with MSFT_lod, with MSFT_screencoverage hints: `screen_coverage`
 // has one value per level, strictly decreasing, each in [0, 1]. Throws std::invalid_argument as
 // encode_glb does, and for an empty level list or a wrong coverage list.
 [[nodiscard]] std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
-                                               std::span<const double> screen_coverage);
+                                               std::span<const double> screen_coverage,
+                                               const GltfRig* rig = nullptr);
 
 // Reads back mesh `mesh_index` of .glb bytes (a level file holds one mesh; in lods.glb mesh i is
 // level i): its first TRIANGLES primitive's POSITION and indices (uint8/16/32), for viewers and

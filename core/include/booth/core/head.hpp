@@ -30,6 +30,7 @@
 #include "booth/core/head_frame.hpp"
 #include "booth/core/holes.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/untangle.hpp"
 
 namespace booth::core {
@@ -55,11 +56,22 @@ class TemplateError : public booth::InputError {
 // loader already refuses that).
 [[nodiscard]] TemplateNeck template_neck(const config::BodyTemplate& tpl);
 
+// A template's rig in the booth's frame: the skeleton, the body mesh's skin, and the template's
+// own head (the part its body lost at the neck) with its skin, which a scanned head binds to.
+struct TemplateRigging {
+  std::string name;
+  Skeleton skeleton;
+  SkinWeights skin;  // one per vertex of LoadedTemplate::mesh
+  TriMesh head;
+  SkinWeights head_skin;
+};
+
 struct LoadedTemplate {
-  TriMesh mesh;            // in the booth's frame
-  TemplateNeck neck;       // from the TOML, in the booth's frame
-  BoundaryLoop neck_loop;  // the mesh's one boundary loop
-  LoopShape measured;      // that loop as measured on the mesh
+  TriMesh mesh;                        // in the booth's frame
+  TemplateNeck neck;                   // from the TOML, in the booth's frame
+  BoundaryLoop neck_loop;              // the mesh's one boundary loop
+  LoopShape measured;                  // that loop as measured on the mesh
+  std::optional<TemplateRigging> rig;  // when the TOML has [rig]
 };
 
 // Reads the template's mesh, converts it into the booth's frame and checks it: clean and
@@ -67,7 +79,9 @@ struct LoadedTemplate {
 // loop agreeing with the TOML's [neck] (centres within 10% of the radius, normals within 10
 // degrees, radii within 10%). Throws TemplateError naming the mesh file for each, for example
 // "body.ply: the template mesh is closed: a body template needs exactly one boundary loop, its
-// neck hole"; core::MeshIoError for a mesh that cannot be read.
+// neck hole"; core::MeshIoError for a mesh that cannot be read. With [rig], also reads both meshes'
+// skins and checks them against the skeleton (SkinError naming the file: a joint index beyond the
+// skeleton, weights not summing to 1, a mesh without the weight properties).
 [[nodiscard]] LoadedTemplate load_template(const config::BodyTemplate& tpl);
 
 // A neck plane from the head's own frame: perpendicular to `up`, at `fraction` of the head's

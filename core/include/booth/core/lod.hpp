@@ -38,6 +38,7 @@
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/simplify.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/core/surface_distance.hpp"
 
 namespace booth::core {
@@ -48,6 +49,9 @@ struct LodParams {
   std::span<const float> preserve;
   // Per input vertex, non-zero: never removed (simplify.hpp); empty for none.
   std::span<const std::uint8_t> locked;
+  // Per input vertex, its skin (skin.hpp); empty for none. Every level's vertices keep their input
+  // vertex's skin: the halfedge collapse moves no survivor, so nothing needs interpolating.
+  std::span<const VertexSkin> skin;
   double curvature_weight = SimplifyParams{}.curvature_weight;
   double max_normal_change_deg = SimplifyParams{}.max_normal_change_deg;
   std::uint64_t seed = SimplifyParams{}.seed;
@@ -72,6 +76,7 @@ struct LodLevel {
   double screen_coverage = 1.0;             // config::screen_coverage at switch_distance_m
   std::optional<double> a;                  // the ladder's override, if any
   TriMesh mesh;
+  SkinWeights skin;                    // one per vertex of mesh when LodParams::skin was given
   bool simplified = false;             // false: a copy of the level before (or of the input)
   SimplifyReport simplify;             // the step that made it (zeros when not simplified)
   std::size_t preserved_vertices = 0;  // this level's vertices with a >= 0
@@ -95,7 +100,7 @@ struct LodSet {
 // Builds the set. The input must be a 2-manifold triangle mesh without duplicate or degenerate
 // faces (what simplify() requires; core::repair makes one), in metres. Throws
 // std::invalid_argument naming the reason for an empty ladder, an input without faces, a
-// non-manifold input or preserve/locked spans of the wrong size, and MemoryBudgetError
+// non-manifold input or preserve/locked/skin spans of the wrong size, and MemoryBudgetError
 // (simplify.hpp) when a step's working set exceeds the budget.
 [[nodiscard]] LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
                                    const LodParams& params = {});

@@ -42,6 +42,7 @@
 
 #include "booth/config/errors.hpp"
 #include "booth/core/lod.hpp"
+#include "booth/core/skin.hpp"
 
 namespace booth::core {
 
@@ -59,6 +60,11 @@ struct LodSetInfo {
   std::string mask_preset;    // empty: none
   std::string source;         // the input mesh's file name, for people
   config::LodLadder ladder;   // the ladder the set was built with (not its levels' meshes)
+  // The avatar's rig (not owned), or null for a static set. With one, every level of the set must
+  // carry a skin (LodLevel::skin), and every .glb gets the skin and the walk and idle clips
+  // (animation.hpp); the manifest records the rig and the clips.
+  const Skeleton* skeleton = nullptr;
+  std::string rig_name;
 };
 
 struct LodFormats {

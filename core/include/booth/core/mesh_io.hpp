@@ -5,8 +5,10 @@
 // error that names the file and the reason, never a crash or a silently wrong mesh.
 
 #include <filesystem>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
@@ -45,8 +47,25 @@ MeshFormat format_from_path(const std::filesystem::path& path);
 // vertices and faces from 0 in file order (text formats also give the line). O(file size).
 TriMesh read_mesh(const std::filesystem::path& path);
 
+// A per-vertex scalar property beside the positions, PLY only: skin weights (skin.hpp), colours.
+struct VertexColumn {
+  enum class Type { kUInt8, kUInt16, kFloat32 };
+  std::string name;            // the PLY property's name, not x, y or z
+  Type type = Type::kFloat32;  // as written; integer types take values rounded, in range
+  std::vector<double> values;  // one per vertex
+};
+
+// read_mesh, plus the vertex properties named in `names` (scalar, any PLY type), one column each
+// in that order. Throws MeshIoError as read_mesh does, and naming the path and the property for a
+// file that is not PLY or whose vertex element lacks one of them.
+TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
+                          std::vector<std::vector<double>>& columns);
+
 struct WriteOptions {
   bool binary = true;  // PLY only: binary little-endian (default) or ASCII; OBJ is always text
+  // PLY only: written after x, y, z in this order; each one value per vertex, finite and within
+  // its type's range (else MeshIoError); for any other format a MeshIoError.
+  std::span<const VertexColumn> columns;
 };
 
 // Writes PLY or OBJ by the extension, atomically: to "<path>.tmp", fsynced, then renamed over path,

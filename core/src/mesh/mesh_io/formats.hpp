@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Shared by the mesh formats' readers and writers (core/src/mesh/mesh_io/*.cpp) and their dispatch
-// (core/src/mesh/mesh_io.cpp): the failure every parser throws, the text helpers and the validation of
-// vertices and faces that every format applies alike. Internal to booth_core.
+// (core/src/mesh/mesh_io.cpp): the failure every parser throws, the text helpers and the validation
+// of vertices and faces that every format applies alike. Internal to booth_core.
 
 #include <algorithm>
 #include <array>
@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <iomanip>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "booth/core/mesh.hpp"
+#include "booth/core/mesh_io.hpp"
 
 namespace booth::core::mesh_format {
 
@@ -200,13 +202,17 @@ inline void append_uint(std::string& out, std::uint64_t v) {
 }
 
 // The readers: the file's bytes to a mesh, or Failure with the reason (the location in it first).
-[[nodiscard]] TriMesh read_ply(std::string_view bytes);
+// read_ply also fills `columns` (when not null) with the vertex properties `names`, in order.
+[[nodiscard]] TriMesh read_ply(std::string_view bytes, std::span<const std::string> names = {},
+                               std::vector<std::vector<double>>* columns = nullptr);
 [[nodiscard]] TriMesh read_obj(std::string_view text);
 [[nodiscard]] TriMesh read_off(std::string_view text);
 
 // The writers: a mesh check_writable accepted, as the file's bytes.
-[[nodiscard]] std::string ply_binary(const TriMesh& mesh);
-[[nodiscard]] std::string ply_ascii(const TriMesh& mesh);
+[[nodiscard]] std::string ply_binary(const TriMesh& mesh,
+                                     std::span<const VertexColumn> columns = {});
+[[nodiscard]] std::string ply_ascii(const TriMesh& mesh,
+                                    std::span<const VertexColumn> columns = {});
 [[nodiscard]] std::string obj_text(const TriMesh& mesh);
 
 }  // namespace booth::core::mesh_format

@@ -451,8 +451,38 @@ class AsciiBody {
   std::uint64_t index_ = 0;
 };
 
+// The vertex element's property index of each name asked for; fails naming the first missing one
+// or one that is a list.
+std::vector<std::size_t> column_properties(const PlyHeader& h, const PlyLayout& lay,
+                                           std::span<const std::string> names) {
+  const PlyElement& v = h.elements[lay.vertex];
+  std::vector<std::size_t> found;
+  for (const std::string& name : names) {
+    const auto it = std::find_if(v.props.begin(), v.props.end(),
+                                 [&name](const PlyProperty& p) { return p.name == name; });
+    if (it == v.props.end()) {
+      fail("the vertex element has no '", name, "' property");
+    }
+    if (it->list) {
+      fail("the vertex property '", name, "' is a list");
+    }
+    found.push_back(static_cast<std::size_t>(it - v.props.begin()));
+  }
+  return found;
+}
+
+// One vertex property's value into the columns asked for (column_of[p]: its column, or SIZE_MAX).
+void store_column(std::vector<std::vector<double>>* columns,
+                  const std::vector<std::size_t>& column_of, std::size_t p, double value) {
+  if (columns != nullptr && p < column_of.size() && column_of[p] != SIZE_MAX) {
+    (*columns)[column_of[p]].push_back(value);
+  }
+}
+
 template <class Body>
-TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay) {
+TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay,
+                      const std::vector<std::size_t>& column_of,
+                      std::vector<std::vector<double>>* columns) {
   TriMesh mesh;
   const std::uint64_t vertex_count = h.elements[lay.vertex].count;
   mesh.positions.reserve(reserve_hint(vertex_count, body.bytes_left()));
@@ -475,6 +505,7 @@ TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay) {
                 xyz[k] = value;
               }
             }
+            store_column(columns, column_of, p, value);
           }
           continue;
         }
@@ -511,11 +542,35 @@ TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay) {
   return mesh;
 }
 
-std::string ply_header(const TriMesh& mesh, bool binary) {
+const char* column_type_name(VertexColumn::Type t) {
+  switch (t) {
+    case VertexColumn::Type::kUInt8:
+      return "uchar";
+    case VertexColumn::Type::kUInt16:
+      return "ushort";
+    case VertexColumn::Type::kFloat32:
+      return "float";
+  }
+  return "float";
+}
+
+std::string ply_header(const TriMesh& mesh, bool binary, std::span<const VertexColumn> columns) {
+  std::string extra;
+  for (const VertexColumn& c : columns) {
+    extra += cat("property ", column_type_name(c.type), " ", c.name, "\n");
+  }
   return cat("ply\nformat ", binary ? "binary_little_endian" : "ascii",
              " 1.0\ncomment written by booth\nelement vertex ", mesh.positions.size(),
-             "\nproperty float x\nproperty float y\nproperty float z\nelement face ",
+             "\nproperty float x\nproperty float y\nproperty float z\n", extra, "element face ",
              mesh.faces.size(), "\nproperty list uchar int vertex_indices\nend_header\n");
+}
+
+std::size_t column_bytes(std::span<const VertexColumn> columns) {
+  std::size_t n = 0;
+  for (const VertexColumn& c : columns) {
+    n += c.type == VertexColumn::Type::kUInt8 ? 1 : c.type == VertexColumn::Type::kUInt16 ? 2 : 4;
+  }
+  return n;
 }
 
 template <class T>
@@ -531,26 +586,54 @@ unsigned char* store_le(unsigned char* p, T value) {
 
 }  // namespace
 
-TriMesh read_ply(std::string_view bytes) {
+TriMesh read_ply(std::string_view bytes, std::span<const std::string> names,
+                 std::vector<std::vector<double>>* columns) {
   const PlyHeader h = parse_ply_header(bytes);
   const PlyLayout lay = ply_layout(h);
+  std::vector<std::size_t> column_of;
+  if (columns != nullptr) {
+    const std::vector<std::size_t> props = column_properties(h, lay, names);
+    column_of.assign(h.elements[lay.vertex].props.size(), SIZE_MAX);
+    for (std::size_t c = 0; c < props.size(); ++c) {
+      if (column_of[props[c]] != SIZE_MAX) {
+        fail("the vertex property '", names[c], "' is asked for twice");
+      }
+      column_of[props[c]] = c;
+    }
+    columns->assign(names.size(), {});
+  }
   if (h.encoding == PlyEncoding::kAscii) {
     AsciiBody body(bytes, h.body, h.body_line);  // lines numbered on from the header's
-    return read_ply_body(body, h, lay);
+    return read_ply_body(body, h, lay, column_of, columns);
   }
   const bool little = h.encoding == PlyEncoding::kBinaryLittle;
   BinaryBody body(bytes.substr(h.body), little != (std::endian::native == std::endian::little));
-  return read_ply_body(body, h, lay);
+  return read_ply_body(body, h, lay, column_of, columns);
 }
 
-std::string ply_binary(const TriMesh& mesh) {
-  std::string out = ply_header(mesh, true);
+std::string ply_binary(const TriMesh& mesh, std::span<const VertexColumn> columns) {
+  std::string out = ply_header(mesh, true, columns);
   const std::size_t header = out.size();
-  out.resize(header + mesh.positions.size() * 12 + mesh.faces.size() * 13);
+  out.resize(header + mesh.positions.size() * (12 + column_bytes(columns)) +
+             mesh.faces.size() * 13);
   auto* p = reinterpret_cast<unsigned char*>(out.data() + header);
-  for (const Vec3f& v : mesh.positions) {
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      p = store_le(p, v[k]);
+      p = store_le(p, mesh.positions[i][k]);
+    }
+    for (const VertexColumn& c : columns) {
+      const double value = c.values[i];
+      switch (c.type) {
+        case VertexColumn::Type::kUInt8:
+          *p++ = static_cast<std::uint8_t>(std::lround(value));
+          break;
+        case VertexColumn::Type::kUInt16:
+          p = store_le(p, static_cast<std::uint16_t>(std::lround(value)));
+          break;
+        case VertexColumn::Type::kFloat32:
+          p = store_le(p, static_cast<float>(value));
+          break;
+      }
     }
   }
   for (const Face& f : mesh.faces) {
@@ -562,15 +645,24 @@ std::string ply_binary(const TriMesh& mesh) {
   return out;
 }
 
-std::string ply_ascii(const TriMesh& mesh) {
-  std::string out = ply_header(mesh, false);
-  out.reserve(out.size() + mesh.positions.size() * 30 + mesh.faces.size() * 24);
-  for (const Vec3f& v : mesh.positions) {
+std::string ply_ascii(const TriMesh& mesh, std::span<const VertexColumn> columns) {
+  std::string out = ply_header(mesh, false, columns);
+  out.reserve(out.size() + mesh.positions.size() * (30 + 10 * columns.size()) +
+              mesh.faces.size() * 24);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       if (k > 0) {
         out += ' ';
       }
-      append_float(out, v[k]);
+      append_float(out, mesh.positions[i][k]);
+    }
+    for (const VertexColumn& c : columns) {
+      out += ' ';
+      if (c.type == VertexColumn::Type::kFloat32) {
+        append_float(out, static_cast<float>(c.values[i]));
+      } else {
+        append_uint(out, static_cast<std::uint64_t>(std::lround(c.values[i])));
+      }
     }
     out += '\n';
   }

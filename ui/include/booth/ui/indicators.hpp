@@ -84,11 +84,23 @@ inline constexpr Rgb kErrorColour{255, 0, 0};
 // One cycle of the error pattern for `code`: count * (on + off) + pause. Zero for kNone.
 [[nodiscard]] std::chrono::milliseconds error_cycle(ErrorCode code);
 
+// A body chosen with the body button (Idle and Done): all LEDs go dark for kChoicePause, then the
+// ready LED blinks the body's place in the list (1 = the first) quickly, once; then the state's
+// pattern comes back.
+inline constexpr std::chrono::milliseconds kChoiceBlinkOn{150};
+inline constexpr std::chrono::milliseconds kChoiceBlinkOff{150};
+inline constexpr std::chrono::milliseconds kChoicePause{400};  // dark before the blinks
+
 struct IndicatorState {
   Indication indication = Indication::kIdle;
   double progress = 0.0;  // 0..1 (clamped), Processing only: faster blinking as it grows
-  ErrorCode error = ErrorCode::kNone;  // kError only; kError with kNone blinks as kInternal
+  ErrorCode error = ErrorCode::kNone;    // kError only; kError with kNone blinks as kInternal
+  int choice_blinks = 0;                 // > 0: a body was just chosen (its place in the list) ...
+  std::chrono::nanoseconds choice_at{};  // ... at this time since the state was entered
 };
+
+// How long the confirmation of a choice of `blinks` shows: pause + blinks * (on + off).
+[[nodiscard]] std::chrono::milliseconds choice_cycle(int blinks);
 
 // The period of `pattern` at `progress` (clamped to 0..1), quantised as LedPattern says.
 [[nodiscard]] std::chrono::milliseconds pattern_period(const LedPattern& pattern, double progress);

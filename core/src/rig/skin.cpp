@@ -1,0 +1,267 @@
+// SPDX-License-Identifier: Apache-2.0
+// Skeletons and skin weights: the checks, the four strongest influences, the transfer from one
+// surface to another, and the PLY vertex properties that carry them (skin.hpp).
+
+#include "booth/core/skin.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/surface_distance.hpp"
+
+namespace booth::core {
+namespace {
+
+constexpr double kWeightSumTolerance = 1e-4;
+
+// The names of the PLY vertex properties: joint0..3, then weight0..3.
+std::vector<std::string> skin_property_names() {
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("joint{}", k));
+  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("weight{}", k));
+  return names;
+}
+
+// Barycentric coordinates of p (on or near the triangle) in (a, b, c), clamped to the triangle.
+Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d e0 = b - a;
+  const Vec3d e1 = c - a;
+  const Vec3d d = p - a;
+  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1);
+  const double d20 = d.dot(e0), d21 = d.dot(e1);
+  const double denom = d00 * d11 - d01 * d01;
+  if (!(denom > 0.0)) return {1.0, 0.0, 0.0};  // degenerate: the first corner
+  double v = (d11 * d20 - d01 * d21) / denom;
+  double w = (d00 * d21 - d01 * d20) / denom;
+  v = std::clamp(v, 0.0, 1.0);
+  w = std::clamp(w, 0.0, 1.0 - v);
+  return {1.0 - v - w, v, w};
+}
+
+// The skin at barycentric coordinates `bary` of a face whose corners have these skins.
+VertexSkin blend(const std::array<const VertexSkin*, 3>& corners, const Vec3d& bary) {
+  std::vector<std::pair<std::uint16_t, double>> influences;
+  influences.reserve(3 * kSkinInfluences);
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      const double w = bary[static_cast<Eigen::Index>(c)] * corners[c]->weights[k];
+      if (w > 0.0) influences.emplace_back(corners[c]->joints[k], w);
+    }
+  }
+  return strongest_influences(std::move(influences));
+}
+
+}  // namespace
+
+std::optional<std::size_t> Skeleton::find(std::string_view name) const {
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    if (joints[i].name == name) return i;
+  }
+  return std::nullopt;
+}
+
+void check_skeleton(const Skeleton& skeleton, std::string_view source) {
+  if (skeleton.empty()) throw SkinError(fmt::format("{}: the skeleton has no joints", source));
+  if (skeleton.size() > kMaxJoints) {
+    throw SkinError(
+        fmt::format("{}: {} joints, more than {}", source, skeleton.size(), kMaxJoints));
+  }
+  std::set<std::string_view> names;
+  for (std::size_t i = 0; i < skeleton.size(); ++i) {
+    const Joint& j = skeleton.joints[i];
+    if (j.name.empty()) throw SkinError(fmt::format("{}: joint {} has no name", source, i));
+    if (!names.insert(j.name).second) {
+      throw SkinError(fmt::format("{}: joint name '{}' is used twice", source, j.name));
+    }
+    if (j.parent < -1 || j.parent >= static_cast<int>(i)) {
+      throw SkinError(
+          fmt::format("{}: joint '{}' ({}) has parent {}: a parent must come before its child",
+                      source, j.name, i, j.parent));
+    }
+    if (!j.position.allFinite()) {
+      throw SkinError(fmt::format("{}: joint '{}' has a non-finite position", source, j.name));
+    }
+  }
+}
+
+VertexSkin strongest_influences(std::vector<std::pair<std::uint16_t, double>> influences) {
+  std::sort(influences.begin(), influences.end());
+  // Merge a joint named twice.
+  std::vector<std::pair<std::uint16_t, double>> merged;
+  for (const auto& [joint, w] : influences) {
+    if (!(w > 0.0)) continue;
+    if (!merged.empty() && merged.back().first == joint) {
+      merged.back().second += w;
+    } else {
+      merged.emplace_back(joint, w);
+    }
+  }
+  if (merged.empty()) throw SkinError("no influence with a positive weight");
+  std::stable_sort(merged.begin(), merged.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  const std::size_t n = std::min(merged.size(), kSkinInfluences);
+  double total = 0.0;
+  for (std::size_t k = 0; k < n; ++k) total += merged[k].second;
+  VertexSkin s;
+  float sum = 0.0f;
+  for (std::size_t k = 0; k < n; ++k) {
+    s.joints[k] = merged[k].first;
+    s.weights[k] = static_cast<float>(merged[k].second / total);
+    sum += s.weights[k];
+  }
+  s.weights[0] += 1.0f - sum;  // the float rounding onto the strongest: the sum is 1 in float
+  return s;
+}
+
+void check_skin(const SkinWeights& skin, std::size_t vertex_count, std::size_t joint_count,
+                std::string_view source) {
+  if (skin.size() != vertex_count) {
+    throw SkinError(
+        fmt::format("{}: {} skin entries for {} vertices", source, skin.size(), vertex_count));
+  }
+  for (std::size_t v = 0; v < skin.size(); ++v) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      const float w = skin[v].weights[k];
+      if (!std::isfinite(w) || w < 0.0f) {
+        throw SkinError(
+            fmt::format("{}: vertex {}: weight{} = {} is not a weight", source, v, k, w));
+      }
+      if (w > 0.0f && skin[v].joints[k] >= joint_count) {
+        throw SkinError(fmt::format("{}: vertex {}: joint{} = {}, but the skeleton has {} joints",
+                                    source, v, k, skin[v].joints[k], joint_count));
+      }
+      sum += w;
+    }
+    if (std::abs(sum - 1.0) > kWeightSumTolerance) {
+      throw SkinError(fmt::format("{}: vertex {}: weights sum to {:.6g}, not 1", source, v, sum));
+    }
+  }
+}
+
+SkinWeights transfer_skin(const TriMesh& source, const SkinWeights& source_skin,
+                          const TriMesh& target) {
+  const TriangleBvh bvh(source);
+  SkinWeights out;
+  out.reserve(target.vertex_count());
+  for (const Vec3f& pf : target.positions) {
+    const Vec3d p = pf.cast<double>();
+    const TriangleBvh::Hit hit = bvh.closest(p);
+    const Face& f = source.faces[hit.face];
+    // On a corner (what a halfedge collapse or a cleaner keeps): that vertex's skin, exactly.
+    const VertexSkin* exact = nullptr;
+    for (const std::uint32_t v : f) {
+      if (source.positions[v] == pf) exact = &source_skin[v];
+    }
+    if (exact != nullptr) {
+      out.push_back(*exact);
+      continue;
+    }
+    const Vec3d a = source.positions[f[0]].cast<double>();
+    const Vec3d b = source.positions[f[1]].cast<double>();
+    const Vec3d c = source.positions[f[2]].cast<double>();
+    out.push_back(blend({&source_skin[f[0]], &source_skin[f[1]], &source_skin[f[2]]},
+                        barycentric(hit.point, a, b, c)));
+  }
+  return out;
+}
+
+void smooth_skin(const TriMesh& mesh, SkinWeights& skin, std::span<const std::uint8_t> fixed,
+                 std::size_t joint_count, int iterations) {
+  const std::size_t nv = mesh.vertex_count();
+  std::vector<std::vector<std::uint32_t>> neighbours(nv);
+  for (const Face& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      neighbours[f[k]].push_back(f[(k + 1) % 3]);
+      neighbours[f[(k + 1) % 3]].push_back(f[k]);
+    }
+  }
+  // Dense weights, joint by joint (each edge was listed from both of its faces: the mean is the
+  // same with every neighbour counted twice).
+  std::vector<float> w(nv * joint_count, 0.0f);
+  for (std::size_t v = 0; v < nv; ++v) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      if (skin[v].weights[k] > 0.0f) w[v * joint_count + skin[v].joints[k]] += skin[v].weights[k];
+    }
+  }
+  std::vector<float> next = w;
+  for (int it = 0; it < iterations; ++it) {
+    for (std::size_t v = 0; v < nv; ++v) {
+      if ((!fixed.empty() && fixed[v] != 0) || neighbours[v].empty()) continue;
+      float* out = &next[v * joint_count];
+      std::fill(out, out + joint_count, 0.0f);
+      for (const std::uint32_t u : neighbours[v]) {
+        const float* in = &w[u * joint_count];
+        for (std::size_t j = 0; j < joint_count; ++j) out[j] += in[j];
+      }
+      const float n = static_cast<float>(neighbours[v].size());
+      for (std::size_t j = 0; j < joint_count; ++j) out[j] /= n;
+    }
+    w.swap(next);
+    // Fixed and isolated vertices were not written to `next`: keep both buffers equal there.
+    next = w;
+  }
+  for (std::size_t v = 0; v < nv; ++v) {
+    if ((!fixed.empty() && fixed[v] != 0) || neighbours[v].empty()) continue;
+    std::vector<std::pair<std::uint16_t, double>> influences;
+    for (std::size_t j = 0; j < joint_count; ++j) {
+      if (w[v * joint_count + j] > 0.0f) {
+        influences.emplace_back(static_cast<std::uint16_t>(j), w[v * joint_count + j]);
+      }
+    }
+    skin[v] = strongest_influences(std::move(influences));
+  }
+}
+
+void transform_skeleton(Skeleton& skeleton, const Eigen::Affine3d& transform) {
+  for (Joint& j : skeleton.joints) j.position = transform * j.position;
+}
+
+SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
+  const std::vector<std::string> names = skin_property_names();
+  std::vector<std::vector<double>> columns;
+  SkinnedMesh out;
+  out.mesh = read_mesh_columns(path, names, columns);
+  out.skin.resize(out.mesh.vertex_count());
+  for (std::size_t v = 0; v < out.skin.size(); ++v) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      const double joint = columns[k][v];
+      if (!(joint >= 0.0 && joint <= static_cast<double>(kMaxJoints) &&
+            joint == std::floor(joint))) {
+        throw SkinError(fmt::format("{}: vertex {}: joint{} = {} is not a joint index",
+                                    path.string(), v, k, joint));
+      }
+      out.skin[v].joints[k] = static_cast<std::uint16_t>(joint);
+      out.skin[v].weights[k] = static_cast<float>(columns[kSkinInfluences + k][v]);
+    }
+  }
+  check_skin(out.skin, out.mesh.vertex_count(), kMaxJoints, path.string());
+  return out;
+}
+
+void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
+                        const SkinWeights& skin) {
+  const std::vector<std::string> names = skin_property_names();
+  std::vector<VertexColumn> columns(names.size());
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    columns[c].name = names[c];
+    columns[c].type =
+        c < kSkinInfluences ? VertexColumn::Type::kUInt16 : VertexColumn::Type::kFloat32;
+    columns[c].values.resize(skin.size());
+  }
+  for (std::size_t v = 0; v < skin.size(); ++v) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      columns[k].values[v] = skin[v].joints[k];
+      columns[kSkinInfluences + k].values[v] = skin[v].weights[k];
+    }
+  }
+  WriteOptions options;
+  options.columns = columns;
+  write_mesh(path, mesh, options);
+}
+
+}  // namespace booth::core
