@@ -49,8 +49,8 @@ grep -q "gpio.body_button = \"GPIO27\": needs pipeline.bodies with two or more b
 out=$(expect_exit 3 "$boothd" --set 'pipeline.bodies=["female", "giraffe"]' --print-config)
 grep -q 'pipeline.bodies: "giraffe": no such body in .*(the choices: female, makehuman, male)' <<<"$out" ||
   fail "$out"
-out=$(expect_exit 3 "$boothd" --set 'pipeline.bodies=["female", "male"]' --print-config)
-grep -q 'pipeline.body = "makehuman": must be one of pipeline.bodies' <<<"$out" || fail "$out"
+out=$(expect_exit 3 "$boothd" --set 'pipeline.bodies=["male", "makehuman"]' --print-config)
+grep -q 'pipeline.body = "female": must be one of pipeline.bodies' <<<"$out" || fail "$out"
 out=$(expect_exit 3 "$boothd" --set 'pipeline.bodies=["male", "male"]' --print-config)
 grep -q 'pipeline.bodies\[1\] = "male": is named twice' <<<"$out" || fail "$out"
 out=$(expect_exit 3 "$boothd" --set gpio.body_button=GPIO17 --set 'pipeline.bodies=["female", "male"]' \

@@ -119,9 +119,9 @@ refused 3 'pipeline\.body_template = "/nonexistent\.toml": no such file' \
 refused 3 'pipeline\.body = "giraffe": no such body in .*bodies \(the choices: female, makehuman, male\)' \
   "$boothd" --set pipeline.body=giraffe --print-config
 refused 3 'pipeline\.require_rig = true: the body template ".*makehuman\.toml" has no \[rig\]' \
-  "$boothd" --set pipeline.require_rig=true --print-config
-"$boothd" --set pipeline.require_rig=true --set pipeline.body=female --print-config > /dev/null ||
-  fail "require_rig refused a rigged body"
+  "$boothd" --set pipeline.require_rig=true --set pipeline.body=makehuman --print-config
+"$boothd" --set pipeline.require_rig=true --print-config > /dev/null ||
+  fail "require_rig refused the default body, which is rigged"
 printed=$("$boothd" --set pipeline.body=male --print-config)
 grep -q '^body = "male"' <<<"$printed" || fail "print-config does not show the body picked: $printed"
 grep -q '^body_template = ".*bodies/male/male.toml"' <<<"$printed" ||

@@ -63,10 +63,10 @@ if [[ ${BOOTH_REPLAY_FIRST_SCAN_ONLY:-} == 1 ]]; then
   echo "replay: first scan only (BOOTH_REPLAY_FIRST_SCAN_ONLY=1): 2. and 3. left out"
 else
   # The states, in order (boothd logs every transition).
-  # The second visitor picks the rigged female body (the first got the default).
+  # The second scan is on the static body (the first got the default, rigged one).
   log=$(expect_exit 0 "$boothd" --replay "$tmp/rec.oni" --gpio-sim "start@0.5s" --media "$tmp/stick" \
     --spool "$tmp/spool" --exit-when-idle --led-log "$tmp/leds2.log" "${small[@]}" \
-    --set pipeline.body=female)
+    --set pipeline.body=makehuman)
   seq=$(printf '%s\n' "$log" | sed -n 's/.*boothd: \([A-Za-z]*\) --\([a-z-]*\)--> \([A-Za-z]*\).*/\1>\3/p' |
     awk -F'>' '$1 != $2' | tr '\n' ' ')
   [[ $seq == "Idle>Capturing Capturing>Processing Processing>Exporting Exporting>Done "* ]] ||
@@ -98,8 +98,9 @@ else
   # 2. The second scan was appended to index.json.
   n=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["sets"]))' "$lib/index.json")
   [[ $n == 2 ]] || fail "index.json lists $n sets after two scans"
-  # The first set is static and says so; the second is rigged, with its clips in the manifest.
-  grep -q "pipeline: rig: rig.game_engine, 53 joints" <<<"$log" || fail "no rig logged: $log"
+  # The first set is rigged, with its clips in the manifest; the second is static and says so.
+  grep -q "pipeline: rig: none (the body template has no \[rig\]): a static avatar" <<<"$log" ||
+    fail "the static body's scan does not say it is static: $log"
   python3 - "$lib" "$set_dir" <<'EOF' || fail "manifest rig check failed"
 import json, os, sys
 lib, first = sys.argv[1], sys.argv[2]
@@ -107,10 +108,10 @@ sets = sorted(d for d in os.listdir(lib) if d.startswith("scan-"))
 second = [os.path.join(lib, d) for d in sets if os.path.join(lib, d) != first][0]
 m1 = json.load(open(os.path.join(first, "manifest.json")))
 m2 = json.load(open(os.path.join(second, "manifest.json")))
-assert m1["rig"] is None and m1["template"] == "makehuman", (m1["rig"], m1["template"])
-assert m2["template"] == "female", m2["template"]
-assert m2["rig"]["name"] == "rig.game_engine" and len(m2["rig"]["joints"]) == 53, m2["rig"]
-assert [a["name"] for a in m2["rig"]["animations"]] == ["walk", "idle"], m2["rig"]
+assert m1["template"] == "female", m1["template"]
+assert m1["rig"]["name"] == "rig.game_engine" and len(m1["rig"]["joints"]) == 53, m1["rig"]
+assert [a["name"] for a in m1["rig"]["animations"]] == ["walk", "idle"], m1["rig"]
+assert m2["rig"] is None and m2["template"] == "makehuman", (m2["rig"], m2["template"])
 EOF
 
   # 3. No stick: Error "stick missing", the job kept in the spool (built); exported once a stick is

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# booth template from the command line: help, the shipped default remade byte for byte, the
+# booth template from the command line: help, the shipped bodies remade byte for byte, the
 # report, a plane cut, and the errors (exit codes, messages that name the input, no file left).
 # usage: template.sh BOOTH DATA_DIR
 set -euo pipefail
@@ -20,7 +20,7 @@ for flag in --cut-plane --cut-height --search --units --up --front --name --lice
   grep -q -- "$flag" "$tmp/help.txt" || fail "booth template --help does not document $flag"
 done
 
-# The shipped default, remade with the command config/bodies/README.md gives: the same bytes.
+# The static body, remade with the command config/bodies/README.md gives: the same bytes.
 licence="CC0 1.0 Universal: MakeHuman base mesh, makehumancommunity/makehuman, makehuman/data/3dobjs/base.obj (see that repository's LICENSE.ASSETS.md)"
 mkdir "$tmp/default"
 "$booth" template "$body" "$tmp/default/makehuman.toml" --cut-height 5.95 --units dm \

@@ -2,7 +2,7 @@
 // Body templates: the TOML file's parser and validator (config/body_template.hpp), every error
 // message checked whole with its line and column counted by hand in the file above it; axes,
 // units and the booth frame (core/frame.hpp); loading a template's mesh (core/head.hpp), the
-// shipped default included; and aligning a head's neck loop to a template's neck hole.
+// shipped static body included; and aligning a head's neck loop to a template's neck hole.
 
 #include <gtest/gtest.h>
 
@@ -324,7 +324,7 @@ TEST(BoothFrame, TemplateNeckInTheBoothFrame) {
 // ---------------------------------------------------------------------------------------------
 // Loading a template's mesh.
 
-// The shipped default: config/bodies/makehuman (see its README): clean, one component, one
+// The shipped static body: config/bodies/makehuman (see its README): clean, one component, one
 // boundary loop at the neck, agreeing with its TOML.
 TEST(LoadTemplate, ShippedMakeHuman) {
   const BodyTemplate t = config::load_body_template(shipped_template());

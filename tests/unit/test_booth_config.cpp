@@ -200,8 +200,8 @@ TEST(BoothConfig, PrintedSettingsReadBackToTheSame) {
   // A body of the library reads back as the same name, found in the reading booth's library.
   BoothConfig back = default_booth_config("/elsewhere");
   apply_booth_config_text(back, to_toml(c), "printed.toml", "/");
-  EXPECT_EQ(back.pipeline.body, "makehuman");
-  EXPECT_EQ(back.pipeline.body_template, "/elsewhere/bodies/makehuman/makehuman.toml");
+  EXPECT_EQ(back.pipeline.body, "female");
+  EXPECT_EQ(back.pipeline.body_template, "/elsewhere/bodies/female/female.toml");
   // Everything else, a template of one's own included, reads back to the same (the library folder
   // is the installation's, not a setting).
   apply_booth_override(c, "pipeline.body_template=/etc/booth/bodies/mine/mine.toml", "/");

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -340,6 +341,25 @@ TEST(ShippedBodies, FemaleAndMaleDiffer) {
       (male.rig->skeleton.joints[*hand].position - female.rig->skeleton.joints[*hand].position)
           .norm(),
       0.03);
+}
+
+TEST(ShippedBodies, ARigTheWalkCannotMoveIsRefusedWhenTheTemplateLoads) {
+  const TempDir tmp;
+  for (const char* f : {"female.ply", "female-head.ply"}) {
+    fs::copy_file(kBodies / "female" / f, tmp.path() / f);
+  }
+  std::ifstream in(kBodies / "female" / "female.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (std::size_t at = 0; (at = text.find("\"thigh_l\"", at)) != std::string::npos; ++at) {
+    text.replace(at, 9, "\"femur_l\"");
+  }
+  write_text(tmp.path() / "female.toml", text);
+  const std::string why = error_of([&] {
+    static_cast<void>(load_template(config::load_body_template(tmp.path() / "female.toml")));
+  });
+  EXPECT_NE(why.find("female.ply: [rig]: walk: the skeleton has no joint 'thigh_l'"),
+            std::string::npos)
+      << why;
 }
 
 TEST(ShippedBodies, TheStaticTemplateHasNoRig) {

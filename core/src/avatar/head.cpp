@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "booth/core/animation.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -90,6 +91,11 @@ TemplateRigging load_rigging(const config::TemplateRig& rig, SkinWeights body_sk
   out.skeleton = skeleton_of(rig);
   check_skeleton(out.skeleton, rig.head_path.parent_path().string() + " [rig]");
   transform_skeleton(out.skeleton, to_booth);
+  try {
+    static_cast<void>(walk_cycle(out.skeleton));  // every rigged set carries the walk
+  } catch (const SkinError& e) {
+    throw TemplateError(body_name + ": [rig]: " + e.what());
+  }
   check_skin(body_skin, body.vertex_count(), out.skeleton.size(), body_name);
   out.skin = std::move(body_skin);
   SkinnedMesh head = read_skinned_mesh(rig.head_path);

@@ -90,8 +90,8 @@ struct PipelineSettings {
   // bodies/NAME/NAME.toml), or a template file of the technician's own (body_template). Setting
   // either sets the other: body_template to the library's file, or body to "" (not from the
   // library); the last one set wins, so `--set pipeline.body=male` overrides the file's choice.
-  std::string body = "makehuman";
-  std::filesystem::path body_template = "bodies/makehuman/makehuman.toml";
+  std::string body = "female";
+  std::filesystem::path body_template = "bodies/female/female.toml";
   std::filesystem::path body_library = "bodies";  // not a key: the installed library
   // The bodies a visitor steps through with gpio.body_button, in order; `body` is the one each
   // scan starts from and must be one of them. Empty: only `body` (no choice at the booth).

@@ -81,7 +81,8 @@ struct LoadedTemplate {
 // "body.ply: the template mesh is closed: a body template needs exactly one boundary loop, its
 // neck hole"; core::MeshIoError for a mesh that cannot be read. With [rig], also reads both meshes'
 // skins and checks them against the skeleton (SkinError naming the file: a joint index beyond the
-// skeleton, weights not summing to 1, a mesh without the weight properties).
+// skeleton, weights not summing to 1, a mesh without the weight properties), and TemplateError for
+// a skeleton the walk cannot move (animation.hpp: it lacks the pelvis, a thigh or a calf).
 [[nodiscard]] LoadedTemplate load_template(const config::BodyTemplate& tpl);
 
 // A neck plane from the head's own frame: perpendicular to `up`, at `fraction` of the head's
