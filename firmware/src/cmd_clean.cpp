@@ -17,6 +17,7 @@
 #include "booth/core/clean.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/skin.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -79,7 +80,8 @@ void run_clean(CleanOptions& opt) {
                             ": write: OFF output is not supported; use .ply or .obj");
   }
 
-  core::TriMesh mesh = core::read_mesh(opt.input);
+  const core::SkinnedMesh input = core::read_mesh_and_skin(opt.input);
+  core::TriMesh mesh = input.mesh;
   const std::size_t input_vertices = mesh.vertex_count();
   const auto cleaned_start = Clock::now();
   const core::CleanReport r = core::clean(mesh, opt.params);
@@ -90,7 +92,10 @@ void run_clean(CleanOptions& opt) {
   }
   const double clean_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - cleaned_start).count();
-  core::write_mesh(opt.output, mesh);
+  // A skinned input keeps its skin (the cleaner's moved and new vertices interpolated).
+  if (!core::write_mesh_keeping_skin(opt.output, mesh, input) && !input.skin.empty()) {
+    spdlog::warn("clean: {} holds no skin weights: write a .ply to keep them", opt.output.string());
+  }
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 
   fmt::print("{} -> {}: {} -> {} faces, {} -> {} vertices\n", opt.input.string(),

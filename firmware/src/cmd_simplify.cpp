@@ -14,6 +14,7 @@
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/simplify.hpp"
+#include "booth/core/skin.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -39,7 +40,8 @@ void run_simplify(const SimplifyOptions& o) {
   const auto t0 = Clock::now();
   check_outputs({o.in, o.mask},
                 {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
-  core::TriMesh mesh = core::read_mesh(o.in);
+  const core::SkinnedMesh input = core::read_mesh_and_skin(o.in);
+  core::TriMesh mesh = input.mesh;
   core::SimplifyParams params;
   params.target_faces = o.faces;
   params.rate = o.rate;
@@ -57,7 +59,10 @@ void run_simplify(const SimplifyOptions& o) {
     params.preserve = preserve;
   }
   const core::SimplifyReport r = core::simplify(mesh, params);
-  core::write_mesh(o.out, mesh, core::WriteOptions{.binary = !o.ascii, .columns = {}});
+  // A skinned input keeps its skin: survivors their own, moved vertices (--placement) interpolated.
+  if (!core::write_mesh_keeping_skin(o.out, mesh, input, !o.ascii) && !input.skin.empty()) {
+    spdlog::warn("simplify: {} holds no skin weights: write a .ply to keep them", o.out);
+  }
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   std::printf(

@@ -115,6 +115,12 @@ grep -q "rig: rig.game_engine, 53 joints, four weights on every vertex" "$tmp/ri
 grep -q "rig: none (the body template has no \[rig\]): a static avatar" "$tmp/static.txt" ||
   fail "the static fusion does not say it is static: $(cat "$tmp/static.txt")"
 "$booth" lod "$tmp/rigged.ply" "$tmp/rigset" --rig "$female" > /dev/null
+# booth clean and booth simplify keep a skinned PLY's skin: the result still makes a rigged set.
+"$booth" clean "$tmp/rigged.ply" "$tmp/rigged-clean.ply" > /dev/null
+"$booth" simplify "$tmp/rigged-clean.ply" "$tmp/rigged-small.ply" --faces 8000 \
+  --placement quadric > /dev/null 2>&1
+"$booth" lod "$tmp/rigged-small.ply" "$tmp/rigset-small" --rig "$female" > /dev/null ||
+  fail "the cleaned and simplified rigged avatar lost its skin"
 python3 - "$tmp/rigset/manifest.json" <<'EOF' || fail "the rigged set's manifest has no rig"
 import json, sys
 m = json.load(open(sys.argv[1]))

@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -26,11 +28,15 @@
 #include "booth/core/animation.hpp"
 #include "booth/core/avatar.hpp"
 #include "booth/core/file_io.hpp"
+#include "booth/core/gltf_writer.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/skin.hpp"
+#include "booth/ui/crowd.hpp"
+#include "booth/ui/image.hpp"
+#include "booth/ui/renderer.hpp"
 #include "test_support.hpp"
 
 namespace booth::core {
@@ -338,6 +344,82 @@ TEST_F(RiggedAvatar, TheSetsFilesPassTheValidatorAndPlayInThreeJs) {
   std::printf("%s", three.c_str());
   EXPECT_TRUE(WIFEXITED(played) && WEXITSTATUS(played) == 0) << three;
   fs::remove_all(dir);
+}
+
+// The crowd's skinning on the GPU (ui/renderer.hpp, upload_skinned_mesh) against the CPU's
+// pose_mesh, on the female body seen from its side: in the bind pose it draws as the static mesh,
+// in a pose of the walk as the mesh posed on the CPU, and the two poses differ.
+TEST(SkinnedRender, TheGpuPosesTheBodyAsTheCpuDoes) {
+  std::unique_ptr<ui::Renderer> r;
+  try {
+    r = std::make_unique<ui::Renderer>();
+  } catch (const ui::NoDisplayError& e) {
+    if (test::require_tools()) FAIL() << "no EGL display: " << e.what();
+    GTEST_SKIP() << "no EGL display: " << e.what();
+  }
+  const LoadedTemplate body = load_body("female");
+  const Skeleton& s = body.rig->skeleton;
+  const AnimationClip walk = walk_cycle(s);
+  std::vector<Eigen::Matrix4f> poses(s.size(), Eigen::Matrix4f::Identity());
+  const std::vector<Eigen::Matrix4f> stride = skinning_matrices(s, walk, walk.duration_s / 4.0);
+  poses.insert(poses.end(), stride.begin(), stride.end());
+  const ui::SkinnedUpload skin{&body.rig->skin, s.size(), poses};
+  const ui::MeshId skinned = r->upload_skinned_mesh(body.mesh, skin);
+  const ui::MeshId still = r->upload_mesh(body.mesh);
+  const ui::MeshId posed_on_cpu = r->upload_mesh(pose_mesh(body.mesh, body.rig->skin, stride));
+
+  auto draw = [&](ui::MeshId mesh, float pose) {
+    ui::Scene scene;
+    scene.eye = Vec3f(4.0f, 0.2f, 0.0f);  // from the avatar's left: the legs apart in a stride
+    scene.target = Vec3f(0.0f, 0.0f, 0.0f);
+    scene.fov_y_deg = 30.0;
+    scene.batches.push_back({mesh, {ui::Instance{0.0f, 0.0f, 0.0f, 1.0f, pose}}, {}});
+    ui::Image out;
+    static_cast<void>(r->draw_scene(scene, 160, 240, &out));
+    return out;
+  };
+  const ui::Image bind = draw(skinned, 0.0f);
+  const ui::Image step = draw(skinned, 1.0f);
+  EXPECT_GT(ui::ssim(bind, draw(still, 0.0f), 0, 0, 160, 240), 0.99);
+  EXPECT_GT(ui::ssim(step, draw(posed_on_cpu, 0.0f), 0, 0, 160, 240), 0.99);
+  EXPECT_LT(ui::ssim(bind, step, 0, 0, 160, 240), 0.95);
+  const ui::SkinnedUpload no_pose{&body.rig->skin, s.size(), {}};
+  EXPECT_THROW(static_cast<void>(r->upload_skinned_mesh(body.mesh, no_pose)),
+               std::invalid_argument);
+}
+
+TEST_F(RiggedAvatar, AGlbsSkinReadsBackAsWritten) {
+  const Skeleton& s = avatar_->rig->skeleton;
+  const std::vector<AnimationClip> clips = {walk_cycle(s)};
+  const GltfRig rig{&s, clips};
+  const GltfLevel level{"lod0", &avatar_->mesh, &avatar_->rig->skin};
+  const std::string glb = encode_glb(level, &rig);
+  const std::optional<GlbSkin> back = decode_glb_skin(glb);
+  ASSERT_TRUE(back.has_value());
+  ASSERT_EQ(back->skeleton.size(), s.size());
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    EXPECT_EQ(back->skeleton.joints[j].name, s.joints[j].name);
+    EXPECT_EQ(back->skeleton.joints[j].parent, s.joints[j].parent);
+    EXPECT_LT((back->skeleton.joints[j].position - s.joints[j].position).norm(), 1e-5);
+  }
+  // The avatar has no unreferenced vertex: the file's vertices are the avatar's, in order.
+  ASSERT_EQ(back->skin.size(), avatar_->rig->skin.size());
+  EXPECT_EQ(back->skin, avatar_->rig->skin);
+  EXPECT_FALSE(decode_glb_skin(encode_glb(avatar_->mesh, "static")).has_value());
+}
+
+TEST(CrowdWalk, AgentsCountTheMetresTheyWalk) {
+  ui::CrowdSimulation sim(ui::teaching_building(), 50, 1, 7);
+  for (int i = 0; i < 30; ++i) sim.step(1.0f / 30.0f);
+  float walked = 0.0f;
+  for (const ui::Agent& a : sim.agents()) {
+    EXPECT_GE(a.gait_start, 0.0f);
+    EXPECT_LT(a.gait_start, 1.0f);
+    walked += a.walked;
+  }
+  // About a second at 1.1-1.5 m/s, from standing, some of them pushed and blocked.
+  EXPECT_GT(walked / 50.0f, 0.3f);
+  EXPECT_LT(walked / 50.0f, 2.1f);
 }
 
 TEST(StaticAvatar, ATemplateWithoutARigGivesOneAndSaysSo) {

@@ -160,6 +160,32 @@ TEST(Skin, SkinnedPlyRoundTripsAndAMeshWithoutWeightsIsAClearError) {
             std::string::npos);
 }
 
+TEST(Skin, ToolsThatChangeAMeshKeepItsSkin) {
+  const TempDir tmp;
+  const fs::path skinned = tmp.path() / "sq.ply";
+  const fs::path plain = tmp.path() / "plain.ply";
+  write_skinned_mesh(skinned, square(), square_skin());
+  write_mesh(plain, square());
+  EXPECT_EQ(read_mesh_and_skin(skinned).skin, square_skin());
+  EXPECT_TRUE(read_mesh_and_skin(plain).skin.empty());
+  EXPECT_THROW(static_cast<void>(read_mesh_and_skin(tmp.path() / "none.ply")), MeshIoError);
+
+  // A changed copy (one vertex moved to the middle of an edge) keeps its skin, interpolated.
+  const SkinnedMesh source = read_mesh_and_skin(skinned);
+  TriMesh changed = source.mesh;
+  changed.positions[3] = Vec3f(0.0f, 0.5f, 0.0f);
+  const fs::path out = tmp.path() / "out.ply";
+  EXPECT_TRUE(write_mesh_keeping_skin(out, changed, source));
+  const SkinnedMesh back = read_skinned_mesh(out);
+  EXPECT_EQ(back.skin[0], source.skin[0]);
+  EXPECT_NEAR(back.skin[3].weights[0], 0.5f, 1e-5);
+  // No skin to keep, or a format that cannot hold one: the mesh alone.
+  EXPECT_FALSE(write_mesh_keeping_skin(tmp.path() / "out.obj", changed, source));
+  EXPECT_FALSE(
+      write_mesh_keeping_skin(tmp.path() / "out2.ply", changed, SkinnedMesh{square(), {}}));
+  EXPECT_TRUE(read_mesh_and_skin(tmp.path() / "out2.ply").skin.empty());
+}
+
 TEST(Skin, ColumnsThatDoNotFitTheirTypeAreNotWritten) {
   const TempDir tmp;
   VertexColumn c{"joint0", VertexColumn::Type::kUInt16, {0, 1, 70000, 2}};

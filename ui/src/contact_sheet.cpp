@@ -162,10 +162,21 @@ LoadedSet load_set(const std::filesystem::path& set_dir) {
   for (const core::ManifestLevel& l : set.manifest_levels) {
     const std::filesystem::path file = set_dir / l.glb;
     try {
-      set.meshes.push_back(core::decode_glb(core::read_whole_file(file)));
+      const std::string bytes = core::read_whole_file(file);
+      set.meshes.push_back(core::decode_glb(bytes));
+      std::optional<core::GlbSkin> skin = core::decode_glb_skin(bytes);
+      if (skin && skin->skin.size() == set.meshes.back().vertex_count()) {
+        if (!set.skeleton) set.skeleton = std::move(skin->skeleton);
+        set.skins.push_back(std::move(skin->skin));
+      }
     } catch (const core::MeshIoError& e) {
       throw core::MeshIoError(file.string() + ": read: " + e.what());
     }
+  }
+  // Rigged only when every level is: a set mixing skinned and static levels is drawn static.
+  if (set.skins.size() != set.meshes.size()) {
+    set.skins.clear();
+    set.skeleton.reset();
   }
   return set;
 }

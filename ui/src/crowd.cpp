@@ -4,6 +4,8 @@
 
 #include "booth/ui/crowd.hpp"
 
+#include "booth/core/animation.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -202,6 +204,7 @@ CrowdSimulation::CrowdSimulation(const FloorPlan& plan, std::size_t agents, std:
     ag.type = static_cast<std::uint32_t>(a % types);
     ag.speed = rng.uniform(1.1f, 1.5f);
     ag.heading = rng.uniform(-3.14159f, 3.14159f);
+    ag.gait_start = rng.uniform(0.0f, 1.0f);
     // Rejection sampling for a free spot 0.5 m from the others placed so far (up to 20 tries).
     for (int attempt = 0; attempt < 20; ++attempt) {
       const Rect& room = plan.rooms[std::size_t(rng.next() % plan.rooms.size())];
@@ -322,6 +325,7 @@ void CrowdSimulation::step(float dt) {
     } else {
       n.vx = n.vz = 0;
     }
+    n.walked = ag.walked + std::hypot(n.x - ag.x, n.z - ag.z);
     if (n.vx * n.vx + n.vz * n.vz > 0.01f) n.heading = std::atan2(n.vx, n.vz);
     const int nc = cell(n.x, n.z);
     n.out = nc >= 0 && exit_[std::size_t(nc)] != 0;
@@ -352,6 +356,11 @@ CrowdSet crowd_set(const LoadedSet& set) {
     out.switch_m.push_back(i < set.manifest_levels.size() ? set.manifest_levels[i].switch_distance_m
                                                           : 0.0);
   }
+  if (set.skeleton) {
+    out.skeleton = *set.skeleton;
+    for (core::Joint& j : out.skeleton->joints) j.position += shift.cast<double>();
+    out.skins = set.skins;
+  }
   return out;
 }
 
@@ -361,6 +370,42 @@ CameraPose crowd_camera(double t, double height_m, double offset_m) {
   return {{x, static_cast<float>(height_m), static_cast<float>(-offset_m)},
           {x + 25.0f, 0.0f, 0.0f}};
 }
+
+namespace {
+
+// Every level of a set on the GPU: skinned in kWalkPoses poses of its walk when it is rigged
+// (`stride_m` then its walk's stride), else static (`stride_m` 0).
+std::vector<MeshId> upload_levels(Renderer& renderer, const CrowdSet& set, float& stride_m) {
+  std::vector<MeshId> ids;
+  stride_m = 0.0f;
+  if (!set.skeleton || set.skins.size() != set.levels.size()) {
+    for (const core::TriMesh& m : set.levels) ids.push_back(renderer.upload_mesh(m));
+    return ids;
+  }
+  const core::AnimationClip walk = core::walk_cycle(*set.skeleton);
+  std::vector<Eigen::Matrix4f> poses;
+  for (std::size_t k = 0; k < kWalkPoses; ++k) {
+    const double t = walk.duration_s * static_cast<double>(k) / static_cast<double>(kWalkPoses);
+    const std::vector<Eigen::Matrix4f> m = core::skinning_matrices(*set.skeleton, walk, t);
+    poses.insert(poses.end(), m.begin(), m.end());
+  }
+  for (std::size_t l = 0; l < set.levels.size(); ++l) {
+    const SkinnedUpload skin{&set.skins[l], set.skeleton->size(), poses};
+    ids.push_back(renderer.upload_skinned_mesh(set.levels[l], skin));
+  }
+  stride_m = static_cast<float>(walk.stride_m);
+  return ids;
+}
+
+// The pose an agent is drawn in: its place in the stride (0 for a static set).
+float walk_pose(const Agent& a, float stride_m) {
+  if (stride_m <= 0.0f) return 0.0f;
+  const float phase = a.gait_start + a.walked / stride_m;
+  const float frac = phase - std::floor(phase);
+  return std::min(std::floor(frac * float(kWalkPoses)), float(kWalkPoses - 1));
+}
+
+}  // namespace
 
 CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, const FloorPlan& plan,
                          const CrowdRunOptions& o) {
@@ -376,13 +421,12 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
   std::vector<std::vector<MeshId>> ids(sets.size());
   std::vector<std::vector<float>> radius(sets.size());  // bounding sphere about the mid-height
   std::vector<float> mid_height(sets.size());
+  std::vector<float> stride_m(sets.size(), 0.0f);  // 0: a static set
   for (std::size_t s = 0; s < sets.size(); ++s) {
     const core::Aabb box = core::bounding_box(sets[s].levels[0]);
     mid_height[s] = 0.5f * box.max.y();
-    for (const core::TriMesh& m : sets[s].levels) {
-      ids[s].push_back(renderer.upload_mesh(m));
-      radius[s].push_back(0.5f * box.diagonal());
-    }
+    ids[s] = upload_levels(renderer, sets[s], stride_m[s]);
+    radius[s].assign(sets[s].levels.size(), 0.5f * box.diagonal());
   }
   if (!o.out_dir.empty()) std::filesystem::create_directories(o.out_dir);
 
@@ -419,7 +463,8 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
       if (!view.sees(centre, radius[a.type][0])) continue;
       const double d = (centre - pose.eye).norm();
       const std::size_t level = choose_level(sets[a.type].switch_m, d, o.mode);
-      per[a.type][level].instances.push_back({a.x, a.z, a.heading, 1.0f});
+      per[a.type][level].instances.push_back(
+          {a.x, a.z, a.heading, 1.0f, walk_pose(a, stride_m[a.type])});
       per_level[level] += 1.0;
     }
     scene.batches.clear();

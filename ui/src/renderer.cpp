@@ -118,6 +118,38 @@ void main() {
 }
 )";
 
+// The crowd's skinned meshes: the same, after linear blend skinning with the instance's pose
+// (joint j's matrix of pose r: texels 4j .. 4j+3 of row r, its columns).
+constexpr const char* kSkinnedVertexShader = R"(#version 300 es
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec4 a_instance;  // x, z, heading, scale
+layout(location = 3) in uvec4 a_joints;
+layout(location = 4) in vec4 a_weights;
+layout(location = 5) in float a_pose;
+uniform mat4 u_view_projection;
+uniform mat3 u_view_rotation;
+uniform highp sampler2D u_poses;
+out vec3 v_normal;
+mat4 bone(uint j, int row) {
+  int x = int(j) * 4;
+  return mat4(texelFetch(u_poses, ivec2(x, row), 0), texelFetch(u_poses, ivec2(x + 1, row), 0),
+              texelFetch(u_poses, ivec2(x + 2, row), 0), texelFetch(u_poses, ivec2(x + 3, row), 0));
+}
+void main() {
+  int row = int(a_pose + 0.5);
+  mat4 skin = a_weights.x * bone(a_joints.x, row) + a_weights.y * bone(a_joints.y, row) +
+              a_weights.z * bone(a_joints.z, row) + a_weights.w * bone(a_joints.w, row);
+  vec3 local = (skin * vec4(a_position, 1.0)).xyz;
+  vec3 normal = mat3(skin) * a_normal;
+  float c = cos(a_instance.z), s = sin(a_instance.z);
+  mat3 turn = mat3(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c);
+  vec3 p = turn * (local * a_instance.w) + vec3(a_instance.x, 0.0, a_instance.y);
+  v_normal = u_view_rotation * (turn * normal);
+  gl_Position = u_view_projection * vec4(p, 1.0);
+}
+)";
+
 constexpr int kSamples = 4;
 constexpr std::size_t kVertexCache = 16;  // vertices; what Tipsify orders faces for
 constexpr double kFovYDeg = 30.0;
@@ -216,7 +248,30 @@ struct GpuMesh {
   gl::Buffer vertices, indices, instances;
   std::size_t faces = 0;
   GLenum cull = GL_NONE;  // the faces that cannot be seen: GL_BACK, GL_FRONT or none
+  bool skinned = false;   // upload_skinned_mesh: joints and weights, and its poses' texture
+  gl::Buffer skin;
+  gl::Texture poses;
 };
+
+// The checks of a skinned upload (see renderer.hpp).
+void check_skinned(const core::TriMesh& mesh, const SkinnedUpload& s) {
+  if (s.skin == nullptr || s.skin->size() != mesh.positions.size()) {
+    throw std::invalid_argument("upload skinned mesh: one skin a vertex is needed");
+  }
+  if (s.joints == 0 || s.poses.empty() || s.poses.size() % s.joints != 0) {
+    throw std::invalid_argument("upload skinned mesh: " + std::to_string(s.poses.size()) +
+                                " matrices are not whole poses of " + std::to_string(s.joints) +
+                                " joints");
+  }
+  for (const core::VertexSkin& v : *s.skin) {
+    for (std::size_t k = 0; k < core::kSkinInfluences; ++k) {
+      if (v.weights[k] > 0.0f && v.joints[k] >= s.joints) {
+        throw std::invalid_argument("upload skinned mesh: joint " + std::to_string(v.joints[k]) +
+                                    " beyond the " + std::to_string(s.joints) + " of the poses");
+      }
+    }
+  }
+}
 
 // The multisampled framebuffer and its resolve target, kept while the size stays.
 struct Target {
@@ -296,12 +351,19 @@ struct GlState {
   std::string description;
   gl::Program instanced;
   GLint i_view_projection = -1, i_view_rotation = -1, i_clay = -1;
+  gl::Program skinned;
+  GLint s_view_projection = -1, s_view_rotation = -1, s_clay = -1, s_poses = -1;
   std::vector<std::unique_ptr<GpuMesh>> meshes;  // by MeshId - 1; null once released
   std::optional<Target> scene_target;
 
   GlState() {
     program = gl::build_program(kVertexShader, kFragmentShader);
     instanced = gl::build_program(kInstancedVertexShader, kFragmentShader);
+    skinned = gl::build_program(kSkinnedVertexShader, kFragmentShader);
+    s_view_projection = glGetUniformLocation(skinned.get(), "u_view_projection");
+    s_view_rotation = glGetUniformLocation(skinned.get(), "u_view_rotation");
+    s_clay = glGetUniformLocation(skinned.get(), "u_clay");
+    s_poses = glGetUniformLocation(skinned.get(), "u_poses");
     i_view_projection = glGetUniformLocation(instanced.get(), "u_view_projection");
     i_view_rotation = glGetUniformLocation(instanced.get(), "u_view_rotation");
     i_clay = glGetUniformLocation(instanced.get(), "u_clay");
@@ -413,6 +475,56 @@ struct GlState {
     return static_cast<MeshId>(meshes.size());
   }
 
+  // upload(), then the skin (joints and weights a vertex, in the vertex order the mesh keeps) and
+  // the poses' texture, and the attributes the skinned program reads.
+  MeshId upload_skinned(const core::TriMesh& mesh, const SkinnedUpload& s) {
+    const MeshId id = upload(mesh);
+    GpuMesh& m = *meshes[id - 1];
+    m.skinned = true;
+    struct SkinVertex {
+      std::uint16_t joints[4];
+      float weights[4];
+    };
+    std::vector<SkinVertex> data(mesh.positions.size());
+    for (std::size_t v = 0; v < data.size(); ++v) {
+      for (std::size_t k = 0; k < 4; ++k) {
+        data[v].joints[k] = (*s.skin)[v].weights[k] > 0.0f ? (*s.skin)[v].joints[k] : 0;
+        data[v].weights[k] = (*s.skin)[v].weights[k];
+      }
+    }
+    m.skin = gl::make_buffer();
+    glBindVertexArray(m.vao.get());
+    glBindBuffer(GL_ARRAY_BUFFER, m.skin.get());
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(SkinVertex)),
+                 data.data(), GL_STATIC_DRAW);
+    glEnableVertexAttribArray(3);
+    glVertexAttribIPointer(3, 4, GL_UNSIGNED_SHORT, sizeof(SkinVertex), nullptr);
+    glEnableVertexAttribArray(4);
+    glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, sizeof(SkinVertex),
+                          reinterpret_cast<const void*>(offsetof(SkinVertex, weights)));
+    glBindBuffer(GL_ARRAY_BUFFER, m.instances.get());
+    glEnableVertexAttribArray(5);
+    glVertexAttribPointer(5, 1, GL_FLOAT, GL_FALSE, sizeof(Instance),
+                          reinterpret_cast<const void*>(offsetof(Instance, pose)));
+    glVertexAttribDivisor(5, 1);
+    glBindVertexArray(0);
+    // Column-major matrices: joint j's columns are texels 4j .. 4j+3 of its pose's row.
+    const std::size_t rows = s.poses.size() / s.joints;
+    std::vector<float> texels;
+    texels.reserve(16 * s.poses.size());
+    for (const Eigen::Matrix4f& mat : s.poses)
+      texels.insert(texels.end(), mat.data(), mat.data() + 16);
+    m.poses = gl::make_texture();
+    glBindTexture(GL_TEXTURE_2D, m.poses.get());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, static_cast<GLsizei>(4 * s.joints),
+                 static_cast<GLsizei>(rows), 0, GL_RGBA, GL_FLOAT, texels.data());
+    glBindTexture(GL_TEXTURE_2D, 0);
+    gl::check("upload skinned mesh");
+    return id;
+  }
+
   GpuMesh& mesh_of(MeshId id) {
     if (id == 0 || id > meshes.size() || !meshes[id - 1]) {
       throw std::invalid_argument("draw scene: mesh id " + std::to_string(id) + " is not uploaded");
@@ -441,9 +553,14 @@ struct GlState {
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     const Camera cam = look_at(scene.eye, scene.target, scene.fov_y_deg,
                                double(width) / double(height), scene.near_m, scene.far_m);
+    glUseProgram(skinned.get());
+    glUniformMatrix4fv(s_view_projection, 1, GL_FALSE, cam.view_projection.data());
+    glUniformMatrix3fv(s_view_rotation, 1, GL_FALSE, cam.rotation.data());
+    glUniform1i(s_poses, 0);
     glUseProgram(instanced.get());
     glUniformMatrix4fv(i_view_projection, 1, GL_FALSE, cam.view_projection.data());
     glUniformMatrix3fv(i_view_rotation, 1, GL_FALSE, cam.rotation.data());
+    bool skinning = false;  // which program is in use
     SceneStats stats;
     GLenum culling = GL_NONE;  // as set above
     for (const Batch& b : scene.batches) {
@@ -458,12 +575,20 @@ struct GlState {
         }
         culling = m.cull;
       }
+      if (m.skinned != skinning) {
+        glUseProgram(m.skinned ? skinned.get() : instanced.get());
+        skinning = m.skinned;
+      }
+      if (m.skinned) {
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_2D, m.poses.get());
+      }
       glBindVertexArray(m.vao.get());
       glBindBuffer(GL_ARRAY_BUFFER, m.instances.get());
       glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(b.instances.size() * sizeof(Instance)),
                    b.instances.data(), GL_STREAM_DRAW);
-      glUniform3f(i_clay, float(b.colour.r) / 255.0f, float(b.colour.g) / 255.0f,
-                  float(b.colour.b) / 255.0f);
+      glUniform3f(m.skinned ? s_clay : i_clay, float(b.colour.r) / 255.0f,
+                  float(b.colour.g) / 255.0f, float(b.colour.b) / 255.0f);
       glDrawElementsInstanced(GL_TRIANGLES, static_cast<GLsizei>(3 * m.faces), GL_UNSIGNED_INT,
                               nullptr, static_cast<GLsizei>(b.instances.size()));
       ++stats.draw_calls;
@@ -515,7 +640,9 @@ Renderer::~Renderer() {
   impl_->thread.run([this] { impl_->state.reset(); });
 }
 
-MeshId Renderer::upload_mesh(const core::TriMesh& mesh) {
+namespace {
+
+void check_uploadable(const core::TriMesh& mesh) {
   if (mesh.faces.empty()) throw std::invalid_argument("upload mesh: the mesh has no faces");
   for (const core::Face& f : mesh.faces) {
     for (const std::uint32_t v : f) {
@@ -525,7 +652,19 @@ MeshId Renderer::upload_mesh(const core::TriMesh& mesh) {
       }
     }
   }
+}
+
+}  // namespace
+
+MeshId Renderer::upload_mesh(const core::TriMesh& mesh) {
+  check_uploadable(mesh);
   return impl_->thread.run([&] { return impl_->state->upload(mesh); });
+}
+
+MeshId Renderer::upload_skinned_mesh(const core::TriMesh& mesh, const SkinnedUpload& skin) {
+  check_uploadable(mesh);
+  check_skinned(mesh, skin);
+  return impl_->thread.run([&] { return impl_->state->upload_skinned(mesh, skin); });
 }
 
 void Renderer::release_mesh(MeshId id) {

@@ -219,13 +219,10 @@ int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& n
 // them; returns the first joint node's index.
 int add_skeleton(tinygltf::Model& model, const Skeleton& skeleton) {
   const int base = static_cast<int>(model.nodes.size());
-  for (const Joint& j : skeleton.joints) {
+  for (std::size_t j = 0; j < skeleton.size(); ++j) {
     tinygltf::Node node;
-    node.name = j.name;
-    const Vec3d parent_at = j.parent >= 0
-                                ? skeleton.joints[static_cast<std::size_t>(j.parent)].position
-                                : Vec3d::Zero();
-    const Vec3f t = j.position.cast<float>() - parent_at.cast<float>();
+    node.name = skeleton.joints[j].name;
+    const Vec3d t = skeleton.local_offset(j);
     node.translation = {t.x(), t.y(), t.z()};
     model.nodes.push_back(node);
   }
@@ -283,11 +280,7 @@ void add_animation(tinygltf::Model& model, const AnimationClip& clip, const Skel
   }
   if (clip.translated_joint && !clip.translations.empty()) {
     const std::size_t j = *clip.translated_joint;
-    const Joint& joint = skeleton.joints[j];
-    const Vec3d parent_at = joint.parent >= 0
-                                ? skeleton.joints[static_cast<std::size_t>(joint.parent)].position
-                                : Vec3d::Zero();
-    const Vec3f bind = joint.position.cast<float>() - parent_at.cast<float>();
+    const Vec3f bind = skeleton.local_offset(j).cast<float>();
     std::vector<float> t;
     for (const Vec3f& d : clip.translations)
       t.insert(t.end(), {bind.x() + d.x(), bind.y() + d.y(), bind.z() + d.z()});
@@ -450,7 +443,9 @@ const unsigned char* accessor_data(const tinygltf::Model& model, int index, int 
 
 }  // namespace
 
-TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
+namespace {
+
+tinygltf::Model load_glb(std::string_view bytes) {
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
   std::string err, warn;
@@ -459,6 +454,94 @@ TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
                                    static_cast<unsigned int>(bytes.size()))) {
     bad_glb("not a valid .glb: " + (err.empty() ? std::string("unknown reason") : err));
   }
+  return model;
+}
+
+// The skin's joints as a skeleton: names, parents (from the node tree), bind positions.
+Skeleton skeleton_of(const tinygltf::Model& model, const tinygltf::Skin& skin) {
+  Skeleton out;
+  std::vector<int> joint_of(model.nodes.size(), -1);
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+    const int node = skin.joints[j];
+    if (node < 0 || static_cast<std::size_t>(node) >= model.nodes.size())
+      bad_glb("a joint is not a node");
+    joint_of[static_cast<std::size_t>(node)] = static_cast<int>(j);
+  }
+  std::size_t count = 0, stride = 0;
+  int component = 0;
+  const unsigned char* m =
+      accessor_data(model, skin.inverseBindMatrices, TINYGLTF_TYPE_MAT4, count, stride, component);
+  if (component != TINYGLTF_COMPONENT_TYPE_FLOAT || count != skin.joints.size()) {
+    bad_glb("the inverse bind matrices do not fit the joints");
+  }
+  out.joints.resize(skin.joints.size());
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+    out.joints[j].name = model.nodes[static_cast<std::size_t>(skin.joints[j])].name;
+    Eigen::Matrix4f ibm;
+    std::memcpy(ibm.data(), m + j * stride, sizeof(float) * 16);
+    out.joints[j].position = ibm.inverse().col(3).head<3>().cast<double>();
+  }
+  for (std::size_t n = 0; n < model.nodes.size(); ++n) {
+    for (const int child : model.nodes[n].children) {
+      if (child < 0 || static_cast<std::size_t>(child) >= joint_of.size()) continue;
+      if (joint_of[static_cast<std::size_t>(child)] >= 0 && joint_of[n] >= 0) {
+        out.joints[static_cast<std::size_t>(joint_of[static_cast<std::size_t>(child)])].parent =
+            joint_of[n];
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::optional<GlbSkin> decode_glb_skin(std::string_view bytes, std::size_t mesh_index) {
+  const tinygltf::Model model = load_glb(bytes);
+  if (model.skins.empty()) return std::nullopt;
+  if (mesh_index >= model.meshes.size())
+    bad_glb("mesh " + std::to_string(mesh_index) + " asked for");
+  const tinygltf::Mesh& mesh = model.meshes[mesh_index];
+  const auto prim = std::find_if(mesh.primitives.begin(), mesh.primitives.end(), [](const auto& p) {
+    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
+  });
+  if (prim == mesh.primitives.end() || prim->attributes.count("JOINTS_0") == 0 ||
+      prim->attributes.count("WEIGHTS_0") == 0) {
+    return std::nullopt;
+  }
+  GlbSkin out;
+  out.skeleton = skeleton_of(model, model.skins[0]);
+  std::size_t count = 0, stride = 0, wcount = 0, wstride = 0;
+  int component = 0, wcomponent = 0;
+  const unsigned char* j = accessor_data(model, prim->attributes.at("JOINTS_0"), TINYGLTF_TYPE_VEC4,
+                                         count, stride, component);
+  const unsigned char* w = accessor_data(model, prim->attributes.at("WEIGHTS_0"),
+                                         TINYGLTF_TYPE_VEC4, wcount, wstride, wcomponent);
+  if (wcount != count || wcomponent != TINYGLTF_COMPONENT_TYPE_FLOAT ||
+      (component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+       component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)) {
+    bad_glb("JOINTS_0 / WEIGHTS_0 are not unsigned joints and float weights of one count");
+  }
+  out.skin.resize(count);
+  for (std::size_t v = 0; v < count; ++v) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      std::uint16_t joint = 0;
+      if (component == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) {
+        joint = j[v * stride + k];
+      } else {
+        std::memcpy(&joint, j + v * stride + 2 * k, sizeof joint);
+      }
+      float weight = 0.0f;
+      std::memcpy(&weight, w + v * wstride + 4 * k, sizeof weight);
+      if (weight > 0.0f && joint >= out.skeleton.size()) bad_glb("a joint index beyond the skin");
+      out.skin[v].joints[k] = joint;
+      out.skin[v].weights[k] = weight;
+    }
+  }
+  return out;
+}
+
+TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
+  const tinygltf::Model model = load_glb(bytes);
   if (mesh_index >= model.meshes.size()) {
     bad_glb("mesh " + std::to_string(mesh_index) + " asked for, the file has " +
             std::to_string(model.meshes.size()));

@@ -233,7 +233,11 @@ TriMesh read_mesh(const std::filesystem::path& path) {
 }
 
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
-                          std::vector<std::vector<double>>& columns) {
+                          std::vector<std::vector<double>>& columns, bool optional) {
+  if (optional && format_of(path) != MeshFormat::kPly) {
+    columns.clear();
+    return read_mesh(path);
+  }
   try {
     if (format_of(path) != MeshFormat::kPly) {
       fail("vertex properties beside the positions are read from PLY only");
@@ -242,7 +246,7 @@ TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std
     if (bytes.empty()) {
       fail("empty file");
     }
-    return read_ply(bytes, names, &columns);
+    return read_ply(bytes, names, &columns, optional);
   } catch (const Failure& e) {
     throw MeshIoError(cat(path.string(), ": read: ", e.what()));
   } catch (const std::bad_alloc&) {

@@ -85,26 +85,33 @@ void add_limb_tracks(AnimationClip& clip, const Skeleton& skeleton, const std::s
             [&](double p) { return about(x, -elbow_flexion(phase(p))); });
 }
 
-// Track value at time t: the keys around it, slerped.
-Eigen::Quaternionf sample(const std::vector<float>& times,
-                          const std::vector<Eigen::Quaternionf>& keys, double t) {
+// Where t falls among the key times: the key before it and the share of the way to the next
+// (clamped to the first and last keys).
+struct KeySpan {
+  std::size_t key = 0;
+  float along = 0.0f;
+};
+
+KeySpan key_span(const std::vector<float>& times, double t) {
   const auto it = std::upper_bound(times.begin(), times.end(), static_cast<float>(t));
-  if (it == times.begin()) return keys.front();
-  if (it == times.end()) return keys.back();
+  if (it == times.begin()) return {0, 0.0f};
+  if (it == times.end()) return {times.size() - 1, 0.0f};
   const std::size_t k = static_cast<std::size_t>(it - times.begin()) - 1;
   const float span = times[k + 1] - times[k];
-  const float a = span > 0.0f ? (static_cast<float>(t) - times[k]) / span : 0.0f;
-  return keys[k].slerp(a, keys[k + 1]);
+  return {k, span > 0.0f ? (static_cast<float>(t) - times[k]) / span : 0.0f};
+}
+
+// Track value at time t: the keys around it, slerped (rotations) or interpolated (offsets).
+Eigen::Quaternionf sample(const std::vector<float>& times,
+                          const std::vector<Eigen::Quaternionf>& keys, double t) {
+  const KeySpan s = key_span(times, t);
+  return s.key + 1 < keys.size() ? keys[s.key].slerp(s.along, keys[s.key + 1]) : keys[s.key];
 }
 
 Vec3f sample(const std::vector<float>& times, const std::vector<Vec3f>& keys, double t) {
-  const auto it = std::upper_bound(times.begin(), times.end(), static_cast<float>(t));
-  if (it == times.begin()) return keys.front();
-  if (it == times.end()) return keys.back();
-  const std::size_t k = static_cast<std::size_t>(it - times.begin()) - 1;
-  const float span = times[k + 1] - times[k];
-  const float a = span > 0.0f ? (static_cast<float>(t) - times[k]) / span : 0.0f;
-  return keys[k] + a * (keys[k + 1] - keys[k]);
+  const KeySpan s = key_span(times, t);
+  return s.key + 1 < keys.size() ? Vec3f(keys[s.key] + s.along * (keys[s.key + 1] - keys[s.key]))
+                                 : keys[s.key];
 }
 
 }  // namespace
@@ -176,11 +183,7 @@ std::vector<Eigen::Matrix4f> skinning_matrices(const Skeleton& skeleton, const A
   std::vector<Eigen::Matrix4f> out(skeleton.size());
   for (std::size_t j = 0; j < skeleton.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
-    Vec3f parent_at = Vec3f::Zero();
-    if (joint.parent >= 0) {
-      parent_at = skeleton.joints[static_cast<std::size_t>(joint.parent)].position.cast<float>();
-    }
-    Vec3f translation = joint.position.cast<float>() - parent_at;
+    Vec3f translation = skeleton.local_offset(j).cast<float>();
     if (clip.translated_joint == j && !clip.translations.empty()) {
       translation += sample(clip.times, clip.translations, local_t);
     }

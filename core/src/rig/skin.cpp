@@ -64,6 +64,12 @@ std::optional<std::size_t> Skeleton::find(std::string_view name) const {
   return std::nullopt;
 }
 
+Vec3d Skeleton::local_offset(std::size_t j) const {
+  const Joint& joint = joints[j];
+  if (joint.parent < 0) return joint.position;
+  return joint.position - joints[static_cast<std::size_t>(joint.parent)].position;
+}
+
 void check_skeleton(const Skeleton& skeleton, std::string_view source) {
   if (skeleton.empty()) throw SkinError(fmt::format("{}: the skeleton has no joints", source));
   if (skeleton.size() > kMaxJoints) {
@@ -243,8 +249,29 @@ SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
   return out;
 }
 
+SkinnedMesh read_mesh_and_skin(const std::filesystem::path& path) {
+  const std::vector<std::string> names = skin_property_names();
+  std::vector<std::vector<double>> columns;
+  SkinnedMesh out;
+  out.mesh = read_mesh_columns(path, names, columns, true);
+  if (columns.empty()) return out;
+  return read_skinned_mesh(path);  // with its checks; a file with a skin is read twice
+}
+
+bool write_mesh_keeping_skin(const std::filesystem::path& path, const TriMesh& mesh,
+                             const SkinnedMesh& source, bool binary) {
+  if (source.skin.empty() || format_from_path(path) != MeshFormat::kPly || mesh.empty()) {
+    WriteOptions options;
+    options.binary = binary;
+    write_mesh(path, mesh, options);
+    return false;
+  }
+  write_skinned_mesh(path, mesh, transfer_skin(source.mesh, source.skin, mesh), binary);
+  return true;
+}
+
 void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
-                        const SkinWeights& skin) {
+                        const SkinWeights& skin, bool binary) {
   const std::vector<std::string> names = skin_property_names();
   std::vector<VertexColumn> columns(names.size());
   for (std::size_t c = 0; c < names.size(); ++c) {
@@ -260,6 +287,7 @@ void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
     }
   }
   WriteOptions options;
+  options.binary = binary;
   options.columns = columns;
   write_mesh(path, mesh, options);
 }

@@ -17,6 +17,7 @@
 // shown (level i from the previous value down to value i; the last value 0 means the coarsest
 // level is never culled).
 
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -64,6 +65,18 @@ struct GltfRig {
 // MeshIoError "glTF: <reason>" for bytes that are not a valid .glb, a missing mesh, or an accessor
 // that is out of its buffer or of the wrong type.
 [[nodiscard]] TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index = 0);
+
+// The skin of mesh `mesh_index` of .glb bytes, as encode_glb writes it: the skeleton of the file's
+// first skin (joint names from their nodes, parents from the node tree, bind positions from the
+// inverse bind matrices) and JOINTS_0 / WEIGHTS_0 of that mesh's first triangle primitive, one
+// per vertex of decode_glb's mesh. nullopt for a file without a skin. Throws MeshIoError as
+// decode_glb does, and for a skin whose accessors do not fit the mesh.
+struct GlbSkin {
+  Skeleton skeleton;
+  SkinWeights skin;
+};
+[[nodiscard]] std::optional<GlbSkin> decode_glb_skin(std::string_view bytes,
+                                                     std::size_t mesh_index = 0);
 
 // The per-vertex unit normals that the files carry (see above), one per position; a vertex no
 // face uses gets +Y, and one whose faces' normals cancel exactly gets its largest face's.

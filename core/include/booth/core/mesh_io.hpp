@@ -58,8 +58,10 @@ struct VertexColumn {
 // read_mesh, plus the vertex properties named in `names` (scalar, any PLY type), one column each
 // in that order. Throws MeshIoError as read_mesh does, and naming the path and the property for a
 // file that is not PLY or whose vertex element lacks one of them.
+// With `optional`, a file that is not PLY or lacks one of them is read as read_mesh reads it and
+// `columns` comes back empty.
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
-                          std::vector<std::vector<double>>& columns);
+                          std::vector<std::vector<double>>& columns, bool optional = false);
 
 struct WriteOptions {
   bool binary = true;  // PLY only: binary little-endian (default) or ASCII; OBJ is always text

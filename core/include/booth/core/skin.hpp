@@ -52,6 +52,9 @@ struct Skeleton {
   [[nodiscard]] bool empty() const { return joints.empty(); }
   // The index of the joint of that name, or nullopt.
   [[nodiscard]] std::optional<std::size_t> find(std::string_view name) const;
+  // Joint j's bind position relative to its parent's (to the origin for a root): the translation
+  // of its node in a glTF file, and of its local transform when posed. Precondition: j < size().
+  [[nodiscard]] Vec3d local_offset(std::size_t j) const;
 };
 
 struct VertexSkin {
@@ -119,9 +122,20 @@ struct SkinnedMesh {
 };
 [[nodiscard]] SkinnedMesh read_skinned_mesh(const std::filesystem::path& path);
 
-// Writes mesh and skin as a binary PLY (atomically, as write_mesh). Precondition: one skin entry a
-// vertex. Throws MeshIoError naming the path and the reason.
+// A mesh file with its skin when it has one (a PLY with the properties above), else without
+// (skin empty): for the tools that change a mesh and should keep what it carries. Throws as
+// read_skinned_mesh or read_mesh does.
+[[nodiscard]] SkinnedMesh read_mesh_and_skin(const std::filesystem::path& path);
+
+// Writes mesh and skin as a PLY (atomically, as write_mesh; binary unless `binary` is false).
+// Precondition: one skin entry a vertex. Throws MeshIoError naming the path and the reason.
 void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
-                        const SkinWeights& skin);
+                        const SkinWeights& skin, bool binary = true);
+
+// Writes `mesh`, a changed copy of `source.mesh` (cleaned, simplified), with the skin carried over
+// from the source by transfer_skin when the source has one and `path` is a PLY; else the mesh
+// alone. Returns whether a skin was written.
+bool write_mesh_keeping_skin(const std::filesystem::path& path, const TriMesh& mesh,
+                             const SkinnedMesh& source, bool binary = true);
 
 }  // namespace booth::core

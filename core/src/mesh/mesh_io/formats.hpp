@@ -203,8 +203,10 @@ inline void append_uint(std::string& out, std::uint64_t v) {
 
 // The readers: the file's bytes to a mesh, or Failure with the reason (the location in it first).
 // read_ply also fills `columns` (when not null) with the vertex properties `names`, in order.
+// With `optional`, a missing property leaves `columns` empty instead of failing.
 [[nodiscard]] TriMesh read_ply(std::string_view bytes, std::span<const std::string> names = {},
-                               std::vector<std::vector<double>>* columns = nullptr);
+                               std::vector<std::vector<double>>* columns = nullptr,
+                               bool optional = false);
 [[nodiscard]] TriMesh read_obj(std::string_view text);
 [[nodiscard]] TriMesh read_off(std::string_view text);
 

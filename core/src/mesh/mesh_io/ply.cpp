@@ -586,11 +586,25 @@ unsigned char* store_le(unsigned char* p, T value) {
 
 }  // namespace
 
+// Whether the vertex element has every one of `names` as a scalar property.
+static bool has_columns(const PlyHeader& h, const PlyLayout& lay,
+                        std::span<const std::string> names) {
+  const PlyElement& v = h.elements[lay.vertex];
+  return std::all_of(names.begin(), names.end(), [&v](const std::string& name) {
+    return std::any_of(v.props.begin(), v.props.end(),
+                       [&name](const PlyProperty& p) { return p.name == name && !p.list; });
+  });
+}
+
 TriMesh read_ply(std::string_view bytes, std::span<const std::string> names,
-                 std::vector<std::vector<double>>* columns) {
+                 std::vector<std::vector<double>>* columns, bool optional) {
   const PlyHeader h = parse_ply_header(bytes);
   const PlyLayout lay = ply_layout(h);
   std::vector<std::size_t> column_of;
+  if (columns != nullptr && optional && !has_columns(h, lay, names)) {
+    columns->clear();
+    columns = nullptr;
+  }
   if (columns != nullptr) {
     const std::vector<std::size_t> props = column_properties(h, lay, names);
     column_of.assign(h.elements[lay.vertex].props.size(), SIZE_MAX);

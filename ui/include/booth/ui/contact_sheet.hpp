@@ -20,6 +20,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -28,6 +29,7 @@
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
 
@@ -79,6 +81,9 @@ struct LoadedSet {
   core::LodManifest manifest;
   std::vector<core::ManifestLevel> manifest_levels;
   std::vector<core::TriMesh> meshes;
+  // A rigged set's (every level's .glb has the skin): the skeleton, and each level's skin.
+  std::optional<core::Skeleton> skeleton;
+  std::vector<core::SkinWeights> skins;
   [[nodiscard]] std::vector<SheetLevel> levels() const;  // pointing into `meshes`
 };
 // Throws core::LodLibraryError for a folder without a valid manifest or whose files are not the

@@ -14,6 +14,10 @@
 // (1.1-1.5 m/s, time constant 0.5 s), is pushed apart from agents closer than 0.7 m, and slides
 // along walls. An agent that reaches an exit leaves the scene.
 //
+// Walking: a rigged set's agents play its walk (core::walk_cycle), skinned in the vertex shader
+// from kWalkPoses poses of the cycle (Renderer::upload_skinned_mesh); each agent is at its own
+// phase (its start, plus the metres it walked over the stride), so the crowd steps as it moves.
+//
 // Drawing: one instanced draw call per (set, level) each frame, one instance buffer upload each,
 // nearest level first and the building last; each agent's level chosen per frame from its
 // distance to the camera and its set's switch distances (or always LOD0 for "fine"); agents
@@ -23,6 +27,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -54,12 +59,14 @@ struct FloorPlan {
 [[nodiscard]] FloorPlan teaching_building();
 
 struct Agent {
-  float x = 0, z = 0;      // metres
-  float vx = 0, vz = 0;    // metres per second
-  float heading = 0;       // radians about +Y, 0 facing +Z
-  float speed = 1.3f;      // preferred, m/s
-  std::uint32_t type = 0;  // which set it is made from
-  bool out = false;        // reached an exit
+  float x = 0, z = 0;       // metres
+  float vx = 0, vz = 0;     // metres per second
+  float heading = 0;        // radians about +Y, 0 facing +Z
+  float speed = 1.3f;       // preferred, m/s
+  std::uint32_t type = 0;   // which set it is made from
+  bool out = false;         // reached an exit
+  float walked = 0.0f;      // metres walked so far: where in its stride the agent is
+  float gait_start = 0.0f;  // 0..1: the agent's own phase of the walk at the start
 };
 
 class CrowdSimulation {
@@ -100,7 +107,14 @@ struct CrowdSet {
   std::string name;
   std::vector<core::TriMesh> levels;
   std::vector<double> switch_m;
+  // A rigged set walks: its skeleton (moved with the levels) and every level's skin.
+  std::optional<core::Skeleton> skeleton;
+  std::vector<core::SkinWeights> skins;
 };
+
+// Poses of the walk a rigged set is drawn in: an agent at phase p of its stride is drawn in pose
+// floor(p * kWalkPoses). 24 a cycle of 1.1 s: a pose every 46 ms, finer than a frame at 20 fps.
+inline constexpr std::size_t kWalkPoses = 24;
 [[nodiscard]] CrowdSet crowd_set(const LoadedSet& set);
 
 struct CameraPose {

@@ -16,10 +16,12 @@
 // carry), both sides of a face lit (scans have holes), 4x multisampling. Deterministic: the same
 // mesh and options give the same pixels on the same renderer and driver.
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -27,6 +29,7 @@
 
 #include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/skin.hpp"
 #include "booth/ui/image.hpp"
 
 namespace booth::ui {
@@ -67,9 +70,19 @@ struct RenderOptions {
 using MeshId = std::uint32_t;
 
 // One copy of a mesh standing on the floor: rotated by `heading` radians about +Y (0: facing +Z,
-// pi/2: facing +X), scaled by `scale`, then moved to (x, 0, z). Metres.
+// pi/2: facing +X), scaled by `scale`, then moved to (x, 0, z). Metres. A skinned mesh
+// (upload_skinned_mesh) is drawn in its pose number `pose` (0 .. poses - 1); others ignore it.
 struct Instance {
   float x = 0.0f, z = 0.0f, heading = 0.0f, scale = 1.0f;
+  float pose = 0.0f;
+};
+
+// A mesh's skin and the poses it can be drawn in: per pose, one skinning matrix a joint
+// (core::skinning_matrices: bind pose to posed), poses one after the other.
+struct SkinnedUpload {
+  const core::SkinWeights* skin = nullptr;  // one per vertex of the mesh; not owned
+  std::size_t joints = 0;                   // matrices a pose, > every joint index of the skin
+  std::span<const Eigen::Matrix4f> poses;   // poses x joints matrices, at least one pose
 };
 
 // Every instance of one uploaded mesh, in one colour: one glDrawElementsInstanced call.
@@ -112,6 +125,11 @@ class Renderer {
   // Uploads `mesh` (positions and the normals of core::vertex_normals) to the GPU for draw_scene;
   // valid until release_mesh or the Renderer's end. Throws std::invalid_argument as render does.
   [[nodiscard]] MeshId upload_mesh(const core::TriMesh& mesh);
+  // The same with its skin and poses: draw_scene skins it in the vertex shader, each instance in
+  // its own pose (linear blend skinning, the matrices read from a float texture). Throws
+  // std::invalid_argument as upload_mesh does, and for a skin of the wrong size, a joint index
+  // out of range, no pose or a pose matrix count that is not a multiple of `joints`.
+  [[nodiscard]] MeshId upload_skinned_mesh(const core::TriMesh& mesh, const SkinnedUpload& skin);
   void release_mesh(MeshId id);
 
   // Draws `scene` into a width x height multisampled framebuffer (kept between calls of one size)
