@@ -6,6 +6,7 @@
 #   boothd          the daemon's executable (systemd/boothd.service runs it)
 #   booth           the command-line tool; `booth replay` runs the same daemon code
 add_library(booth_firmware STATIC
+  src/daemon/body_choice.cpp
   src/daemon/job_store.cpp
   src/daemon/live_recon.cpp
   src/daemon/pipeline.cpp

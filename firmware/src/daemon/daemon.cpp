@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "body_choice.hpp"
 #include "booth/core/file_io.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/device/camera_watch.hpp"
@@ -39,6 +40,7 @@
 #include "job_store.hpp"
 #include "live_recon.hpp"
 #include "pipeline.hpp"
+#include "states.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -61,88 +63,6 @@ double process_cpu_seconds() {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
-
-// ---------------------------------------------------------------------------------------------
-// States and events
-
-enum class State { kIdle, kCapturing, kProcessing, kExporting, kDone, kError };
-
-std::string_view state_name(State s) {
-  switch (s) {
-    case State::kIdle:
-      return "Idle";
-    case State::kCapturing:
-      return "Capturing";
-    case State::kProcessing:
-      return "Processing";
-    case State::kExporting:
-      return "Exporting";
-    case State::kDone:
-      return "Done";
-    case State::kError:
-      return "Error";
-  }
-  return "?";
-}
-
-ui::Indication indication(State s) {
-  switch (s) {
-    case State::kIdle:
-      return ui::Indication::kIdle;
-    case State::kCapturing:
-      return ui::Indication::kCapturing;
-    case State::kProcessing:
-      return ui::Indication::kProcessing;
-    case State::kExporting:
-      return ui::Indication::kExporting;
-    case State::kDone:
-      return ui::Indication::kDone;
-    case State::kError:
-      return ui::Indication::kError;
-  }
-  return ui::Indication::kError;
-}
-
-enum class EventKind {
-  kStart,         // boothd started: resume the spool's jobs
-  kPress,         // short press of the button
-  kLongPress,     // long press: eject
-  kCaptured,      // the capture of `job` is in the spool
-  kProgress,      // processing progress: `progress`, `text` = stage
-  kProcessed,     // `job`'s LOD set is built
-  kExported,      // `job` is on the stick, verified
-  kFailed,        // the worker's task failed: `code`, `text`
-  kCancelled,     // the worker stopped on a cancel
-  kStickChanged,  // a stick arrived (`present`) or went
-  kCameraChanged,
-  kTimeout,  // the state's timeout passed (Done, Error)
-  kBody,     // a press of the body button: the next body for the next scan
-};
-
-// The place of pipeline.body in pipeline.bodies (check_booth_config makes sure it is there).
-std::size_t default_body_index(const config::PipelineSettings& p) {
-  const auto it = std::find(p.bodies.begin(), p.bodies.end(), p.body);
-  return it == p.bodies.end() ? 0 : static_cast<std::size_t>(it - p.bodies.begin());
-}
-
-std::string_view event_name(EventKind k) {
-  constexpr std::array<std::string_view, 13> names = {
-      "start",  "press",     "long-press", "captured", "progress", "processed", "exported",
-      "failed", "cancelled", "stick",      "camera",   "timeout",  "body"};
-  return names[static_cast<std::size_t>(k)];
-}
-
-struct Event {
-  explicit Event(EventKind k, std::string j = {}, double p = 0.0,
-                 ui::ErrorCode c = ui::ErrorCode::kNone, std::string t = {}, bool pr = false)
-      : kind(k), job(std::move(j)), progress(p), code(c), text(std::move(t)), present(pr) {}
-  EventKind kind = EventKind::kStart;
-  std::string job;
-  double progress = 0.0;
-  ui::ErrorCode code = ui::ErrorCode::kNone;
-  std::string text;
-  bool present = false;
-};
 
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int sig) {
@@ -280,10 +200,7 @@ class Daemon {
   std::unique_ptr<LiveReconstruction> live_;
   std::vector<std::string> exported_jobs_;
   int jobs_failed_ = 0;
-  // The body chosen for the next scan: an index into cfg_.pipeline.bodies (when not empty),
-  // back to the default (pipeline.body) when a scan starts or the choice is left standing.
-  std::size_t body_choice_ = 0;
-  Clock::time_point body_chosen_at_{};
+  BodyChoice body_choice_;  // the body for the next scan (gpio.body_button, pipeline.bodies)
 };
 
 const std::vector<Daemon::Row>& Daemon::table() {
@@ -322,7 +239,10 @@ const std::vector<Daemon::Row>& Daemon::table() {
 }
 
 Daemon::Daemon(const DaemonOptions& options)
-    : options_(options), cfg_(options_.config), store_(cfg_.storage.spool) {
+    : options_(options),
+      cfg_(options_.config),
+      store_(cfg_.storage.spool),
+      body_choice_(cfg_.pipeline) {
   stick_options_.media_root = options_.media.empty() ? cfg_.storage.media_root : options_.media;
   stick_options_.folder = !options_.media.empty();
   script_end_s_ = script_end_seconds(options_.gpio_script);
@@ -368,7 +288,6 @@ Daemon::Daemon(const DaemonOptions& options)
   for (device::GpioLine& l : bo.lines) {
     l.bias = device::parse_gpio_bias(cfg_.gpio.button_bias).value_or(device::GpioBias::kAsIs);
   }
-  body_choice_ = default_body_index(cfg_.pipeline);
   bo.debounce = milliseconds(cfg_.gpio.debounce_ms);
   bo.script = options_.gpio_script;
   device::LedOptions lo;
@@ -546,12 +465,8 @@ State Daemon::start_capture(const Event&) {
   const std::string source = options_.replay.empty() ? cfg_.camera.backend + ":" + cfg_.camera.uri
                                                      : options_.replay.string();
   JobState job = store_.create(unix_now(), source);
-  if (!cfg_.pipeline.bodies.empty()) {
-    // The visitor's choice goes with the job; the next visitor starts from the default again.
-    job.body = cfg_.pipeline.bodies[body_choice_];
-    store_.save(job);
-    body_choice_ = default_body_index(cfg_.pipeline);
-  }
+  job.body = body_choice_.take_for_scan();  // the next visitor starts from the default again
+  if (!job.body.empty()) store_.save(job);
   current_job_ = job.id;
   spdlog::info("boothd: job {}: capturing from {}{}", job.id, source,
                job.body.empty() ? std::string() : ", body " + job.body);
@@ -882,24 +797,22 @@ void Daemon::gpio_loop() {
 // A choice nobody started a scan with (the visitor walked away) goes back to the default after
 // pipeline.done_timeout_s, so that the next visitor does not inherit it.
 void Daemon::forget_stale_body_choice(Clock::time_point now) {
-  const std::size_t fallback = default_body_index(cfg_.pipeline);
-  if (body_choice_ == fallback || (state_ != State::kIdle && state_ != State::kDone)) return;
-  if (now - body_chosen_at_ < std::chrono::seconds(cfg_.pipeline.done_timeout_s)) return;
-  body_choice_ = fallback;
-  spdlog::info("boothd: body: back to {} (no scan started within {} s)",
-               cfg_.pipeline.bodies[fallback], cfg_.pipeline.done_timeout_s);
+  if (state_ != State::kIdle && state_ != State::kDone) return;
+  if (body_choice_.forget_if_stale(now, std::chrono::seconds(cfg_.pipeline.done_timeout_s))) {
+    spdlog::info("boothd: body: back to {} (no scan started within {} s)", body_choice_.current(),
+                 cfg_.pipeline.done_timeout_s);
+  }
 }
 
 // The visitor steps to the next body; the ready LED blinks its place in the list.
 State Daemon::choose_body(const Event&) {
-  const std::vector<std::string>& bodies = cfg_.pipeline.bodies;
-  if (bodies.size() < 2) return state_;
-  body_choice_ = (body_choice_ + 1) % bodies.size();
-  body_chosen_at_ = Clock::now();
-  indicator_.choice_blinks = static_cast<int>(body_choice_ + 1);
-  indicator_.choice_at = body_chosen_at_ - entered_;
-  spdlog::info("boothd: body: {} ({} of {}), for the next scan", bodies[body_choice_],
-               body_choice_ + 1, bodies.size());
+  const Clock::time_point now = Clock::now();
+  const std::optional<std::size_t> place = body_choice_.next(now);
+  if (!place) return state_;
+  indicator_.choice_blinks = static_cast<int>(*place);
+  indicator_.choice_at = now - entered_;
+  spdlog::info("boothd: body: {} ({} of {}), for the next scan", body_choice_.current(), *place,
+               body_choice_.count());
   return state_;
 }
 
