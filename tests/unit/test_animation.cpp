@@ -273,6 +273,27 @@ nlohmann::json glb_json(const std::string& glb) {
   return nlohmann::json::parse(glb.substr(20, length));
 }
 
+// One of tests/support's node programs over every .glb of `dir`, with `args` before them: its
+// output, whether it passed (exit 0), or said its npm package is missing (exit 77).
+struct NodeRun {
+  std::string out;
+  bool passed = false;
+  bool missing = false;
+};
+
+NodeRun run_node(const std::string& script, const std::string& args, const fs::path& dir) {
+  const fs::path source = kData.parent_path().parent_path();
+  const fs::path log = dir / (script + ".txt");
+  const std::string cmd = "node " + (source / "tests/support" / script).string() + " " + args +
+                          " " + (dir / "*.glb").string() + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  NodeRun run;
+  run.out = read_whole_file(log);
+  run.passed = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  run.missing = WIFEXITED(status) && WEXITSTATUS(status) == 77;
+  return run;
+}
+
 TEST_F(RiggedAvatar, TheSetsFilesPassTheValidatorAndPlayInThreeJs) {
   LodParams params;
   params.skin = avatar_->rig->skin;
@@ -313,36 +334,28 @@ TEST_F(RiggedAvatar, TheSetsFilesPassTheValidatorAndPlayInThreeJs) {
     if (test::require_tools()) FAIL() << "node is not installed (firmware/scripts/dev deps)";
     GTEST_SKIP() << "node is not installed";
   }
-  const fs::path source = kData.parent_path().parent_path();
-  const std::string cmd = "node " + (source / "tests/support/gltf_validate.js").string() + " " +
-                          BOOTH_NPM_DIR + " " + (dir / "*.glb").string() + " > " +
-                          (dir / "validator.txt").string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  const std::string out = read_whole_file(dir / "validator.txt");
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) {
-    if (test::require_tools()) FAIL() << out;
-    GTEST_SKIP() << out;
+  const NodeRun validator = run_node("gltf_validate.js", BOOTH_NPM_DIR + std::string(" "), dir);
+  if (validator.missing) {
+    if (test::require_tools()) FAIL() << validator.out;
+    GTEST_SKIP() << validator.out;
   }
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  EXPECT_TRUE(validator.passed) << validator.out;
   std::size_t clean = 0;
-  for (std::size_t at = 0; (at = out.find(": 0 errors, 0 warnings", at)) != std::string::npos;
-       ++at) {
+  for (std::size_t at = 0;
+       (at = validator.out.find(": 0 errors, 0 warnings", at)) != std::string::npos; ++at) {
     ++clean;
   }
-  EXPECT_EQ(clean, 4u) << out;  // lod0..lod2 and the chain
+  EXPECT_EQ(clean, 4u) << validator.out;  // lod0..lod2 and the chain
 
   // A real engine: three.js loads each file as a SkinnedMesh and plays the walk.
-  const std::string play = "node " + (source / "tests/support/three_play.mjs").string() + " " +
-                           BOOTH_NPM_DIR + " 53 walk,idle " + (dir / "*.glb").string() + " > " +
-                           (dir / "three.txt").string() + " 2>&1";
-  const int played = std::system(play.c_str());
-  const std::string three = read_whole_file(dir / "three.txt");
-  if (WIFEXITED(played) && WEXITSTATUS(played) == 77) {
-    if (test::require_tools()) FAIL() << three;
-    GTEST_SKIP() << three;
+  const NodeRun three =
+      run_node("three_play.mjs", BOOTH_NPM_DIR + std::string(" 53 walk,idle "), dir);
+  if (three.missing) {
+    if (test::require_tools()) FAIL() << three.out;
+    GTEST_SKIP() << three.out;
   }
-  std::printf("%s", three.c_str());
-  EXPECT_TRUE(WIFEXITED(played) && WEXITSTATUS(played) == 0) << three;
+  std::printf("%s", three.out.c_str());
+  EXPECT_TRUE(three.passed) << three.out;
   fs::remove_all(dir);
 }
 

@@ -204,8 +204,26 @@ MeshFormat format_from_path(const std::filesystem::path& path) {
   return *format;
 }
 
-TriMesh read_mesh(const std::filesystem::path& path) {
+namespace {
+
+// Runs a reader of `path`, turning its failures into MeshIoError "<path>: read: <reason>".
+template <class Read>
+TriMesh reading(const std::filesystem::path& path, const Read& read) {
   try {
+    return read();
+  } catch (const Failure& e) {
+    throw MeshIoError(cat(path.string(), ": read: ", e.what()));
+  } catch (const std::bad_alloc&) {
+    throw MeshIoError(cat(path.string(), ": read: out of memory"));
+  } catch (const std::length_error&) {
+    throw MeshIoError(cat(path.string(), ": read: out of memory"));
+  }
+}
+
+}  // namespace
+
+TriMesh read_mesh(const std::filesystem::path& path) {
+  return reading(path, [&path]() -> TriMesh {
     const auto format = format_of(path);
     if (!format) {
       fail(unknown_extension(path));
@@ -223,13 +241,7 @@ TriMesh read_mesh(const std::filesystem::path& path) {
         return read_off(bytes);
     }
     fail("unreachable format");
-  } catch (const Failure& e) {
-    throw MeshIoError(cat(path.string(), ": read: ", e.what()));
-  } catch (const std::bad_alloc&) {
-    throw MeshIoError(cat(path.string(), ": read: out of memory"));
-  } catch (const std::length_error&) {
-    throw MeshIoError(cat(path.string(), ": read: out of memory"));
-  }
+  });
 }
 
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
@@ -238,7 +250,7 @@ TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std
     columns.clear();
     return read_mesh(path);
   }
-  try {
+  return reading(path, [&]() -> TriMesh {
     if (format_of(path) != MeshFormat::kPly) {
       fail("vertex properties beside the positions are read from PLY only");
     }
@@ -247,13 +259,7 @@ TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std
       fail("empty file");
     }
     return read_ply(bytes, names, &columns, optional);
-  } catch (const Failure& e) {
-    throw MeshIoError(cat(path.string(), ": read: ", e.what()));
-  } catch (const std::bad_alloc&) {
-    throw MeshIoError(cat(path.string(), ": read: out of memory"));
-  } catch (const std::length_error&) {
-    throw MeshIoError(cat(path.string(), ": read: out of memory"));
-  }
+  });
 }
 
 void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOptions options) {

@@ -227,11 +227,16 @@ void transform_skeleton(Skeleton& skeleton, const Eigen::Affine3d& transform) {
   for (Joint& j : skeleton.joints) j.position = transform * j.position;
 }
 
-SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
+namespace {
+
+// The mesh of `path` and, when `optional` allows a file without them, its skin columns turned into
+// a checked skin (empty when the file has none).
+SkinnedMesh read_with_skin(const std::filesystem::path& path, bool optional) {
   const std::vector<std::string> names = skin_property_names();
   std::vector<std::vector<double>> columns;
   SkinnedMesh out;
-  out.mesh = read_mesh_columns(path, names, columns);
+  out.mesh = read_mesh_columns(path, names, columns, optional);
+  if (columns.empty()) return out;
   out.skin.resize(out.mesh.vertex_count());
   for (std::size_t v = 0; v < out.skin.size(); ++v) {
     for (std::size_t k = 0; k < kSkinInfluences; ++k) {
@@ -249,13 +254,14 @@ SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
   return out;
 }
 
+}  // namespace
+
+SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
+  return read_with_skin(path, false);
+}
+
 SkinnedMesh read_mesh_and_skin(const std::filesystem::path& path) {
-  const std::vector<std::string> names = skin_property_names();
-  std::vector<std::vector<double>> columns;
-  SkinnedMesh out;
-  out.mesh = read_mesh_columns(path, names, columns, true);
-  if (columns.empty()) return out;
-  return read_skinned_mesh(path);  // with its checks; a file with a skin is read twice
+  return read_with_skin(path, true);
 }
 
 bool write_mesh_keeping_skin(const std::filesystem::path& path, const TriMesh& mesh,
