@@ -19,7 +19,8 @@ namespace {
 using detail::echo;
 using detail::echo_float;
 
-constexpr std::string_view kTopKeys = "name, vertical_fov_deg, avatar_height_m, mask, level";
+constexpr std::string_view kTopKeys =
+    "name, vertical_fov_deg, avatar_height_m, mask, switch_ssim, switch_view_height_px, level";
 constexpr std::string_view kLevelKeys = "name, faces, switch_distance_m, a";
 
 class Validator : detail::TomlChecker {
@@ -30,7 +31,7 @@ class Validator : detail::TomlChecker {
   LodLadder ladder(const toml::table& root) const {
     if (const toml::key* key = first_key(root, [](const toml::key& k) {
           return k != "name" && k != "vertical_fov_deg" && k != "avatar_height_m" && k != "mask" &&
-                 k != "level";
+                 k != "switch_ssim" && k != "switch_view_height_px" && k != "level";
         })) {
       fail(key->source(), std::string(key->str()), echo(*root.get(key->str())),
            "unknown key (accepted: " + std::string(kTopKeys) + ")");
@@ -47,6 +48,7 @@ class Validator : detail::TomlChecker {
       out.avatar_height_m = positive(*h, "avatar_height_m");
     }
     if (const toml::node* mask = root.get("mask")) out.mask = mask_path(*mask);
+    switch_check(root, out);
 
     const toml::node* levels = root.get("level");
     if (levels == nullptr) {
@@ -70,6 +72,23 @@ class Validator : detail::TomlChecker {
   }
 
  private:
+  // The level-switch check's keys: an SSIM in (0, 1] and a view of 16 to 8192 pixels high.
+  void switch_check(const toml::table& root, LodLadder& out) const {
+    if (const toml::node* ssim = root.get("switch_ssim")) {
+      const double v = number(*ssim, "switch_ssim");
+      if (!(v > 0.0 && v <= 1.0))
+        fail(*ssim, "switch_ssim", "must be greater than 0 and at most 1");
+      out.switch_ssim = v;
+    }
+    if (const toml::node* h = root.get("switch_view_height_px")) {
+      const double v = number(*h, "switch_view_height_px");
+      if (!(v >= 16.0 && v <= 8192.0) || v != std::floor(v)) {
+        fail(*h, "switch_view_height_px", "must be a whole number of pixels from 16 to 8192");
+      }
+      out.switch_view_height_px = static_cast<int>(v);
+    }
+  }
+
   LodLadderLevel level(const toml::table& tbl, std::size_t i,
                        const std::vector<LodLadderLevel>& before) const {
     const std::string path = "level[" + std::to_string(i) + "]";

@@ -22,6 +22,8 @@
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/skin.hpp"
+#include "booth/ui/crowd.hpp"
+#include "booth/ui/renderer.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -59,6 +61,35 @@ nlohmann::json error_json(const core::LodError& e) {
           {"rms_percent_of_diagonal", e.rms_percent},
           {"max_percent_of_diagonal", e.max_percent},
           {"samples", e.samples}};
+}
+
+// The renderer the ladder's switch check draws with; null when the ladder has no check, or when
+// there is no display (said once: the set is then built without the check).
+std::unique_ptr<ui::Renderer> switch_check_renderer(const config::LodLadder& ladder,
+                                                    const std::string& ladder_path) {
+  if (!ladder.switch_ssim) return nullptr;
+  try {
+    return std::make_unique<ui::Renderer>();
+  } catch (const ui::RenderError& e) {
+    spdlog::warn("{}: no renderer ({}): the levels are built without the switch check", ladder_path,
+                 e.what());
+    return nullptr;
+  }
+}
+
+// One line per checked switch: its SSIM and, when the check raised the level, from what.
+void print_switches(const core::LodSet& set, const config::LodLadder& ladder) {
+  for (std::size_t i = 1; i < set.levels.size(); ++i) {
+    const core::LodLevel& l = set.levels[i];
+    if (!l.switch_similarity) continue;
+    std::printf("  switch LOD%zu->LOD%zu at %.0f m: SSIM %.4f (%s %.2f)", i - 1, i,
+                l.switch_distance_m, *l.switch_similarity,
+                *l.switch_similarity >= *ladder.switch_ssim ? ">=" : "<", *ladder.switch_ssim);
+    if (l.raised_from_faces != 0) {
+      std::printf(", %zu faces for the ladder's %zu", l.mesh.faces.size(), l.raised_from_faces);
+    }
+    std::printf("\n");
+  }
 }
 
 int run_lod(const LodOptions& o) {
@@ -116,6 +147,8 @@ int run_lod(const LodOptions& o) {
     preserve = core::vertex_preserve_weights(mesh, *mask);
     params.preserve = preserve;
   }
+  const std::unique_ptr<ui::Renderer> renderer = switch_check_renderer(ladder, o.ladder);
+  if (renderer) params.switch_similarity = ui::ladder_switch_check(*renderer, ladder);
   const auto t_read = Clock::now();
   const core::LodSet set = core::build_lod_set(mesh, ladder, params);
   const auto t_built = Clock::now();
@@ -153,6 +186,7 @@ int run_lod(const LodOptions& o) {
                 1000.0 * l.error.max_m, l.error.rms_percent, l.switch_distance_m,
                 l.screen_coverage);
   }
+  print_switches(set, ladder);
   std::printf("  built in %.1f ms (simplify + errors), written in %.1f ms, total %.1f ms\n",
               ms(t_read, t_built), ms(t_built, t_written), ms(t0, t_done));
 
@@ -171,6 +205,9 @@ int run_lod(const LodOptions& o) {
                         {"error", error_json(l.error)},
                         {"switch_distance_m", l.switch_distance_m},
                         {"screen_coverage", l.screen_coverage},
+                        {"switch_ssim", l.switch_similarity ? nlohmann::json(*l.switch_similarity)
+                                                            : nlohmann::json(nullptr)},
+                        {"raised_from_faces", l.raised_from_faces},
                         {"build_ms", l.build_ms},
                         {"error_ms", l.error_ms}});
     }
@@ -192,6 +229,8 @@ int run_lod(const LodOptions& o) {
         {"faces_decrease", set.faces_decrease},
         {"errors_rise", set.errors_rise},
         {"order_problems", set.order_problems},
+        {"switches_hold", set.switches_hold},
+        {"switch_problems", set.switch_problems},
         {"files", files},
         {"manifest_sha256", manifest.manifest_sha256},
         {"library", o.library.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.library)},
@@ -207,6 +246,10 @@ int run_lod(const LodOptions& o) {
   }
   if (!set.faces_decrease || !set.errors_rise) {
     spdlog::warn("{}: the levels are out of order: {}", o.in, set.order_problems);
+    return kExitTarget;
+  }
+  if (!set.switches_hold) {
+    spdlog::warn("{}: a level switch shows: {}", o.in, set.switch_problems);
     return kExitTarget;
   }
   if (stopped_early) {

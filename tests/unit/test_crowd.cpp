@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <utility>
 
+#include "booth/config/lod_ladder.hpp"
 #include "booth/ui/crowd.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
@@ -144,6 +145,22 @@ TEST(CrowdRender, RunsAndChecksSwitches) {
     EXPECT_GT(c.ssim, 0.5);
     EXPECT_LE(c.ssim, 1.0);
   }
+  // The LOD builder's check (ladder_switch_check, 540 px high) judges a switch as booth crowd
+  // does, wherever the set stands: the same pair moved 3 m aside scores the same.
+  booth::config::LodLadder ladder;
+  ladder.vertical_fov_deg = 60.0;
+  ladder.switch_view_height_px = 540;
+  const auto judge = booth::ui::ladder_switch_check(*r, ladder);
+  std::vector<booth::core::TriMesh> moved = set.levels;
+  for (auto& m : moved) {
+    for (auto& p : m.positions) p += booth::core::Vec3f(3.0f, 0.0f, -2.0f);
+  }
+  for (std::size_t i = 0; i < checks.size(); ++i) {
+    const std::size_t l = checks[i].level;
+    EXPECT_NEAR(judge(moved[l - 1], moved[l], checks[i].distance_m), checks[i].ssim, 1e-3);
+  }
+  EXPECT_DOUBLE_EQ(judge(set.levels[0], set.levels[0], 40.0), 1.0);      // the same picture
+  EXPECT_LT(judge(set.levels[0], set.levels[2], 10.0), checks[1].ssim);  // a jump shows close up
 }
 
 // Back-face culling (draw_order.hpp) changes no pixel of a closed mesh seen from outside, whichever

@@ -397,6 +397,109 @@ TEST(Lod, FullKeepsTheInput) {
   EXPECT_GT(set.levels[1].error.rms_m, 0.0);
 }
 
+// The switch check's search, with a similarity that only looks at the face count (the renderer's
+// is ui::switch_ssim, tested in test_crowd.cpp): a level that passes is kept as the ladder says,
+// one that does not is made again with a quarter more faces until it passes, and one that never
+// can keeps the most alike and is named in switch_problems.
+config::LodLadder checked_ladder(std::size_t medium, std::size_t rough) {
+  config::LodLadder l;
+  l.switch_ssim = 0.97;
+  l.levels = {{"all", std::nullopt, 0.0, std::nullopt},
+              {"medium", medium, 40.0, std::nullopt},
+              {"rough", rough, 100.0, std::nullopt}};
+  return l;
+}
+
+TEST(LodSwitchCheck, AlikeLevelsAreKeptAsTheLadderSays) {
+  const core::TriMesh s = test::icosphere(4);  // 5,120 faces
+  core::LodParams p;
+  int calls = 0;
+  p.switch_similarity = [&calls](const core::TriMesh&, const core::TriMesh&, double) {
+    ++calls;
+    return 0.99;
+  };
+  const core::LodSet set = core::build_lod_set(s, checked_ladder(1000, 300), p);
+  EXPECT_EQ(calls, 2);  // one a switch
+  EXPECT_FALSE(set.levels[0].switch_similarity.has_value());
+  for (std::size_t i = 1; i < 3; ++i) {
+    EXPECT_EQ(set.levels[i].switch_similarity, 0.99);
+    EXPECT_EQ(set.levels[i].raised_from_faces, 0u);
+  }
+  EXPECT_LE(set.levels[1].mesh.faces.size(), 1000u);
+  EXPECT_TRUE(set.switches_hold);
+  EXPECT_EQ(set.switch_problems, "");
+}
+
+TEST(LodSwitchCheck, ALevelThatShowsGetsMoreFaces) {
+  const core::TriMesh s = test::icosphere(4);
+  core::LodParams p;
+  std::vector<std::pair<double, std::size_t>> asked;  // distance, coarser's faces
+  // Alike from 1,500 faces on at 40 m; the rough level always.
+  p.switch_similarity = [&asked](const core::TriMesh& finer, const core::TriMesh& coarser,
+                                 double d) {
+    asked.emplace_back(d, coarser.faces.size());
+    EXPECT_GT(finer.faces.size(), coarser.faces.size());
+    return d < 50.0 && coarser.faces.size() < 1500 ? 0.9 : 0.98;
+  };
+  const core::LodSet set = core::build_lod_set(s, checked_ladder(1000, 300), p);
+  // 1,000, then 1,250 and 1,562 faces (a quarter more each time): the third holds.
+  ASSERT_EQ(asked.size(), 4u);
+  EXPECT_EQ(asked[0], std::make_pair(40.0, std::size_t{1000}));
+  EXPECT_LE(asked[1].second, 1250u);
+  EXPECT_GT(asked[1].second, 1200u);
+  EXPECT_GE(asked[2].second, 1500u);
+  EXPECT_EQ(asked[3].first, 100.0);
+  EXPECT_EQ(set.levels[1].raised_from_faces, 1000u);
+  EXPECT_EQ(set.levels[1].mesh.faces.size(), asked[2].second);
+  EXPECT_EQ(set.levels[1].target_faces, 1000u);  // the ladder's, as the manifest says
+  EXPECT_EQ(set.levels[1].switch_similarity, 0.98);
+  EXPECT_EQ(set.levels[2].raised_from_faces, 0u);
+  EXPECT_TRUE(set.switches_hold);
+  // The levels still nest: every vertex of the rough level is one of the medium level's.
+  const auto& medium = set.levels[1].mesh.positions;
+  for (const core::Vec3f& v : set.levels[2].mesh.positions) {
+    EXPECT_NE(std::find(medium.begin(), medium.end(), v), medium.end());
+  }
+}
+
+TEST(LodSwitchCheck, ASwitchThatAlwaysShowsIsReportedWithTheMostAlikeKept) {
+  const core::TriMesh s = test::icosphere(4);
+  core::LodParams p;
+  int calls = 0;
+  // Worst at the ladder's count, a little better with more faces, never enough.
+  p.switch_similarity = [&calls](const core::TriMesh&, const core::TriMesh& coarser, double d) {
+    ++calls;
+    return d > 50.0 ? 0.99 : 0.5 + 1e-5 * static_cast<double>(coarser.faces.size());
+  };
+  const core::LodSet set = core::build_lod_set(s, checked_ladder(1000, 300), p);
+  EXPECT_EQ(calls, 1 + core::kMaxSwitchRaises + 1);  // bounded: the ladder's, six raises, rough
+  EXPECT_EQ(set.levels[1].raised_from_faces, 1000u);
+  EXPECT_LT(set.levels[1].mesh.faces.size(), 5120u);
+  EXPECT_FALSE(set.switches_hold);
+  EXPECT_NE(set.switch_problems.find("level 1 (medium) looks 0.5"), std::string::npos)
+      << set.switch_problems;
+  EXPECT_NE(set.switch_problems.find("under the ladder's 0.97"), std::string::npos);
+}
+
+TEST(LodSwitchCheck, NoCheckWithoutTheLaddersThresholdOrAFunction) {
+  const core::TriMesh s = test::icosphere(4);
+  core::LodParams p;
+  int calls = 0;
+  p.switch_similarity = [&calls](const core::TriMesh&, const core::TriMesh&, double) {
+    ++calls;
+    return 0.0;
+  };
+  config::LodLadder l = checked_ladder(1000, 300);
+  l.switch_ssim.reset();
+  const core::LodSet a = core::build_lod_set(s, l, p);
+  EXPECT_EQ(calls, 0);
+  EXPECT_TRUE(a.switches_hold);
+  EXPECT_FALSE(a.levels[1].switch_similarity.has_value());
+  const core::LodSet b = core::build_lod_set(s, checked_ladder(1000, 300));  // no function
+  EXPECT_TRUE(b.switches_hold);
+  EXPECT_FALSE(b.levels[1].switch_similarity.has_value());
+}
+
 TEST(Lod, RefusesBadInput) {
   const core::TriMesh s = test::icosphere(2);
   EXPECT_THROW((void)core::build_lod_set(s, config::LodLadder{}), std::invalid_argument);

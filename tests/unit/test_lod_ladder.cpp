@@ -205,7 +205,7 @@ TEST(LodLadderErrors, DistanceMustBeANumber) {
 TEST(LodLadderErrors, UnknownKeys) {
   EXPECT_EQ(error_of("units = \"feet\"\n"),
             "ladder.toml:1:1: units = \"feet\": unknown key (accepted: name, vertical_fov_deg, "
-            "avatar_height_m, mask, level)");
+            "avatar_height_m, mask, switch_ssim, switch_view_height_px, level)");
   // A typo in a level: `switch_distance` without its unit.
   EXPECT_EQ(error_of("[[level]]\nname = \"a\"\nfaces = 100\nswitch_distance = 0\n"),
             "ladder.toml:4:1: level[0].switch_distance = 0: unknown key (accepted: name, faces, "
@@ -264,6 +264,36 @@ TEST(LodLadderErrors, CameraAndAvatar) {
             "(degrees)");
   EXPECT_EQ(error_of("avatar_height_m = 0.0\n" + std::string(kLevel)),
             "ladder.toml:1:19: avatar_height_m = 0.0: must be greater than 0");
+}
+
+TEST(LodLadder, TheSwitchCheck) {
+  constexpr std::string_view kLevel =
+      "[[level]]\nname = \"a\"\nfaces = 100\nswitch_distance_m = 0\n";
+  const config::LodLadder none = config::parse_lod_ladder(kLevel, "ladder.toml");
+  EXPECT_FALSE(none.switch_ssim.has_value());
+  EXPECT_EQ(none.switch_view_height_px, 540);
+  const config::LodLadder l = config::parse_lod_ladder(
+      "switch_ssim = 0.97\nswitch_view_height_px = 1080\n" + std::string(kLevel), "ladder.toml");
+  EXPECT_EQ(l.switch_ssim, 0.97);
+  EXPECT_EQ(l.switch_view_height_px, 1080);
+  const config::LodLadder crowd =
+      config::load_lod_ladder(source_dir() / "config/ladders/crowd.toml");
+  EXPECT_EQ(crowd.switch_ssim, 0.97);  // boothd's ladder checks its switches
+}
+
+TEST(LodLadderErrors, SwitchCheck) {
+  constexpr std::string_view kLevel =
+      "[[level]]\nname = \"a\"\nfaces = 100\nswitch_distance_m = 0\n";
+  EXPECT_EQ(error_of("switch_ssim = 0\n" + std::string(kLevel)),
+            "ladder.toml:1:15: switch_ssim = 0: must be greater than 0 and at most 1");
+  EXPECT_EQ(error_of("switch_ssim = 1.5\n" + std::string(kLevel)),
+            "ladder.toml:1:15: switch_ssim = 1.5: must be greater than 0 and at most 1");
+  EXPECT_EQ(error_of("switch_view_height_px = 12\n" + std::string(kLevel)),
+            "ladder.toml:1:25: switch_view_height_px = 12: must be a whole number of pixels from "
+            "16 to 8192");
+  EXPECT_EQ(error_of("switch_view_height_px = 540.5\n" + std::string(kLevel)),
+            "ladder.toml:1:25: switch_view_height_px = 540.5: must be a whole number of pixels "
+            "from 16 to 8192");
 }
 
 TEST(LodLadderErrors, MaskThatIsNotThere) {

@@ -522,55 +522,96 @@ CrowdRunReport run_crowd(Renderer& renderer, std::span<const CrowdSet> sets, con
   return report;
 }
 
+namespace {
+
+// A mesh on the GPU for one scope.
+struct UploadedMesh {
+  UploadedMesh(Renderer& r, const core::TriMesh& mesh) : renderer(r), id(r.upload_mesh(mesh)) {}
+  ~UploadedMesh() { renderer.release_mesh(id); }
+  UploadedMesh(const UploadedMesh&) = delete;
+  UploadedMesh& operator=(const UploadedMesh&) = delete;
+  Renderer& renderer;
+  MeshId id;
+};
+
+// The box of the pixels that are not the background in either image; x1 < 0 when there is none.
+struct PixelBox {
+  int x0, y0, x1, y1;
+};
+PixelBox covered_pixels(const Image (&img)[2], Rgb bg) {
+  PixelBox b{img[0].width, img[0].height, -1, -1};
+  for (int y = 0; y < img[0].height; ++y) {
+    for (int x = 0; x < img[0].width; ++x) {
+      for (const Image& i : img) {
+        const std::uint8_t* p = i.pixel(x, y);
+        if (p[0] == bg.r && p[1] == bg.g && p[2] == bg.b) continue;
+        b.x0 = std::min(b.x0, x);
+        b.y0 = std::min(b.y0, y);
+        b.x1 = std::max(b.x1, x);
+        b.y1 = std::max(b.y1, y);
+      }
+    }
+  }
+  return b;
+}
+
+}  // namespace
+
+double switch_ssim(Renderer& renderer, const core::TriMesh& finer, const core::TriMesh& coarser,
+                   double distance_m, int width, int height, double fov_y_deg, int* pixels_high) {
+  // Placed as crowd_set places a set, by the finer one: centred, its feet at y = 0.
+  const core::Aabb box = core::bounding_box(finer);
+  const core::Vec3f shift(-0.5f * (box.min.x() + box.max.x()), -box.min.y(),
+                          -0.5f * (box.min.z() + box.max.z()));
+  core::TriMesh placed[2] = {finer, coarser};
+  for (core::TriMesh& m : placed) {
+    for (core::Vec3f& p : m.positions) p += shift;
+  }
+  Scene scene;
+  scene.fov_y_deg = fov_y_deg;
+  const float h = box.max.y() - box.min.y();
+  const auto d = static_cast<float>(distance_m);
+  scene.eye = {0.0f, 0.55f * h, d};
+  scene.target = {0.0f, 0.55f * h, 0.0f};
+  scene.near_m = std::max(0.05, distance_m - 2.0 * h - 1.0);
+  scene.far_m = distance_m + 2.0 * h + 1.0;
+  Image img[2];
+  for (int k = 0; k < 2; ++k) {
+    const UploadedMesh mesh(renderer, placed[k]);
+    scene.batches = {{mesh.id, {Instance{0.0f, 0.0f, 0.5f, 1.0f}}, kPalette[0]}};
+    (void)renderer.draw_scene(scene, width, height, &img[k]);
+  }
+  const PixelBox b = covered_pixels(img, scene.background);
+  if (pixels_high != nullptr) *pixels_high = b.x1 < 0 ? 0 : b.y1 - b.y0 + 1;
+  if (b.x1 < 0) return 1.0;  // not a pixel of it: nothing to see switch
+  return ssim(img[0], img[1], b.x0 - 3, b.y0 - 3, b.x1 + 4, b.y1 + 4);
+}
+
+std::function<double(const core::TriMesh&, const core::TriMesh&, double)> ladder_switch_check(
+    Renderer& renderer, const config::LodLadder& ladder) {
+  const int height = ladder.switch_view_height_px;
+  const int width = (height * 16 + 8) / 9;
+  const double fov = ladder.vertical_fov_deg;
+  return [&renderer, width, height, fov](const core::TriMesh& finer, const core::TriMesh& coarser,
+                                         double distance_m) {
+    return switch_ssim(renderer, finer, coarser, distance_m, width, height, fov);
+  };
+}
+
 std::vector<SwitchCheck> check_switches(Renderer& renderer, std::span<const CrowdSet> sets,
                                         int width, int height, double fov_y_deg) {
   std::vector<SwitchCheck> out;
-  Scene scene;
-  scene.fov_y_deg = fov_y_deg;
-  scene.far_m = 1000.0;
   for (std::size_t s = 0; s < sets.size(); ++s) {
     const CrowdSet& set = sets[s];
-    if (set.levels.empty()) continue;
-    const float h = core::bounding_box(set.levels[0]).max.y();
     for (std::size_t l = 1; l < set.levels.size(); ++l) {
       const double d = set.switch_m[l];
       if (!(d > 0.0)) continue;
-      scene.eye = {0.0f, 0.55f * h, static_cast<float>(d)};
-      scene.target = {0.0f, 0.55f * h, 0.0f};
-      scene.near_m = std::max(0.05, d - 2.0 * h - 1.0);
-      scene.far_m = d + 2.0 * h + 1.0;
-      Image img[2];
-      for (int k = 0; k < 2; ++k) {
-        const MeshId id = renderer.upload_mesh(set.levels[l - 1 + std::size_t(k)]);
-        scene.batches = {{id, {Instance{0.0f, 0.0f, 0.5f, 1.0f}}, kPalette[0]}};
-        (void)renderer.draw_scene(scene, width, height, &img[k]);
-        renderer.release_mesh(id);
-      }
-      // The agent's pixels: every pixel not the background in either render.
-      int x0 = width, y0 = height, x1 = -1, y1 = -1;
-      const Rgb bg = scene.background;
-      for (int y = 0; y < height; ++y) {
-        for (int x = 0; x < width; ++x) {
-          for (const Image& i : img) {
-            const std::uint8_t* p = i.pixel(x, y);
-            if (p[0] == bg.r && p[1] == bg.g && p[2] == bg.b) continue;
-            x0 = std::min(x0, x);
-            y0 = std::min(y0, y);
-            x1 = std::max(x1, x);
-            y1 = std::max(y1, y);
-          }
-        }
-      }
       SwitchCheck c;
       c.set = s;
       c.level = l;
       c.distance_m = d;
-      if (x1 < 0) {
-        c.ssim = 1.0;  // not a pixel of it: nothing to see switch
-      } else {
-        c.agent_pixels_high = y1 - y0 + 1;
-        c.ssim = ssim(img[0], img[1], x0 - 3, y0 - 3, x1 + 4, y1 + 4);
-      }
+      c.ssim = switch_ssim(renderer, set.levels[l - 1], set.levels[l], d, width, height, fov_y_deg,
+                           &c.agent_pixels_high);
       out.push_back(c);
     }
   }

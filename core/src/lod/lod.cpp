@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "booth/core/lod.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <string>
@@ -35,6 +36,65 @@ std::vector<std::uint32_t> survivors(const std::vector<Vec3f>& before,
   return out;
 }
 
+// A level's starting point in the chain: the level before, its vertices' input vertices, and
+// per vertex the preserve weights and lock flags for this level (empty: none).
+struct ChainInput {
+  const TriMesh& mesh;
+  const std::vector<std::uint32_t>& origin;
+  const std::vector<float>& weights;
+  const std::vector<std::uint8_t>& locks;
+};
+
+// One step down the chain: the level made, its vertices' input vertices, the simplifier's report.
+struct ChainStep {
+  TriMesh mesh;
+  std::vector<std::uint32_t> origin;
+  SimplifyReport report;
+};
+
+ChainStep simplify_step(const ChainInput& from, std::size_t target_faces, const LodParams& params) {
+  SimplifyParams sp;
+  sp.target_faces = target_faces;
+  sp.curvature_weight = params.curvature_weight;
+  sp.max_normal_change_deg = params.max_normal_change_deg;
+  sp.placement = Placement::kHalfedge;  // the levels nest only if survivors stay put
+  sp.preserve = from.weights;
+  sp.locked = from.locks;
+  sp.seed = params.seed;
+  sp.memory_budget_bytes = params.memory_budget_bytes;
+  ChainStep step;
+  step.mesh = from.mesh;
+  step.report = simplify(step.mesh, sp);
+  const std::vector<std::uint32_t> kept = survivors(from.mesh.positions, step.mesh.positions);
+  step.origin.resize(kept.size());
+  for (std::size_t v = 0; v < kept.size(); ++v) step.origin[v] = from.origin[kept[v]];
+  return step;
+}
+
+// The level-switch check (LodParams::switch_similarity): `step` as it is when it looks enough
+// like the level before at `distance_m`, else made again with a quarter more faces at a time
+// (fewer than the level before's) until it does; the most alike of those tried when none does.
+// Records the similarity and, when raised, the ladder's target in `level`.
+ChainStep hold_switch(const ChainInput& from, ChainStep step, double threshold, double distance_m,
+                      const LodParams& params, LodLevel& level) {
+  double best = params.switch_similarity(from.mesh, step.mesh, distance_m);
+  const std::size_t target = step.report.target_faces;
+  std::size_t faces = target;
+  for (int raise = 0; best < threshold && raise < kMaxSwitchRaises; ++raise) {
+    faces += std::max<std::size_t>(1, faces / 4);
+    if (faces >= from.mesh.faces.size()) break;
+    ChainStep more = simplify_step(from, faces, params);
+    const double s = params.switch_similarity(from.mesh, more.mesh, distance_m);
+    if (s > best) {
+      best = s;
+      step = std::move(more);
+      level.raised_from_faces = target;
+    }
+  }
+  level.switch_similarity = best;
+  return step;
+}
+
 }  // namespace
 
 LodError measure_lod_error(const TriMesh& mesh, const TriMesh& reference,
@@ -52,6 +112,25 @@ LodError measure_lod_error(const TriMesh& mesh, const TriMesh& reference,
   }
   return e;
 }
+
+namespace {
+
+// LodSet::switches_hold and switch_problems from the levels' measured similarities.
+void note_switches(const config::LodLadder& ladder, LodSet& set) {
+  if (!ladder.switch_ssim) return;
+  for (std::size_t i = 1; i < set.levels.size(); ++i) {
+    const LodLevel& l = set.levels[i];
+    if (!l.switch_similarity || *l.switch_similarity >= *ladder.switch_ssim) continue;
+    set.switches_hold = false;
+    set.switch_problems += (set.switch_problems.empty() ? "" : "; ") + std::string("level ") +
+                           std::to_string(i) + " (" + l.name + ") looks " +
+                           std::to_string(*l.switch_similarity) + " alike at " +
+                           std::to_string(l.switch_distance_m) + " m, under the ladder's " +
+                           std::to_string(*ladder.switch_ssim);
+  }
+}
+
+}  // namespace
 
 LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
                      const LodParams& params) {
@@ -107,22 +186,16 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
 
     const auto t0 = Clock::now();
     if (spec.faces && *spec.faces < current.faces.size()) {
-      SimplifyParams sp;
-      sp.target_faces = *spec.faces;
-      sp.curvature_weight = params.curvature_weight;
-      sp.max_normal_change_deg = params.max_normal_change_deg;
-      sp.placement = Placement::kHalfedge;  // the levels nest only if survivors stay put
-      sp.preserve = weights;
-      sp.locked = locks;
-      sp.seed = params.seed;
-      sp.memory_budget_bytes = params.memory_budget_bytes;
-      const std::vector<Vec3f> before = current.positions;
-      level.simplify = simplify(current, sp);
+      const ChainInput from{current, origin, weights, locks};
+      ChainStep step = simplify_step(from, *spec.faces, params);
+      if (i > 0 && ladder.switch_ssim && params.switch_similarity) {
+        step = hold_switch(from, std::move(step), *ladder.switch_ssim, spec.switch_distance_m,
+                           params, level);
+      }
+      level.simplify = step.report;
       level.simplified = true;
-      const std::vector<std::uint32_t> kept = survivors(before, current.positions);
-      std::vector<std::uint32_t> next(kept.size());
-      for (std::size_t v = 0; v < kept.size(); ++v) next[v] = origin[kept[v]];
-      origin = std::move(next);
+      current = std::move(step.mesh);
+      origin = std::move(step.origin);
     }
     level.build_ms = ms_since(t0);
     if (!params.preserve.empty()) {
@@ -176,6 +249,7 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
     }
   }
   set.order_problems = problems;
+  note_switches(ladder, set);
   set.total_ms = ms_since(t_start);
   return set;
 }

@@ -340,6 +340,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
         {"switch_distance_m", l.switch_distance_m},
         {"screen_coverage", l.screen_coverage},
         {"screen_coverage_until", until},
+        {"switch_ssim", l.switch_similarity ? json(*l.switch_similarity) : json(nullptr)},
         {"files", files},
     });
     manifest.faces.push_back(l.mesh.faces.size());
@@ -368,6 +369,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
        {{"name", info.ladder.name},
         {"vertical_fov_deg", info.ladder.vertical_fov_deg},
         {"avatar_height_m", info.ladder.avatar_height_m},
+        {"switch_ssim", info.ladder.switch_ssim ? json(*info.ladder.switch_ssim) : json(nullptr)},
         {"screen_coverage", kCoverageFormula}}},
       {"source",
        {{"file", info.source}, {"faces", set.input_faces}, {"vertices", set.input_vertices}}},
@@ -375,7 +377,10 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
       {"lod0_error_vs_source", set.lod0_vs_input ? error_json(*set.lod0_vs_input) : json(nullptr)},
       {"levels", levels},
       {"chain", {{"file", file_json(chain_file)}, {"msft_screencoverage", coverage}}},
-      {"order", {{"faces_decrease", set.faces_decrease}, {"errors_rise", set.errors_rise}}},
+      {"order",
+       {{"faces_decrease", set.faces_decrease},
+        {"errors_rise", set.errors_rise},
+        {"switches_hold", set.switches_hold}}},
       {"files", files},
   };
   const std::string text = dump(root);

@@ -41,6 +41,7 @@
 #include "booth/core/skin.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/ui/contact_sheet.hpp"
+#include "booth/ui/crowd.hpp"
 #include "live_recon.hpp"
 #include "workers.hpp"
 
@@ -324,6 +325,26 @@ void place_masks(const fs::path& dir, const config::BoothConfig& cfg) {
                m.masked_vertices);
 }
 
+// What the ladder's switch check did, in the job's log: a raised level, a switch that shows, or
+// that it could not run.
+void log_switches(const core::LodSet& set, const config::LodLadder& ladder, bool checked) {
+  if (!ladder.switch_ssim) return;
+  if (!checked) {
+    spdlog::warn("pipeline: LOD set: no renderer: the level switches were not checked");
+    return;
+  }
+  for (const core::LodLevel& l : set.levels) {
+    if (l.raised_from_faces == 0) continue;
+    spdlog::info(
+        "pipeline: LOD set: {} has {} faces, not the ladder's {}, for its switch at {} m "
+        "(SSIM {:.4f})",
+        l.name, l.mesh.faces.size(), l.raised_from_faces, l.switch_distance_m,
+        l.switch_similarity.value_or(0.0));
+  }
+  if (!set.switches_hold)
+    spdlog::warn("pipeline: LOD set: a switch shows: {}", set.switch_problems);
+}
+
 void build_set(const fs::path& dir, const std::string& job_id, const config::BoothConfig& cfg,
                const std::atomic<bool>& cancel, const Progress& progress, ui::Renderer* renderer) {
   std::optional<StoredRig> rig;
@@ -344,6 +365,7 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
   params.preserve = preserve;
   params.skin = skinned.skin;
   params.memory_budget_bytes = budget_bytes(cfg);
+  if (renderer != nullptr) params.switch_similarity = ui::ladder_switch_check(*renderer, ladder);
   if (cancel) throw Cancelled();
   progress("building the LOD set", kProgressMasks + 0.05);
   core::LodSet set;
@@ -373,6 +395,7 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
   // the files of an earlier run, manifest last, and the thumbnails rewrite the manifest after.
   core::write_lod_set(dir / "set", set, info, formats);
   spdlog::info("pipeline: LOD set: {} levels in {:.0f} ms", set.levels.size(), set.total_ms);
+  log_switches(set, ladder, renderer != nullptr);
   if (renderer != nullptr) {
     progress("drawing thumbnails", 0.95);
     const auto t0 = std::chrono::steady_clock::now();

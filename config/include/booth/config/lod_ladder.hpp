@@ -8,6 +8,8 @@
 //   vertical_fov_deg = 60.0         # the crowd camera's vertical field of view, in (0, 180)
 //   avatar_height_m = 1.75          # the avatar height the screen coverage is computed for, > 0
 //   mask = "../masks/head.toml"     # optional preset mask, relative to this file's folder
+//   switch_ssim = 0.97              # optional: each switch must look alike (in (0, 1])
+//   switch_view_height_px = 540     # the view that is judged in, 16 to 8192 pixels high
 //
 //   [[level]]
 //   name = "fine"                   # unique, not empty
@@ -63,6 +65,12 @@ struct LodLadder {
   // The preset mask file, joined to the ladder file's folder on load (which checks that it is
   // there); empty: none.
   std::filesystem::path mask;
+  // The level-switch check (core/lod.hpp): when set, every level must look like the one before
+  // it at its switch distance with at least this SSIM, the two rendered in a view this many
+  // pixels high (16:9, the ladder's field of view) as `booth crowd` checks them; a level that
+  // does not is made again with more faces. nullopt: no check.
+  std::optional<double> switch_ssim;
+  int switch_view_height_px = 540;
   std::vector<LodLadderLevel> levels;
 
   bool operator==(const LodLadder&) const = default;

@@ -30,6 +30,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -58,7 +59,17 @@ struct LodParams {
   std::size_t memory_budget_bytes = 0;  // per simplify step; 0 for no limit
   SurfaceDistanceParams error;          // samples and seed of the error measure
   bool measure_lod0_against_input = true;
+  // The level-switch check, used when the ladder sets switch_ssim: how alike `coarser` looks to
+  // `finer` seen from `distance_m` (1: the same picture; the caller renders, e.g. with
+  // ui::switch_ssim). A level below the ladder's switch_ssim is made again from the level before
+  // with a quarter more faces at a time, at most kMaxSwitchRaises times and always with fewer
+  // faces than the level before, until it holds; when none does, the most alike is kept and the
+  // set says so (LodSet::switch_problems). Empty: no check.
+  std::function<double(const TriMesh& finer, const TriMesh& coarser, double distance_m)>
+      switch_similarity;
 };
+
+inline constexpr int kMaxSwitchRaises = 6;
 
 // Error in metres and as a share of a diagonal (in percent).
 struct LodError {
@@ -76,13 +87,15 @@ struct LodLevel {
   double screen_coverage = 1.0;             // config::screen_coverage at switch_distance_m
   std::optional<double> a;                  // the ladder's override, if any
   TriMesh mesh;
-  SkinWeights skin;                    // one per vertex of mesh when LodParams::skin was given
-  bool simplified = false;             // false: a copy of the level before (or of the input)
-  SimplifyReport simplify;             // the step that made it (zeros when not simplified)
-  std::size_t preserved_vertices = 0;  // this level's vertices with a >= 0
-  LodError error;                      // against LOD0
-  double build_ms = 0.0;               // simplify step
-  double error_ms = 0.0;               // error measure
+  SkinWeights skin;                         // one per vertex of mesh when LodParams::skin was given
+  bool simplified = false;                  // false: a copy of the level before (or of the input)
+  SimplifyReport simplify;                  // the step that made it (zeros when not simplified)
+  std::optional<double> switch_similarity;  // against the level before, when it was checked
+  std::size_t raised_from_faces = 0;        // the ladder's target when the check raised it; 0: not
+  std::size_t preserved_vertices = 0;       // this level's vertices with a >= 0
+  LodError error;                           // against LOD0
+  double build_ms = 0.0;                    // simplify step
+  double error_ms = 0.0;                    // error measure
 };
 
 struct LodSet {
@@ -93,7 +106,9 @@ struct LodSet {
   std::optional<LodError> lod0_vs_input;  // when LOD0 was simplified and it was asked for
   bool faces_decrease = true;             // faces[i] < faces[i-1] for every level
   bool errors_rise = true;                // rms and max never fall from a level to the next
-  std::string order_problems;  // what broke either, one "; "-separated phrase each; empty if none
+  std::string order_problems;   // what broke either, one "; "-separated phrase each; empty if none
+  bool switches_hold = true;    // every checked level reached the ladder's switch_ssim
+  std::string switch_problems;  // the levels that did not, "; "-separated; empty if none
   double total_ms = 0.0;
 };
 

@@ -27,11 +27,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "booth/config/lod_ladder.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "booth/ui/renderer.hpp"
@@ -174,5 +176,19 @@ struct SwitchCheck {
 [[nodiscard]] std::vector<SwitchCheck> check_switches(Renderer& renderer,
                                                       std::span<const CrowdSet> sets, int width,
                                                       int height, double fov_y_deg);
+
+// One switch as check_switches judges it: `finer` and `coarser` (static, the bind pose), placed as
+// crowd_set places a set (by finer's box: centred, feet at y = 0), each drawn alone at
+// `distance_m`, the camera at 0.55 of finer's height; the SSIM over the agent's pixels,
+// 1 when neither render covers one. `pixels_high`, when given, gets the agent's height on screen.
+// Throws as Renderer::draw_scene does.
+[[nodiscard]] double switch_ssim(Renderer& renderer, const core::TriMesh& finer,
+                                 const core::TriMesh& coarser, double distance_m, int width,
+                                 int height, double fov_y_deg, int* pixels_high = nullptr);
+
+// core::LodParams::switch_similarity for `ladder`: switch_ssim in the ladder's view (its
+// switch_view_height_px high, 16:9, its vertical field of view). `renderer` must outlive it.
+[[nodiscard]] std::function<double(const core::TriMesh&, const core::TriMesh&, double)>
+ladder_switch_check(Renderer& renderer, const config::LodLadder& ladder);
 
 }  // namespace booth::ui
