@@ -13,15 +13,16 @@
 // wall clock stretches with the load (the thread waits for a core) and the CPU time does not:
 // the CPU time is the one-core figure the targets mean; the wall clock equals it on an idle core.
 // With --recon FILE the head is a reconstruction in the first camera frame (as boothd's spool
-// holds it: tests/data/igea-recon-30k.ply, or a job's head.ply) prepared as the appliance's fuse
-// step does (firmware/src/daemon/pipeline.cpp: head frame, booth frame, neck cut with the search,
-// holes filled and refined), at its own size unless --faces is given. "s.i." is CGAL's count of
-// self-intersecting pairs in the whole result, "seam s.i." the product's own check of the seam
-// (core/intersect.hpp; its time, of the last run, is "seam ms", included in "fuse ms").
-// With --compare FACES (and --recon): the same reconstruction simplified to FACES first, prepared,
-// fused (improved) and given its LOD set; its LOD0 and the full head's are measured against the
-// reconstruction itself, both ways (surface_distance.hpp), over the head above the fusion band,
-// in the full head's aligned frame: what a smaller head before the fusion costs the finest level.
+// holds it: tests/data/igea-recon-30k.ply, or a job's head.ply) prepared by the avatar chain as the
+// appliance's fuse step does (core/avatar.hpp, NeckCut::kHeadFrame: head frame, booth frame, neck
+// cut with the search, holes filled and refined), at its own size unless --faces is given. "s.i."
+// is CGAL's count of self-intersecting pairs in the whole result, "seam s.i." the product's own
+// check of the seam (core/intersect.hpp; its time, of the last run, is "seam ms", included in "fuse
+// ms"). With --compare FACES (and --recon): the same reconstruction simplified to FACES first,
+// prepared, fused (improved) and given its LOD set; its LOD0 and the full head's are measured
+// against the reconstruction itself, both ways (surface_distance.hpp), over the head above the
+// fusion band, in the full head's aligned frame: what a smaller head before the fusion costs the
+// finest level.
 //
 // usage: bench_fusion [--faces N] [--runs N] [--lod-runs N] [--band-width M] [--recon FILE]
 //                     [--compare FACES]
@@ -44,6 +45,7 @@
 
 #include "booth/config/body_template.hpp"
 #include "booth/config/lod_ladder.hpp"
+#include "booth/core/avatar.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
@@ -108,45 +110,57 @@ Timing time_runs(int n, Fn&& fn) {
 
 namespace core = booth::core;
 
-// A head cut, filled and aligned onto the template: as pipeline.cpp's fuse step for a
-// reconstruction, with head_neck_plane for the bundled scan.
+// A head cut, filled and aligned onto the template by the avatar chain's first half
+// (core::prepare_avatar_head, as `booth fuse` does for a head scan and boothd's fuse step for a
+// reconstruction) and the alignment of its second; the fusion itself is timed apart, per variant.
 struct Prepared {
   TriMesh head;
-  core::PrepareReport prep;
+  core::BoundaryLoop neck;
   core::AlignReport align;
   std::string what;
   Eigen::Matrix3d r0 = Eigen::Matrix3d::Identity();  // into the booth's frame, before align
 };
 
+// The chain's parameters: a reconstruction is turned into the booth's frame by its head frame and
+// cut at its neck plane with the search (NeckCut::kHeadFrame, as boothd); the bundled scan, in
+// the booth's frame already, is cut at 0.2 of its height (NeckCut::kFraction, booth fuse's).
+core::AvatarParams chain_params(bool recon) {
+  core::AvatarParams ap;
+  if (recon) {
+    ap.neck = core::NeckCut::kHeadFrame;
+    ap.orient_by_head_frame = true;
+  }
+  return ap;
+}
+
+// What the preparation did, for the bench's first line.
+std::string prepared_text(const std::string& name, const core::PreparedHeadReport& r) {
+  if (!r.head_frame) return name;
+  const core::PrepareReport& prep = *r.prepare;
+  const core::UntangleReport& u = prep.untangle;
+  return fmt::format(
+      "{} ({} faces), neck cut {:.1f} mm above the head frame's plane, roundness {:.2f}, {} "
+      "holes filled ({} patches crossing, {} pairs), {} reopen rounds; untangled: {} -> {} "
+      "pairs in {} rounds ({} faces taken away, {} holes refilled, {:.0f} ms)",
+      name, r.head_faces, prep.neck_shift * 1e3, prep.neck_roundness, prep.fill.loops_filled,
+      prep.fill.patches_crossing, prep.fill.intersections, prep.reopened, u.pairs_before,
+      u.pairs_after, u.rounds, u.faces_removed, u.holes_filled, u.ms);
+}
+
 Prepared prepare(TriMesh head, bool recon, const std::string& name,
                  const core::LoadedTemplate& tpl) {
+  core::PreparedHead ph = core::prepare_avatar_head(std::move(head), chain_params(recon));
   Prepared p;
-  if (!recon) {
-    p.prep = core::prepare_head(head, core::head_neck_plane(head));
-    p.what = name;
-  } else {
-    // As pipeline.cpp's fuse step: into the booth's frame, then its PrepareParams.
-    const core::HeadFrameReport hf = core::head_frame(head);
-    Eigen::Matrix3d r0;
-    r0.row(0) = hf.frame.left.transpose();
-    r0.row(1) = hf.frame.up.transpose();
-    r0.row(2) = hf.frame.front.transpose();
-    for (booth::core::Vec3f& v : head.positions) v = (r0 * v.cast<double>()).cast<float>();
-    p.r0 = r0;
-    const core::PrepareParams pp = core::reconstruction_prepare_params(hf.frame);
-    const std::size_t in = head.face_count();
-    p.prep = core::prepare_head(head, {r0 * hf.frame.neck.point, r0 * hf.frame.neck.normal}, pp);
-    const core::UntangleReport& u = p.prep.untangle;
-    p.what = fmt::format(
-        "{} ({} faces), neck cut {:.1f} mm above the head frame's plane, roundness {:.2f}, {} "
-        "holes filled ({} patches crossing, {} pairs), {} reopen rounds; untangled: {} -> {} "
-        "pairs in {} rounds ({} faces taken away, {} holes refilled, {:.0f} ms)",
-        name, in, p.prep.neck_shift * 1e3, p.prep.neck_roundness, p.prep.fill.loops_filled,
-        p.prep.fill.patches_crossing, p.prep.fill.intersections, p.prep.reopened, u.pairs_before,
-        u.pairs_after, u.rounds, u.faces_removed, u.holes_filled, u.ms);
+  p.what = prepared_text(name, ph.report);
+  if (ph.report.head_frame) {  // the rotation the chain turned the reconstruction by
+    const core::HeadFrame& f = ph.report.head_frame->frame;
+    p.r0.row(0) = f.left.transpose();
+    p.r0.row(1) = f.up.transpose();
+    p.r0.row(2) = f.front.transpose();
   }
-  p.align = core::align_head_to_template(head, p.prep.neck, tpl.neck);
-  p.head = std::move(head);
+  p.align = core::align_head_to_template(ph.mesh, ph.neck, tpl.neck);
+  p.head = std::move(ph.mesh);
+  p.neck = std::move(ph.neck);
   return p;
 }
 
@@ -235,8 +249,8 @@ int main(int argc, char** argv) {
     params.variant = variant;
     params.band_width = band_width;
     core::FusionResult r;
-    const Timing t = time_runs(
-        runs, [&] { r = core::fuse(p.head, p.prep.neck, tpl.mesh, tpl.neck_loop, params); });
+    const Timing t =
+        time_runs(runs, [&] { r = core::fuse(p.head, p.neck, tpl.mesh, tpl.neck_loop, params); });
     const core::FusionReport& rep = r.report;
     fuse_t[variant == core::FusionVariant::kImproved ? 1 : 0] = t;
     fmt::print(
@@ -279,7 +293,7 @@ int main(int argc, char** argv) {
     (void)core::simplify(small, sp);
     const Prepared q =
         prepare(small, true, fmt::format("{} simplified to {}", recon, compare), tpl);
-    const core::FusionResult f = core::fuse(q.head, q.prep.neck, tpl.mesh, tpl.neck_loop);
+    const core::FusionResult f = core::fuse(q.head, q.neck, tpl.mesh, tpl.neck_loop);
     const core::LodSet s2 = core::build_lod_set(f.mesh, booth::config::default_ladder());
     const TriMesh& lod0_full = set.levels.front().mesh;
     const TriMesh& lod0_small = s2.levels.front().mesh;
