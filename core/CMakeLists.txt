@@ -1,12 +1,16 @@
 # SPDX-License-Identifier: Apache-2.0
+# storage/: a module of its own, below the algorithms (booth::storage): files written atomically,
+# folders opened beneath a mount without following links, SHA-256, owned file descriptors. Every
+# file the booth writes goes through it; it knows nothing of meshes.
+add_subdirectory(storage)
+
 # core: the algorithms. Pure computation: no threads of its own, no devices, no GL.
 # The sources follow the paper: mesh/ (the mesh, its files, topology and distances), preprocess/
 # (2.1: cleaning, cuts, holes), simplify/ (2.2 and its preserved regions), avatar/ (2.3: the head
 # frame, the head's preparation, FCF fusion and the chain that assembles them), rig/ (skeletons,
-# skin weights and MakeHuman's rigged bodies), recon/ (the scan's
-# reconstruction), lod/ (3: the levels and their glTF), and storage/ (files written atomically,
-# safe folders, SHA-256, the LOD library on a stick: the only part that touches the file system
-# beyond reading and writing one mesh).
+# skin weights and MakeHuman's rigged bodies), recon/ (the scan's reconstruction) and lod/ (3: the
+# levels, their glTF and the LOD library they are kept in, on a stick or in a folder). Files are
+# read and written through storage/.
 add_library(booth_core
   src/mesh/mesh.cpp
   src/mesh/mesh_io.cpp
@@ -38,22 +42,16 @@ add_library(booth_core
   src/recon/marching_cubes.cpp
   src/lod/lod.cpp
   src/lod/gltf_writer.cpp
-  src/storage/lod_library.cpp
-  src/storage/file_io.cpp
-  src/storage/safe_dir.cpp
-  src/storage/sha256.cpp
+  src/lod/library.cpp
 )
 add_library(booth::core ALIAS booth_core)
 target_include_directories(booth_core PUBLIC include PRIVATE src)
 target_link_libraries(booth_core
-  PUBLIC booth::config Eigen3::Eigen
+  PUBLIC booth::config booth::storage Eigen3::Eigen
   PRIVATE booth_warnings OpenMeshCore fmt::fmt)
 
 # The LOD set's files: glTF through Debian's tinygltf (a shared library; only
-# src/lod/gltf_writer.cpp includes it), SHA-256 through OpenSSL's libcrypto (only
-# src/storage/sha256.cpp), manifests and the library index through nlohmann/json (and MakeHuman's
-# rig and weights files, src/rig/makehuman.cpp).
+# src/lod/gltf_writer.cpp includes it), manifests and the library index through nlohmann/json (and
+# MakeHuman's rig and weights files, src/rig/makehuman.cpp).
 find_package(TinyGLTF REQUIRED)
-find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
-target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF OpenSSL::Crypto
-  nlohmann_json::nlohmann_json)
+target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -58,8 +58,9 @@ set_target_properties(booth_openni2 PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "${OPENNI2_INCLUDE_DIR}"
   INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${OPENNI2_INCLUDE_DIR}")
 
-# The driver links booth::core into a shared object: core and config must be position-independent.
-set_property(TARGET booth_core booth_config PROPERTY POSITION_INDEPENDENT_CODE ON)
+# The driver links booth::core into a shared object: core, storage and config must be
+# position-independent.
+set_property(TARGET booth_core booth_storage booth_config PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 add_library(booth_device_sim STATIC
   src/virtual_kinect.cpp

@@ -169,16 +169,18 @@ class ScanError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Walks the records. With `partial`, a file cut short (still being written) is not an error: the
-// walk just stops.
-ScanResult walk(const std::filesystem::path& path, bool partial) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw ScanError("cannot open the file");
-  }
+// The file's size in bytes; leaves `in` at its start.
+std::uint64_t file_size(std::ifstream& in) {
   in.seekg(0, std::ios::end);
   const auto end_pos = static_cast<std::uint64_t>(in.tellg());
   in.seekg(0);
+  return end_pos;
+}
+
+// The file header's version: major, minor, maintenance, build.
+using Version = std::array<std::uint32_t, 4>;
+
+Version read_file_header(std::ifstream& in, std::uint64_t end_pos) {
   if (end_pos < kFileHeaderSize) {
     throw ScanError("not an .oni recording: " + std::to_string(end_pos) +
                     " bytes, shorter than the 24-byte file header");
@@ -195,137 +197,217 @@ ScanResult walk(const std::filesystem::path& path, bool partial) {
   std::uint32_t build = 0;
   std::memcpy(&maintenance, header.data() + 6, 2);
   std::memcpy(&build, header.data() + 8, 4);
-  const std::array<std::uint32_t, 4> version = {header[4], header[5], maintenance, build};
-  ScanResult r;
-  r.version = std::to_string(version[0]) + "." + std::to_string(version[1]) + "." +
-              std::to_string(version[2]) + "." + std::to_string(version[3]);
+  return {header[4], header[5], maintenance, build};
+}
+
+std::string version_text(const Version& version) {
+  return std::to_string(version[0]) + "." + std::to_string(version[1]) + "." +
+         std::to_string(version[2]) + "." + std::to_string(version[3]);
+}
+
+// The size of a record header in a file of this version; throws for a version OpenNI never wrote.
+std::size_t record_header_size(const Version& version, const std::string& text) {
   // OpenNI reads 1.0.0.4 to 1.0.1.0; files from 1.0.1.0 on have 64-bit undo positions.
-  if (version < std::array<std::uint32_t, 4>{1, 0, 0, 4} ||
-      version > std::array<std::uint32_t, 4>{1, 0, 1, 0}) {
-    throw ScanError("file format version " + r.version +
+  if (version < Version{1, 0, 0, 4} || version > Version{1, 0, 1, 0}) {
+    throw ScanError("file format version " + text +
                     " is not one OpenNI wrote (1.0.0.4 to 1.0.1.0)");
   }
-  const std::size_t record_header = version >= std::array<std::uint32_t, 4>{1, 0, 1, 0} ? 28 : 24;
+  return version >= Version{1, 0, 1, 0} ? 28 : 24;
+}
+
+// A file that ends inside `what`, the record starting at `pos`: with `partial` the walk just stops
+// there, otherwise this throws.
+void check_cut_allowed(bool partial, const std::string& what, std::uint64_t end_pos,
+                       std::uint64_t pos, std::size_t whole_frames) {
+  if (partial) {
+    return;
+  }
+  throw ScanError("truncated at byte " + std::to_string(end_pos) + " inside " + what +
+                  " starting at byte " + std::to_string(pos) + "; " + std::to_string(whole_frames) +
+                  " whole frames before it");
+}
+
+struct RecordHeader {
+  std::uint32_t magic = 0;
+  std::uint32_t type = 0;
+  std::uint32_t node_id = 0;
+  std::uint32_t fields_size = 0;  // header included
+  std::uint32_t payload_size = 0;
+};
+
+// Reads the record header at `pos` into the start of `fields`.
+RecordHeader read_record_header(std::ifstream& in, std::uint64_t pos, std::size_t record_header,
+                                std::vector<std::uint8_t>& fields) {
+  fields.resize(record_header);
+  in.seekg(static_cast<std::streamoff>(pos));
+  in.read(reinterpret_cast<char*>(fields.data()), static_cast<std::streamsize>(record_header));
+  if (!in) {
+    throw ScanError("cannot read the record at byte " + std::to_string(pos));
+  }
+  std::uint32_t h[5];
+  std::memcpy(h, fields.data(), sizeof(h));
+  const auto [magic, type, node_id, fields_size, payload_size] = h;
+  return {magic, type, node_id, fields_size, payload_size};
+}
+
+void check_record_header(const RecordHeader& h, std::size_t record_header, const std::string& at,
+                         std::size_t whole_frames) {
+  if (h.magic != kRecordMagic) {
+    throw ScanError("corrupt: no record" + at + " (bad record magic; " +
+                    std::to_string(whole_frames) + " whole frames before it)");
+  }
+  if (h.fields_size < record_header || h.fields_size > kMaxFieldsSize ||
+      h.payload_size > kMaxPayloadSize) {
+    throw ScanError("corrupt: record" + at + " has impossible sizes (fields " +
+                    std::to_string(h.fields_size) + ", payload " + std::to_string(h.payload_size) +
+                    ")");
+  }
+}
+
+// The record as errors name it.
+std::string record_kind(std::uint32_t type, std::size_t whole_frames) {
+  return type == kNewData ? "a NEW_DATA record (frame " + std::to_string(whole_frames) + ")"
+                          : "a record of type " + std::to_string(type);
+}
+
+// Reads the rest of the record's fields, after its header, into `fields`.
+void read_record_fields(std::ifstream& in, const RecordHeader& h, std::size_t record_header,
+                        const std::string& at, std::vector<std::uint8_t>& fields) {
+  fields.resize(h.fields_size);
+  in.read(reinterpret_cast<char*>(fields.data() + record_header),
+          static_cast<std::streamsize>(h.fields_size - record_header));
+  if (!in) {
+    throw ScanError("cannot read the record" + at);
+  }
+}
+
+// NODE_ADDED (any of its versions): the node's name, type and codec, and the frames it states.
+void read_node_added(std::uint32_t type, Fields& f, Node& n) {
+  n.name = f.string();
+  n.type = f.get<std::uint32_t>();
+  n.codec = f.get<std::uint32_t>();
+  if (type != kNodeAdded_1_0_0_4) {
+    const auto frames = f.get<std::uint32_t>();
+    if (frames != std::numeric_limits<std::uint32_t>::max()) {
+      n.stated_frames = frames;
+    }
+  }
+}
+
+// An INT/REAL/STRING/GENERAL_PROPERTY record of node `node_id`: kept by name, the integers and the
+// resolution also as values.
+void read_property(std::uint32_t type, std::uint32_t node_id, Fields& f,
+                   std::map<std::uint32_t, Node>& nodes) {
+  const std::string name = f.string();
+  const auto size = f.get<std::uint32_t>();
+  std::vector<std::uint8_t> data = f.bytes(size);
+  Node& n = nodes[node_id];
+  if (type == kIntProperty && size == 8) {
+    std::uint64_t v = 0;
+    std::memcpy(&v, data.data(), 8);
+    n.ints[name] = v;
+  }
+  if (name == "xnMapOutputMode" && size == 12) {
+    std::array<std::uint32_t, 3> m{};
+    std::memcpy(m.data(), data.data(), 12);
+    if (n.mode && *n.mode != m && !n.frames.empty()) {
+      n.mode_changed = true;
+    }
+    n.mode = m;
+  }
+  n.general[name] = std::move(data);
+}
+
+// Adds the record at `pos` to `r`; true at END, the end of the recording. Throws ScanError for an
+// unknown record type and std::runtime_error for fields that end early.
+bool apply_record(const RecordHeader& h, Fields& f, std::uint64_t pos, const std::string& at,
+                  ScanResult& r, std::size_t& whole_frames) {
+  switch (h.type) {
+    case kNodeAdded:
+    case kNodeAdded_1_0_0_5:
+    case kNodeAdded_1_0_0_4:
+      read_node_added(h.type, f, r.nodes[h.node_id]);
+      return false;
+    case kIntProperty:
+    case kRealProperty:
+    case kStringProperty:
+    case kGeneralProperty:
+      read_property(h.type, h.node_id, f, r.nodes);
+      return false;
+    case kNewData: {
+      FrameRecord fr;
+      fr.timestamp_us = f.get<std::uint64_t>();
+      fr.frame_id = f.get<std::uint32_t>();
+      fr.payload_offset = pos + h.fields_size;
+      fr.payload_size = h.payload_size;
+      r.nodes[h.node_id].frames.push_back(fr);
+      ++whole_frames;
+      return false;
+    }
+    case kNodeDataBegin:
+      r.data_begun = true;
+      return false;
+    case kEnd:
+      r.finalised = true;
+      r.end_offset = pos + h.fields_size + h.payload_size;
+      return true;  // anything after END is not part of the recording (see 5 above)
+    case kNodeRemoved:
+    case kNodeStateReady:
+    case kSeekTable:
+      return false;
+    default:
+      throw ScanError("corrupt: unknown record type " + std::to_string(h.type) + at);
+  }
+}
+
+// apply_record, with fields that end early reported as a corrupt record.
+bool apply_record_checked(const RecordHeader& h, Fields& f, std::uint64_t pos,
+                          const std::string& kind, const std::string& at, ScanResult& r,
+                          std::size_t& whole_frames) {
+  try {
+    return apply_record(h, f, pos, at, r, whole_frames);
+  } catch (const ScanError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw ScanError("corrupt: " + kind + at + ": " + std::string(e.what()));
+  }
+}
+
+// Walks the records. With `partial`, a file cut short (still being written) is not an error: the
+// walk just stops.
+ScanResult walk(const std::filesystem::path& path, bool partial) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw ScanError("cannot open the file");
+  }
+  const std::uint64_t end_pos = file_size(in);
+  const Version version = read_file_header(in, end_pos);
+  ScanResult r;
+  r.version = version_text(version);
+  const std::size_t record_header = record_header_size(version, r.version);
 
   std::uint64_t pos = kFileHeaderSize;
   std::size_t whole_frames = 0;
   std::vector<std::uint8_t> fields;
-  auto cut = [&](const std::string& what) -> ScanResult {
-    if (partial) {
-      return r;
-    }
-    throw ScanError("truncated at byte " + std::to_string(end_pos) + " inside " + what +
-                    " starting at byte " + std::to_string(pos) + "; " +
-                    std::to_string(whole_frames) + " whole frames before it");
-  };
   while (pos < end_pos) {
     if (end_pos - pos < record_header) {
-      return cut("a record header");
+      check_cut_allowed(partial, "a record header", end_pos, pos, whole_frames);
+      return r;
     }
-    fields.resize(record_header);
-    in.seekg(static_cast<std::streamoff>(pos));
-    in.read(reinterpret_cast<char*>(fields.data()), static_cast<std::streamsize>(record_header));
-    if (!in) {
-      throw ScanError("cannot read the record at byte " + std::to_string(pos));
-    }
-    std::uint32_t h[5];
-    std::memcpy(h, fields.data(), sizeof(h));
-    const auto [magic, type, node_id, fields_size, payload_size] = h;
+    const RecordHeader h = read_record_header(in, pos, record_header, fields);
     const std::string at = " at byte " + std::to_string(pos);
-    if (magic != kRecordMagic) {
-      throw ScanError("corrupt: no record" + at + " (bad record magic; " +
-                      std::to_string(whole_frames) + " whole frames before it)");
+    check_record_header(h, record_header, at, whole_frames);
+    const std::string kind = record_kind(h.type, whole_frames);
+    if (end_pos - pos < static_cast<std::uint64_t>(h.fields_size) + h.payload_size) {
+      check_cut_allowed(partial, kind, end_pos, pos, whole_frames);
+      return r;
     }
-    if (fields_size < record_header || fields_size > kMaxFieldsSize ||
-        payload_size > kMaxPayloadSize) {
-      throw ScanError("corrupt: record" + at + " has impossible sizes (fields " +
-                      std::to_string(fields_size) + ", payload " + std::to_string(payload_size) +
-                      ")");
-    }
-    const std::string kind = type == kNewData
-                                 ? "a NEW_DATA record (frame " + std::to_string(whole_frames) + ")"
-                                 : "a record of type " + std::to_string(type);
-    if (end_pos - pos < static_cast<std::uint64_t>(fields_size) + payload_size) {
-      return cut(kind);
-    }
-    fields.resize(fields_size);
-    in.read(reinterpret_cast<char*>(fields.data() + record_header),
-            static_cast<std::streamsize>(fields_size - record_header));
-    if (!in) {
-      throw ScanError("cannot read the record" + at);
-    }
+    read_record_fields(in, h, record_header, at, fields);
     Fields f(fields, record_header);
-    try {
-      switch (type) {
-        case kNodeAdded:
-        case kNodeAdded_1_0_0_5:
-        case kNodeAdded_1_0_0_4: {
-          Node& n = r.nodes[node_id];
-          n.name = f.string();
-          n.type = f.get<std::uint32_t>();
-          n.codec = f.get<std::uint32_t>();
-          if (type != kNodeAdded_1_0_0_4) {
-            const auto frames = f.get<std::uint32_t>();
-            if (frames != std::numeric_limits<std::uint32_t>::max()) {
-              n.stated_frames = frames;
-            }
-          }
-          break;
-        }
-        case kIntProperty:
-        case kRealProperty:
-        case kStringProperty:
-        case kGeneralProperty: {
-          const std::string name = f.string();
-          const auto size = f.get<std::uint32_t>();
-          std::vector<std::uint8_t> data = f.bytes(size);
-          Node& n = r.nodes[node_id];
-          if (type == kIntProperty && size == 8) {
-            std::uint64_t v = 0;
-            std::memcpy(&v, data.data(), 8);
-            n.ints[name] = v;
-          }
-          if (name == "xnMapOutputMode" && size == 12) {
-            std::array<std::uint32_t, 3> m{};
-            std::memcpy(m.data(), data.data(), 12);
-            if (n.mode && *n.mode != m && !n.frames.empty()) {
-              n.mode_changed = true;
-            }
-            n.mode = m;
-          }
-          n.general[name] = std::move(data);
-          break;
-        }
-        case kNewData: {
-          FrameRecord fr;
-          fr.timestamp_us = f.get<std::uint64_t>();
-          fr.frame_id = f.get<std::uint32_t>();
-          fr.payload_offset = pos + fields_size;
-          fr.payload_size = payload_size;
-          r.nodes[node_id].frames.push_back(fr);
-          ++whole_frames;
-          break;
-        }
-        case kNodeDataBegin:
-          r.data_begun = true;
-          break;
-        case kEnd:
-          r.finalised = true;
-          r.end_offset = pos + fields_size + payload_size;
-          return r;  // anything after END is not part of the recording (see 5 above)
-        case kNodeRemoved:
-        case kNodeStateReady:
-        case kSeekTable:
-          break;
-        default:
-          throw ScanError("corrupt: unknown record type " + std::to_string(type) + at);
-      }
-    } catch (const ScanError&) {
-      throw;
-    } catch (const std::runtime_error& e) {
-      throw ScanError("corrupt: " + kind + at + ": " + std::string(e.what()));
+    if (apply_record_checked(h, f, pos, kind, at, r, whole_frames)) {
+      return r;
     }
-    pos += static_cast<std::uint64_t>(fields_size) + payload_size;
+    pos += static_cast<std::uint64_t>(h.fields_size) + h.payload_size;
   }
   r.end_offset = pos;
   return r;

@@ -20,8 +20,8 @@
 #include <thread>
 
 #include "backends.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/device/virtual_kinect.hpp"
+#include "booth/storage/file_io.hpp"
 #include "oni_reader.hpp"
 
 namespace booth::device {
@@ -331,9 +331,10 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
   validate(s);
   std::filesystem::path config = final_path;
   config += ".vk.tmp";
-  // Gone whichever way the recording ends (core::TemporaryFile), the recording kept once renamed.
-  const core::TemporaryFile remove_config(config);
-  core::TemporaryFile remove_partial(target);
+  // Gone whichever way the recording ends (storage::TemporaryFile), the recording kept once
+  // renamed.
+  const storage::TemporaryFile remove_config(config);
+  storage::TemporaryFile remove_partial(target);
   {
     std::ofstream c(config, std::ios::trunc);
     c << format_virtual_kinect_config(s);

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "booth/core/file_io.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "booth/ui/crowd.hpp"
 #include "booth/ui/renderer.hpp"

@@ -33,7 +33,6 @@
 #include "booth/config/mask_file.hpp"
 #include "booth/core/avatar.hpp"
 #include "booth/core/cut.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/frame.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
@@ -44,6 +43,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/skin.hpp"
 #include "booth/core/topology.hpp"
+#include "booth/storage/file_io.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -276,7 +276,7 @@ void run_fuse(const FuseOptions& o) {
   std::size_t masked = 0;
   if (!o.mask_out.empty()) {
     const config::MaskFile out = fused_mask(mask, fused.flags, masked);
-    core::write_file_atomically(
+    storage::write_file_atomically(
         o.mask_out, config::format_mask(out, "the mask " + o.mask.string() + " on " +
                                                  o.output.string() + ", written by booth fuse"));
   }

@@ -15,7 +15,6 @@
 #include "booth/config/body_template.hpp"
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
@@ -92,171 +91,251 @@ void print_switches(const core::LodSet& set, const config::LodLadder& ladder) {
   }
 }
 
-int run_lod(const LodOptions& o) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  check_outputs({o.in, o.ladder, o.mask, o.rig}, {{"--report", o.report, kJsonExtension}});
-  // Everything is validated before any work: ladder, mask, formats, id.
-  config::LodLadder ladder =
-      o.ladder.empty() ? config::default_ladder() : config::load_lod_ladder(o.ladder);
-  const fs::path mask_path = !o.mask.empty() ? fs::path(o.mask) : ladder.mask;
-  std::optional<config::MaskFile> mask;
-  if (!mask_path.empty()) mask = config::load_mask_file(mask_path);
-  core::LodFormats formats;
-  for (const std::string& f : o.formats) {
-    if (f == "obj") formats.obj = true;
-    if (f == "ply") formats.ply = true;
-  }
-  const fs::path out_dir = fs::path(o.out).lexically_normal();
-  // "out/scan-7/" normalises to "out/scan-7/" with an empty filename: take the folder's name.
-  const fs::path folder = out_dir.has_filename() ? out_dir : out_dir.parent_path();
-  const std::string set_id = !o.id.empty() ? o.id : folder.filename().string();
-  if (!core::valid_set_id(set_id)) {
-    spdlog::error(
-        "{}: the set id \"{}\" (the folder's name unless --id gives one) must be 1-64 "
-        "letters, digits, '.', '_' or '-', not starting with '.' or '-'",
-        o.out, set_id);
-    return kExitUsage;
-  }
+using Clock = std::chrono::steady_clock;
 
-  // --rig: the skeleton of the template the mesh was fused onto, the skin from the mesh's PLY.
-  std::optional<core::TemplateRigging> rig;
-  if (!o.rig.empty()) {
-    core::LoadedTemplate tpl = core::load_template(config::load_body_template(o.rig));
-    if (!tpl.rig) {
-      throw booth::InputError(o.rig + ": the template has no [rig]: nothing to rig the set with");
-    }
-    rig = std::move(tpl.rig);
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// When each step of a run ended, from its start.
+struct LodTimes {
+  Clock::time_point start;
+  Clock::time_point read;
+  Clock::time_point built;
+  Clock::time_point written;
+  Clock::time_point done;
+};
+
+// What the flags name, loaded and checked before any work: ladder, mask, formats, id.
+struct LodInputs {
+  config::LodLadder ladder;
+  fs::path mask_path;
+  std::optional<config::MaskFile> mask;
+  core::LodFormats formats;
+  fs::path out_dir;
+  std::string set_id;
+};
+
+LodInputs load_lod_inputs(const LodOptions& o) {
+  LodInputs in;
+  in.ladder = o.ladder.empty() ? config::default_ladder() : config::load_lod_ladder(o.ladder);
+  in.mask_path = !o.mask.empty() ? fs::path(o.mask) : in.ladder.mask;
+  if (!in.mask_path.empty()) in.mask = config::load_mask_file(in.mask_path);
+  for (const std::string& f : o.formats) {
+    if (f == "obj") in.formats.obj = true;
+    if (f == "ply") in.formats.ply = true;
   }
+  in.out_dir = fs::path(o.out).lexically_normal();
+  // "out/scan-7/" normalises to "out/scan-7/" with an empty filename: take the folder's name.
+  const fs::path folder = in.out_dir.has_filename() ? in.out_dir : in.out_dir.parent_path();
+  in.set_id = !o.id.empty() ? o.id : folder.filename().string();
+  return in;
+}
+
+// False, said, when the set id is not one a library takes.
+bool check_set_id(const std::string& out, const std::string& set_id) {
+  if (core::valid_set_id(set_id)) return true;
+  spdlog::error(
+      "{}: the set id \"{}\" (the folder's name unless --id gives one) must be 1-64 "
+      "letters, digits, '.', '_' or '-', not starting with '.' or '-'",
+      out, set_id);
+  return false;
+}
+
+// --rig: the skeleton of the template the mesh was fused onto; none without --rig.
+std::optional<core::TemplateRigging> load_rig(const std::string& rig_path) {
+  if (rig_path.empty()) return std::nullopt;
+  core::LoadedTemplate tpl = core::load_template(config::load_body_template(rig_path));
+  if (!tpl.rig) {
+    throw booth::InputError(rig_path + ": the template has no [rig]: nothing to rig the set with");
+  }
+  return std::move(tpl.rig);
+}
+
+// The mesh and, with a rig, the skin from the mesh's PLY, checked against the rig's skeleton.
+core::SkinnedMesh read_lod_mesh(const std::string& path,
+                                const std::optional<core::TemplateRigging>& rig) {
   core::SkinnedMesh skinned;
   if (rig) {
-    skinned = core::read_skinned_mesh(o.in);
-    core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(), o.in);
+    skinned = core::read_skinned_mesh(path);
+    core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(), path);
   } else {
-    skinned.mesh = core::read_mesh(o.in);
+    skinned.mesh = core::read_mesh(path);
   }
-  const core::TriMesh& mesh = skinned.mesh;
+  return skinned;
+}
+
+// The simplifier's parameters; they refer to `skinned` and `preserve`, which must outlive them.
+core::LodParams lod_params(const LodOptions& o, const core::SkinnedMesh& skinned,
+                           const std::vector<float>& preserve, bool masked) {
   core::LodParams params;
   params.skin = skinned.skin;
   params.seed = o.seed;
   params.error.seed = o.seed;
   params.error.samples = o.samples;
   params.memory_budget_bytes = o.memory_budget_mb << 20;
-  std::vector<float> preserve;
-  if (mask) {
-    preserve = core::vertex_preserve_weights(mesh, *mask);
-    params.preserve = preserve;
-  }
-  const std::unique_ptr<ui::Renderer> renderer = switch_check_renderer(ladder, o.ladder);
-  if (renderer) params.switch_similarity = ui::ladder_switch_check(*renderer, ladder);
-  const auto t_read = Clock::now();
-  const core::LodSet set = core::build_lod_set(mesh, ladder, params);
-  const auto t_built = Clock::now();
+  if (masked) params.preserve = preserve;
+  return params;
+}
 
+// What the manifest says of the set besides its levels; it points at `rig`'s skeleton.
+core::LodSetInfo set_info(const LodOptions& o, const LodInputs& in,
+                          const std::optional<core::TemplateRigging>& rig) {
   core::LodSetInfo info;
-  info.set_id = set_id;
+  info.set_id = in.set_id;
   info.created_utc = now_utc();
   info.template_name = o.template_name;
-  info.mask_preset = mask ? mask_path.stem().string() : std::string();
+  info.mask_preset = in.mask ? in.mask_path.stem().string() : std::string();
   info.source = fs::path(o.in).filename().string();
-  info.ladder = ladder;
+  info.ladder = in.ladder;
   if (rig) {
     info.skeleton = &rig->skeleton;
     info.rig_name = rig->name;
     if (info.template_name.empty()) info.template_name = fs::path(o.rig).stem().string();
   }
-  const core::LodManifest manifest = core::write_lod_set(out_dir, set, info, formats);
-  const auto t_written = Clock::now();
-  if (!o.library.empty()) core::add_set(o.library, out_dir, info.created_utc);
-  const auto t_done = Clock::now();
-  const auto ms = [](Clock::time_point a, Clock::time_point b) {
-    return std::chrono::duration<double, std::milli>(b - a).count();
-  };
+  return info;
+}
 
+bool any_stopped_early(const core::LodSet& set) {
+  bool stopped_early = false;
+  for (const core::LodLevel& l : set.levels) {
+    stopped_early = stopped_early || l.simplify.stopped_early;
+  }
+  return stopped_early;
+}
+
+// The summary on stdout: one line per level, the checked switches, the times.
+void print_lod_set(const LodOptions& o, const LodInputs& in, const core::LodSet& set,
+                   const core::LodManifest& manifest, const LodTimes& t) {
   std::printf("%s: %zu faces -> LOD set %s in %s (%zu files)\n", o.in.c_str(), set.input_faces,
-              set_id.c_str(), out_dir.c_str(), manifest.files.size() + 1);
+              in.set_id.c_str(), in.out_dir.c_str(), manifest.files.size() + 1);
   std::printf("  %-3s %-10s %8s %8s %10s %10s %8s %8s %9s\n", "lod", "name", "faces", "verts",
               "rms_mm", "max_mm", "rms_%", "from_m", "coverage");
-  bool stopped_early = false;
   for (std::size_t i = 0; i < set.levels.size(); ++i) {
     const core::LodLevel& l = set.levels[i];
-    stopped_early = stopped_early || l.simplify.stopped_early;
     std::printf("  %-3zu %-10s %8zu %8zu %10.4f %10.4f %8.4f %8.1f %9.5f\n", i, l.name.c_str(),
                 l.mesh.faces.size(), l.mesh.positions.size(), 1000.0 * l.error.rms_m,
                 1000.0 * l.error.max_m, l.error.rms_percent, l.switch_distance_m,
                 l.screen_coverage);
   }
-  print_switches(set, ladder);
+  print_switches(set, in.ladder);
   std::printf("  built in %.1f ms (simplify + errors), written in %.1f ms, total %.1f ms\n",
-              ms(t_read, t_built), ms(t_built, t_written), ms(t0, t_done));
+              ms_between(t.read, t.built), ms_between(t.built, t.written),
+              ms_between(t.start, t.done));
+}
 
-  if (!o.report.empty()) {
-    nlohmann::json levels = nlohmann::json::array();
-    for (const core::LodLevel& l : set.levels) {
-      levels.push_back({{"name", l.name},
-                        {"target_faces",
-                         l.target_faces ? nlohmann::json(*l.target_faces) : nlohmann::json("full")},
-                        {"faces", l.mesh.faces.size()},
-                        {"vertices", l.mesh.positions.size()},
-                        {"simplified", l.simplified},
-                        {"stopped_early", l.simplify.stopped_early},
-                        {"collapses", l.simplify.collapses},
-                        {"preserved_vertices", l.preserved_vertices},
-                        {"error", error_json(l.error)},
-                        {"switch_distance_m", l.switch_distance_m},
-                        {"screen_coverage", l.screen_coverage},
-                        {"switch_ssim", l.switch_similarity ? nlohmann::json(*l.switch_similarity)
-                                                            : nlohmann::json(nullptr)},
-                        {"raised_from_faces", l.raised_from_faces},
-                        {"build_ms", l.build_ms},
-                        {"error_ms", l.error_ms}});
-    }
-    nlohmann::json files = nlohmann::json::array();
-    for (const core::SetFile& f : manifest.files) {
-      files.push_back({{"path", f.path}, {"bytes", f.bytes}, {"sha256", f.sha256}});
-    }
-    const nlohmann::json j = {
-        {"input", o.in},
-        {"output", out_dir.string()},
-        {"set_id", set_id},
-        {"ladder", o.ladder.empty() ? nlohmann::json("(default)") : nlohmann::json(o.ladder)},
-        {"mask", mask ? nlohmann::json(mask_path.string()) : nlohmann::json(nullptr)},
-        {"input_faces", set.input_faces},
-        {"input_vertices", set.input_vertices},
-        {"levels", levels},
-        {"lod0_error_vs_input",
-         set.lod0_vs_input ? error_json(*set.lod0_vs_input) : nlohmann::json(nullptr)},
-        {"faces_decrease", set.faces_decrease},
-        {"errors_rise", set.errors_rise},
-        {"order_problems", set.order_problems},
-        {"switches_hold", set.switches_hold},
-        {"switch_problems", set.switch_problems},
-        {"files", files},
-        {"manifest_sha256", manifest.manifest_sha256},
-        {"library", o.library.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.library)},
-        {"read_ms", ms(t0, t_read)},
-        {"build_ms", ms(t_read, t_built)},
-        {"write_ms", ms(t_built, t_written)},
-        {"library_ms", ms(t_written, t_done)},
-        {"total_ms", ms(t0, t_done)},
-        {"peak_rss_mb", peak_rss_mb()},
-        {"seed", o.seed},
-    };
-    write_json_report(o.report, j);
+nlohmann::json levels_json(const core::LodSet& set) {
+  nlohmann::json levels = nlohmann::json::array();
+  for (const core::LodLevel& l : set.levels) {
+    levels.push_back({{"name", l.name},
+                      {"target_faces",
+                       l.target_faces ? nlohmann::json(*l.target_faces) : nlohmann::json("full")},
+                      {"faces", l.mesh.faces.size()},
+                      {"vertices", l.mesh.positions.size()},
+                      {"simplified", l.simplified},
+                      {"stopped_early", l.simplify.stopped_early},
+                      {"collapses", l.simplify.collapses},
+                      {"preserved_vertices", l.preserved_vertices},
+                      {"error", error_json(l.error)},
+                      {"switch_distance_m", l.switch_distance_m},
+                      {"screen_coverage", l.screen_coverage},
+                      {"switch_ssim", l.switch_similarity ? nlohmann::json(*l.switch_similarity)
+                                                          : nlohmann::json(nullptr)},
+                      {"raised_from_faces", l.raised_from_faces},
+                      {"build_ms", l.build_ms},
+                      {"error_ms", l.error_ms}});
   }
+  return levels;
+}
+
+nlohmann::json files_json(const core::LodManifest& manifest) {
+  nlohmann::json files = nlohmann::json::array();
+  for (const core::SetFile& f : manifest.files) {
+    files.push_back({{"path", f.path}, {"bytes", f.bytes}, {"sha256", f.sha256}});
+  }
+  return files;
+}
+
+// --report: the levels, the files and the times, as JSON.
+void write_lod_report(const LodOptions& o, const LodInputs& in, const core::LodSet& set,
+                      const core::LodManifest& manifest, const LodTimes& t) {
+  const nlohmann::json j = {
+      {"input", o.in},
+      {"output", in.out_dir.string()},
+      {"set_id", in.set_id},
+      {"ladder", o.ladder.empty() ? nlohmann::json("(default)") : nlohmann::json(o.ladder)},
+      {"mask", in.mask ? nlohmann::json(in.mask_path.string()) : nlohmann::json(nullptr)},
+      {"input_faces", set.input_faces},
+      {"input_vertices", set.input_vertices},
+      {"levels", levels_json(set)},
+      {"lod0_error_vs_input",
+       set.lod0_vs_input ? error_json(*set.lod0_vs_input) : nlohmann::json(nullptr)},
+      {"faces_decrease", set.faces_decrease},
+      {"errors_rise", set.errors_rise},
+      {"order_problems", set.order_problems},
+      {"switches_hold", set.switches_hold},
+      {"switch_problems", set.switch_problems},
+      {"files", files_json(manifest)},
+      {"manifest_sha256", manifest.manifest_sha256},
+      {"library", o.library.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.library)},
+      {"read_ms", ms_between(t.start, t.read)},
+      {"build_ms", ms_between(t.read, t.built)},
+      {"write_ms", ms_between(t.built, t.written)},
+      {"library_ms", ms_between(t.written, t.done)},
+      {"total_ms", ms_between(t.start, t.done)},
+      {"peak_rss_mb", peak_rss_mb()},
+      {"seed", o.seed},
+  };
+  write_json_report(o.report, j);
+}
+
+// The exit code: kExitTarget, said, when the levels are out of order, a switch shows or a level
+// stopped early.
+int lod_verdict(const std::string& input, const core::LodSet& set, bool stopped_early) {
   if (!set.faces_decrease || !set.errors_rise) {
-    spdlog::warn("{}: the levels are out of order: {}", o.in, set.order_problems);
+    spdlog::warn("{}: the levels are out of order: {}", input, set.order_problems);
     return kExitTarget;
   }
   if (!set.switches_hold) {
-    spdlog::warn("{}: a level switch shows: {}", o.in, set.switch_problems);
+    spdlog::warn("{}: a level switch shows: {}", input, set.switch_problems);
     return kExitTarget;
   }
   if (stopped_early) {
-    spdlog::warn("{}: a level stopped early: no legal collapse was left before its target", o.in);
+    spdlog::warn("{}: a level stopped early: no legal collapse was left before its target", input);
     return kExitTarget;
   }
   return kExitOk;
+}
+
+int run_lod(const LodOptions& o) {
+  LodTimes t;
+  t.start = Clock::now();
+  check_outputs({o.in, o.ladder, o.mask, o.rig}, {{"--report", o.report, kJsonExtension}});
+  // Everything is validated before any work: ladder, mask, formats, id.
+  const LodInputs in = load_lod_inputs(o);
+  if (!check_set_id(o.out, in.set_id)) return kExitUsage;
+
+  // --rig: the skeleton of the template the mesh was fused onto, the skin from the mesh's PLY.
+  const std::optional<core::TemplateRigging> rig = load_rig(o.rig);
+  const core::SkinnedMesh skinned = read_lod_mesh(o.in, rig);
+  std::vector<float> preserve;
+  if (in.mask) preserve = core::vertex_preserve_weights(skinned.mesh, *in.mask);
+  core::LodParams params = lod_params(o, skinned, preserve, in.mask.has_value());
+  const std::unique_ptr<ui::Renderer> renderer = switch_check_renderer(in.ladder, o.ladder);
+  if (renderer) params.switch_similarity = ui::ladder_switch_check(*renderer, in.ladder);
+  t.read = Clock::now();
+  const core::LodSet set = core::build_lod_set(skinned.mesh, in.ladder, params);
+  t.built = Clock::now();
+
+  const core::LodSetInfo info = set_info(o, in, rig);
+  const core::LodManifest manifest = core::write_lod_set(in.out_dir, set, info, in.formats);
+  t.written = Clock::now();
+  if (!o.library.empty()) core::add_set(o.library, in.out_dir, info.created_utc);
+  t.done = Clock::now();
+
+  print_lod_set(o, in, set, manifest, t);
+  if (!o.report.empty()) write_lod_report(o, in, set, manifest, t);
+  return lod_verdict(o.in, set, any_stopped_early(set));
 }
 
 }  // namespace

@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "booth/config/mask_file.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/head_frame.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -77,7 +77,7 @@ void run_masks(const MasksOptions& o) {
       o.head.string(), preset_name, f.up.x(), f.up.y(), f.up.z(), f.front.x(), f.front.y(),
       f.front.z(), f.height, o.head.filename().string(), mapped.masked_vertices,
       head.vertex_count());
-  core::write_file_atomically(o.out, config::format_mask(mapped.mask, header));
+  storage::write_file_atomically(o.out, config::format_mask(mapped.mask, header));
 
   fmt::print("{} -> {}\n", o.head.string(), o.out.string());
   fmt::print("  up     ({:.4f}, {:.4f}, {:.4f}) from {}, changed {:.2f} deg\n", f.up.x(), f.up.y(),

@@ -33,11 +33,11 @@
 
 #include "booth/config/config_error.hpp"
 #include "booth/config/errors.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod_library.hpp"
-#include "booth/core/sha256.hpp"
 #include "booth/core/topology.hpp"
+#include "booth/storage/file_io.hpp"
+#include "booth/storage/sha256.hpp"
 #include "commands.hpp"
 #include "daemon/settings.hpp"
 #include "outputs.hpp"
@@ -53,6 +53,7 @@ constexpr const char* kExpectFormat = "booth-regress-expectations/1";
 constexpr double kErrorRelative = 0.02;  // errors: within 2% of the expected ...
 constexpr double kErrorAbsolute = 1e-6;  // ... or 1 micrometre
 constexpr double kWallFactor = 3.0;      // timing is noisy: up to 3x the expected is a pass
+constexpr double kMaxWallFactor = 1000.0;
 constexpr std::size_t kMaxJobs = 1024;
 
 struct RegressOptions {
@@ -61,6 +62,7 @@ struct RegressOptions {
   std::string shard;
   std::size_t jobs = 0;  // 0: the number of CPUs
   bool update = false;
+  double wall_factor = kWallFactor;  // 0: wall times are not compared
 };
 
 struct Shard {
@@ -207,7 +209,7 @@ std::map<std::string, Observation> read_expectations(const fs::path& path, bool 
   std::map<std::string, Observation> out;
   std::string name;
   try {
-    const json j = json::parse(core::read_whole_file(path));
+    const json j = json::parse(storage::read_whole_file(path));
     if (j.at("format") != kExpectFormat)
       refuse_input("--expect " + path.string() + ": format is not " + kExpectFormat);
     for (const auto& [key, value] : j.at("recordings").items()) {
@@ -217,7 +219,7 @@ std::map<std::string, Observation> read_expectations(const fs::path& path, bool 
   } catch (const json::exception& e) {
     refuse_input("--expect " + path.string() + (name.empty() ? "" : ": \"" + name + "\"") + ": " +
                  e.what());
-  } catch (const core::FileError& e) {
+  } catch (const storage::FileError& e) {
     refuse_input(std::string("--expect ") + e.what());
   }
   return out;
@@ -227,7 +229,7 @@ void write_expectations(const fs::path& path, const std::map<std::string, Observ
   json recordings = json::object();
   for (const auto& [name, s] : all) recordings[name] = observation_json(s);
   const json j = {{"format", kExpectFormat}, {"recordings", recordings}};
-  core::write_file_atomically(path, j.dump(2) + "\n");
+  storage::write_file_atomically(path, j.dump(2) + "\n");
 }
 
 // ---- child processes -----------------------------------------------------------------------
@@ -283,9 +285,9 @@ std::string build_identity(const fs::path& work) {
   const fs::path exe = self_exe();
   const pid_t pid = spawn({exe.string(), "--version"}, work / "version.out", work / "version.err");
   (void)wait_any();
-  std::string version = pid > 0 ? trimmed(core::read_whole_file(work / "version.out")) : "";
+  std::string version = pid > 0 ? trimmed(storage::read_whole_file(work / "version.out")) : "";
   if (version.empty()) version = "booth (unknown version)";
-  return version + ", binary sha256 " + core::sha256_file(exe);
+  return version + ", binary sha256 " + storage::sha256_file(exe);
 }
 
 // ---- how many at once ----------------------------------------------------------------------
@@ -329,13 +331,13 @@ std::size_t parallel_children(const RegressOptions& o, const config::BoothConfig
 // The run's identity (its set id, its time, and the contact sheet that prints the id) left out
 // of the manifest's hash: the rest is the same bytes for the same build and recording.
 std::string stable_manifest_sha256(const fs::path& set_dir) {
-  json m = json::parse(core::read_whole_file(set_dir / "manifest.json"));
+  json m = json::parse(storage::read_whole_file(set_dir / "manifest.json"));
   m["set_id"] = "";
   m["created_utc"] = "";
   for (json& f : m.at("files")) {
     if (f.value("path", "") == "sheet.png") f["sha256"] = f["bytes"] = "";
   }
-  return core::sha256_hex(m.dump());
+  return storage::sha256_hex(m.dump());
 }
 
 std::optional<fs::path> find_set(const fs::path& stick) {
@@ -356,7 +358,7 @@ void read_set(const fs::path& set_dir, Observation& s) {
     s.levels.push_back({l.name, l.faces, l.rms_m, l.max_m});
   const std::string glb = levels.front().glb;
   const core::TopologyReport t =
-      core::check_topology(core::decode_glb(core::read_whole_file(set_dir / glb)));
+      core::check_topology(core::decode_glb(storage::read_whole_file(set_dir / glb)));
   s.clean = t.clean();
   s.boundary_edges = t.boundary_edges;
   s.manifest_sha256 = stable_manifest_sha256(set_dir);
@@ -504,7 +506,7 @@ void compare_manifest(const Observation& got, const Observation& want, Outcome& 
 }
 
 Outcome compare(const std::string& name, const Observation& got,
-                const std::map<std::string, Observation>& expect) {
+                const std::map<std::string, Observation>& expect, double wall_factor) {
   Outcome r{name, got, {}, {}};
   const auto it = expect.find(name);
   if (it == expect.end()) {
@@ -516,12 +518,23 @@ Outcome compare(const std::string& name, const Observation& got,
     r.mismatches.push_back(fmt::format("exit code {}, expected {}", got.exit_code, want.exit_code));
   compare_levels(got, want, r);
   compare_topology(got, want, r);
-  if (got.wall_s > kWallFactor * want.wall_s)
-    r.mismatches.push_back(fmt::format("wall time {:.1f} s, over {:.0f}x the expected {:.1f} s",
-                                       got.wall_s, kWallFactor, want.wall_s));
+  if (wall_factor > 0.0 && got.wall_s > wall_factor * want.wall_s)
+    r.mismatches.push_back(fmt::format("wall time {:.1f} s, over {:g}x the expected {:.1f} s",
+                                       got.wall_s, wall_factor, want.wall_s));
   compare_manifest(got, want, r);
   if (!r.mismatches.empty() && !got.note.empty()) r.notes.push_back(got.note);
   return r;
+}
+
+// --wall-factor: 0 (off) or at least 1 (a factor under 1 would fail a replay as fast as before).
+std::string wall_factor_check(const std::string& text) {
+  double f = 0.0;
+  try {
+    f = std::stod(text);
+  } catch (const std::exception&) {
+    return "--wall-factor " + text + ": not a number";
+  }
+  return f == 0.0 || f >= 1.0 ? std::string() : "must be 0 (wall times not compared) or at least 1";
 }
 
 // ---- reports -------------------------------------------------------------------------------
@@ -654,7 +667,8 @@ int run_regress(RegressOptions o) {
   std::vector<Outcome> results;
   for (std::size_t i = 0; i < mine.size(); ++i) {
     const std::string name = mine[i].filename().string();
-    results.push_back(o.update ? Outcome{name, seen[i], {}, {}} : compare(name, seen[i], expect));
+    results.push_back(o.update ? Outcome{name, seen[i], {}, {}}
+                               : compare(name, seen[i], expect, o.wall_factor));
   }
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   print_table(results, o.update);
@@ -664,7 +678,7 @@ int run_regress(RegressOptions o) {
                o.expect.string());
   }
   if (!o.junit.empty())
-    core::write_file_atomically(o.junit, junit_xml(results, total_s, shard_text, build));
+    storage::write_file_atomically(o.junit, junit_xml(results, total_s, shard_text, build));
   std::size_t failed = 0;
   for (const Outcome& r : results) failed += r.mismatches.empty() ? 0 : 1;
   fmt::print("{} passed, {} failed\n", results.size() - failed, failed);
@@ -685,6 +699,11 @@ void add_regress_command(CLI::App& app) {
   cmd->add_option("--expect", o->expect, "the expectations (default DIR/expectations.json)")
       ->type_name("FILE.json");
   cmd->add_flag("--update", o->update, "write or refresh the expectations from this run; passes");
+  cmd->add_option("--wall-factor", o->wall_factor,
+                  "a replay slower than this many times its expected wall time fails (0: wall "
+                  "times are not compared; default 3)")
+      ->check(CLI::Range(0.0, kMaxWallFactor))
+      ->check(wall_factor_check);
   cmd->add_option("--jobs", o->jobs,
                   "replays at once, at most (default: the number of CPUs; fewer when the memory "
                   "available holds fewer memory.budget_mb)")

@@ -14,10 +14,10 @@
 #include <string>
 
 #include "booth/config/errors.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
@@ -48,7 +48,7 @@ std::optional<std::pair<int, int>> parse_size(const std::string& s) {
 core::TriMesh read_any_mesh(const fs::path& path) {
   if (path.extension() == ".glb") {
     try {
-      return core::decode_glb(core::read_whole_file(path));
+      return core::decode_glb(storage::read_whole_file(path));
     } catch (const core::MeshIoError& e) {
       throw core::MeshIoError(path.string() + ": read: " + e.what());
     }

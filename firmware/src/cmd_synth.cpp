@@ -15,10 +15,10 @@
 #include <string>
 
 #include "booth/config/errors.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
+#include "booth/storage/file_io.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -189,8 +189,8 @@ void run_synth(const SynthOptions& o) {
   // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
   const std::filesystem::path placed_path =
       std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
-  // Removed afterwards, or by a signal that ends the recording (core::TemporaryFile).
-  const core::TemporaryFile remove_placed(placed_path);
+  // Removed afterwards, or by a signal that ends the recording (storage::TemporaryFile).
+  const storage::TemporaryFile remove_placed(placed_path);
   core::write_mesh(placed_path, placed);
   s.mesh = placed_path;
   if (o.shoulders) {
@@ -220,7 +220,7 @@ void run_synth(const SynthOptions& o) {
     live.mesh = mesh_path;
     live.pace = device::Pace::kRealtime;
     live.frames = 0;
-    core::write_file_atomically(o.camera_config, device::format_virtual_kinect_config(live));
+    storage::write_file_atomically(o.camera_config, device::format_virtual_kinect_config(live));
     std::printf("live camera: %s (open \"%s:%s\"), scene mesh %s\n", o.camera_config.c_str(),
                 std::string(device::kVirtualKinectUri).c_str(),
                 std::filesystem::absolute(o.camera_config).c_str(), mesh_path.c_str());

@@ -266,10 +266,17 @@ WholeBody read_whole_body(const TemplateOptions& o) {
   return w;
 }
 
-void run_template(const TemplateOptions& o) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  // Flags first: a typo should not cost a read and a cut.
+// What the flags say once checked: IN's frame, the head scale, and the cut plane when given.
+struct TemplateFlags {
+  config::LengthUnit units = config::LengthUnit::kMetre;
+  config::Axis up;
+  config::Axis front;
+  config::HeadScaleRange scale;
+  std::optional<core::Plane> given;
+};
+
+// Checks every flag, throwing at the first wrong one, and parses those the work needs.
+TemplateFlags check_template_flags(const TemplateOptions& o) {
   if (o.cut_plane.empty() == !o.cut_height.has_value()) {
     throw CLI::ValidationError("--cut-plane, --cut-height",
                                "give exactly one: where to cut the head off");
@@ -281,64 +288,88 @@ void run_template(const TemplateOptions& o) {
   if (o.output.extension() != ".toml") {
     throw CLI::ValidationError("OUT", "\"" + o.output.string() + "\": must end in .toml");
   }
-  const config::LengthUnit units = *config::parse_length_unit(o.units);
-  const config::Axis up = *config::parse_axis(o.up);
-  const config::Axis front = *config::parse_axis(o.front);
-  if (up.index == front.index) {
+  TemplateFlags flags;
+  flags.units = *config::parse_length_unit(o.units);
+  flags.up = *config::parse_axis(o.up);
+  flags.front = *config::parse_axis(o.front);
+  if (flags.up.index == flags.front.index) {
     throw CLI::ValidationError(
         "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
   }
-  const config::HeadScaleRange scale = parse_scale(o.head_scale);
-  std::optional<core::Plane> given;
-  if (!o.cut_plane.empty()) given = parse_plane("--cut-plane", o.cut_plane);
+  flags.scale = parse_scale(o.head_scale);
+  if (!o.cut_plane.empty()) flags.given = parse_plane("--cut-plane", o.cut_plane);
   check_rig_flags(o);
-  // Then the outputs: the TOML and the meshes beside it.
+  return flags;
+}
+
+// The inputs exist and the outputs can be written: the TOML and the meshes beside it.
+void check_template_outputs(const TemplateOptions& o) {
   std::vector<OutputFile> outputs = {
       {"OUT", o.output, kTomlExtension},
       {"OUT's mesh", template_mesh_path(o.output), mesh_extensions()},
       {"--report", o.report, kJsonExtension}};
   if (rigged(o)) outputs.push_back({"OUT's head", template_head_path(o.output), {".ply"}});
   check_outputs(rig_inputs(o), outputs);
+}
 
-  WholeBody whole = read_whole_body(o);
-  core::TriMesh& body = whole.mesh;
-  check_whole_body(body, o.input);
-  const std::size_t input_faces = body.face_count();
-  nlohmann::json cut_json;
-  std::string cut_text;
+// Where the head comes off, and how the summary and the report say it.
+struct CutChoice {
   core::Plane plane;
-  if (given) {
-    plane = *given;
-    cut_text = fmt::format("the plane through {} with normal {} ({} units)", vec_text(plane.point),
-                           vec_text(plane.normal), o.units);
-    cut_json = {
-        {"mode", "plane"}, {"point", vec_json(plane.point)}, {"normal", vec_json(plane.normal)}};
-  } else {
-    core::SectionSearch s;
-    s.up = core::axis_vector(up);
-    s.height = *o.cut_height;
-    s.search = o.search;
-    const core::SectionFit fit = core::fit_narrowest_section(body, s);
-    plane = fit.plane;
-    cut_text = o.search > 0.0
-                   ? fmt::format(
-                         "the narrowest section between heights {:.6g} and {:.6g} {} along {}: "
-                         "at {:.6g}, perimeter {:.6g} {}, {} curve{}",
-                         fit.window_min, fit.window_max, o.units, o.up, fit.height, fit.perimeter,
-                         o.units, fit.curves, fit.curves == 1 ? "" : "s")
-                   : fmt::format(
-                         "the section at height {:.6g} {} along {}: perimeter {:.6g} {}, {} "
-                         "curve{}",
-                         fit.height, o.units, o.up, fit.perimeter, o.units, fit.curves,
-                         fit.curves == 1 ? "" : "s");
-    cut_json = {{"mode", "height"},
-                {"height", fit.height},
-                {"window_min", fit.window_min},
-                {"window_max", fit.window_max},
-                {"samples", fit.samples},
-                {"section_perimeter", fit.perimeter},
-                {"section_curves", fit.curves}};
-  }
+  std::string text;
+  nlohmann::json json;
+};
+
+// --cut-plane: the plane as given.
+CutChoice given_cut(const core::Plane& plane, const std::string& units) {
+  CutChoice c;
+  c.plane = plane;
+  c.text = fmt::format("the plane through {} with normal {} ({} units)", vec_text(plane.point),
+                       vec_text(plane.normal), units);
+  c.json = {
+      {"mode", "plane"}, {"point", vec_json(plane.point)}, {"normal", vec_json(plane.normal)}};
+  return c;
+}
+
+// --cut-height: the section at that height or, with --search, the narrowest one near it.
+CutChoice fitted_cut(const TemplateOptions& o, const config::Axis& up, const core::TriMesh& body) {
+  core::SectionSearch s;
+  s.up = core::axis_vector(up);
+  s.height = *o.cut_height;
+  s.search = o.search;
+  const core::SectionFit fit = core::fit_narrowest_section(body, s);
+  CutChoice c;
+  c.plane = fit.plane;
+  c.text = o.search > 0.0
+               ? fmt::format(
+                     "the narrowest section between heights {:.6g} and {:.6g} {} along {}: "
+                     "at {:.6g}, perimeter {:.6g} {}, {} curve{}",
+                     fit.window_min, fit.window_max, o.units, o.up, fit.height, fit.perimeter,
+                     o.units, fit.curves, fit.curves == 1 ? "" : "s")
+               : fmt::format(
+                     "the section at height {:.6g} {} along {}: perimeter {:.6g} {}, {} "
+                     "curve{}",
+                     fit.height, o.units, o.up, fit.perimeter, o.units, fit.curves,
+                     fit.curves == 1 ? "" : "s");
+  c.json = {{"mode", "height"},
+            {"height", fit.height},
+            {"window_min", fit.window_min},
+            {"window_max", fit.window_max},
+            {"samples", fit.samples},
+            {"section_perimeter", fit.perimeter},
+            {"section_curves", fit.curves}};
+  return c;
+}
+
+// The body with its head cut off, in the booth's frame, and what the cut left.
+struct CutBody {
+  core::CutReport cut;
+  std::optional<CutRig> rig;
+  core::TopologyReport topo;
+  core::LoopShape neck;
+};
+
+// Cuts `body` in place, keeping the largest component; warns when there were others.
+core::CutReport cut_keeping_largest(core::TriMesh& body, const core::Plane& plane) {
   const core::CutReport cut = core::cut_by_plane(body, plane);  // keeps the largest component
   if (cut.components_dropped > 0) {
     spdlog::warn(
@@ -346,128 +377,212 @@ void run_template(const TemplateOptions& o) {
         "(the plane also crosses arms or hands?)",
         cut.components_found, cut.components_dropped);
   }
-  std::optional<CutRig> rig;
-  if (whole.rigged) rig = cut_rig(*whole.rigged, body, plane);
-  const Eigen::Affine3d to_booth = core::to_booth_frame(body, up, front, units);
+  return cut;
+}
+
+// Converts the body, and with a rig its head and skeleton, to the booth's frame.
+void convert_to_booth_frame(core::TriMesh& body, std::optional<CutRig>& rig,
+                            const TemplateFlags& flags) {
+  const Eigen::Affine3d to_booth = core::to_booth_frame(body, flags.up, flags.front, flags.units);
   if (rig) {
     core::apply_transform(rig->head, to_booth);
     core::transform_skeleton(rig->skeleton, to_booth);
   }
-  const core::TopologyReport topo = core::check_topology(body);
-  core::LoopShape neck = core::measure_loop(body, cut.loop);
+}
+
+// The neck loop's shape, tidied for the file.
+core::LoopShape measure_neck(const core::TriMesh& body, const core::BoundaryLoop& loop) {
+  core::LoopShape neck = core::measure_loop(body, loop);
   // Components below 1e-12 (metres, or of a unit normal) are rounding noise of a cut along an
   // axis, far below float resolution: written as 0 so the file reads as what it is.
   auto tidy = [](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; };
   neck.centroid = neck.centroid.unaryExpr(tidy);
   neck.normal = neck.normal.unaryExpr(tidy).normalized();
+  return neck;
+}
+
+// After the cut the body has one boundary loop, its neck; throws core::CutError otherwise.
+void check_only_the_neck(const std::filesystem::path& input, const core::TopologyReport& topo) {
   if (topo.boundary_loops != 1) {
     // The cut made one loop; others are holes the input had: a template has only its neck.
     throw core::CutError(fmt::format(
         "{}: the body has {} boundary loops after the cut (the neck and {} hole{} it had "
         "before): fill them first (a template has exactly one, its neck)",
-        o.input.string(), topo.boundary_loops, topo.boundary_loops - 1,
+        input.string(), topo.boundary_loops, topo.boundary_loops - 1,
         topo.boundary_loops == 2 ? "" : "s"));
   }
+}
 
+// Cuts the head off `whole`'s mesh (in place) and brings the rest into the booth's frame.
+CutBody cut_head_off(const std::filesystem::path& input, const TemplateFlags& flags,
+                     WholeBody& whole, const core::Plane& plane) {
+  core::TriMesh& body = whole.mesh;
+  CutBody c;
+  c.cut = cut_keeping_largest(body, plane);
+  if (whole.rigged) c.rig = cut_rig(*whole.rigged, body, plane);
+  convert_to_booth_frame(body, c.rig, flags);
+  c.topo = core::check_topology(body);
+  c.neck = measure_neck(body, c.cut.loop);
+  check_only_the_neck(input, c.topo);
+  return c;
+}
+
+// The files a template is made of besides its TOML.
+struct TemplatePaths {
+  std::filesystem::path mesh;
+  std::filesystem::path head;  // with a rig only
+};
+
+// The template the TOML describes: the body in the booth's frame, its neck, and with a rig the rig.
+config::BodyTemplate make_template(const TemplateOptions& o, const config::HeadScaleRange& scale,
+                                   const CutBody& c, const TemplatePaths& paths) {
   config::BodyTemplate tpl;
   tpl.name = o.name.empty() ? o.input.stem().string() : o.name;
   tpl.licence = o.licence.empty() ? "unknown (no --licence given to booth template)" : o.licence;
   if (o.licence.empty()) spdlog::warn("template: no --licence given; the TOML says \"unknown\"");
-  const std::filesystem::path mesh_path = template_mesh_path(o.output);
-  tpl.mesh = mesh_path.filename().string();
+  tpl.mesh = paths.mesh.filename().string();
   tpl.units = config::LengthUnit::kMetre;
   tpl.up = config::kPlusY;
   tpl.front = config::kPlusZ;
-  tpl.neck.center = {neck.centroid.x(), neck.centroid.y(), neck.centroid.z()};
-  tpl.neck.normal = {neck.normal.x(), neck.normal.y(), neck.normal.z()};
-  tpl.neck.radius = neck.radius;
+  tpl.neck.center = {c.neck.centroid.x(), c.neck.centroid.y(), c.neck.centroid.z()};
+  tpl.neck.normal = {c.neck.normal.x(), c.neck.normal.y(), c.neck.normal.z()};
+  tpl.neck.radius = c.neck.radius;
   tpl.head_scale = scale;
-  const std::filesystem::path head_path = template_head_path(o.output);
-  if (rig) tpl.rig = template_rig(*rig, head_path);
+  if (c.rig) tpl.rig = template_rig(*c.rig, paths.head);
+  return tpl;
+}
+
+// The TOML's comment: where the template came from and where it was cut.
+std::string template_comment(const TemplateOptions& o, const std::string& cut_text) {
   std::string cut_lines = cut_text;  // "...: at ..." on two lines
   if (const std::size_t colon = cut_lines.find(": "); colon != std::string::npos) {
     cut_lines.replace(colon, 2, ":\n  ");
   }
-  const std::string comment = fmt::format(
+  return fmt::format(
       "Made by `booth template` from {} ({}, up {}, front {}).\nCut at {}.\n"
       "Then converted to the booth's frame: metres, +Y up, facing +Z.",
       o.input.filename().string(), o.units, o.up, o.front, cut_lines);
+}
 
+// Writes the meshes and the TOML, and loads them back; on a failure removes what it wrote.
+core::LoadedTemplate write_template(const std::filesystem::path& toml,
+                                    const config::BodyTemplate& tpl, const std::string& comment,
+                                    const core::TriMesh& body, const std::optional<CutRig>& rig,
+                                    const TemplatePaths& paths) {
   // The meshes first: the TOML names whole files.
   if (rig) {
-    core::write_skinned_mesh(mesh_path, body, rig->body_skin);
-    core::write_skinned_mesh(head_path, rig->head, rig->head_skin);
+    core::write_skinned_mesh(paths.mesh, body, rig->body_skin);
+    core::write_skinned_mesh(paths.head, rig->head, rig->head_skin);
   } else {
-    core::write_mesh(mesh_path, body);
+    core::write_mesh(paths.mesh, body);
   }
-  core::LoadedTemplate loaded;
   try {
-    config::write_body_template(o.output, tpl, comment);
+    config::write_body_template(toml, tpl, comment);
     // Read both back as the fusion will: the template is checked, not just written.
-    loaded = core::load_template(config::load_body_template(o.output));
+    return core::load_template(config::load_body_template(toml));
   } catch (...) {
     // Not a template after all: leave nothing that looks like one.
     std::error_code ec;
-    std::filesystem::remove(o.output, ec);
-    std::filesystem::remove(mesh_path, ec);
-    if (rig) std::filesystem::remove(head_path, ec);
+    std::filesystem::remove(toml, ec);
+    std::filesystem::remove(paths.mesh, ec);
+    if (rig) std::filesystem::remove(paths.head, ec);
     throw;
   }
-  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
-  fmt::print("{} -> {} + {}\n", o.input.string(), o.output.string(), mesh_path.string());
+// The summary on stdout: what was cut where, the neck, the frame, the rig, the time.
+void print_template_summary(const TemplateOptions& o, const TemplatePaths& paths,
+                            const std::string& cut_text, std::size_t input_faces, const CutBody& c,
+                            const config::HeadScaleRange& scale, double total_ms) {
+  fmt::print("{} -> {} + {}\n", o.input.string(), o.output.string(), paths.mesh.string());
   fmt::print("  cut:   {}\n", cut_text);
   fmt::print("  body:  {} -> {} faces ({} split, {} vertices added, {} snapped); {}\n", input_faces,
-             cut.output_faces, cut.faces_split, cut.vertices_added, cut.vertices_snapped,
-             topo.summary());
+             c.cut.output_faces, c.cut.faces_split, c.cut.vertices_added, c.cut.vertices_snapped,
+             c.topo.summary());
   fmt::print(
       "  neck:  {} loop vertices, centre {} m, normal {}, radius {:.6g} m, perimeter "
       "{:.6g} m\n",
-      cut.loop.vertices.size(), vec_text(neck.centroid), vec_text(neck.normal), neck.radius,
-      neck.perimeter);
+      c.cut.loop.vertices.size(), vec_text(c.neck.centroid), vec_text(c.neck.normal), c.neck.radius,
+      c.neck.perimeter);
   fmt::print("  frame: {} -> m, up {} -> +y, front {} -> +z; head scale [{:.6g}, {:.6g}]\n",
              o.units, o.up, o.front, scale.min, scale.max);
-  if (rig) {
-    fmt::print("  rig:   {}, {} joints; head {} faces -> {}\n", rig->name, rig->skeleton.size(),
-               rig->head.face_count(), head_path.string());
+  if (c.rig) {
+    fmt::print("  rig:   {}, {} joints; head {} faces -> {}\n", c.rig->name, c.rig->skeleton.size(),
+               c.rig->head.face_count(), paths.head.string());
   } else {
     fmt::print("  rig:   none (a static body: give --rig to make one an engine can animate)\n");
   }
   fmt::print("  time:  {:.1f} ms, peak RSS {:.1f} MiB\n", total_ms, peak_rss_mb());
+}
 
-  if (!o.report.empty()) {
-    nlohmann::json j = {
-        {"input", o.input.string()},
-        {"output", o.output.string()},
-        {"mesh", mesh_path.string()},
-        {"cut", cut_json},
-        {"input_faces", input_faces},
-        {"output_faces", cut.output_faces},
-        {"output_vertices", cut.output_vertices},
-        {"faces_split", cut.faces_split},
-        {"vertices_added", cut.vertices_added},
-        {"vertices_snapped", cut.vertices_snapped},
-        {"components_dropped", cut.components_dropped},
-        {"boundary_loops", topo.boundary_loops},
-        {"components", topo.components},
-        {"clean", topo.clean()},
-        {"neck",
-         {{"center", vec_json(neck.centroid)},
-          {"normal", vec_json(neck.normal)},
-          {"radius", neck.radius},
-          {"perimeter", neck.perimeter},
-          {"loop_vertices", cut.loop.vertices.size()}}},
-        {"head_scale", {scale.min, scale.max}},
-        {"template_faces", loaded.mesh.face_count()},
-        {"rig", rig ? nlohmann::json{{"name", rig->name},
-                                     {"joints", rig->skeleton.size()},
-                                     {"head", head_path.string()},
-                                     {"head_faces", rig->head.face_count()}}
+// --report: the summary and the counts behind it, as JSON.
+void write_template_report(const TemplateOptions& o, const TemplatePaths& paths,
+                           const nlohmann::json& cut_json, std::size_t input_faces,
+                           const CutBody& c, const config::HeadScaleRange& scale,
+                           std::size_t template_faces, double total_ms) {
+  const core::CutReport& cut = c.cut;
+  const core::TopologyReport& topo = c.topo;
+  const core::LoopShape& neck = c.neck;
+  nlohmann::json j = {
+      {"input", o.input.string()},
+      {"output", o.output.string()},
+      {"mesh", paths.mesh.string()},
+      {"cut", cut_json},
+      {"input_faces", input_faces},
+      {"output_faces", cut.output_faces},
+      {"output_vertices", cut.output_vertices},
+      {"faces_split", cut.faces_split},
+      {"vertices_added", cut.vertices_added},
+      {"vertices_snapped", cut.vertices_snapped},
+      {"components_dropped", cut.components_dropped},
+      {"boundary_loops", topo.boundary_loops},
+      {"components", topo.components},
+      {"clean", topo.clean()},
+      {"neck",
+       {{"center", vec_json(neck.centroid)},
+        {"normal", vec_json(neck.normal)},
+        {"radius", neck.radius},
+        {"perimeter", neck.perimeter},
+        {"loop_vertices", cut.loop.vertices.size()}}},
+      {"head_scale", {scale.min, scale.max}},
+      {"template_faces", template_faces},
+      {"rig", c.rig ? nlohmann::json{{"name", c.rig->name},
+                                     {"joints", c.rig->skeleton.size()},
+                                     {"head", paths.head.string()},
+                                     {"head_faces", c.rig->head.face_count()}}
                     : nlohmann::json(nullptr)},
-        {"total_ms", total_ms},
-        {"peak_rss_mb", peak_rss_mb()},
-    };
-    write_json_report(o.report, j);
+      {"total_ms", total_ms},
+      {"peak_rss_mb", peak_rss_mb()},
+  };
+  write_json_report(o.report, j);
+}
+
+void run_template(const TemplateOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  // Flags first: a typo should not cost a read and a cut.
+  const TemplateFlags flags = check_template_flags(o);
+  // Then the outputs: the TOML and the meshes beside it.
+  check_template_outputs(o);
+
+  WholeBody whole = read_whole_body(o);
+  check_whole_body(whole.mesh, o.input);
+  const std::size_t input_faces = whole.mesh.face_count();
+  const CutChoice choice =
+      flags.given ? given_cut(*flags.given, o.units) : fitted_cut(o, flags.up, whole.mesh);
+  const CutBody c = cut_head_off(o.input, flags, whole, choice.plane);
+
+  const TemplatePaths paths{template_mesh_path(o.output), template_head_path(o.output)};
+  const config::BodyTemplate tpl = make_template(o, flags.scale, c, paths);
+  const std::string comment = template_comment(o, choice.text);
+  const core::LoadedTemplate loaded =
+      write_template(o.output, tpl, comment, whole.mesh, c.rig, paths);
+  const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+  print_template_summary(o, paths, choice.text, input_faces, c, flags.scale, total_ms);
+  if (!o.report.empty()) {
+    write_template_report(o, paths, choice.json, input_faces, c, flags.scale,
+                          loaded.mesh.face_count(), total_ms);
   }
 }
 

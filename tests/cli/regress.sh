@@ -93,7 +93,10 @@ grep -q $'^tiny.oni\texit code 5, expected 0' <<<"$fails" || fail "1b: JUnit: $f
 grep -q "ended in Error: recording unusable" "$tmp/cut.xml" || fail "1b: no reason: $(cat "$tmp/cut.xml")"
 
 # 2. The same recordings against them: all pass, the manifests compared (same build).
-out=$(expect_exit 0 "$booth" regress "$recs" --jobs 2 --junit "$tmp/all.xml" "${small[@]}")
+# (Wall times are compared only where this test asks for it, below: the machine's load between
+# the runs is not the build's.)
+out=$(expect_exit 0 "$booth" regress "$recs" --jobs 2 --junit "$tmp/all.xml" --wall-factor 0 \
+  "${small[@]}")
 [[ $(tail -1 <<<"$out") == "3 passed, 0 failed" ]] || fail "2: closing line: $out"
 grep -q "not compared" <<<"$out" && fail "2: the manifest was not compared on the same build: $out"
 names=$(junit_names "$tmp/all.xml")
@@ -111,10 +114,12 @@ r["rec2.oni"]["levels"][1]["rms_m"] *= 1.01           # within 2%: must not
 r["rec1.oni"]["build"] = "booth 0.0.1, another build"  # the manifest is not compared ...
 r["rec1.oni"]["manifest_sha256"] = "0" * 64            # ... so this does not fail
 r["rec3.oni"]["levels"][1]["max_m"] *= 0.99
+r["rec2.oni"]["wall_s"] = 0.001                       # over 3x: must fail on shard 2
 json.dump(e, open(p, "w"), indent=2)
 EOF
 # Sorted: rec1 rec2 rec3 rec4; shard 1/2 takes rec1 and rec3, shard 2/2 rec2 and rec4.
-out1=$(expect_exit 0 "$booth" regress "$recs" --shard 1/2 --junit "$tmp/s1.xml" "${small[@]}")
+out1=$(expect_exit 0 "$booth" regress "$recs" --shard 1/2 --junit "$tmp/s1.xml" --wall-factor 0 \
+  "${small[@]}")
 [[ $(tail -1 <<<"$out1") == "2 passed, 0 failed" ]] || fail "3: shard 1/2: $out1"
 grep -q "rec1.oni .*not compared (other build)" <<<"$out1" || fail "3: other build: $out1"
 out2=$(expect_exit 5 "$booth" regress "$recs" --shard 2/2 --junit "$tmp/s2.xml" "${small[@]}")
@@ -124,6 +129,8 @@ s2=$(junit_names "$tmp/s2.xml")
 [[ $s1 == $'rec1.oni\nrec3.oni' ]] || fail "4: shard 1/2 ran: $s1"
 grep -q $'^rec2.oni\t.*fine faces: [0-9]*, expected [0-9]*' <<<"$s2" || fail "3: rec2: $s2"
 grep -q $'^rec2.oni\t.*rms_m' <<<"$s2" && fail "3: a 1% error change failed: $s2"
+grep -q $'^rec2.oni\t.*wall time [0-9.]* s, over 3x the expected 0.0 s' <<<"$s2" ||
+  fail "3: rec2's wall time: $s2"
 grep -q $'^rec4.oni\tno expectation for rec4.oni' <<<"$s2" || fail "3: rec4: $s2"
 covered=$(printf '%s\n%s\n' "$s1" "$s2" | cut -f1 | sort | tr '\n' ' ')
 [[ $covered == "rec1.oni rec2.oni rec3.oni rec4.oni " ]] || fail "4: the shards covered: $covered"
@@ -151,6 +158,8 @@ bad 2 --shard "$recs" --shard 3/2
 bad 2 --shard "$recs" --shard two
 bad 2 --jobs "$recs" --jobs 0
 bad 2 --jobs "$recs" --jobs -1
+bad 2 --wall-factor "$recs" --wall-factor 0.5
+bad 2 --wall-factor "$recs" --wall-factor -1
 bad 3 DIR "$tmp/missing"
 bad 3 "no \*.oni" "$tmp/none"
 bad 3 --junit "$recs" --junit "$tmp/no/such/folder/r.xml"

@@ -27,13 +27,13 @@
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/animation.hpp"
 #include "booth/core/avatar.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/skin.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/crowd.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
@@ -288,7 +288,7 @@ NodeRun run_node(const std::string& script, const std::string& args, const fs::p
                           " " + (dir / "*.glb").string() + " > " + log.string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   NodeRun run;
-  run.out = read_whole_file(log);
+  run.out = storage::read_whole_file(log);
   run.passed = WIFEXITED(status) && WEXITSTATUS(status) == 0;
   run.missing = WIFEXITED(status) && WEXITSTATUS(status) == 77;
   return run;
@@ -310,7 +310,7 @@ TEST_F(RiggedAvatar, TheSetsFilesPassTheValidatorAndPlayInThreeJs) {
   static_cast<void>(write_lod_set(dir, set, info));
 
   for (const char* file : {"lod0.glb", "lod2.glb", "lods.glb"}) {
-    const nlohmann::json g = glb_json(read_whole_file(dir / file));
+    const nlohmann::json g = glb_json(storage::read_whole_file(dir / file));
     ASSERT_EQ(g["skins"].size(), 1u) << file;
     EXPECT_EQ(g["skins"][0]["joints"].size(), 53u);
     std::set<std::string> names;
@@ -324,7 +324,8 @@ TEST_F(RiggedAvatar, TheSetsFilesPassTheValidatorAndPlayInThreeJs) {
     const int root = g["skins"][0]["joints"][0].get<int>();
     EXPECT_EQ(g["nodes"][root]["name"], "Root");
   }
-  const nlohmann::json manifest = nlohmann::json::parse(read_whole_file(dir / "manifest.json"));
+  const nlohmann::json manifest =
+      nlohmann::json::parse(storage::read_whole_file(dir / "manifest.json"));
   EXPECT_EQ(manifest["rig"]["name"], "rig.game_engine");
   EXPECT_EQ(manifest["rig"]["joints"].size(), 53u);
   EXPECT_EQ(manifest["rig"]["animations"][0]["name"], "walk");

@@ -16,7 +16,6 @@
 #include "booth/config/config_error.hpp"
 #include "booth/config/errors.hpp"
 #include "booth/core/cut.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
@@ -29,6 +28,7 @@
 #include "booth/device/gpio.hpp"
 #include "booth/device/storage.hpp"
 #include "booth/device/virtual_kinect.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/display.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
@@ -46,7 +46,7 @@ using booth::InputError;
 // Every module error, by the kind its callers catch it as.
 static_assert(std::is_base_of_v<InputError, booth::config::ConfigError>);
 static_assert(std::is_base_of_v<InputError, booth::core::MeshIoError>);
-static_assert(std::is_base_of_v<InputError, booth::core::FileError>);
+static_assert(std::is_base_of_v<InputError, booth::storage::FileError>);
 static_assert(std::is_base_of_v<InputError, booth::core::LodLibraryError>);
 static_assert(std::is_base_of_v<InputError, booth::core::FusionError>);
 static_assert(std::is_base_of_v<InputError, booth::core::TemplateError>);

@@ -15,7 +15,7 @@
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
-#include "booth/core/sha256.hpp"
+#include "booth/storage/sha256.hpp"
 #include "daemon/pipeline.hpp"
 #include "test_support.hpp"
 
@@ -23,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace core = booth::core;
+namespace storage = booth::storage;
 using booth::firmware::export_set;
 using booth::firmware::PipelineError;
 using booth::ui::ErrorCode;
@@ -40,7 +41,7 @@ class Export : public ::testing::Test {
     info.created_utc = "2024-05-01T12:00:00Z";
     info.ladder = l;
     (void)core::write_lod_set(set_dir(), core::build_lod_set(booth::test::icosphere(3), l), info);
-    manifest_sha_ = core::sha256_file(set_dir() / "manifest.json");
+    manifest_sha_ = storage::sha256_file(set_dir() / "manifest.json");
     fs::create_directories(stick());
   }
   void TearDown() override {
@@ -67,7 +68,7 @@ class Export : public ::testing::Test {
   }
   // The spool's set is never changed by a refused export.
   void expect_spool_intact() {
-    EXPECT_EQ(core::sha256_file(set_dir() / "manifest.json"), manifest_sha_);
+    EXPECT_EQ(storage::sha256_file(set_dir() / "manifest.json"), manifest_sha_);
     EXPECT_NO_THROW(core::verify_set(set_dir(), core::read_manifest(set_dir())));
   }
 

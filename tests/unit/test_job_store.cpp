@@ -22,8 +22,8 @@
 #include <string>
 
 #include "booth/config/booth_config.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "daemon/job_store.hpp"
 #include "daemon/pipeline.hpp"
 #include "test_support.hpp"
@@ -185,7 +185,7 @@ TEST_F(Spool, TheJobsUpIsTheHeadFramesHint) {
     EXPECT_EQ(run_next_step(
                   s, dir, cfg, cancel, [](std::string_view, double) {}, nullptr),
               Step::kFused);
-    return nlohmann::json::parse(core::read_whole_file(dir / "frame.json"));
+    return nlohmann::json::parse(storage::read_whole_file(dir / "frame.json"));
   };
   auto angle_deg = [](const nlohmann::json& a, const core::Vec3d& b) {
     const core::Vec3d v(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>());

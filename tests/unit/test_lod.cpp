@@ -24,15 +24,15 @@
 
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
-#include "booth/core/sha256.hpp"
 #include "booth/core/simplify.hpp"
 #include "booth/core/topology.hpp"
+#include "booth/storage/file_io.hpp"
+#include "booth/storage/sha256.hpp"
 #include "test_support.hpp"
 
 namespace booth {
@@ -65,7 +65,7 @@ fs::path scratch(const std::string& name) {
 }
 
 std::string read(const fs::path& p) {
-  return core::read_whole_file(p);
+  return storage::read_whole_file(p);
 }
 
 void write(const fs::path& p, const std::string& s) {
@@ -260,9 +260,9 @@ TEST_F(LodHead, ManifestHashesMatchTheFiles) {
   for (const json& f : m["files"]) {
     const std::string bytes = read(dir / f["path"].get<std::string>());
     EXPECT_EQ(f["bytes"], bytes.size()) << f["path"];
-    EXPECT_EQ(f["sha256"], core::sha256_hex(bytes)) << f["path"];
+    EXPECT_EQ(f["sha256"], storage::sha256_hex(bytes)) << f["path"];
   }
-  EXPECT_EQ(written.manifest_sha256, core::sha256_file(dir / "manifest.json"));
+  EXPECT_EQ(written.manifest_sha256, storage::sha256_file(dir / "manifest.json"));
   EXPECT_NO_THROW(core::verify_set(dir, core::read_manifest(dir)));
 
   // The per-level glb holds the level: counts as the accessors say.
@@ -291,14 +291,14 @@ TEST_F(LodHead, ManifestHashesMatchTheFiles) {
 
 TEST(Sha256, KnownVectors) {
   // FIPS 180-2, appendix B.1, and the empty string.
-  EXPECT_EQ(core::sha256_hex("abc"),
+  EXPECT_EQ(storage::sha256_hex("abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  EXPECT_EQ(core::sha256_hex(""),
+  EXPECT_EQ(storage::sha256_hex(""),
             "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   const fs::path f = scratch("sha") / "abc";
   write(f, "abc");
-  EXPECT_EQ(core::sha256_file(f), core::sha256_hex("abc"));
-  EXPECT_THROW((void)core::sha256_file(f.parent_path() / "missing"), core::FileError);
+  EXPECT_EQ(storage::sha256_file(f), storage::sha256_hex("abc"));
+  EXPECT_THROW((void)storage::sha256_file(f.parent_path() / "missing"), storage::FileError);
 }
 
 // Every .glb the suite writes goes through the Khronos glTF-Validator (npm package gltf-validator,
@@ -560,7 +560,7 @@ TEST_F(LodLibrary, AddingSetsReplacesTheIndex) {
   const core::LibraryIndex back = core::read_index(lib);
   EXPECT_EQ(back.updated_utc, "2024-05-03T00:00:00Z");
   ASSERT_EQ(back.sets.size(), 2u);
-  EXPECT_EQ(back.sets[1].manifest_sha256, core::sha256_file(root / "b-set/manifest.json"));
+  EXPECT_EQ(back.sets[1].manifest_sha256, storage::sha256_file(root / "b-set/manifest.json"));
   for (const auto& e : back.sets) {
     EXPECT_NO_THROW(core::verify_set(lib / e.path, core::read_manifest(lib / e.path)));
   }

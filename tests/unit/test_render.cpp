@@ -15,11 +15,11 @@
 #include <string>
 #include <thread>
 
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "booth/ui/image.hpp"
 #include "booth/ui/renderer.hpp"
@@ -371,7 +371,7 @@ namespace {
 TEST(LoadSet, NamesWhatTheManifestLacks) {
   const fs::path dir = fs::path(::testing::TempDir()) / "booth-load-set";
   fs::create_directories(dir);
-  booth::core::write_file_atomically(
+  booth::storage::write_file_atomically(
       dir / "manifest.json",
       R"({"format": "booth-lod-set/1", "set_id": "s", "created_utc": "t", "template": null,
           "mask_preset": null, "levels": [{"faces": 4}], "files": []})");

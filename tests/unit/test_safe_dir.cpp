@@ -17,18 +17,19 @@
 #include <vector>
 
 #include "booth/config/lod_ladder.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
-#include "booth/core/safe_dir.hpp"
+#include "booth/storage/file_io.hpp"
+#include "booth/storage/safe_dir.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 namespace core = booth::core;
-using core::EntryKind;
-using core::SafeDir;
+namespace storage = booth::storage;
+using storage::EntryKind;
+using storage::SafeDir;
 
 class Scratch {
  public:
@@ -78,7 +79,7 @@ template <typename F>
 int file_errno(F&& f) {
   try {
     f();
-  } catch (const core::FileError& e) {
+  } catch (const storage::FileError& e) {
     return e.error_number();
   } catch (...) {
     return -2;
@@ -104,9 +105,9 @@ TEST(SafeName, TheBoothsOwnNamesPass) {
   for (const char* name :
        {"booth-avatars", "scan-20261213-083100-1", "lod0.glb", "lods.glb", "manifest.json",
         "index.json", ".lock", "index.json.tmp", "thumb-0.png"}) {
-    EXPECT_TRUE(core::safe_name(name)) << name;
+    EXPECT_TRUE(storage::safe_name(name)) << name;
   }
-  EXPECT_TRUE(core::safe_name(std::string(255, 'a')));
+  EXPECT_TRUE(storage::safe_name(std::string(255, 'a')));
 }
 
 TEST(SafeName, HostileNamesAreRefused) {
@@ -115,12 +116,12 @@ TEST(SafeName, HostileNamesAreRefused) {
         std::string("/etc"), std::string("line\nbreak"), std::string("tab\there"),
         std::string("esc\x1b[31m"), std::string("del\x7f"), std::string("nul\0x", 5),
         std::string(256, 'a')}) {
-    EXPECT_FALSE(core::safe_name(name)) << name;
+    EXPECT_FALSE(storage::safe_name(name)) << name;
   }
-  EXPECT_TRUE(core::safe_relative_path("booth-avatars"));
-  EXPECT_TRUE(core::safe_relative_path("booth/avatars"));
+  EXPECT_TRUE(storage::safe_relative_path("booth-avatars"));
+  EXPECT_TRUE(storage::safe_relative_path("booth/avatars"));
   for (const char* rel : {"", "/booth", "booth/../..", "booth//x", "booth/", "./booth", ".."}) {
-    EXPECT_FALSE(core::safe_relative_path(rel)) << rel;
+    EXPECT_FALSE(storage::safe_relative_path(rel)) << rel;
   }
 }
 

@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "text.hpp"
 
 namespace booth::ui {
@@ -162,7 +162,7 @@ LoadedSet load_set(const std::filesystem::path& set_dir) {
   for (const core::ManifestLevel& l : set.manifest_levels) {
     const std::filesystem::path file = set_dir / l.glb;
     try {
-      const std::string bytes = core::read_whole_file(file);
+      const std::string bytes = storage::read_whole_file(file);
       set.meshes.push_back(core::decode_glb(bytes));
       std::optional<core::GlbSkin> skin = core::decode_glb_skin(bytes);
       if (skin && skin->skin.size() == set.meshes.back().vertex_count()) {

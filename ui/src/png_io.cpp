@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "booth/core/file_io.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/image.hpp"
 
 namespace booth::ui {
@@ -81,8 +81,8 @@ void write_png(const std::filesystem::path& path, const Image& image) {
     throw PngError(path.string() + ": " + e.what());
   }
   try {
-    core::write_file_atomically(path, bytes);
-  } catch (const core::FileError& e) {
+    storage::write_file_atomically(path, bytes);
+  } catch (const storage::FileError& e) {
     throw PngError(e.what());
   }
 }
@@ -90,8 +90,8 @@ void write_png(const std::filesystem::path& path, const Image& image) {
 Image read_png(const std::filesystem::path& path) {
   std::string bytes;
   try {
-    bytes = core::read_whole_file(path);
-  } catch (const core::FileError& e) {
+    bytes = storage::read_whole_file(path);
+  } catch (const storage::FileError& e) {
     throw PngError(e.what());
   }
   try {

@@ -225,31 +225,34 @@ void zip(const std::vector<std::uint32_t>& x, const std::vector<std::uint32_t>& 
   }
 }
 
-}  // namespace
+// The zipper's settings: the band a plane cuts away (or, with band_width 0, the rings removed)
+// and the most rows between the rims.
+struct ZipperParams {
+  double band_width = 0.005;
+  std::size_t band_rings = 0;
+  std::size_t max_rows = 4;
+};
 
-FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, const TriMesh& body,
-                         const BoundaryLoop& body_loop, std::span<const std::uint8_t> head_flags) {
-  struct {
-    double band_width = 0.005;
-    std::size_t band_rings = 0;
-    std::size_t max_rows = 4;
-  } params;
-  const auto t0 = std::chrono::steady_clock::now();
+void check_head_flags(const TriMesh& head, std::span<const std::uint8_t> head_flags) {
   if (!head_flags.empty() && head_flags.size() != head.vertex_count()) {
     throw FusionError("fuse: " + std::to_string(head_flags.size()) + " head flags for " +
                       std::to_string(head.vertex_count()) + " head vertices");
   }
+}
 
-  auto band = [&](const TriMesh& m, const BoundaryLoop& loop) {
-    if (params.band_width > 0.0) {
-      if (std::optional<Side> s = remove_band_by_plane(m, loop, params.band_width)) return *s;
-      return remove_band(m, loop, 0);
-    }
-    return remove_band(m, loop, params.band_rings);
-  };
-  const Side h = band(head, head_loop);
-  const Side b = band(body, body_loop);
+// One side with its band removed: by a plane where that works, else by rings.
+Side cut_band(const TriMesh& m, const BoundaryLoop& loop, const ZipperParams& params) {
+  if (params.band_width > 0.0) {
+    if (std::optional<Side> s = remove_band_by_plane(m, loop, params.band_width)) return *s;
+    return remove_band(m, loop, 0);
+  }
+  return remove_band(m, loop, params.band_rings);
+}
 
+// The output's start: the head's kept part, then the body's (its vertices from `offset`), and
+// the head's flags following its kept vertices.
+FusionResult join_sides(const Side& h, const Side& b, const TriMesh& head,
+                        std::span<const std::uint8_t> head_flags) {
   FusionResult result;
   TriMesh& out = result.mesh;
   out.positions = h.mesh.positions;
@@ -263,32 +266,41 @@ FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, con
       if (h.old_to_new[v] != kNone) result.flags[h.old_to_new[v]] = head_flags[v];
     }
   }
+  return result;
+}
 
-  // P: the head's rim against its boundary order; Q: the body's rim in order, from the vertex
-  // nearest P's start (see the header on orientation).
-  const std::vector<Vec3d> hdir = rim_directions(h.mesh, h.rim);
-  const std::vector<Vec3d> bdir = rim_directions(b.mesh, b.rim);
+// A rim as a row of output vertices and as the curve through them.
+struct RimRow {
+  std::vector<std::uint32_t> v;
+  Curve c;
+};
+
+// P: the head's rim against its boundary order.
+RimRow head_row(const Side& h, const std::vector<Vec3f>& positions,
+                const std::vector<Vec3d>& hdir) {
   const std::size_t np = h.rim.vertices.size();
-  const std::size_t nq = b.rim.vertices.size();
-  std::vector<std::uint32_t> p(np), q(nq);
-  Curve cp, cq;
+  RimRow p;
+  p.v.resize(np);
   for (std::size_t k = 0; k < np; ++k) {
     const std::size_t i = (np - k) % np;
-    p[k] = h.rim.vertices[i];
-    cp.p.push_back(out.positions[p[k]].cast<double>());
-    cp.d.push_back(hdir[i]);
+    p.v[k] = h.rim.vertices[i];
+    p.c.p.push_back(positions[p.v[k]].cast<double>());
+    p.c.d.push_back(hdir[i]);
   }
-  // The start: the body rim's vertex nearest in angle about the body rim's axis.
-  const LoopShape axis = measure_loop(b.mesh, b.rim);
+  return p;
+}
+
+// The start: the body rim's vertex nearest in angle (about the body rim's axis) to x.
+std::size_t nearest_in_angle(const Side& b, const LoopShape& axis, const Vec3d& x) {
   const Vec3d e1 = axis.normal.unitOrthogonal();
   const Vec3d e2 = axis.normal.cross(e1);
-  auto angle = [&](const Vec3d& x) {
-    return std::atan2((x - axis.centroid).dot(e2), (x - axis.centroid).dot(e1));
+  auto angle = [&](const Vec3d& y) {
+    return std::atan2((y - axis.centroid).dot(e2), (y - axis.centroid).dot(e1));
   };
-  const double a0 = angle(cp.p[0]);
+  const double a0 = angle(x);
   std::size_t start = 0;
   double best = std::numeric_limits<double>::infinity();
-  for (std::size_t j = 0; j < nq; ++j) {
+  for (std::size_t j = 0; j < b.rim.vertices.size(); ++j) {
     const double dist = std::abs(std::remainder(
         angle(b.mesh.positions[b.rim.vertices[j]].cast<double>()) - a0, 2.0 * std::numbers::pi));
     if (dist < best) {
@@ -296,43 +308,69 @@ FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, con
       start = j;
     }
   }
+  return start;
+}
+
+// Q: the body's rim in order from `start`, as output vertices (from `offset`).
+RimRow body_row(const Side& b, const std::vector<Vec3f>& positions, const std::vector<Vec3d>& bdir,
+                std::size_t start, std::uint32_t offset) {
+  const std::size_t nq = b.rim.vertices.size();
+  RimRow q;
+  q.v.resize(nq);
   for (std::size_t k = 0; k < nq; ++k) {
     const std::size_t j = (start + k) % nq;
-    q[k] = b.rim.vertices[j] + offset;
-    cq.p.push_back(out.positions[q[k]].cast<double>());
-    cq.d.push_back(bdir[j]);
+    q.v[k] = b.rim.vertices[j] + offset;
+    q.c.p.push_back(positions[q.v[k]].cast<double>());
+    q.c.d.push_back(bdir[j]);
   }
-  if (vector_area(cp.p).dot(vector_area(cq.p)) <= 0.0) {
-    throw FusionError(
-        "fuse: the head's neck loop and the body's neck hole do not face each other (their "
-        "rims wind the same way seen from the head): align the head first");
-  }
-  cp.build(axis.centroid, axis.normal);
-  cq.build(axis.centroid, axis.normal);
-  cp.smooth(kSmoothPasses);
-  cq.smooth(kSmoothPasses);
+  return q;
+}
 
-  // Rows: the rims' mean gap over their mean edge length.
-  const std::size_t n = std::min(np, nq);  // the coarser rim: few vertices added
-  std::vector<Vec3d> a(n), da(n), bb(n), db(n);
+// The two rims sampled at n matching points (a, da on the head's; bb, db on the body's), with
+// the gaps between them.
+struct RimSamples {
+  std::vector<Vec3d> a, da, bb, db;
   double gap_sum = 0.0;
   double max_gap = 0.0;
+};
+
+RimSamples sample_rims(const Curve& cp, const Curve& cq, std::size_t n) {
+  RimSamples s;
+  s.a.resize(n);
+  s.da.resize(n);
+  s.bb.resize(n);
+  s.db.resize(n);
   for (std::size_t j = 0; j < n; ++j) {
     const double u = static_cast<double>(j) / static_cast<double>(n);
-    cp.sample(u, a[j], da[j]);
-    cq.sample(u, bb[j], db[j]);
-    const double gap = (bb[j] - a[j]).norm();
-    gap_sum += gap;
-    max_gap = std::max(max_gap, gap);
+    cp.sample(u, s.a[j], s.da[j]);
+    cq.sample(u, s.bb[j], s.db[j]);
+    const double gap = (s.bb[j] - s.a[j]).norm();
+    s.gap_sum += gap;
+    s.max_gap = std::max(s.max_gap, gap);
   }
+  return s;
+}
+
+// Rows: the rims' mean gap over their mean edge length, from 1 to max_rows.
+std::size_t count_rows(const Side& h, const Side& b, const RimSamples& s, std::size_t n,
+                       std::size_t max_rows) {
+  const std::size_t np = h.rim.vertices.size();
+  const std::size_t nq = b.rim.vertices.size();
   const double edge =
       (measure_loop(h.mesh, h.rim).perimeter + measure_loop(b.mesh, b.rim).perimeter) /
       static_cast<double>(np + nq);
-  const double rows_wanted = std::round(gap_sum / static_cast<double>(n) / edge);
-  const std::size_t rows = std::clamp<std::size_t>(
-      rows_wanted < 1.0 ? 1 : static_cast<std::size_t>(rows_wanted), 1, params.max_rows);
+  const double rows_wanted = std::round(s.gap_sum / static_cast<double>(n) / edge);
+  return std::clamp<std::size_t>(rows_wanted < 1.0 ? 1 : static_cast<std::size_t>(rows_wanted), 1,
+                                 max_rows);
+}
 
-  const std::size_t faces_before = out.faces.size();
+// The rows - 1 rows between the rims placed by eq. 6 (their flags 0), and each zipped to the
+// one before it: from the head's rim p, the last to the body's rim q.
+void add_rows(const RimSamples& samples, std::size_t rows, const std::vector<std::uint32_t>& p,
+              const std::vector<std::uint32_t>& q, FusionResult& result) {
+  TriMesh& out = result.mesh;
+  const std::vector<Vec3d>&a = samples.a, &da = samples.da, &bb = samples.bb, &db = samples.db;
+  const std::size_t n = a.size();
   std::vector<std::uint32_t> prev = p;
   for (std::size_t r = 1; r < rows; ++r) {
     const double frac = static_cast<double>(r) / static_cast<double>(rows);
@@ -352,6 +390,48 @@ FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, con
     prev = std::move(row);
   }
   zip(prev, q, out.positions, out.faces);
+}
+
+}  // namespace
+
+FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, const TriMesh& body,
+                         const BoundaryLoop& body_loop, std::span<const std::uint8_t> head_flags) {
+  const ZipperParams params{};
+  const auto t0 = std::chrono::steady_clock::now();
+  check_head_flags(head, head_flags);
+  const Side h = cut_band(head, head_loop, params);
+  const Side b = cut_band(body, body_loop, params);
+
+  FusionResult result = join_sides(h, b, head, head_flags);
+  TriMesh& out = result.mesh;
+  const auto offset = static_cast<std::uint32_t>(h.mesh.positions.size());
+
+  // P: the head's rim against its boundary order; Q: the body's rim in order, from the vertex
+  // nearest P's start (see the header on orientation).
+  const std::vector<Vec3d> hdir = rim_directions(h.mesh, h.rim);
+  const std::vector<Vec3d> bdir = rim_directions(b.mesh, b.rim);
+  const std::size_t np = h.rim.vertices.size();
+  const std::size_t nq = b.rim.vertices.size();
+  RimRow p = head_row(h, out.positions, hdir);
+  const LoopShape axis = measure_loop(b.mesh, b.rim);
+  const std::size_t start = nearest_in_angle(b, axis, p.c.p[0]);
+  RimRow q = body_row(b, out.positions, bdir, start, offset);
+  if (vector_area(p.c.p).dot(vector_area(q.c.p)) <= 0.0) {
+    throw FusionError(
+        "fuse: the head's neck loop and the body's neck hole do not face each other (their "
+        "rims wind the same way seen from the head): align the head first");
+  }
+  p.c.build(axis.centroid, axis.normal);
+  q.c.build(axis.centroid, axis.normal);
+  p.c.smooth(kSmoothPasses);
+  q.c.smooth(kSmoothPasses);
+
+  const std::size_t n = std::min(np, nq);  // the coarser rim: few vertices added
+  const RimSamples samples = sample_rims(p.c, q.c, n);
+  const std::size_t rows = count_rows(h, b, samples, n, params.max_rows);
+
+  const std::size_t faces_before = out.faces.size();
+  add_rows(samples, rows, p.v, q.v, result);
 
   FusionReport& rep = result.report;
   rep.f1_vertices = h.removed_vertices;
@@ -360,7 +440,8 @@ FusionResult fuse_zipper(const TriMesh& head, const BoundaryLoop& head_loop, con
   rep.f2_faces = b.removed_faces;
   rep.head_rings = h.rings;
   rep.body_rings = b.rings;
-  rep.fallback = "zipper: " + std::to_string(rows) + " rows, gap " + std::to_string(max_gap);
+  rep.fallback =
+      "zipper: " + std::to_string(rows) + " rows, gap " + std::to_string(samples.max_gap);
   rep.vertices_added = (rows - 1) * n;
   rep.fc_vertices = np + nq + rep.vertices_added;
   rep.inherited_f1 = np;

@@ -15,11 +15,11 @@
 
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/animation.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/gltf_writer.hpp"
 #include "booth/core/mesh_io.hpp"
-#include "booth/core/safe_dir.hpp"
-#include "booth/core/sha256.hpp"
+#include "booth/storage/file_io.hpp"
+#include "booth/storage/safe_dir.hpp"
+#include "booth/storage/sha256.hpp"
 
 namespace booth::core {
 namespace {
@@ -49,8 +49,8 @@ std::string dump(const json& j) {
 }
 
 SetFile write_file(const fs::path& dir, const std::string& name, std::string_view bytes) {
-  write_file_atomically(dir / name, bytes);
-  return SetFile{name, bytes.size(), sha256_hex(bytes)};
+  storage::write_file_atomically(dir / name, bytes);
+  return SetFile{name, bytes.size(), storage::sha256_hex(bytes)};
 }
 
 json file_json(const SetFile& f) {
@@ -139,8 +139,8 @@ json parse_json(const fs::path& path, std::string_view operation) {
   }
   std::string text;
   try {
-    text = read_whole_file(path);
-  } catch (const FileError& e) {
+    text = storage::read_whole_file(path);
+  } catch (const storage::FileError& e) {
     fail(path, operation, e.what());
   }
   return parse_json_text(path, operation, text);
@@ -205,13 +205,13 @@ std::string first_component(const std::string& relative) {
 }
 
 bool plain_file_name(const std::string& name) {
-  return safe_name(name) && name != "manifest.json";
+  return storage::safe_name(name) && name != "manifest.json";
 }
 
 // An exclusive flock(2) on "<library>/.lock" for the life of the object.
 class LibraryLock {
  public:
-  explicit LibraryLock(const SafeDir& library) : fd_(library.lock(".lock")) {}
+  explicit LibraryLock(const storage::SafeDir& library) : fd_(library.lock(".lock")) {}
   LibraryLock(const LibraryLock&) = delete;
   LibraryLock& operator=(const LibraryLock&) = delete;
   ~LibraryLock() { ::close(fd_); }  // closing releases the lock
@@ -220,7 +220,7 @@ class LibraryLock {
   int fd_ = -1;
 };
 
-void write_index(const SafeDir& library, const LibraryIndex& index) {
+void write_index(const storage::SafeDir& library, const LibraryIndex& index) {
   json sets = json::array();
   for (const LibraryEntry& e : index.sets) {
     sets.push_back({{"set_id", e.set_id},
@@ -321,7 +321,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
       const std::string name = stem + ext;
       write_mesh(set_dir / name, l.mesh);
       const fs::path p = set_dir / name;
-      const SetFile f{name, fs::file_size(p), sha256_file(p)};
+      const SetFile f{name, fs::file_size(p), storage::sha256_file(p)};
       manifest.files.push_back(f);
       files[std::string(ext + 1)] = file_json(f);
     }
@@ -384,8 +384,8 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
       {"files", files},
   };
   const std::string text = dump(root);
-  write_file_atomically(set_dir / "manifest.json", text);
-  manifest.manifest_sha256 = sha256_hex(text);
+  storage::write_file_atomically(set_dir / "manifest.json", text);
+  manifest.manifest_sha256 = storage::sha256_hex(text);
   return manifest;
 }
 
@@ -420,15 +420,15 @@ LodManifest manifest_from_text(const fs::path& path, const std::string& text) {
     }
     m.files.push_back(std::move(f));
   }
-  m.manifest_sha256 = sha256_hex(text);
+  m.manifest_sha256 = storage::sha256_hex(text);
   return m;
 }
 
 // Every file the manifest lists, hashed where it is on the stick, without following links.
-void verify_in(const SafeDir& dir, const LodManifest& manifest) {
+void verify_in(const storage::SafeDir& dir, const LodManifest& manifest) {
   for (const SetFile& f : manifest.files) {
     const fs::path p = dir.path() / f.path;
-    if (dir.kind(f.path) != EntryKind::kFile) {
+    if (dir.kind(f.path) != storage::EntryKind::kFile) {
       fail(p, "verify set", "listed in the manifest but missing (or not a plain file)");
     }
     const std::string sha = dir.sha256(f.path);
@@ -450,8 +450,8 @@ LodManifest read_manifest(const fs::path& set_dir) {
   }
   std::string text;
   try {
-    text = read_whole_file(path);
-  } catch (const FileError& e) {
+    text = storage::read_whole_file(path);
+  } catch (const storage::FileError& e) {
     fail(path, op, e.what());
   }
   return manifest_from_text(path, text);
@@ -534,7 +534,7 @@ LodManifest add_files_to_set(const fs::path& set_dir, const std::vector<SetExtra
       listed.push_back(file_json(f));
     }
   }
-  write_file_atomically(path, dump(root));
+  storage::write_file_atomically(path, dump(root));
   return read_manifest(set_dir);
 }
 
@@ -543,7 +543,7 @@ void verify_set(const fs::path& set_dir, const LodManifest& manifest) {
     const fs::path p = set_dir / f.path;
     std::error_code ec;
     if (!fs::is_regular_file(p, ec)) fail(p, "verify set", "listed in the manifest but missing");
-    const std::string sha = sha256_file(p);
+    const std::string sha = storage::sha256_file(p);
     if (sha != f.sha256) {
       fail(p, "verify set", "SHA-256 is " + sha + ", the manifest says " + f.sha256);
     }
@@ -593,23 +593,23 @@ LibraryIndex index_from_text(const fs::path& path, const std::string& text) {
   return index;
 }
 
-LibraryIndex read_index_in(const SafeDir& library) {
+LibraryIndex read_index_in(const storage::SafeDir& library) {
   const fs::path path = library.path() / "index.json";
   switch (library.kind("index.json")) {
-    case EntryKind::kMissing:
+    case storage::EntryKind::kMissing:
       return {};  // a new library
-    case EntryKind::kFile:
+    case storage::EntryKind::kFile:
       break;
-    case EntryKind::kLink:
+    case storage::EntryKind::kLink:
       fail(path, "read index", "is a symbolic link; the booth does not follow links on a stick");
-    case EntryKind::kFolder:
-    case EntryKind::kOther:
+    case storage::EntryKind::kFolder:
+    case storage::EntryKind::kOther:
       fail(path, "read index", "is not a file");
   }
   return index_from_text(path, library.read_file("index.json", kMaxJsonBytes));
 }
 
-LibraryIndex add_set_in(const SafeDir& library, const fs::path& set_dir,
+LibraryIndex add_set_in(const storage::SafeDir& library, const fs::path& set_dir,
                         const LodManifest& manifest, const std::string& now_utc) {
   const LibraryLock lock(library);
   LibraryIndex index = read_index_in(library);
@@ -631,23 +631,23 @@ LibraryIndex add_set_in(const SafeDir& library, const fs::path& set_dir,
   // it; the next add completes it). Not through a hidden folder renamed into place: the FUSE FAT
   // driver the tests mount sticks with (fusefat 1.0) loses a renamed folder's contents, and a
   // rename of a file is the one operation every FAT driver gets right.
-  const std::string& id = manifest.set_id;  // valid_set_id: a safe_name
+  const std::string& id = manifest.set_id;  // valid_set_id: a storage::safe_name
   const fs::path dest_path = library.path() / id;
   if (!library.is_same_folder(id, set_dir)) {
     switch (library.kind(id)) {
-      case EntryKind::kMissing:
-      case EntryKind::kFolder:
+      case storage::EntryKind::kMissing:
+      case storage::EntryKind::kFolder:
         break;
-      case EntryKind::kLink:
+      case storage::EntryKind::kLink:
         fail(dest_path, "add set",
              "is a symbolic link; the booth does not follow links on a stick: move it away");
-      case EntryKind::kFile:
-      case EntryKind::kOther:
+      case storage::EntryKind::kFile:
+      case storage::EntryKind::kOther:
         fail(dest_path, "add set", "exists and is not a folder; move it away first");
     }
-    const SafeDir dest = library.open_dir(id, true);
+    const storage::SafeDir dest = library.open_dir(id, true);
     std::optional<LodManifest> there;
-    if (dest.kind("manifest.json") == EntryKind::kFile) {
+    if (dest.kind("manifest.json") == storage::EntryKind::kFile) {
       try {
         there = manifest_from_text(dest_path / "manifest.json",
                                    dest.read_file("manifest.json", kMaxJsonBytes));
@@ -701,13 +701,13 @@ LibraryIndex add_set_in(const SafeDir& library, const fs::path& set_dir,
 LibraryIndex read_index(const fs::path& library_dir) {
   std::error_code ec;
   if (!fs::exists(library_dir, ec) && !ec) return {};  // a new library
-  const SafeDir library = SafeDir::open_root(library_dir);
+  const storage::SafeDir library = storage::SafeDir::open_root(library_dir);
   return read_index_in(library);
 }
 
 LibraryIndex read_index_beneath(const fs::path& root, const std::string& library) {
-  const SafeDir top = SafeDir::open_root(root);
-  if (top.kind(first_component(library)) == EntryKind::kMissing) return {};
+  const storage::SafeDir top = storage::SafeDir::open_root(root);
+  if (top.kind(first_component(library)) == storage::EntryKind::kMissing) return {};
   return read_index_in(top.open_dir(library, false));
 }
 
@@ -716,7 +716,8 @@ LodManifest read_manifest_beneath(const fs::path& root, const std::string& libra
   if (!valid_set_id(set_id)) {
     fail(root / library / set_id, "read manifest", "\"" + set_id + "\" is not a valid set id");
   }
-  const SafeDir set = SafeDir::open_root(root).open_dir(library, false).open_dir(set_id, false);
+  const storage::SafeDir set =
+      storage::SafeDir::open_root(root).open_dir(library, false).open_dir(set_id, false);
   return manifest_from_text(set.path() / "manifest.json",
                             set.read_file("manifest.json", kMaxJsonBytes));
 }
@@ -728,18 +729,18 @@ LibraryIndex add_set(const fs::path& library_dir, const fs::path& set_dir,
   std::error_code ec;
   fs::create_directories(library_dir, ec);
   if (ec) fail(library_dir, "add set", "cannot create the library folder: " + ec.message());
-  return add_set_in(SafeDir::open_root(library_dir), set_dir, manifest, now_utc);
+  return add_set_in(storage::SafeDir::open_root(library_dir), set_dir, manifest, now_utc);
 }
 
 LibraryIndex add_set_beneath(const fs::path& root, const std::string& library,
                              const fs::path& set_dir, const std::string& now_utc) {
   const LodManifest manifest = read_manifest(set_dir);
   verify_set(set_dir, manifest);
-  if (!safe_relative_path(library)) {
+  if (!storage::safe_relative_path(library)) {
     fail(root, "add set",
          "the library folder \"" + library + "\" is not a relative path of plain names");
   }
-  const SafeDir top = SafeDir::open_root(root);
+  const storage::SafeDir top = storage::SafeDir::open_root(root);
   return add_set_in(top.open_dir(library, true), set_dir, manifest, now_utc);
 }
 

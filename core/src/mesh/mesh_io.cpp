@@ -29,9 +29,9 @@
 
 #include "booth/core/mesh_io.hpp"
 
-#include "booth/core/file_io.hpp"
+#include "booth/storage/file_io.hpp"
+#include "booth/storage/unique_fd.hpp"
 #include "mesh_io/formats.hpp"
-#include "unique_fd.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -73,7 +73,7 @@ using mesh_format::read_ply;
 // ---------------------------------------------------------------------------------------------
 // Files and descriptors
 
-using detail::UniqueFd;
+using storage::UniqueFd;
 
 std::string read_file(const fs::path& path) {
   std::error_code ec;
@@ -279,8 +279,8 @@ void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, WriteOpt
     const std::string bytes = *format == MeshFormat::kObj ? obj_text(mesh)
                               : options.binary            ? ply_binary(mesh, options.columns)
                                                           : ply_ascii(mesh, options.columns);
-    write_file_atomically(path, bytes);
-  } catch (const FileError& e) {
+    storage::write_file_atomically(path, bytes);
+  } catch (const storage::FileError& e) {
     throw MeshIoError(e.what(), e.error_number());  // already "<path>: write: <reason>"
   } catch (const Failure& e) {
     throw MeshIoError(cat(path.string(), ": write: ", e.what()));

@@ -94,11 +94,9 @@ double section_perimeter(const TriMesh& mesh, const std::vector<double>& h, doub
   return sum;
 }
 
-}  // namespace
-
-CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& params) {
-  const std::string what = plane_text(plane);
-  const double len = plane.normal.norm();
+// The plane's normal and point, the snap and the input: what cut_by_plane accepts.
+void check_cut_input(const TriMesh& mesh, const Plane& plane, const CutParams& params, double len,
+                     const std::string& what) {
   if (!std::isfinite(len) || len == 0.0 || !plane.point.allFinite()) {
     throw CutError(what + ": the normal must be finite and not zero, the point finite");
   }
@@ -110,17 +108,24 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
     throw CutError(what + ": the input is not a clean manifold (" + in_topo.summary() +
                    "); repair() it first");
   }
+}
 
-  CutReport r;
-  r.input_faces = mesh.face_count();
-  r.input_vertices = mesh.vertex_count();
-  const Vec3d n = plane.normal / len;
-  const double offset = n.dot(plane.point);
-  const double eps = params.snap * mean_edge_length(mesh);
+// Each vertex's signed distance d from the plane (unit normal n, n . x = offset) and its side:
+// -1 kept, 1 dropped, 0 on the plane (within eps). Throws when no referenced vertex is on one of
+// the sides.
+struct Sides {
+  std::vector<double> d;
+  std::vector<std::int8_t> side;
+};
+
+Sides classify_vertices(const TriMesh& mesh, const Vec3d& n, double offset, double eps,
+                        const std::string& what) {
   const std::size_t nv = mesh.positions.size();
-
-  std::vector<double> d(nv, 0.0);
-  std::vector<std::int8_t> side(nv, 0);
+  Sides s;
+  std::vector<double>& d = s.d;
+  std::vector<std::int8_t>& side = s.side;
+  d.assign(nv, 0.0);
+  side.assign(nv, 0);
   std::vector<bool> referenced(nv, false);
   for (const Face& t : mesh.faces) {
     for (const std::uint32_t v : t) referenced[v] = true;
@@ -147,21 +152,36 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
     throw CutError(what + ": misses the mesh: no vertex is on the dropped side (" + range +
                    "), so there is nothing to cut");
   }
+  return s;
+}
 
-  TriMesh out;
-  out.positions = mesh.positions;
+// The vertices on the plane moved onto it in `positions`, and flagged in the result; counts
+// those that moved.
+std::vector<bool> snap_to_plane(const TriMesh& mesh, const Sides& s, const Vec3d& n,
+                                std::vector<Vec3f>& positions, std::size_t& snapped) {
+  const std::size_t nv = mesh.positions.size();
   std::vector<bool> on_plane(nv, false);
   for (std::size_t v = 0; v < nv; ++v) {
-    if (side[v] != 0) continue;
+    if (s.side[v] != 0) continue;
     on_plane[v] = true;
-    if (d[v] != 0.0) {
-      out.positions[v] = (mesh.positions[v].cast<double>() - d[v] * n).cast<float>();
-      ++r.vertices_snapped;
+    if (s.d[v] != 0.0) {
+      positions[v] = (mesh.positions[v].cast<double>() - s.d[v] * n).cast<float>();
+      ++snapped;
     }
   }
+  return on_plane;
+}
 
+// The points where the plane crosses the input's edges, each added to `out` (and flagged on the
+// plane) the first time a face asks for it.
+struct EdgeCrossings {
+  const TriMesh& mesh;
+  const std::vector<double>& d;
+  TriMesh& out;
+  std::vector<bool>& on_plane;
   std::unordered_map<std::uint64_t, std::uint32_t> crossing;
-  auto cross = [&](std::uint32_t a, std::uint32_t b) -> std::uint32_t {
+
+  std::uint32_t at(std::uint32_t a, std::uint32_t b) {
     const auto [it, inserted] = crossing.try_emplace(edge_key(a, b), kNone);
     if (inserted) {
       // From the lower index, so the point does not depend on which face asks first.
@@ -175,11 +195,57 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
       on_plane.push_back(true);
     }
     return it->second;
-  };
+  }
+};
+
+// A crossed face with one vertex on the plane: rotate it first, (z, a, b) with a and b on
+// opposite sides; the kept part is one triangle.
+void split_through_vertex(const Face& t, const std::vector<std::int8_t>& side, EdgeCrossings& cross,
+                          std::vector<Face>& faces) {
+  std::size_t k = 0;
+  while (side[t[k]] != 0) ++k;
+  const std::uint32_t z = t[k];
+  const std::uint32_t a = t[(k + 1) % 3];
+  const std::uint32_t b = t[(k + 2) % 3];
+  const std::uint32_t x = cross.at(a, b);
+  if (side[a] < 0) {
+    faces.push_back({z, a, x});
+  } else {
+    faces.push_back({z, x, b});
+  }
+}
+
+// A crossed face with no vertex on the plane: rotate the lone one (on side lone_side) first,
+// (l, a, b); the kept part is a triangle or a quad.
+void split_lone_vertex(const Face& t, const std::vector<std::int8_t>& side, int lone_side,
+                       EdgeCrossings& cross, TriMesh& out) {
   auto sq = [&out](std::uint32_t a, std::uint32_t b) {
     return (out.positions[a] - out.positions[b]).cast<double>().squaredNorm();
   };
+  std::size_t k = 0;
+  while (side[t[k]] != lone_side) ++k;
+  const std::uint32_t l = t[k];
+  const std::uint32_t a = t[(k + 1) % 3];
+  const std::uint32_t b = t[(k + 2) % 3];
+  const std::uint32_t xa = cross.at(l, a);
+  const std::uint32_t xb = cross.at(l, b);
+  if (lone_side < 0) {
+    out.faces.push_back({l, xa, xb});
+  } else if (sq(xa, b) <= sq(a, xb)) {  // the quad (xa, a, b, xb) along its shorter diagonal
+    out.faces.push_back({xa, a, b});
+    out.faces.push_back({xa, b, xb});
+  } else {
+    out.faces.push_back({xa, a, xb});
+    out.faces.push_back({a, b, xb});
+  }
+}
 
+// The faces of the kept side into out.faces, those the plane crosses split (the crossing
+// points appended to out.positions and on_plane); counts the split ones.
+void cut_faces(const TriMesh& mesh, const Sides& s, TriMesh& out, std::vector<bool>& on_plane,
+               std::size_t& faces_split) {
+  const std::vector<std::int8_t>& side = s.side;
+  EdgeCrossings cross{mesh, s.d, out, on_plane, {}};
   out.faces.reserve(mesh.faces.size());
   for (const Face& t : mesh.faces) {
     int neg = 0;
@@ -193,52 +259,19 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
       continue;
     }
     if (neg == 0) continue;  // wholly dropped
-    ++r.faces_split;
+    ++faces_split;
     if (neg + pos == 2) {
-      // One vertex on the plane: rotate it first, (z, a, b) with a and b on opposite sides.
-      std::size_t k = 0;
-      while (side[t[k]] != 0) ++k;
-      const std::uint32_t z = t[k];
-      const std::uint32_t a = t[(k + 1) % 3];
-      const std::uint32_t b = t[(k + 2) % 3];
-      const std::uint32_t x = cross(a, b);
-      if (side[a] < 0) {
-        out.faces.push_back({z, a, x});
-      } else {
-        out.faces.push_back({z, x, b});
-      }
+      split_through_vertex(t, side, cross, out.faces);
       continue;
     }
-    // No vertex on the plane: rotate the lone one first, (l, a, b).
-    std::size_t k = 0;
-    const int lone_side = neg == 1 ? -1 : 1;
-    while (side[t[k]] != lone_side) ++k;
-    const std::uint32_t l = t[k];
-    const std::uint32_t a = t[(k + 1) % 3];
-    const std::uint32_t b = t[(k + 2) % 3];
-    const std::uint32_t xa = cross(l, a);
-    const std::uint32_t xb = cross(l, b);
-    if (lone_side < 0) {
-      out.faces.push_back({l, xa, xb});
-    } else if (sq(xa, b) <= sq(a, xb)) {  // the quad (xa, a, b, xb) along its shorter diagonal
-      out.faces.push_back({xa, a, b});
-      out.faces.push_back({xa, b, xb});
-    } else {
-      out.faces.push_back({xa, a, xb});
-      out.faces.push_back({a, b, xb});
-    }
+    split_lone_vertex(t, side, neg == 1 ? -1 : 1, cross, out);
   }
-  r.vertices_added = out.positions.size() - nv;
+}
 
-  // Components on the kept side, over shared vertices.
-  DisjointSets sets(out.positions.size());
-  for (const Face& t : out.faces) {
-    sets.unite(t[0], t[1]);
-    sets.unite(t[0], t[2]);
-  }
-  std::unordered_map<std::uint32_t, std::size_t> faces_of;  // root -> face count
-  for (const Face& t : out.faces) ++faces_of[sets.find(t[0])];
-  r.components_found = faces_of.size();
+// The component to keep (its root in `sets`), by params.keep; kNone to keep them all.
+std::uint32_t choose_component(const TriMesh& out, DisjointSets& sets,
+                               const std::unordered_map<std::uint32_t, std::size_t>& faces_of,
+                               const CutParams& params) {
   std::uint32_t chosen = kNone;
   if (params.keep == KeepPart::kLargest) {
     std::size_t most = 0;
@@ -260,16 +293,42 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
       }
     }
   }
+  return chosen;
+}
+
+// Components on the kept side, over shared vertices: all but the one params.keep chooses
+// dropped from out.faces.
+void keep_component(TriMesh& out, const CutParams& params, CutReport& r) {
+  DisjointSets sets(out.positions.size());
+  for (const Face& t : out.faces) {
+    sets.unite(t[0], t[1]);
+    sets.unite(t[0], t[2]);
+  }
+  std::unordered_map<std::uint32_t, std::size_t> faces_of;  // root -> face count
+  for (const Face& t : out.faces) ++faces_of[sets.find(t[0])];
+  r.components_found = faces_of.size();
+  const std::uint32_t chosen = choose_component(out, sets, faces_of, params);
   if (chosen != kNone) {
     std::erase_if(out.faces, [&](const Face& t) { return sets.find(t[0]) != chosen; });
     r.components_dropped = r.components_found - 1;
   }
+}
+
+// The unreferenced vertices removed from out, the on-plane flags following the vertices.
+std::vector<bool> compact(TriMesh& out, const std::vector<bool>& on_plane) {
   const std::vector<std::uint32_t> remap = remove_unreferenced_vertices(out);
   std::vector<bool> out_on_plane(out.positions.size(), false);
   for (std::size_t v = 0; v < remap.size(); ++v) {
     if (remap[v] != kNone) out_on_plane[remap[v]] = on_plane[v];
   }
+  return out_on_plane;
+}
 
+// The result's boundary loops, those with an edge on the plane (the first into r.loop) and the
+// others counted; throws where the cut leaves a mesh that is not clean or, with
+// require_one_loop, not exactly one loop on the plane.
+void find_plane_loops(const TriMesh& out, const std::vector<bool>& out_on_plane,
+                      const CutParams& params, const std::string& what, CutReport& r) {
   const TopologyReport topo = check_topology(out);
   if (!topo.clean()) {
     throw CutError(what + ": the cut would leave a mesh that is not clean (" + topo.summary() +
@@ -297,6 +356,33 @@ CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& param
                    " boundary loops on the plane, expected 1 (the plane crosses the mesh in " +
                    std::to_string(r.loops_on_plane) + " places: move or tilt it)");
   }
+}
+
+}  // namespace
+
+CutReport cut_by_plane(TriMesh& mesh, const Plane& plane, const CutParams& params) {
+  const std::string what = plane_text(plane);
+  const double len = plane.normal.norm();
+  check_cut_input(mesh, plane, params, len, what);
+
+  CutReport r;
+  r.input_faces = mesh.face_count();
+  r.input_vertices = mesh.vertex_count();
+  const Vec3d n = plane.normal / len;
+  const double offset = n.dot(plane.point);
+  const double eps = params.snap * mean_edge_length(mesh);
+  const std::size_t nv = mesh.positions.size();
+  const Sides sides = classify_vertices(mesh, n, offset, eps, what);
+
+  TriMesh out;
+  out.positions = mesh.positions;
+  std::vector<bool> on_plane = snap_to_plane(mesh, sides, n, out.positions, r.vertices_snapped);
+  cut_faces(mesh, sides, out, on_plane, r.faces_split);
+  r.vertices_added = out.positions.size() - nv;
+
+  keep_component(out, params, r);
+  const std::vector<bool> out_on_plane = compact(out, on_plane);
+  find_plane_loops(out, out_on_plane, params, what, r);
   for (const std::uint32_t v : r.loop.vertices) {
     r.max_loop_distance =
         std::max(r.max_loop_distance, std::abs(n.dot(out.positions[v].cast<double>()) - offset));

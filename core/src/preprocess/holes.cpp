@@ -236,6 +236,235 @@ Vec3d eig(const PatchMesh::Point& q) {
   return Vec3d(q[0], q[1], q[2]);
 }
 
+Vec3d point(const PatchMesh& pm, PatchMesh::VertexHandle v) {
+  return eig(pm.point(v));
+}
+
+// The coarse patch as a mesh of its own: patch vertex j is loop vertex j. false when a face
+// cannot be added (the coarse patch is no manifold disc).
+bool build_coarse_patch(const TriMesh& mesh, const std::vector<std::uint32_t>& lv,
+                        const Triangulation& coarse, PatchMesh& pm) {
+  const std::size_t n = lv.size();
+  std::vector<PatchMesh::VertexHandle> vh(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Vec3f& q = mesh.positions[lv[j]];
+    vh[j] = pm.add_vertex(PatchMesh::Point(q.x(), q.y(), q.z()));
+  }
+  for (const auto& f : coarse.faces) {
+    if (!pm.add_face(vh[f[0]], vh[f[1]], vh[f[2]]).is_valid()) return false;
+  }
+  return true;
+}
+
+// The angle at `at` between the directions to x and to y.
+double corner_angle(const Vec3d& at, const Vec3d& x, const Vec3d& y) {
+  const Vec3d u = x - at, v = y - at;
+  return std::atan2(u.cross(v).norm(), u.dot(v));
+}
+
+// Delaunay-like relaxation: an interior edge is flipped when the angles opposite it add up to
+// more than pi, unless the flip would fold the pair, repeat an edge of the patch, or join two
+// rim vertices that the mesh already joins (the first n patch vertices are the loop's). Returns
+// whether e was flipped.
+bool relax(PatchMesh& pm, PatchMesh::EdgeHandle e, const Rim& rim, std::size_t n) {
+  if (pm.is_boundary(e) || !pm.is_flip_ok(e)) return false;
+  const auto h0 = pm.halfedge_handle(e, 0);
+  const auto h1 = pm.halfedge_handle(e, 1);
+  const auto va = pm.from_vertex_handle(h0);
+  const auto vb = pm.to_vertex_handle(h0);
+  const auto vc = pm.to_vertex_handle(pm.next_halfedge_handle(h0));
+  const auto vd = pm.to_vertex_handle(pm.next_halfedge_handle(h1));
+  if (vc.idx() < static_cast<int>(n) && vd.idx() < static_cast<int>(n) &&
+      rim.taken.contains(
+          edge_key(static_cast<std::size_t>(vc.idx()), static_cast<std::size_t>(vd.idx())))) {
+    return false;
+  }
+  const Vec3d a = point(pm, va), b = point(pm, vb), c = point(pm, vc), d = point(pm, vd);
+  if (corner_angle(c, a, b) + corner_angle(d, a, b) <= std::numbers::pi + 1e-9) return false;
+  const Vec3d before = (b - a).cross(c - a) + (a - b).cross(d - b);
+  if ((d - a).cross(c - a).dot(before) <= 0.0 || (b - d).cross(c - d).dot(before) <= 0.0) {
+    return false;
+  }
+  pm.flip(e);
+  return true;
+}
+
+// relax() over every edge, pass after pass, until a pass flips none (at most 32 passes).
+void relax_all(PatchMesh& pm, const Rim& rim, std::size_t n) {
+  for (int pass = 0; pass < 32; ++pass) {
+    bool flipped = false;
+    for (const auto e : pm.edges()) flipped = relax(pm, e, rim, n) || flipped;
+    if (!flipped) break;
+  }
+}
+
+// One pass of the refinement over the faces there are at its start: a face whose centroid is
+// farther (times alpha) from each of its corners than both the face's mean sigma and the
+// corner's own is split at the centroid, the new vertex taking the mean sigma, and the edges
+// opposite it relaxed. Stops once the patch has max_vertices. Returns whether a face was split.
+bool split_pass(PatchMesh& pm, std::vector<double>& sigma, std::size_t max_vertices, const Rim& rim,
+                std::size_t n) {
+  const double alpha = std::numbers::sqrt2;
+  bool split = false;
+  const std::size_t nf = pm.n_faces();
+  for (std::size_t fi = 0; fi < nf && pm.n_vertices() < max_vertices; ++fi) {
+    const auto fh = pm.face_handle(static_cast<int>(fi));
+    std::array<PatchMesh::VertexHandle, 3> v;
+    std::size_t c = 0;
+    for (const auto u : pm.fv_range(fh)) v[c++] = u;
+    const Vec3d centre = (point(pm, v[0]) + point(pm, v[1]) + point(pm, v[2])) / 3.0;
+    const double s = (sigma[v[0].idx()] + sigma[v[1].idx()] + sigma[v[2].idx()]) / 3.0;
+    bool big = true;
+    for (const auto u : v) {
+      const double d = alpha * (centre - point(pm, u)).norm();
+      big = big && d > s && d > sigma[u.idx()];
+    }
+    if (!big) continue;
+    const Vec3f cf = centre.cast<float>();
+    const auto nv = pm.add_vertex(PatchMesh::Point(cf.x(), cf.y(), cf.z()));
+    pm.split(fh, nv);
+    sigma.push_back(s);
+    std::vector<PatchMesh::EdgeHandle> outer;
+    for (const auto h : pm.voh_range(nv))
+      outer.push_back(pm.edge_handle(pm.next_halfedge_handle(h)));
+    for (const auto e : outer) (void)relax(pm, e, rim, n);
+    split = true;
+  }
+  return split;
+}
+
+// Liepa's refinement: relaxed, then split and relaxed pass after pass (at most 64) until no
+// face is split or the patch has max_vertices.
+void refine(PatchMesh& pm, std::vector<double>& sigma, std::size_t max_vertices, const Rim& rim,
+            std::size_t n) {
+  relax_all(pm, rim, n);
+  for (int pass = 0; pass < 64 && pm.n_vertices() < max_vertices; ++pass) {
+    if (!split_pass(pm, sigma, max_vertices, rim, n)) break;
+    relax_all(pm, rim, n);
+  }
+}
+
+// Neighbour lists over "nodes": patch vertices by their index; mesh vertices off the loop by
+// pm.n_vertices() + their place in `outside`. A rim vertex's neighbours are those in the patch
+// and in the mesh.
+struct FairingNodes {
+  std::vector<std::vector<std::size_t>> nbrs;
+  std::vector<Vec3d> outside;
+};
+
+FairingNodes fairing_nodes(const TriMesh& mesh, const std::vector<std::uint32_t>& lv,
+                           const Rim& rim, const PatchMesh& pm) {
+  const std::size_t n = lv.size();
+  std::unordered_map<std::uint32_t, std::size_t> local;
+  for (std::size_t j = 0; j < n; ++j) local.emplace(lv[j], j);
+  const std::size_t np = pm.n_vertices();
+  FairingNodes nodes;
+  std::vector<Vec3d>& outside = nodes.outside;
+  std::unordered_map<std::uint32_t, std::size_t> outside_index;
+  auto node_of_mesh_vertex = [&](std::uint32_t g) {
+    const auto it = local.find(g);
+    if (it != local.end()) return it->second;
+    const auto [o, fresh] = outside_index.emplace(g, outside.size());
+    if (fresh) outside.push_back(pos(mesh, g));
+    return np + o->second;
+  };
+  std::vector<std::vector<std::size_t>>& nbrs = nodes.nbrs;
+  nbrs.resize(np);
+  for (std::size_t v = 0; v < np; ++v) {
+    for (const auto u : pm.vv_range(pm.vertex_handle(static_cast<int>(v)))) {
+      nbrs[v].push_back(static_cast<std::size_t>(u.idx()));
+    }
+    if (v < n) {
+      for (const std::uint32_t g : rim.around[v]) nbrs[v].push_back(node_of_mesh_vertex(g));
+      std::sort(nbrs[v].begin(), nbrs[v].end());
+      nbrs[v].erase(std::unique(nbrs[v].begin(), nbrs[v].end()), nbrs[v].end());
+    }
+  }
+  return nodes;
+}
+
+// A node's position: a patch vertex's, or a mesh vertex's off the loop.
+Vec3d known(const PatchMesh& pm, const FairingNodes& nodes, std::size_t node) {
+  const std::size_t np = pm.n_vertices();
+  return node < np ? point(pm, pm.vertex_handle(static_cast<int>(node))) : nodes.outside[node - np];
+}
+
+// L(u) = sum_w x_w / |N(u)| - x_u, added to `row` with weight `k`.
+void add_umbrella(const std::vector<std::vector<std::size_t>>& nbrs, std::size_t u, double k,
+                  std::unordered_map<std::size_t, double>& row) {
+  const double share = k / static_cast<double>(nbrs[u].size());
+  for (const std::size_t w : nbrs[u]) row[w] += share;
+  row[u] -= k;
+}
+
+// The fairing equations, one row per new vertex (patch vertex v: row v - n): the unknowns'
+// coefficients, and on the right the known nodes' terms moved over.
+struct FairingSystem {
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::MatrixX3d rhs;
+};
+
+FairingSystem fairing_system(const PatchMesh& pm, const FairingNodes& nodes, std::size_t n,
+                             int fair_order) {
+  const std::size_t np = pm.n_vertices();
+  const std::size_t unknowns = np - n;
+  const std::vector<std::vector<std::size_t>>& nbrs = nodes.nbrs;
+  FairingSystem sys;
+  sys.rhs = Eigen::MatrixX3d::Zero(static_cast<Eigen::Index>(unknowns), 3);
+  std::unordered_map<std::size_t, double> row;
+  for (std::size_t v = n; v < np; ++v) {
+    row.clear();
+    if (fair_order == 1) {
+      add_umbrella(nbrs, v, 1.0, row);
+    } else {
+      const double share = 1.0 / static_cast<double>(nbrs[v].size());
+      for (const std::size_t u : nbrs[v]) add_umbrella(nbrs, u, share, row);
+      add_umbrella(nbrs, v, -1.0, row);
+    }
+    const auto r = static_cast<Eigen::Index>(v - n);
+    for (const auto& [node, k] : row) {
+      if (node >= n && node < np) {
+        sys.triplets.emplace_back(r, static_cast<Eigen::Index>(node - n), k);
+      } else {
+        sys.rhs.row(r) -= k * known(pm, nodes, node).transpose();
+      }
+    }
+  }
+  return sys;
+}
+
+// The new vertices' positions: the system's solution, or where the refinement put them when the
+// solve fails or is not finite.
+std::vector<Vec3d> solve_fairing(const FairingSystem& sys, const PatchMesh& pm, std::size_t n) {
+  const std::size_t unknowns = pm.n_vertices() - n;
+  Eigen::SparseMatrix<double> a(static_cast<Eigen::Index>(unknowns),
+                                static_cast<Eigen::Index>(unknowns));
+  a.setFromTriplets(sys.triplets.begin(), sys.triplets.end());
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+  lu.compute(a);
+  Eigen::MatrixX3d x;
+  if (lu.info() == Eigen::Success) x = lu.solve(sys.rhs);
+  const bool faired = lu.info() == Eigen::Success && x.allFinite();
+  std::vector<Vec3d> added(unknowns);
+  for (std::size_t i = 0; i < unknowns; ++i) {
+    added[i] = faired ? Vec3d(x.row(static_cast<Eigen::Index>(i)).transpose())
+                      : point(pm, pm.vertex_handle(static_cast<int>(n + i)));
+  }
+  return added;
+}
+
+// The patch's faces over its vertex indices (loop indices < n, new vertices n + i).
+std::vector<std::array<std::size_t, 3>> patch_faces(const PatchMesh& pm) {
+  std::vector<std::array<std::size_t, 3>> faces;
+  for (const auto f : pm.faces()) {
+    std::array<std::size_t, 3> t{};
+    std::size_t c = 0;
+    for (const auto u : pm.fv_range(f)) t[c++] = static_cast<std::size_t>(u.idx());
+    faces.push_back(t);
+  }
+  return faces;
+}
+
 // Liepa's refinement (section 3.2 of the paper, with alpha = sqrt 2) and fairing (section 4,
 // the umbrella operator applied twice: a thin-plate surface whose boundary conditions are the
 // rim and the mesh ring around it, so the patch continues the surface's slope instead of
@@ -245,86 +474,10 @@ std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<st
                                        const FillParams& params, int fair_order) {
   const std::size_t n = lv.size();
   PatchMesh pm;
-  std::vector<PatchMesh::VertexHandle> vh(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    const Vec3f& q = mesh.positions[lv[j]];
-    vh[j] = pm.add_vertex(PatchMesh::Point(q.x(), q.y(), q.z()));
-  }
-  for (const auto& f : coarse.faces) {
-    if (!pm.add_face(vh[f[0]], vh[f[1]], vh[f[2]]).is_valid()) return std::nullopt;
-  }
+  if (!build_coarse_patch(mesh, lv, coarse, pm)) return std::nullopt;
   std::vector<double> sigma = rim.sigma;
   const std::size_t max_vertices = n + params.max_added_per_rim_vertex * n;
-
-  auto point = [&](PatchMesh::VertexHandle v) { return eig(pm.point(v)); };
-  // Delaunay-like relaxation: an interior edge is flipped when the angles opposite it add up to
-  // more than pi, unless the flip would fold the pair, repeat an edge of the patch, or join two
-  // rim vertices that the mesh already joins.
-  auto relax = [&](PatchMesh::EdgeHandle e) {
-    if (pm.is_boundary(e) || !pm.is_flip_ok(e)) return false;
-    const auto h0 = pm.halfedge_handle(e, 0);
-    const auto h1 = pm.halfedge_handle(e, 1);
-    const auto va = pm.from_vertex_handle(h0);
-    const auto vb = pm.to_vertex_handle(h0);
-    const auto vc = pm.to_vertex_handle(pm.next_halfedge_handle(h0));
-    const auto vd = pm.to_vertex_handle(pm.next_halfedge_handle(h1));
-    if (vc.idx() < static_cast<int>(n) && vd.idx() < static_cast<int>(n) &&
-        rim.taken.contains(
-            edge_key(static_cast<std::size_t>(vc.idx()), static_cast<std::size_t>(vd.idx())))) {
-      return false;
-    }
-    const Vec3d a = point(va), b = point(vb), c = point(vc), d = point(vd);
-    auto angle = [](const Vec3d& at, const Vec3d& x, const Vec3d& y) {
-      const Vec3d u = x - at, v = y - at;
-      return std::atan2(u.cross(v).norm(), u.dot(v));
-    };
-    if (angle(c, a, b) + angle(d, a, b) <= std::numbers::pi + 1e-9) return false;
-    const Vec3d before = (b - a).cross(c - a) + (a - b).cross(d - b);
-    if ((d - a).cross(c - a).dot(before) <= 0.0 || (b - d).cross(c - d).dot(before) <= 0.0) {
-      return false;
-    }
-    pm.flip(e);
-    return true;
-  };
-  auto relax_all = [&] {
-    for (int pass = 0; pass < 32; ++pass) {
-      bool flipped = false;
-      for (const auto e : pm.edges()) flipped = relax(e) || flipped;
-      if (!flipped) break;
-    }
-  };
-
-  const double alpha = std::numbers::sqrt2;
-  relax_all();
-  for (int pass = 0; pass < 64 && pm.n_vertices() < max_vertices; ++pass) {
-    bool split = false;
-    const std::size_t nf = pm.n_faces();
-    for (std::size_t fi = 0; fi < nf && pm.n_vertices() < max_vertices; ++fi) {
-      const auto fh = pm.face_handle(static_cast<int>(fi));
-      std::array<PatchMesh::VertexHandle, 3> v;
-      std::size_t c = 0;
-      for (const auto u : pm.fv_range(fh)) v[c++] = u;
-      const Vec3d centre = (point(v[0]) + point(v[1]) + point(v[2])) / 3.0;
-      const double s = (sigma[v[0].idx()] + sigma[v[1].idx()] + sigma[v[2].idx()]) / 3.0;
-      bool big = true;
-      for (const auto u : v) {
-        const double d = alpha * (centre - point(u)).norm();
-        big = big && d > s && d > sigma[u.idx()];
-      }
-      if (!big) continue;
-      const Vec3f cf = centre.cast<float>();
-      const auto nv = pm.add_vertex(PatchMesh::Point(cf.x(), cf.y(), cf.z()));
-      pm.split(fh, nv);
-      sigma.push_back(s);
-      std::vector<PatchMesh::EdgeHandle> outer;
-      for (const auto h : pm.voh_range(nv))
-        outer.push_back(pm.edge_handle(pm.next_halfedge_handle(h)));
-      for (const auto e : outer) (void)relax(e);
-      split = true;
-    }
-    if (!split) break;
-    relax_all();
-  }
+  refine(pm, sigma, max_vertices, rim, n);
 
   // Fairing: for every new vertex v, L(L(v)) = 0 with the uniform umbrella
   // L(v) = mean of v's neighbours - v. L at a rim vertex takes its neighbours in the patch and in
@@ -332,81 +485,10 @@ std::optional<Refined> refine_and_fair(const TriMesh& mesh, const std::vector<st
   const std::size_t unknowns = pm.n_vertices() - n;
   Refined out;
   if (unknowns > 0) {
-    std::unordered_map<std::uint32_t, std::size_t> local;
-    for (std::size_t j = 0; j < n; ++j) local.emplace(lv[j], j);
-    // Neighbour lists over "nodes": patch vertices by their index; mesh vertices off the loop
-    // by pm.n_vertices() + their place in `outside`.
-    const std::size_t np = pm.n_vertices();
-    std::vector<Vec3d> outside;
-    std::unordered_map<std::uint32_t, std::size_t> outside_index;
-    auto node_of_mesh_vertex = [&](std::uint32_t g) {
-      const auto it = local.find(g);
-      if (it != local.end()) return it->second;
-      const auto [o, fresh] = outside_index.emplace(g, outside.size());
-      if (fresh) outside.push_back(pos(mesh, g));
-      return np + o->second;
-    };
-    std::vector<std::vector<std::size_t>> nbrs(np);
-    for (std::size_t v = 0; v < np; ++v) {
-      for (const auto u : pm.vv_range(pm.vertex_handle(static_cast<int>(v)))) {
-        nbrs[v].push_back(static_cast<std::size_t>(u.idx()));
-      }
-      if (v < n) {
-        for (const std::uint32_t g : rim.around[v]) nbrs[v].push_back(node_of_mesh_vertex(g));
-        std::sort(nbrs[v].begin(), nbrs[v].end());
-        nbrs[v].erase(std::unique(nbrs[v].begin(), nbrs[v].end()), nbrs[v].end());
-      }
-    }
-    auto known = [&](std::size_t node) {
-      return node < np ? point(pm.vertex_handle(static_cast<int>(node))) : outside[node - np];
-    };
-    std::vector<Eigen::Triplet<double>> triplets;
-    Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(static_cast<Eigen::Index>(unknowns), 3);
-    std::unordered_map<std::size_t, double> row;
-    for (std::size_t v = n; v < np; ++v) {
-      row.clear();
-      // L(u) = sum_w x_w / |N(u)| - x_u, added with weight `k`.
-      auto add_umbrella = [&](std::size_t u, double k) {
-        const double share = k / static_cast<double>(nbrs[u].size());
-        for (const std::size_t w : nbrs[u]) row[w] += share;
-        row[u] -= k;
-      };
-      if (fair_order == 1) {
-        add_umbrella(v, 1.0);
-      } else {
-        const double share = 1.0 / static_cast<double>(nbrs[v].size());
-        for (const std::size_t u : nbrs[v]) add_umbrella(u, share);
-        add_umbrella(v, -1.0);
-      }
-      const auto r = static_cast<Eigen::Index>(v - n);
-      for (const auto& [node, k] : row) {
-        if (node >= n && node < np) {
-          triplets.emplace_back(r, static_cast<Eigen::Index>(node - n), k);
-        } else {
-          rhs.row(r) -= k * known(node).transpose();
-        }
-      }
-    }
-    Eigen::SparseMatrix<double> a(static_cast<Eigen::Index>(unknowns),
-                                  static_cast<Eigen::Index>(unknowns));
-    a.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
-    lu.compute(a);
-    Eigen::MatrixX3d x;
-    if (lu.info() == Eigen::Success) x = lu.solve(rhs);
-    const bool faired = lu.info() == Eigen::Success && x.allFinite();
-    out.added.resize(unknowns);
-    for (std::size_t i = 0; i < unknowns; ++i) {
-      out.added[i] = faired ? Vec3d(x.row(static_cast<Eigen::Index>(i)).transpose())
-                            : point(pm.vertex_handle(static_cast<int>(n + i)));
-    }
+    const FairingNodes nodes = fairing_nodes(mesh, lv, rim, pm);
+    out.added = solve_fairing(fairing_system(pm, nodes, n, fair_order), pm, n);
   }
-  for (const auto f : pm.faces()) {
-    std::array<std::size_t, 3> t{};
-    std::size_t c = 0;
-    for (const auto u : pm.fv_range(f)) t[c++] = static_cast<std::size_t>(u.idx());
-    out.faces.push_back(t);
-  }
+  out.faces = patch_faces(pm);
   return out;
 }
 

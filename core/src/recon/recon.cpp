@@ -464,6 +464,26 @@ struct Reconstructor::Impl {
   }
 
   // Raycast of the volume from pose into m (reference-frame vertices and normals).
+  // The surface's normal at p (metres): the TSDF's central differences a voxel either way,
+  // normalised; false where a neighbour is unobserved or the gradient vanishes.
+  bool surface_normal(const Eigen::Vector3d& p, Eigen::Vector3f& out) {
+    const Eigen::Vector3d gp = (p - origin) / s.voxel_size_m;
+    float gxp, gxm, gyp, gym, gzp, gzm;
+    if (!(trilinear(gp + Eigen::Vector3d(1, 0, 0), gxp) &&
+          trilinear(gp - Eigen::Vector3d(1, 0, 0), gxm) &&
+          trilinear(gp + Eigen::Vector3d(0, 1, 0), gyp) &&
+          trilinear(gp - Eigen::Vector3d(0, 1, 0), gym) &&
+          trilinear(gp + Eigen::Vector3d(0, 0, 1), gzp) &&
+          trilinear(gp - Eigen::Vector3d(0, 0, 1), gzm))) {
+      return false;
+    }
+    const Eigen::Vector3f nrm(gxp - gxm, gyp - gym, gzp - gzm);
+    const float len = nrm.norm();
+    if (!(len > 0.0f)) return false;
+    out = nrm / len;
+    return true;
+  }
+
   void raycast(const Eigen::Isometry3d& pose, Maps& m) {
     const Camera& c = m.cam;
     const double vs = s.voxel_size_m, tr = s.truncation_m;
@@ -517,20 +537,10 @@ struct Reconstructor::Impl {
               if (kind != 2 || prev_kind != 2) break;
               const double ts = tprev + (t - tprev) * fprev / (fprev - fc);
               const Eigen::Vector3d p = o + ts * d;
-              const Eigen::Vector3d gp = (p - origin) / vs;
-              float gxp, gxm, gyp, gym, gzp, gzm;
-              if (trilinear(gp + Eigen::Vector3d(1, 0, 0), gxp) &&
-                  trilinear(gp - Eigen::Vector3d(1, 0, 0), gxm) &&
-                  trilinear(gp + Eigen::Vector3d(0, 1, 0), gyp) &&
-                  trilinear(gp - Eigen::Vector3d(0, 1, 0), gym) &&
-                  trilinear(gp + Eigen::Vector3d(0, 0, 1), gzp) &&
-                  trilinear(gp - Eigen::Vector3d(0, 0, 1), gzm)) {
-                Eigen::Vector3f nrm(gxp - gxm, gyp - gym, gzp - gzm);
-                const float len = nrm.norm();
-                if (len > 0.0f) {
-                  m.vertex[i] = p.cast<float>();
-                  m.normal[i] = nrm / len;
-                }
+              Eigen::Vector3f nrm;
+              if (surface_normal(p, nrm)) {
+                m.vertex[i] = p.cast<float>();
+                m.normal[i] = nrm;
               }
               break;
             }

@@ -106,8 +106,8 @@ class Simplifier {
 
  private:
   // --- topology helpers -----------------------------------------------------------------------
-  [[nodiscard]] std::uint32_t origin(std::uint32_t h) const { return F_[h]; }
-  [[nodiscard]] std::uint32_t target(std::uint32_t h) const { return F_[next_he(h)]; }
+  [[nodiscard]] std::uint32_t origin(std::uint32_t h) const { return f_[h]; }
+  [[nodiscard]] std::uint32_t target(std::uint32_t h) const { return f_[next_he(h)]; }
   [[nodiscard]] bool boundary_vertex(std::uint32_t v) const { return twin_[vout_[v]] == kNone; }
   [[nodiscard]] std::uint32_t canonical(std::uint32_t h) const {
     const std::uint32_t t = twin_[h];
@@ -167,10 +167,10 @@ class Simplifier {
     }
   }
 
-  [[nodiscard]] const Vec3d& pos(std::uint32_t v) const { return P_[v]; }
+  [[nodiscard]] const Vec3d& pos(std::uint32_t v) const { return p_[v]; }
   [[nodiscard]] Vec3d cross_of_face(std::uint32_t f) const {
-    const Vec3d a = pos(F_[3 * f]);
-    return (pos(F_[3 * f + 1]) - a).cross(pos(F_[3 * f + 2]) - a);
+    const Vec3d a = pos(f_[3 * f]);
+    return (pos(f_[3 * f + 1]) - a).cross(pos(f_[3 * f + 2]) - a);
   }
   // Caches face f's unit normal and twice its area.
   void refresh_face(std::uint32_t f) {
@@ -234,8 +234,8 @@ class Simplifier {
   TriMesh& mesh_;
   const SimplifyParams& params_;
 
-  std::vector<Vec3d> P_;  // the input's float positions, held in double for the arithmetic
-  std::vector<std::uint32_t> F_;
+  std::vector<Vec3d> p_;  // the input's float positions, held in double for the arithmetic
+  std::vector<std::uint32_t> f_;
   std::vector<std::uint32_t> twin_;
   std::vector<std::uint32_t> vout_;
   std::vector<std::uint32_t> changed_;    // collapse count when the vertex's neighbourhood changed
@@ -247,7 +247,7 @@ class Simplifier {
   std::vector<std::uint32_t> stamp_;
   std::vector<std::uint8_t> vertex_alive_;
   std::vector<std::uint8_t> face_alive_;
-  std::vector<Quadric> Q_;
+  std::vector<Quadric> q_;
   std::vector<FaceGeom> fg_;  // per face: unit normal and twice the area
   std::vector<HeapItem> heap_;
   std::vector<HeapItem> recost_;             // batched: the edges re-costed after a pass
@@ -288,9 +288,9 @@ namespace {
 void Simplifier::build() {
   const std::size_t nv = mesh_.positions.size();
   const std::size_t nf = mesh_.faces.size();
-  P_.resize(nv);
-  for (std::size_t v = 0; v < nv; ++v) P_[v] = mesh_.positions[v].cast<double>();
-  F_.resize(3 * nf);
+  p_.resize(nv);
+  for (std::size_t v = 0; v < nv; ++v) p_[v] = mesh_.positions[v].cast<double>();
+  f_.resize(3 * nf);
   fg_.resize(nf);
   double area_sum = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
@@ -301,7 +301,7 @@ void Simplifier::build() {
                                     std::to_string(t[i]) + ", but the mesh has " +
                                     std::to_string(nv) + " vertices");
       }
-      F_[3 * f + i] = t[i];
+      f_[3 * f + i] = t[i];
     }
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
       throw std::invalid_argument(
@@ -319,11 +319,11 @@ void Simplifier::build() {
 
   // Outgoing halfedges per vertex (counting sort), then twins by looking for y->x among y's list.
   std::vector<std::uint32_t> start(nv + 1, 0), out(3 * nf);
-  for (std::size_t h = 0; h < 3 * nf; ++h) ++start[F_[h] + 1];
+  for (std::size_t h = 0; h < 3 * nf; ++h) ++start[f_[h] + 1];
   for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t h = 0; h < 3 * nf; ++h) out[fill[F_[h]]++] = static_cast<std::uint32_t>(h);
+    for (std::size_t h = 0; h < 3 * nf; ++h) out[fill[f_[h]]++] = static_cast<std::uint32_t>(h);
   }
   // The targets of each vertex's outgoing halfedges side by side, so the scans below read one
   // small array each instead of two halfedge lookups per entry.
@@ -331,7 +331,7 @@ void Simplifier::build() {
   for (std::size_t k = 0; k < 3 * nf; ++k) out_target[k] = target(out[k]);
   twin_.assign(3 * nf, kNone);
   for (std::uint32_t h = 0; h < 3 * nf; ++h) {
-    const std::uint32_t a = F_[h], b = F_[next_he(h)];
+    const std::uint32_t a = f_[h], b = f_[next_he(h)];
     std::uint32_t same = 0, found = kNone;
     for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) same += (out_target[k] == b);
     for (std::uint32_t k = start[b]; k < start[b + 1]; ++k) {
@@ -388,14 +388,14 @@ void Simplifier::build() {
   alive_faces_ = nf;
 
   if (params_.placement != Placement::kHalfedge) {
-    Q_.assign(nv, Quadric{});
+    q_.assign(nv, Quadric{});
     for (std::uint32_t f = 0; f < nf; ++f) {
       const Vec3d c = cross_of_face(f);
       const double len = c.norm();
       if (len <= 0.0) continue;
       const Vec3d n = c / len;
-      const double d = -n.dot(pos(F_[3 * f]));
-      for (int i = 0; i < 3; ++i) Q_[F_[3 * f + i]].add_plane(n, d, 0.5 * len);
+      const double d = -n.dot(pos(f_[3 * f]));
+      for (int i = 0; i < 3; ++i) q_[f_[3 * f + i]].add_plane(n, d, 0.5 * len);
     }
   }
   heap_.reserve(3 * nf);
@@ -426,12 +426,12 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
   // (face (u, p, q) is followed by face (u, q, q')), positions already in double.
   const std::uint32_t h0 = vout_[u];
   std::uint32_t h = h0;
-  Vec3d dp = P_[F_[next_he(h)]] - to;
+  Vec3d dp = p_[f_[next_he(h)]] - to;
   double dp2 = dp.squaredNorm();
   do {
     const std::uint32_t f = h / 3;
     const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
-    const Vec3d dq = P_[F_[hp]] - to;
+    const Vec3d dq = p_[f_[hp]] - to;
     const double dq2 = dq.squaredNorm();
     if (f != fl && f != fr) {
       // Face (u, p, q) becomes (to, p, q).
@@ -454,8 +454,8 @@ double Simplifier::curvature_cost(std::uint32_t huv, std::uint32_t hvu) const {
 }
 
 bool Simplifier::edge_point(std::uint32_t x, std::uint32_t y, Vec3d& out) const {
-  Quadric q = Q_[x];
-  q.add(Q_[y]);
+  Quadric q = q_[x];
+  q.add(q_[y]);
   const Vec3d mid = 0.5 * (pos(x) + pos(y));
   if (!q.minimiser_near(mid, out)) return false;
   out = out.cast<float>().cast<double>();  // the position the output will have
@@ -471,7 +471,7 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
   // inwards. (An interior edge joining two border vertices is refused in cost_edge.)
   if (!border_edge && boundary_vertex(u)) return kInf;
 
-  const Vec3d& pv = P_[v];
+  const Vec3d& pv = p_[v];
   double es = 0.0;
   // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
   // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
@@ -683,7 +683,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
   }
   // Every halfedge leaving u now leaves v (halfedges into u end at v through next()).
   for_each_out(u, [&](std::uint32_t h) {
-    F_[h] = v;
+    f_[h] = v;
     refresh_face(h / 3);  // its other corners are not u's: the face is final (or about to die)
   });
   std::uint32_t a = kNone, b = kNone, ca0 = kNone, ca1 = kNone, cb0 = kNone, cb1 = kNone;
@@ -720,7 +720,7 @@ void Simplifier::collapse(std::uint32_t u, std::uint32_t v, std::uint32_t huv, s
   fix_vout(v, cv0, cv1, vout_[u]);
   if (a != kNone) fix_vout(a, ca0, ca1, kNone);
   if (b != kNone) fix_vout(b, cb0, cb1, kNone);
-  if (!Q_.empty()) Q_[v].add(Q_[u]);
+  if (!q_.empty()) q_[v].add(q_[u]);
 }
 
 void Simplifier::try_place(std::uint32_t v) {
@@ -728,7 +728,7 @@ void Simplifier::try_place(std::uint32_t v) {
   if (boundary_vertex(v)) return;
   if (!params_.locked.empty() && params_.locked[v] != 0) return;
   Vec3d target_p;
-  if (!Q_[v].minimiser_near(pos(v), target_p)) return;
+  if (!q_[v].minimiser_near(pos(v), target_p)) return;
   // Keep the move local: no further than the longest edge at v.
   double reach2 = 0.0;
   for_each_neighbour(
@@ -748,7 +748,7 @@ void Simplifier::try_place(std::uint32_t v) {
     }
   });
   // Rounded to the output's float, so that the costs see the position the output will have.
-  if (ok) P_[v] = target_p.cast<float>().cast<double>();
+  if (ok) p_[v] = target_p.cast<float>().cast<double>();
 }
 
 std::uint32_t Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyReport& r) {
@@ -773,7 +773,7 @@ std::uint32_t Simplifier::collapse_edge(std::uint32_t e, double cost, SimplifyRe
   r.max_cost = std::max(r.max_cost, cost);
   if (params_.placement == Placement::kQuadric || to_point) {
     if (to_point) {
-      P_[v] = point;
+      p_[v] = point;
     } else {
       try_place(v);
     }
@@ -935,7 +935,7 @@ SimplifyReport Simplifier::run() {
   std::size_t count = 0;
   for (int pass = 0; pass < (use_mask_ ? 2 : 1); ++pass) {
     if (pass == 1) mean_cost_ = count > 0 ? sum / static_cast<double>(count) : 1.0;
-    for (std::uint32_t h = 0; h < F_.size(); ++h) {
+    for (std::uint32_t h = 0; h < f_.size(); ++h) {
       if (canonical(h) != h) continue;
       const std::uint32_t x = origin(h), y = target(h);
       const bool masked = use_mask_ && (params_.preserve[x] >= 0.0f || params_.preserve[y] >= 0.0f);
@@ -969,14 +969,14 @@ SimplifyReport Simplifier::run() {
   for (std::uint32_t v = 0; v < nv; ++v) {
     if (!vertex_alive_[v]) continue;
     remap[v] = static_cast<std::uint32_t>(positions.size());
-    positions.push_back(P_[v].cast<float>());
+    positions.push_back(p_[v].cast<float>());
     if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
   }
   std::vector<Face> faces;
   faces.reserve(alive_faces_);
   for (std::uint32_t f = 0; f < nf; ++f) {
     if (!face_alive_[f]) continue;
-    faces.push_back({remap[F_[3 * f]], remap[F_[3 * f + 1]], remap[F_[3 * f + 2]]});
+    faces.push_back({remap[f_[3 * f]], remap[f_[3 * f + 1]], remap[f_[3 * f + 2]]});
   }
   mesh_.positions = std::move(positions);
   mesh_.faces = std::move(faces);

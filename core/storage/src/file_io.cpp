@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "booth/core/file_io.hpp"
+#include "booth/storage/file_io.hpp"
 
-#include "unique_fd.hpp"
+#include "booth/storage/unique_fd.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -17,12 +17,10 @@
 #include <system_error>
 #include <utility>
 
-namespace booth::core {
+namespace booth::storage {
 namespace {
 
 namespace fs = std::filesystem;
-
-using detail::UniqueFd;
 
 [[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why,
                        int err = errno) {
@@ -202,4 +200,4 @@ void TemporaryFile::keep() {
   path_.clear();
 }
 
-}  // namespace booth::core
+}  // namespace booth::storage

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "booth/core/safe_dir.hpp"
+#include "booth/storage/safe_dir.hpp"
 
 #include <fcntl.h>
 #include <linux/openat2.h>
@@ -16,14 +16,13 @@
 #include <string>
 #include <vector>
 
-#include "booth/core/sha256.hpp"
-#include "unique_fd.hpp"
+#include "booth/storage/sha256.hpp"
+#include "booth/storage/unique_fd.hpp"
 
-namespace booth::core {
+namespace booth::storage {
 namespace {
 
 namespace fs = std::filesystem;
-using detail::UniqueFd;
 
 [[noreturn]] void fail(const fs::path& path, std::string_view operation, const std::string& why,
                        int err) {
@@ -324,4 +323,4 @@ void SafeDir::sync() const {
   if (::fsync(fd_) != 0) fail(path_, "sync folder", "cannot sync: " + describe(errno), errno);
 }
 
-}  // namespace booth::core
+}  // namespace booth::storage

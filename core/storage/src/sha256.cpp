@@ -8,7 +8,7 @@
 // the booth's ARM board, and it is a C library, so it sits behind this one file with RAII like
 // every other vendor C library of the booth.
 
-#include "booth/core/sha256.hpp"
+#include "booth/storage/sha256.hpp"
 
 #include "booth/config/errors.hpp"
 
@@ -23,9 +23,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "booth/core/file_io.hpp"
+#include "booth/storage/file_io.hpp"
 
-namespace booth::core {
+namespace booth::storage {
 namespace {
 
 struct CtxFree {
@@ -103,4 +103,4 @@ std::string sha256_fd(int fd, const std::filesystem::path& name) {
   return finish(ctx.get());
 }
 
-}  // namespace booth::core
+}  // namespace booth::storage

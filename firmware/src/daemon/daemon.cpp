@@ -25,12 +25,12 @@
 #include <vector>
 
 #include "body_choice.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/device/camera_watch.hpp"
 #include "booth/device/gpio.hpp"
 #include "booth/device/notify.hpp"
 #include "booth/device/storage.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/display.hpp"
 #include "booth/ui/gestures.hpp"
 #include "booth/ui/image.hpp"
@@ -364,7 +364,7 @@ void Daemon::run_worker(std::function<void()> task) {
       queue_.post(Event{EventKind::kCancelled});
     } catch (const PipelineError& e) {
       queue_.post(Event{EventKind::kFailed, current_job_, 0.0, e.code(), e.what()});
-    } catch (const core::FileError& e) {
+    } catch (const storage::FileError& e) {
       // The stick's writes are PipelineErrors (export_set): a file error here is the spool's.
       queue_.post(
           Event{EventKind::kFailed, current_job_, 0.0, spool_failure(e.error_number()), e.what()});

@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <system_error>
 
-#include "booth/core/file_io.hpp"
 #include "booth/core/lod_library.hpp"
+#include "booth/storage/file_io.hpp"
 
 namespace booth::firmware {
 namespace {
@@ -152,7 +152,7 @@ JobState JobStore::create(std::int64_t unix_seconds, const std::string& source) 
       s.created_utc = stamp;
       s.source = source;
       save(s);
-      core::sync_directory(spool_);
+      storage::sync_directory(spool_);
       return s;
     }
     if (ec) throw JobError((spool_ / id).string() + ": create job: " + ec.message());
@@ -160,11 +160,11 @@ JobState JobStore::create(std::int64_t unix_seconds, const std::string& source) 
 }
 
 void JobStore::save(const JobState& state) const {
-  core::write_file_atomically(job_dir(state.id) / kStateFile, format_job_state(state));
+  storage::write_file_atomically(job_dir(state.id) / kStateFile, format_job_state(state));
 }
 
 JobState JobStore::load(const std::string& id) const {
-  return parse_job_state(core::read_whole_file(job_dir(id) / kStateFile));
+  return parse_job_state(storage::read_whole_file(job_dir(id) / kStateFile));
 }
 
 std::vector<JobState> JobStore::load_all(std::vector<QuarantinedJob>& quarantined) const {
@@ -180,14 +180,14 @@ std::vector<JobState> JobStore::load_all(std::vector<QuarantinedJob>& quarantine
     const std::string id = dir.filename().string();
     std::string reason;
     try {
-      JobState s = parse_job_state(core::read_whole_file(dir / kStateFile));
+      JobState s = parse_job_state(storage::read_whole_file(dir / kStateFile));
       if (s.id != id) {
         reason = "state.json names job \"" + s.id + "\"";
       } else {
         jobs.push_back(std::move(s));
         continue;
       }
-    } catch (const std::exception& e) {  // JobError, core::FileError
+    } catch (const std::exception& e) {  // JobError, storage::FileError
       reason = e.what();
     }
     const std::filesystem::path qdir = spool_ / kQuarantine;
@@ -201,7 +201,7 @@ std::vector<JobState> JobStore::load_all(std::vector<QuarantinedJob>& quarantine
                                    (ec ? " (could not move it: " + ec.message() + ")"
                                        : "; moved to " + target.string())});
   }
-  if (!quarantined.empty()) core::sync_directory(spool_);
+  if (!quarantined.empty()) storage::sync_directory(spool_);
   return jobs;
 }
 
@@ -209,7 +209,7 @@ void JobStore::remove(const std::string& id) const {
   std::error_code ec;
   std::filesystem::remove_all(job_dir(id), ec);
   if (ec) throw JobError(job_dir(id).string() + ": remove job: " + ec.message());
-  core::sync_directory(spool_);
+  storage::sync_directory(spool_);
 }
 
 std::uint64_t JobStore::free_bytes() const {

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 // The job journal: every scan is a folder in the spool on the board, and a small state file
-// (state.json, format "booth-job/1") written atomically (core::write_file_atomically: temp, fsync,
-// rename, fsync the folder) at every finished step. Power may go at any moment: a job's state file
-// names the last step that finished whole, and its outputs are written atomically before the state
-// names them, so a restarted boothd resumes every job from its last finished step.
+// (state.json, format "booth-job/1") written atomically (storage::write_file_atomically: temp,
+// fsync, rename, fsync the folder) at every finished step. Power may go at any moment: a job's
+// state file names the last step that finished whole, and its outputs are written atomically before
+// the state names them, so a restarted boothd resumes every job from its last finished step.
 //
 //   <spool>/<job id>/state.json       the journal entry
 //   <spool>/<job id>/capture.oni      the raw recording (through OpenNI2's Recorder, or a replayed
@@ -86,9 +86,10 @@ class JobStore {
 
   // A new job folder with its first state file (done = kNone). `unix_seconds` names it.
   JobState create(std::int64_t unix_seconds, const std::string& source);
-  // Writes the state atomically. Throws core::FileError when it cannot be written.
+  // Writes the state atomically. Throws storage::FileError when it cannot be written.
   void save(const JobState& state) const;
-  // Reads one job's state. Throws core::FileError (missing, unreadable) or JobError (not a state).
+  // Reads one job's state. Throws storage::FileError (missing, unreadable) or JobError (not a
+  // state).
   [[nodiscard]] JobState load(const std::string& id) const;
   // Every job in the spool, oldest first. A folder whose state file is missing, unreadable or not
   // a job state is moved to <spool>/quarantine/ and listed in `quarantined` with the reason.

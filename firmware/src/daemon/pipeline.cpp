@@ -27,7 +27,6 @@
 #include "booth/core/avatar.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/cut.hpp"
-#include "booth/core/file_io.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
@@ -40,6 +39,7 @@
 #include "booth/core/simplify.hpp"
 #include "booth/core/skin.hpp"
 #include "booth/device/depth_source.hpp"
+#include "booth/storage/file_io.hpp"
 #include "booth/ui/contact_sheet.hpp"
 #include "booth/ui/crowd.hpp"
 #include "live_recon.hpp"
@@ -104,7 +104,7 @@ struct StoredRig {
 };
 
 StoredRig parse_rig_json(const fs::path& path) try {
-  const nlohmann::json j = nlohmann::json::parse(core::read_whole_file(path));
+  const nlohmann::json j = nlohmann::json::parse(storage::read_whole_file(path));
   StoredRig rig;
   rig.name = j.at("name").get<std::string>();
   for (const nlohmann::json& joint : j.at("joints")) {
@@ -120,7 +120,7 @@ StoredRig parse_rig_json(const fs::path& path) try {
 }
 
 core::HeadFrame parse_frame_json(const fs::path& path) try {
-  const nlohmann::json j = nlohmann::json::parse(core::read_whole_file(path));
+  const nlohmann::json j = nlohmann::json::parse(storage::read_whole_file(path));
   auto v = [&](const char* k) {
     const auto& a = j.at(k);
     return core::Vec3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>());
@@ -155,7 +155,7 @@ void sync_file(const fs::path& path) {
 }
 
 void write_json_atomically(const fs::path& path, const nlohmann::json& j) {
-  core::write_file_atomically(path, j.dump(2) + "\n");
+  storage::write_file_atomically(path, j.dump(2) + "\n");
 }
 
 // --- the steps -------------------------------------------------------------------------------
@@ -318,9 +318,9 @@ void place_masks(const fs::path& dir, const config::BoothConfig& cfg) {
   const core::HeadFrame frame = parse_frame_json(dir / "frame.json");
   const config::MaskFile preset = config::load_mask_file(cfg.pipeline.mask_preset);
   const core::MaskMapReport m = core::map_mask_preset(avatar, frame, preset);
-  core::write_file_atomically(dir / "masks.toml",
-                              config::format_mask(m.mask, "masks placed by boothd from " +
-                                                              cfg.pipeline.mask_preset.string()));
+  storage::write_file_atomically(
+      dir / "masks.toml", config::format_mask(m.mask, "masks placed by boothd from " +
+                                                          cfg.pipeline.mask_preset.string()));
   spdlog::info("pipeline: masks: {} regions, {} vertices", m.mask.regions.size(),
                m.masked_vertices);
 }
@@ -575,7 +575,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
   }
   result.up = source->info().up;  // a live Kinect's accelerometer, read by now
   if (recording) {
-    core::copy_file_atomically(o.uri, out);
+    storage::copy_file_atomically(o.uri, out);
   } else {
     source.reset();  // closes the recorder: the file is complete
     // OpenNI2's Recorder does not fsync: without this a power cut after the rename and the
@@ -584,7 +584,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     std::error_code ec;
     fs::rename(o.record_path, out, ec);
     if (ec) throw PipelineError(ui::ErrorCode::kInternal, "capture: " + ec.message());
-    core::sync_directory(out.parent_path());
+    storage::sync_directory(out.parent_path());
   }
   return result;
 }
@@ -654,7 +654,7 @@ Step run_next_step(const JobState& state, const fs::path& dir, const config::Boo
     throw;
   } catch (const core::MemoryBudgetError& e) {
     throw PipelineError(ui::ErrorCode::kOverBudget, e.what());
-  } catch (const core::FileError& e) {
+  } catch (const storage::FileError& e) {
     throw PipelineError(spool_failure(e.error_number()),
                         "step after \"" + std::string(step_name(state.done)) + "\": " + e.what());
   } catch (const core::MeshIoError& e) {
@@ -751,7 +751,7 @@ ExportResult export_set(const fs::path& set_dir, const device::StickOptions& opt
   // library folder and all in it by descriptor, never following a link (safe_dir.hpp).
   try {
     core::add_set_beneath(stick->root, library_folder, set_dir);
-  } catch (const core::FileError& e) {
+  } catch (const storage::FileError& e) {
     const std::string what = std::string("export: ") + e.what();
     if (!stick_answers(options)) throw PipelineError(ui::ErrorCode::kStickRemoved, what);
     const int err = e.error_number();

@@ -12,7 +12,7 @@
 //      for a loop of n vertices. A loop longer than FillParams::dp_vertices (a reconstruction's
 //      crown: ~1,300 vertices) is done in two levels instead: one programme over dp_vertices
 //      anchors spaced evenly along the loop, then one over each stretch of rim between two
-//      anchors, closed by their chord: O(d^3 + n (n/d)^2), 5 s -> ~20 ms at n = 1,300. The
+//      anchors, closed by their chord: O(d^3 + n (n/d)^2) instead of O(n^3). The
 //      weight is then minimised per level, not over all triangulations.
 //   2. Refinement (FillParams::refine): a patch triangle is split at its centroid while the
 //      centroid is farther than sigma / sqrt(2) from each corner, sigma being the mean edge
@@ -81,8 +81,8 @@ struct FillParams {
   // Loops with more vertices are refused with a HoleError: a hole that large is no longer a
   // scan's small miss. The appliance raises it for a reconstruction's crown, with refine. >= 3.
   std::size_t max_loop_vertices = 256;
-  // Loops up to this size are triangulated by one O(n^3) programme (about 40 ms at 256, 7 ms at
-  // 128 on one core of the x86 development machine), longer ones in two levels (see above). >= 3.
+  // Loops up to this size are triangulated by one O(n^3) programme, longer ones in two levels
+  // (see above). >= 3.
   std::size_t dp_vertices = 160;
   // Liepa's refinement and fairing (steps 2 and 3 above): adds vertices inside the patch.
   bool refine = false;

@@ -15,9 +15,9 @@
 //    by position, which halfedge collapse keeps bit for bit), so a mask's "vertices" regions keep
 //    meaning the input's vertex numbers on every level.
 // The price is that errors compound; they are measured against LOD0 on every level, so a level
-// that got worse than it should shows in its error. On the head scan the rough level made down the
-// chain is 0.311 mm RMS from LOD0 against 0.275 mm made from LOD0 directly (13 % more;
-// tests/unit/test_lod.cpp holds it under 25 %), at the same face count.
+// that got worse than it should shows in its error (tests/unit/test_lod.cpp bounds what the chain
+// costs against simplifying from LOD0 directly; docs/findings.md, "Measured in the headers before",
+// has the figure).
 //
 // The error of a level is the symmetric sampled surface distance to LOD0 (surface_distance.hpp):
 // RMS and max, in metres and in percent of LOD0's bounding-box diagonal; LOD0's own is 0. The set

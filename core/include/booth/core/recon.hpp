@@ -43,10 +43,9 @@
 //     1/sigma_trans^2 x3): a Gaussian prior on everything except turning about the axis, so
 //     turning is free, the wobble costs little, and the sliding and tilting that let a near
 //     body-of-revolution drift cost a lot. The axis is estimated late (90 degrees) because the
-//     screw axis of a small turn amplifies pose noise: from 20 degrees it came out 0.7 degrees
-//     tilted on the head and cost 19 mm at half a turn. An optional prior on the turn per frame
+//     screw axis of a small turn amplifies pose noise. An optional prior on the turn per frame
 //     (prior_sigma_turn_deg, a steady turntable) is off by default: on the synthetic head it made
-//     the trajectory worse (3.6 against 2.8 mm RMS at 1 degree a frame).
+//     the trajectory worse (docs/findings.md, "Measured in the headers before").
 //  5. Loop closure: when the accumulated turn reaches loop_closure_deg (one turn), the frame is
 //     registered against frame 0's stored vertex and normal maps (a keyframe of fixed size),
 //     with rotation about the axis free; the difference in turn angle is the drift. The drift is
@@ -171,8 +170,8 @@ struct ReconSettings {
   // Runs job(t) for every t in [0, n), t = 0 on the calling thread, and returns when all have
   // finished. Empty: each loop starts n - 1 std::threads and joins them. A scan runs some ten
   // thousand loops; boothd passes long-lived workers (firmware/src/daemon/workers.hpp), because a
-  // thread start per loop cost little natively but, under qemu-user, left the emulator about
-  // 128 MiB resident every few starts (a whole scan's qemu process at 1.6 GiB instead of 0.2).
+  // thread start per loop cost little natively but, under qemu-user, left the emulator's memory
+  // growing with every few starts (docs/findings.md, "Measured in the headers before").
   using ParallelRunner = std::function<void(int n, const std::function<void(int)>& job)>;
   ParallelRunner run_parallel = {};
 };

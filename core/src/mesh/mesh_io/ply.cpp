@@ -479,6 +479,13 @@ void store_column(std::vector<std::vector<double>>* columns,
   }
 }
 
+// The vertex's x, y or z when property `p` is one of them.
+void set_coordinate(const PlyLayout& lay, std::size_t p, double value, std::array<double, 3>& xyz) {
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (lay.xyz[k] == p) xyz[k] = value;
+  }
+}
+
 template <class Body>
 TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay,
                       const std::vector<std::size_t>& column_of,
@@ -500,11 +507,7 @@ TriMesh read_ply_body(Body& body, const PlyHeader& h, const PlyLayout& lay,
         if (!prop.list) {
           const double value = body.real(prop.type);
           if (is_vertex) {
-            for (std::size_t k = 0; k < 3; ++k) {
-              if (lay.xyz[k] == p) {
-                xyz[k] = value;
-              }
-            }
+            set_coordinate(lay, p, value, xyz);
             store_column(columns, column_of, p, value);
           }
           continue;

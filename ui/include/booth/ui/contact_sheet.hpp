@@ -87,7 +87,7 @@ struct LoadedSet {
   [[nodiscard]] std::vector<SheetLevel> levels() const;  // pointing into `meshes`
 };
 // Throws core::LodLibraryError for a folder without a valid manifest or whose files are not the
-// manifest's (verify_set: sizes and SHA-256), core::FileError or core::MeshIoError for a level
+// manifest's (verify_set: sizes and SHA-256), storage::FileError or core::MeshIoError for a level
 // file that cannot be read.
 [[nodiscard]] LoadedSet load_set(const std::filesystem::path& set_dir);
 

@@ -11,7 +11,7 @@
 #include <string_view>
 #include "booth/config/errors.hpp"
 
-namespace booth::core {
+namespace booth::storage {
 
 // A file could not be read or written. what() reads "<path>: <operation>: <reason>", for example
 // "lod/manifest.json: write: cannot sync lod/manifest.json.tmp: No space left on device".
@@ -68,4 +68,4 @@ class TemporaryFile {
   std::filesystem::path path_;
 };
 
-}  // namespace booth::core
+}  // namespace booth::storage

@@ -21,9 +21,9 @@
 #include <string_view>
 
 #include "booth/config/names.hpp"
-#include "booth/core/file_io.hpp"
+#include "booth/storage/file_io.hpp"
 
-namespace booth::core {
+namespace booth::storage {
 
 // The stick's name rules (booth/config/names.hpp): safe_name, safe_relative_path.
 using config::safe_name;
@@ -92,4 +92,4 @@ class SafeDir {
   std::filesystem::path path_;
 };
 
-}  // namespace booth::core
+}  // namespace booth::storage

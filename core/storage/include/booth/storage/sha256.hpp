@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-namespace booth::core {
+namespace booth::storage {
 
 // SHA-256 of `bytes`, lowercase hex. O(n).
 [[nodiscard]] std::string sha256_hex(std::string_view bytes);
@@ -20,4 +20,4 @@ namespace booth::core {
 // hex. `name` is for the message of the FileError thrown when a read fails.
 [[nodiscard]] std::string sha256_fd(int fd, const std::filesystem::path& name);
 
-}  // namespace booth::core
+}  // namespace booth::storage

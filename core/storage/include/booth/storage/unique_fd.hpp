@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// An owned POSIX file descriptor, closed on destruction (libcamera's UniqueFD, cut down); private
-// to core/src.
+// An owned POSIX file descriptor, closed on destruction (libcamera's UniqueFD, cut down).
 
 #include <unistd.h>
 
-namespace booth::core::detail {
+namespace booth::storage {
 
 class UniqueFd {
  public:
@@ -43,4 +42,4 @@ class UniqueFd {
   int fd_;
 };
 
-}  // namespace booth::core::detail
+}  // namespace booth::storage
