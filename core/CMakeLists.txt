@@ -8,7 +8,8 @@ add_subdirectory(storage)
 # The sources follow the paper: mesh/ (the mesh, its files, topology and distances), preprocess/
 # (2.1: cleaning, cuts, holes), simplify/ (2.2 and its preserved regions), avatar/ (2.3: the head
 # frame, the head's preparation, FCF fusion and the chain that assembles them), rig/ (skeletons,
-# skin weights and MakeHuman's rigged bodies), recon/ (the scan's reconstruction) and lod/ (3: the
+# skin weights and MakeHuman's rigged bodies), colour/ (per-vertex colour, CIELAB, the painted
+# head), recon/ (the scan's reconstruction) and lod/ (3: the
 # levels, their glTF and the LOD library they are kept in, on a stick or in a folder). Files are
 # read and written through storage/.
 add_library(booth_core
@@ -38,6 +39,8 @@ add_library(booth_core
   src/rig/skin.cpp
   src/rig/makehuman.cpp
   src/rig/animation.cpp
+  src/colour/colour.cpp
+  src/colour/paint.cpp
   src/recon/recon.cpp
   src/recon/marching_cubes.cpp
   src/lod/lod.cpp

@@ -34,6 +34,7 @@ add_executable(booth
   src/cmd_template.cpp
   src/cmd_fuse.cpp
   src/cmd_masks.cpp
+  src/cmd_paint.cpp
   src/cmd_reconstruct.cpp
   src/cmd_render.cpp
   src/cmd_replay.cpp

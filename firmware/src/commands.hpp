@@ -32,6 +32,7 @@ void add_synth_command(CLI::App& app);
 void add_template_command(CLI::App& app);
 void add_fuse_command(CLI::App& app);
 void add_masks_command(CLI::App& app);
+void add_paint_command(CLI::App& app);
 void add_reconstruct_command(CLI::App& app);
 void add_replay_command(CLI::App& app);
 void add_render_command(CLI::App& app);

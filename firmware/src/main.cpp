@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   booth::firmware::add_template_command(app);
   booth::firmware::add_fuse_command(app);
   booth::firmware::add_masks_command(app);
+  booth::firmware::add_paint_command(app);
   booth::firmware::add_reconstruct_command(app);
   booth::firmware::add_replay_command(app);
   booth::firmware::add_render_command(app);

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// Per-vertex colour (issue 17): 8-bit sRGB per vertex, as PLY files carry it (vertex properties
+// `red`, `green`, `blue`, uchar), and the CIELAB colour difference the booth's colour targets are
+// stated in (dE76: the Euclidean distance in L*a*b*, D65 white).
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "booth/core/mesh.hpp"
+
+namespace booth::core {
+
+struct Rgb8 {
+  std::uint8_t r = 0, g = 0, b = 0;
+  bool operator==(const Rgb8&) const = default;
+};
+using VertexColours = std::vector<Rgb8>;  // one per vertex of a mesh, or empty: no colour
+
+// CIE L*a*b* (D65) of an sRGB colour: L* in [0, 100], a* and b* about [-128, 128].
+struct Lab {
+  double l = 0.0, a = 0.0, b = 0.0;
+};
+[[nodiscard]] Lab to_lab(Rgb8 c);
+// dE76 = |Lab(x) - Lab(y)|: about 2.3 is the smallest difference a person sees side by side.
+[[nodiscard]] double delta_e76(Rgb8 x, Rgb8 y);
+
+// The colour `weight` of the way from `a` to `b` (0: a, 1: b; clamped), each channel rounded.
+[[nodiscard]] Rgb8 mix(Rgb8 a, Rgb8 b, double weight);
+
+struct ColouredMesh {
+  TriMesh mesh;
+  VertexColours colours;  // empty when the file has none
+};
+
+// read_mesh, and the vertices' red, green and blue when the file is a PLY that has all three (any
+// PLY scalar type; values rounded and clamped to 0..255). Throws MeshIoError as read_mesh does.
+[[nodiscard]] ColouredMesh read_coloured_mesh(const std::filesystem::path& path);
+
+// write_mesh with each vertex's red, green and blue (uchar) after x, y, z; PLY only. Throws
+// std::invalid_argument when `colours` is not one per vertex, MeshIoError as write_mesh does
+// (also for a path that is not .ply).
+void write_coloured_mesh(const std::filesystem::path& path, const TriMesh& mesh,
+                         const VertexColours& colours, bool binary = true);
+
+}  // namespace booth::core
