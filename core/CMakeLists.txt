@@ -18,6 +18,7 @@ add_library(booth_core
   src/mesh/mesh_io/ply.cpp
   src/mesh/mesh_io/obj.cpp
   src/mesh/mesh_io/off.cpp
+  src/mesh/attributes.cpp
   src/mesh/topology.cpp
   src/mesh/intersect.cpp
   src/mesh/surface_distance.cpp

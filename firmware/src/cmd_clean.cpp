@@ -14,10 +14,10 @@
 #include <string>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/mesh_io.hpp"
-#include "booth/core/skin.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -80,7 +80,7 @@ void run_clean(CleanOptions& opt) {
                             ": write: OFF output is not supported; use .ply or .obj");
   }
 
-  const core::SkinnedMesh input = core::read_mesh_and_skin(opt.input);
+  const core::AttributedMesh input = core::read_attributed_mesh(opt.input);
   core::TriMesh mesh = input.mesh;
   const std::size_t input_vertices = mesh.vertex_count();
   const auto cleaned_start = Clock::now();
@@ -92,10 +92,9 @@ void run_clean(CleanOptions& opt) {
   }
   const double clean_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - cleaned_start).count();
-  // A skinned input keeps its skin (the cleaner's moved and new vertices interpolated).
-  if (!core::write_mesh_keeping_skin(opt.output, mesh, input) && !input.skin.empty()) {
-    spdlog::warn("clean: {} holds no skin weights: write a .ply to keep them", opt.output.string());
-  }
+  // A skinned or coloured input keeps them (the cleaner's moved and new vertices interpolated).
+  warn_unkept("clean", opt.output, input,
+              core::write_mesh_keeping_attributes(opt.output, mesh, input));
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 
   fmt::print("{} -> {}: {} -> {} faces, {} -> {} vertices\n", opt.input.string(),

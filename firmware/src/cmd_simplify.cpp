@@ -11,10 +11,10 @@
 #include <string>
 
 #include "booth/config/mask_file.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/simplify.hpp"
-#include "booth/core/skin.hpp"
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "report.hpp"
@@ -40,7 +40,7 @@ void run_simplify(const SimplifyOptions& o) {
   const auto t0 = Clock::now();
   check_outputs({o.in, o.mask},
                 {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
-  const core::SkinnedMesh input = core::read_mesh_and_skin(o.in);
+  const core::AttributedMesh input = core::read_attributed_mesh(o.in);
   core::TriMesh mesh = input.mesh;
   core::SimplifyParams params;
   params.target_faces = o.faces;
@@ -59,10 +59,10 @@ void run_simplify(const SimplifyOptions& o) {
     params.preserve = preserve;
   }
   const core::SimplifyReport r = core::simplify(mesh, params);
-  // A skinned input keeps its skin: survivors their own, moved vertices (--placement) interpolated.
-  if (!core::write_mesh_keeping_skin(o.out, mesh, input, !o.ascii) && !input.skin.empty()) {
-    spdlog::warn("simplify: {} holds no skin weights: write a .ply to keep them", o.out);
-  }
+  // A skinned or coloured input keeps them: survivors their own, moved vertices (--placement)
+  // interpolated.
+  warn_unkept("simplify", o.out, input,
+              core::write_mesh_keeping_attributes(o.out, mesh, input, !o.ascii));
   const double total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   std::printf(

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "outputs.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -85,6 +87,16 @@ void check_outputs(const std::vector<fs::path>& inputs, const std::vector<Output
         refuse(out, "is also " + outputs[k].flag);
       }
     }
+  }
+}
+
+void warn_unkept(const char* tool, const std::filesystem::path& output,
+                 const core::AttributedMesh& source, core::KeptAttributes kept) {
+  if (!source.skin.empty() && !kept.skin) {
+    spdlog::warn("{}: {} holds no skin weights: write a .ply to keep them", tool, output.string());
+  }
+  if (!source.colours.empty() && !kept.colours) {
+    spdlog::warn("{}: {} holds no colours: write a .ply to keep them", tool, output.string());
   }
 }
 

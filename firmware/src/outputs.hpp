@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 #include "booth/config/errors.hpp"
+#include "booth/core/attributes.hpp"
 
 namespace booth::firmware {
 
@@ -36,5 +37,10 @@ inline const std::vector<std::string> kTomlExtension{".toml"};
 // file (std::filesystem::equivalent) or the same absolute path.
 void check_outputs(const std::vector<std::filesystem::path>& inputs,
                    const std::vector<OutputFile>& outputs);
+
+// Warns (as `tool`) when `source` carried a skin or colours that `kept` says `output` does not
+// hold (it is not a PLY).
+void warn_unkept(const char* tool, const std::filesystem::path& output,
+                 const core::AttributedMesh& source, core::KeptAttributes kept);
 
 }  // namespace booth::firmware

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # booth paint from the command line: the bundled head painted with each palette, written as a PLY
-# whose vertices carry red, green and blue (read back by the booth's own reader: booth clean keeps
-# the mesh), the report's regions, and bad input refused before any work.
+# whose vertices carry red, green and blue, the report's regions; booth clean and booth simplify
+# keep the colours; bad input refused before any work.
 # usage: paint.sh BOOTH DATA_DIR
 set -euo pipefail
 booth=$1
@@ -42,8 +42,40 @@ for palette in ("light", "medium", "dark"):
 mean = {p: sum(sum(c) for c in cs) / len(cs) for p, cs in colours.items()}
 assert mean["light"] > mean["medium"] > mean["dark"], mean
 PY
-# The booth's own mesh reader takes the coloured file.
+# The tools that change a mesh keep its colours: booth clean and booth simplify (whose halfedge
+# collapse keeps its survivors where they were, so each keeps its own colour exactly); an .obj
+# cannot hold them, and the tool says so.
 expect_exit 0 "$booth" clean "$tmp/light.ply" "$tmp/clean.ply" >/dev/null
+expect_exit 0 "$booth" simplify "$tmp/light.ply" "$tmp/simple.ply" --faces 20000 >/dev/null
+out=$(expect_exit 0 "$booth" simplify "$tmp/light.ply" "$tmp/simple.obj" --faces 20000)
+grep -q "simple.obj holds no colours: write a .ply to keep them" <<<"$out" || fail "obj: $out"
+python3 - "$tmp" <<'PY' || fail "the colours did not survive clean and simplify"
+import struct, sys
+tmp = sys.argv[1]
+def vertices(path):
+    data = open(path, "rb").read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode().splitlines()
+    props = [l.split()[-1] for l in header if l.startswith("property") and "list" not in l]
+    assert props == ["x", "y", "z", "red", "green", "blue"], (path, props)
+    n = int(next(l for l in header if l.startswith("element vertex")).split()[-1])
+    rec = struct.Struct("<fffBBB")
+    return [rec.unpack_from(data, end + i * rec.size) for i in range(n)]
+source = vertices(f"{tmp}/light.ply")
+# simplify: every survivor where it was, with its own colour.
+painted = {v[:3]: v[3:] for v in source}
+out = vertices(f"{tmp}/simple.ply")
+assert len(out) < 12000, len(out)
+assert all(v[:3] in painted for v in out)
+wrong = [v for v in out if painted[v[:3]] != v[3:]]
+assert not wrong, wrong[:3]
+# clean: the same vertices in the same order, each smoothed by well under a millimetre and
+# coloured from the closest point of the painted head: its own colour but at a region's edge.
+out = vertices(f"{tmp}/clean.ply")
+assert len(out) == len(source), (len(out), len(source))
+diff = sorted(sum(abs(p - q) for p, q in zip(a[3:], b[3:])) for a, b in zip(source, out))
+assert diff[len(diff) // 2] == 0 and diff[int(0.99 * len(diff))] <= 16, diff[-10:]
+PY
 
 # Refused before any work: no file written.
 out=$(expect_exit 2 "$booth" paint "$head_mesh" "$tmp/x.ply" --palette green)

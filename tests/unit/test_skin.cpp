@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "booth/config/body_template.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/makehuman.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -160,30 +161,48 @@ TEST(Skin, SkinnedPlyRoundTripsAndAMeshWithoutWeightsIsAClearError) {
             std::string::npos);
 }
 
-TEST(Skin, ToolsThatChangeAMeshKeepItsSkin) {
+TEST(Skin, ToolsThatChangeAMeshKeepItsSkinAndColours) {
   const TempDir tmp;
   const fs::path skinned = tmp.path() / "sq.ply";
   const fs::path plain = tmp.path() / "plain.ply";
   write_skinned_mesh(skinned, square(), square_skin());
   write_mesh(plain, square());
-  EXPECT_EQ(read_mesh_and_skin(skinned).skin, square_skin());
-  EXPECT_TRUE(read_mesh_and_skin(plain).skin.empty());
-  EXPECT_THROW(static_cast<void>(read_mesh_and_skin(tmp.path() / "none.ply")), MeshIoError);
+  EXPECT_EQ(read_attributed_mesh(skinned).skin, square_skin());
+  EXPECT_TRUE(read_attributed_mesh(skinned).colours.empty());
+  EXPECT_TRUE(read_attributed_mesh(plain).skin.empty());
+  EXPECT_THROW(static_cast<void>(read_attributed_mesh(tmp.path() / "none.ply")), MeshIoError);
 
   // A changed copy (one vertex moved to the middle of an edge) keeps its skin, interpolated.
-  const SkinnedMesh source = read_mesh_and_skin(skinned);
+  AttributedMesh source = read_attributed_mesh(skinned);
   TriMesh changed = source.mesh;
   changed.positions[3] = Vec3f(0.0f, 0.5f, 0.0f);
   const fs::path out = tmp.path() / "out.ply";
-  EXPECT_TRUE(write_mesh_keeping_skin(out, changed, source));
+  KeptAttributes kept = write_mesh_keeping_attributes(out, changed, source);
+  EXPECT_TRUE(kept.skin);
+  EXPECT_FALSE(kept.colours);
   const SkinnedMesh back = read_skinned_mesh(out);
   EXPECT_EQ(back.skin[0], source.skin[0]);
   EXPECT_NEAR(back.skin[3].weights[0], 0.5f, 1e-5);
+
+  // With colours too: both written, read back in one pass, the moved vertex's colour between its
+  // edge's ends.
+  source.colours = {{0, 0, 0}, {200, 0, 0}, {0, 200, 0}, {0, 0, 200}};
+  ASSERT_EQ(source.colours.size(), source.mesh.vertex_count());
+  kept = write_mesh_keeping_attributes(out, changed, source, /*binary=*/false);
+  EXPECT_TRUE(kept.skin && kept.colours);
+  const AttributedMesh both = read_attributed_mesh(out);
+  EXPECT_EQ(both.skin[0], source.skin[0]);
+  EXPECT_EQ(both.colours[0], source.colours[0]);
+  EXPECT_EQ(both.colours[1], source.colours[1]);
+  EXPECT_NE(both.colours[3], source.colours[3]);
+
   // No skin to keep, or a format that cannot hold one: the mesh alone.
-  EXPECT_FALSE(write_mesh_keeping_skin(tmp.path() / "out.obj", changed, source));
-  EXPECT_FALSE(
-      write_mesh_keeping_skin(tmp.path() / "out2.ply", changed, SkinnedMesh{square(), {}}));
-  EXPECT_TRUE(read_mesh_and_skin(tmp.path() / "out2.ply").skin.empty());
+  kept = write_mesh_keeping_attributes(tmp.path() / "out.obj", changed, source);
+  EXPECT_FALSE(kept.skin || kept.colours);
+  kept = write_mesh_keeping_attributes(tmp.path() / "out2.ply", changed,
+                                       AttributedMesh{square(), {}, {}});
+  EXPECT_FALSE(kept.skin || kept.colours);
+  EXPECT_TRUE(read_attributed_mesh(tmp.path() / "out2.ply").skin.empty());
 }
 
 TEST(Skin, ColumnsThatDoNotFitTheirTypeAreNotWritten) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/surface_distance.hpp"
 
 namespace booth::core {
 namespace {
@@ -27,9 +28,63 @@ std::uint8_t channel(double v) {
   return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
 }
 
-const std::string kChannels[3] = {"red", "green", "blue"};
-
 }  // namespace
+
+std::vector<std::string> colour_property_names() {
+  return {"red", "green", "blue"};
+}
+
+std::vector<VertexColumn> colour_columns(const VertexColours& colours) {
+  const std::vector<std::string> names = colour_property_names();
+  std::vector<VertexColumn> columns(3);
+  for (std::size_t k = 0; k < 3; ++k) {
+    columns[k].name = names[k];
+    columns[k].type = VertexColumn::Type::kUInt8;
+    columns[k].values.reserve(colours.size());
+  }
+  for (const Rgb8& c : colours) {
+    columns[0].values.push_back(c.r);
+    columns[1].values.push_back(c.g);
+    columns[2].values.push_back(c.b);
+  }
+  return columns;
+}
+
+VertexColours colours_from_columns(std::span<const std::vector<double>> columns,
+                                   std::size_t vertices) {
+  VertexColours out(vertices);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    out[v] = {channel(columns[0][v]), channel(columns[1][v]), channel(columns[2][v])};
+  }
+  return out;
+}
+
+VertexColours transfer_colours(const TriMesh& source, const VertexColours& colours,
+                               const TriMesh& target) {
+  const TriangleBvh bvh(source);
+  VertexColours out;
+  out.reserve(target.vertex_count());
+  for (const Vec3f& pf : target.positions) {
+    const TriangleBvh::Hit hit = bvh.closest(pf.cast<double>());
+    const Face& f = source.faces[hit.face];
+    const Rgb8* exact = nullptr;
+    for (const std::uint32_t v : f) {
+      if (source.positions[v] == pf) exact = &colours[v];
+    }
+    if (exact != nullptr) {
+      out.push_back(*exact);
+      continue;
+    }
+    const Vec3d w =
+        barycentric(hit.point, source.positions[f[0]].cast<double>(),
+                    source.positions[f[1]].cast<double>(), source.positions[f[2]].cast<double>());
+    const Rgb8 &a = colours[f[0]], &b = colours[f[1]], &c = colours[f[2]];
+    out.push_back({channel(w[0] * a.r + w[1] * b.r + w[2] * c.r),
+                   channel(w[0] * a.g + w[1] * b.g + w[2] * c.g),
+                   channel(w[0] * a.b + w[1] * b.b + w[2] * c.b)});
+  }
+  return out;
+}
 
 Lab to_lab(Rgb8 c) {
   const double r = linear(c.r), g = linear(c.g), b = linear(c.b);
@@ -56,12 +111,8 @@ Rgb8 mix(Rgb8 a, Rgb8 b, double weight) {
 ColouredMesh read_coloured_mesh(const std::filesystem::path& path) {
   ColouredMesh out;
   std::vector<std::vector<double>> columns;
-  out.mesh = read_mesh_columns(path, kChannels, columns, /*optional=*/true);
-  if (columns.size() != 3) return out;
-  out.colours.resize(out.mesh.vertex_count());
-  for (std::size_t v = 0; v < out.colours.size(); ++v) {
-    out.colours[v] = {channel(columns[0][v]), channel(columns[1][v]), channel(columns[2][v])};
-  }
+  out.mesh = read_mesh_columns(path, colour_property_names(), columns, /*optional=*/true);
+  if (columns.size() == 3) out.colours = colours_from_columns(columns, out.mesh.vertex_count());
   return out;
 }
 
@@ -72,17 +123,7 @@ void write_coloured_mesh(const std::filesystem::path& path, const TriMesh& mesh,
                                 " colours for " + std::to_string(mesh.vertex_count()) +
                                 " vertices");
   }
-  std::vector<VertexColumn> columns(3);
-  for (int k = 0; k < 3; ++k) {
-    columns[k].name = kChannels[k];
-    columns[k].type = VertexColumn::Type::kUInt8;
-    columns[k].values.reserve(colours.size());
-  }
-  for (const Rgb8& c : colours) {
-    columns[0].values.push_back(c.r);
-    columns[1].values.push_back(c.g);
-    columns[2].values.push_back(c.b);
-  }
+  const std::vector<VertexColumn> columns = colour_columns(colours);
   WriteOptions w;
   w.binary = binary;
   w.columns = columns;

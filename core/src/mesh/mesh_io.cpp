@@ -66,6 +66,7 @@ using mesh_format::kAxis;
 using mesh_format::obj_text;
 using mesh_format::ply_ascii;
 using mesh_format::ply_binary;
+using mesh_format::ply_vertex_scalars;
 using mesh_format::read_obj;
 using mesh_format::read_off;
 using mesh_format::read_ply;
@@ -259,6 +260,39 @@ TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std
       fail("empty file");
     }
     return read_ply(bytes, names, &columns, optional);
+  });
+}
+
+TriMesh read_mesh_column_groups(const std::filesystem::path& path,
+                                std::span<const std::vector<std::string>> groups,
+                                std::vector<std::vector<std::vector<double>>>& columns) {
+  columns.assign(groups.size(), {});
+  if (format_of(path) != MeshFormat::kPly) return read_mesh(path);
+  return reading(path, [&]() -> TriMesh {
+    const std::string bytes = read_file(path);
+    if (bytes.empty()) {
+      fail("empty file");
+    }
+    // The groups the vertex element has whole, read in one pass, then dealt back to them.
+    const std::vector<std::string> present = ply_vertex_scalars(bytes);
+    const auto has = [&present](const std::string& n) {
+      return std::find(present.begin(), present.end(), n) != present.end();
+    };
+    std::vector<std::string> wanted;
+    std::vector<std::size_t> whole;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      if (groups[g].empty() || !std::all_of(groups[g].begin(), groups[g].end(), has)) continue;
+      whole.push_back(g);
+      wanted.insert(wanted.end(), groups[g].begin(), groups[g].end());
+    }
+    std::vector<std::vector<double>> flat;
+    TriMesh mesh = read_ply(bytes, wanted, &flat);
+    std::size_t next = 0;
+    for (const std::size_t g : whole) {
+      for (std::size_t k = 0; k < groups[g].size(); ++k)
+        columns[g].push_back(std::move(flat[next++]));
+    }
+    return mesh;
   });
 }
 

@@ -18,30 +18,6 @@ namespace {
 
 constexpr double kWeightSumTolerance = 1e-4;
 
-// The names of the PLY vertex properties: joint0..3, then weight0..3.
-std::vector<std::string> skin_property_names() {
-  std::vector<std::string> names;
-  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("joint{}", k));
-  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("weight{}", k));
-  return names;
-}
-
-// Barycentric coordinates of p (on or near the triangle) in (a, b, c), clamped to the triangle.
-Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  const Vec3d e0 = b - a;
-  const Vec3d e1 = c - a;
-  const Vec3d d = p - a;
-  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1);
-  const double d20 = d.dot(e0), d21 = d.dot(e1);
-  const double denom = d00 * d11 - d01 * d01;
-  if (!(denom > 0.0)) return {1.0, 0.0, 0.0};  // degenerate: the first corner
-  double v = (d11 * d20 - d01 * d21) / denom;
-  double w = (d00 * d21 - d01 * d20) / denom;
-  v = std::clamp(v, 0.0, 1.0);
-  w = std::clamp(w, 0.0, 1.0 - v);
-  return {1.0 - v - w, v, w};
-}
-
 // The skin at barycentric coordinates `bary` of a face whose corners have these skins.
 VertexSkin blend(const std::array<const VertexSkin*, 3>& corners, const Vec3d& bary) {
   std::vector<std::pair<std::uint16_t, double>> influences;
@@ -232,52 +208,43 @@ namespace {
 // The mesh of `path` and, when `optional` allows a file without them, its skin columns turned into
 // a checked skin (empty when the file has none).
 SkinnedMesh read_with_skin(const std::filesystem::path& path, bool optional) {
-  const std::vector<std::string> names = skin_property_names();
   std::vector<std::vector<double>> columns;
   SkinnedMesh out;
-  out.mesh = read_mesh_columns(path, names, columns, optional);
-  if (columns.empty()) return out;
-  out.skin.resize(out.mesh.vertex_count());
-  for (std::size_t v = 0; v < out.skin.size(); ++v) {
-    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
-      const double joint = columns[k][v];
-      if (!(joint >= 0.0 && joint <= static_cast<double>(kMaxJoints) &&
-            joint == std::floor(joint))) {
-        throw SkinError(fmt::format("{}: vertex {}: joint{} = {} is not a joint index",
-                                    path.string(), v, k, joint));
-      }
-      out.skin[v].joints[k] = static_cast<std::uint16_t>(joint);
-      out.skin[v].weights[k] = static_cast<float>(columns[kSkinInfluences + k][v]);
-    }
-  }
-  check_skin(out.skin, out.mesh.vertex_count(), kMaxJoints, path.string());
+  out.mesh = read_mesh_columns(path, skin_property_names(), columns, optional);
+  if (!columns.empty())
+    out.skin = skin_from_columns(columns, out.mesh.vertex_count(), path.string());
   return out;
 }
 
 }  // namespace
 
-SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
-  return read_with_skin(path, false);
+std::vector<std::string> skin_property_names() {
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("joint{}", k));
+  for (std::size_t k = 0; k < kSkinInfluences; ++k) names.push_back(fmt::format("weight{}", k));
+  return names;
 }
 
-SkinnedMesh read_mesh_and_skin(const std::filesystem::path& path) {
-  return read_with_skin(path, true);
-}
-
-bool write_mesh_keeping_skin(const std::filesystem::path& path, const TriMesh& mesh,
-                             const SkinnedMesh& source, bool binary) {
-  if (source.skin.empty() || format_from_path(path) != MeshFormat::kPly || mesh.empty()) {
-    WriteOptions options;
-    options.binary = binary;
-    write_mesh(path, mesh, options);
-    return false;
+SkinWeights skin_from_columns(std::span<const std::vector<double>> columns, std::size_t vertices,
+                              const std::string& source) {
+  SkinWeights skin(vertices);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    for (std::size_t k = 0; k < kSkinInfluences; ++k) {
+      const double joint = columns[k][v];
+      if (!(joint >= 0.0 && joint <= static_cast<double>(kMaxJoints) &&
+            joint == std::floor(joint))) {
+        throw SkinError(
+            fmt::format("{}: vertex {}: joint{} = {} is not a joint index", source, v, k, joint));
+      }
+      skin[v].joints[k] = static_cast<std::uint16_t>(joint);
+      skin[v].weights[k] = static_cast<float>(columns[kSkinInfluences + k][v]);
+    }
   }
-  write_skinned_mesh(path, mesh, transfer_skin(source.mesh, source.skin, mesh), binary);
-  return true;
+  check_skin(skin, vertices, kMaxJoints, source);
+  return skin;
 }
 
-void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
-                        const SkinWeights& skin, bool binary) {
+std::vector<VertexColumn> skin_columns(const SkinWeights& skin) {
   const std::vector<std::string> names = skin_property_names();
   std::vector<VertexColumn> columns(names.size());
   for (std::size_t c = 0; c < names.size(); ++c) {
@@ -292,6 +259,16 @@ void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
       columns[kSkinInfluences + k].values[v] = skin[v].weights[k];
     }
   }
+  return columns;
+}
+
+SkinnedMesh read_skinned_mesh(const std::filesystem::path& path) {
+  return read_with_skin(path, false);
+}
+
+void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
+                        const SkinWeights& skin, bool binary) {
+  const std::vector<VertexColumn> columns = skin_columns(skin);
   WriteOptions options;
   options.binary = binary;
   options.columns = columns;

@@ -7,9 +7,12 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "booth/core/mesh.hpp"
+#include "booth/core/mesh_io.hpp"
 
 namespace booth::core {
 
@@ -44,5 +47,20 @@ struct ColouredMesh {
 // (also for a path that is not .ply).
 void write_coloured_mesh(const std::filesystem::path& path, const TriMesh& mesh,
                          const VertexColours& colours, bool binary = true);
+
+// The colour's PLY vertex properties (red, green, blue as uchar), their names in that order, and
+// the columns read back as colours (each value rounded and clamped to 0..255). Precondition of
+// colours_from_columns: the 3 columns, `vertices` values each.
+[[nodiscard]] std::vector<std::string> colour_property_names();
+[[nodiscard]] std::vector<VertexColumn> colour_columns(const VertexColours& colours);
+[[nodiscard]] VertexColours colours_from_columns(std::span<const std::vector<double>> columns,
+                                                 std::size_t vertices);
+
+// The colours of `target`, a changed copy of `source` (cleaned, simplified): each vertex takes
+// the colour of the closest point of `source`, its own exactly where it is one of source's
+// vertices, else interpolated over the closest triangle. Precondition: one colour per vertex of
+// source, which has a face. O((V_target + F_source) log F_source).
+[[nodiscard]] VertexColours transfer_colours(const TriMesh& source, const VertexColours& colours,
+                                             const TriMesh& target);
 
 }  // namespace booth::core

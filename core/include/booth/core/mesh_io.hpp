@@ -63,6 +63,13 @@ struct VertexColumn {
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
                           std::vector<std::vector<double>>& columns, bool optional = false);
 
+// read_mesh, plus each group of vertex properties the file has whole: columns[g] holds group g's
+// properties in order (one value per vertex each), or is empty when the file is not PLY or its
+// vertex element lacks one of them. The file is read once. Throws MeshIoError as read_mesh does.
+TriMesh read_mesh_column_groups(const std::filesystem::path& path,
+                                std::span<const std::vector<std::string>> groups,
+                                std::vector<std::vector<std::vector<double>>>& columns);
+
 struct WriteOptions {
   bool binary = true;  // PLY only: binary little-endian (default) or ASCII; OBJ is always text
   // PLY only: written after x, y, z in this order; each one value per vertex, finite and within

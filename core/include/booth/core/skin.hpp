@@ -32,6 +32,7 @@
 
 #include "booth/config/errors.hpp"
 #include "booth/core/mesh.hpp"
+#include "booth/core/mesh_io.hpp"
 
 namespace booth::core {
 
@@ -122,20 +123,18 @@ struct SkinnedMesh {
 };
 [[nodiscard]] SkinnedMesh read_skinned_mesh(const std::filesystem::path& path);
 
-// A mesh file with its skin when it has one (a PLY with the properties above), else without
-// (skin empty): for the tools that change a mesh and should keep what it carries. Throws as
-// read_skinned_mesh or read_mesh does.
-[[nodiscard]] SkinnedMesh read_mesh_and_skin(const std::filesystem::path& path);
-
 // Writes mesh and skin as a PLY (atomically, as write_mesh; binary unless `binary` is false).
 // Precondition: one skin entry a vertex. Throws MeshIoError naming the path and the reason.
 void write_skinned_mesh(const std::filesystem::path& path, const TriMesh& mesh,
                         const SkinWeights& skin, bool binary = true);
 
-// Writes `mesh`, a changed copy of `source.mesh` (cleaned, simplified), with the skin carried over
-// from the source by transfer_skin when the source has one and `path` is a PLY; else the mesh
-// alone. Returns whether a skin was written.
-bool write_mesh_keeping_skin(const std::filesystem::path& path, const TriMesh& mesh,
-                             const SkinnedMesh& source, bool binary = true);
+// The skin's PLY vertex properties (joint0..3 as ushort, weight0..3 as float), their names in
+// that order, and the columns read back as a checked skin (SkinError naming `source` and the
+// vertex for a joint that is not an index or weights check_skin refuses, with joint_count =
+// kMaxJoints). Precondition of skin_from_columns: the 8 columns, `vertices` values each.
+[[nodiscard]] std::vector<std::string> skin_property_names();
+[[nodiscard]] std::vector<VertexColumn> skin_columns(const SkinWeights& skin);
+[[nodiscard]] SkinWeights skin_from_columns(std::span<const std::vector<double>> columns,
+                                            std::size_t vertices, const std::string& source);
 
 }  // namespace booth::core

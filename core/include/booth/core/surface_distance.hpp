@@ -68,6 +68,11 @@ struct DistanceSummary {
 [[nodiscard]] Vec3d closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b,
                                               const Vec3d& c);
 
+// Barycentric coordinates of p (on or near the triangle (a, b, c)) in it, clamped to the
+// triangle: (1 - v - w, v, w) with every coordinate in [0, 1]; a degenerate triangle gives its
+// first corner. For interpolating what a mesh's vertices carry at a closest point.
+[[nodiscard]] Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c);
+
 // A bounding volume hierarchy over one mesh's faces for closest-point queries. It keeps a copy of
 // the triangles, not a reference to the mesh.
 class TriangleBvh {

@@ -207,6 +207,9 @@ inline void append_uint(std::string& out, std::uint64_t v) {
 [[nodiscard]] TriMesh read_ply(std::string_view bytes, std::span<const std::string> names = {},
                                std::vector<std::vector<double>>* columns = nullptr,
                                bool optional = false);
+// The names of the scalar properties of a PLY's vertex element, in file order (Failure for a
+// header read_ply would refuse).
+[[nodiscard]] std::vector<std::string> ply_vertex_scalars(std::string_view bytes);
 [[nodiscard]] TriMesh read_obj(std::string_view text);
 [[nodiscard]] TriMesh read_off(std::string_view text);
 

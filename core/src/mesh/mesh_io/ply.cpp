@@ -599,6 +599,16 @@ static bool has_columns(const PlyHeader& h, const PlyLayout& lay,
   });
 }
 
+std::vector<std::string> ply_vertex_scalars(std::string_view bytes) {
+  const PlyHeader h = parse_ply_header(bytes);
+  const PlyLayout lay = ply_layout(h);
+  std::vector<std::string> names;
+  for (const PlyProperty& p : h.elements[lay.vertex].props) {
+    if (!p.list) names.push_back(p.name);
+  }
+  return names;
+}
+
 TriMesh read_ply(std::string_view bytes, std::span<const std::string> names,
                  std::vector<std::vector<double>>* columns, bool optional) {
   const PlyHeader h = parse_ply_header(bytes);
