@@ -15,6 +15,7 @@
 #include "booth/config/body_template.hpp"
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
@@ -153,23 +154,26 @@ std::optional<core::TemplateRigging> load_rig(const std::string& rig_path) {
 }
 
 // The mesh and, with a rig, the skin from the mesh's PLY, checked against the rig's skeleton.
-core::SkinnedMesh read_lod_mesh(const std::string& path,
-                                const std::optional<core::TemplateRigging>& rig) {
-  core::SkinnedMesh skinned;
-  if (rig) {
-    skinned = core::read_skinned_mesh(path);
-    core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(), path);
-  } else {
-    skinned.mesh = core::read_mesh(path);
+// The mesh with its colours when it has them and, with --rig, its skin (a MeshIoError naming what
+// is missing when it has none).
+core::AttributedMesh read_lod_mesh(const std::string& path,
+                                   const std::optional<core::TemplateRigging>& rig) {
+  if (!rig) {
+    core::ColouredMesh coloured = core::read_coloured_mesh(path);
+    return {std::move(coloured.mesh), {}, std::move(coloured.colours)};
   }
-  return skinned;
+  core::AttributedMesh a = core::read_attributed_mesh(path);
+  if (a.skin.empty()) (void)core::read_skinned_mesh(path);  // throws, naming the property missing
+  core::check_skin(a.skin, a.mesh.vertex_count(), rig->skeleton.size(), path);
+  return a;
 }
 
 // The simplifier's parameters; they refer to `skinned` and `preserve`, which must outlive them.
-core::LodParams lod_params(const LodOptions& o, const core::SkinnedMesh& skinned,
+core::LodParams lod_params(const LodOptions& o, const core::AttributedMesh& skinned,
                            const std::vector<float>& preserve, bool masked) {
   core::LodParams params;
   params.skin = skinned.skin;
+  params.colours = skinned.colours;
   params.seed = o.seed;
   params.error.seed = o.seed;
   params.error.samples = o.samples;
@@ -317,7 +321,7 @@ int run_lod(const LodOptions& o) {
 
   // --rig: the skeleton of the template the mesh was fused onto, the skin from the mesh's PLY.
   const std::optional<core::TemplateRigging> rig = load_rig(o.rig);
-  const core::SkinnedMesh skinned = read_lod_mesh(o.in, rig);
+  const core::AttributedMesh skinned = read_lod_mesh(o.in, rig);
   std::vector<float> preserve;
   if (in.mask) preserve = core::vertex_preserve_weights(skinned.mesh, *in.mask);
   core::LodParams params = lod_params(o, skinned, preserve, in.mask.has_value());

@@ -9,6 +9,7 @@ booth=$1
 data=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+npm_dir=${BOOTH_NPM_DIR:-$(dirname "$(dirname "$booth")")/npm}
 source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 
 head_mesh="$data/igea-head.ply"
@@ -89,4 +90,24 @@ grep -q -- "--up" <<<"$out" || fail "--up: $out"
 out=$(expect_exit 3 "$booth" paint "$data/no-such-head.ply" "$tmp/x.ply")
 grep -q "no-such-head.ply" <<<"$out" || fail "missing HEAD: $out"
 [[ ! -e $tmp/x.ply && ! -e $tmp/x.obj ]] || fail "a refused run wrote its output"
+# A LOD set of the painted head: every level's .glb (and the chain) carries COLOR_0, the .ply
+# levels their red, green and blue; the Khronos validator finds no error in any of them.
+expect_exit 0 "$booth" lod "$tmp/simple.ply" "$tmp/set" --formats ply --samples 2000 >/dev/null
+python3 - "$tmp/set" <<'PY' || fail "the LOD set lost its colours"
+import glob, json, struct, sys
+files = sorted(glob.glob(sys.argv[1] + "/*.glb"))
+assert len(files) == 4, files
+for f in files:
+    data = open(f, "rb").read()
+    n = struct.unpack_from("<I", data, 12)[0]
+    g = json.loads(data[20:20 + n])
+    for mesh in g["meshes"]:
+        for prim in mesh["primitives"]:
+            a = g["accessors"][prim["attributes"]["COLOR_0"]]
+            assert a["type"] == "VEC4" and a["componentType"] == 5121 and a["normalized"], a
+for f in sorted(glob.glob(sys.argv[1] + "/lod*.ply")):
+    header = open(f, "rb").read(400).split(b"end_header")[0].decode()
+    assert "property uchar red" in header and "property uchar blue" in header, (f, header)
+PY
+gltf_validate_or_skip "$npm_dir" 4 "$tmp/set"/*.glb
 echo "cli paint: ok"

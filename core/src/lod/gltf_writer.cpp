@@ -137,10 +137,40 @@ void add_skin_attributes(tinygltf::Model& model, tinygltf::Primitive& prim, cons
 }
 
 // Appends one level's mesh (buffer data, views, accessors, mesh, node); returns the node index.
+// COLOR_0: the vertices' colours as normalised unsigned bytes, RGBA (alpha opaque; four bytes a
+// vertex keep every element 4-byte aligned, as glTF asks of vertex attributes).
+void add_colour_attribute(tinygltf::Model& model, tinygltf::Primitive& prim,
+                          const VertexColours& colours, const std::vector<std::uint32_t>& new_index,
+                          std::size_t v_count) {
+  std::vector<std::uint8_t> rgba(4 * v_count, 255);
+  for (std::size_t v = 0; v < new_index.size(); ++v) {
+    if (new_index[v] == UINT32_MAX) continue;
+    const std::size_t at = 4 * static_cast<std::size_t>(new_index[v]);
+    rgba[at] = colours[v].r;
+    rgba[at + 1] = colours[v].g;
+    rgba[at + 2] = colours[v].b;
+  }
+  std::vector<unsigned char>& data = model.buffers[0].data;
+  pad4(data);
+  const std::size_t at = data.size();
+  append(data, rgba.data(), rgba.size());
+  const int view = add_view(model, at, rgba.size(), kArrayBuffer);
+  const int acc =
+      add_accessor(model, view, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, v_count, TINYGLTF_TYPE_VEC4);
+  model.accessors[static_cast<std::size_t>(acc)].normalized = true;
+  prim.attributes["COLOR_0"] = acc;
+}
+
 int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& name,
-              const SkinWeights* skin = nullptr, const GltfRig* rig = nullptr) {
+              const SkinWeights* skin = nullptr, const GltfRig* rig = nullptr,
+              const VertexColours* colours = nullptr) {
   check_mesh(input, name);
   if (rig != nullptr) check_skin_for(input, skin, *rig, name);
+  if (colours != nullptr && colours->size() != input.vertex_count()) {
+    throw std::invalid_argument("glTF level '" + name + "': " + std::to_string(colours->size()) +
+                                " colours for " + std::to_string(input.vertex_count()) +
+                                " vertices");
+  }
   TriMesh mesh = input;
   const std::vector<std::uint32_t> new_index = remove_unreferenced_vertices(mesh);
   const std::vector<Vec3f> normals = vertex_normals(mesh);
@@ -202,6 +232,7 @@ int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& n
   if (rig != nullptr) {
     add_skin_attributes(model, prim, *skin, new_index, v_count, rig->skeleton->size());
   }
+  if (colours != nullptr) add_colour_attribute(model, prim, *colours, new_index, v_count);
   tinygltf::Mesh gmesh;
   gmesh.name = name;
   gmesh.primitives.push_back(prim);
@@ -354,7 +385,7 @@ std::string encode_glb(const TriMesh& mesh, const std::string& name) {
 std::string encode_glb(const GltfLevel& level, const GltfRig* rig) {
   if (level.mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
   tinygltf::Model model = new_model();
-  add_level(model, *level.mesh, level.name, level.skin, rig);
+  add_level(model, *level.mesh, level.name, level.skin, rig, level.colours);
   std::vector<int> scene_nodes = {0};
   if (rig != nullptr) add_rig(model, *rig, scene_nodes);
   return encode(model, scene_nodes);
@@ -380,7 +411,8 @@ std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
   tinygltf::Value::Array ids;
   for (std::size_t i = 0; i < levels.size(); ++i) {
     if (levels[i].mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
-    const int node = add_level(model, *levels[i].mesh, levels[i].name, levels[i].skin, rig);
+    const int node =
+        add_level(model, *levels[i].mesh, levels[i].name, levels[i].skin, rig, levels[i].colours);
     if (i > 0) ids.emplace_back(node);
   }
   if (levels.size() > 1) {

@@ -24,6 +24,11 @@
 namespace booth::core {
 namespace {
 
+// A level's colours for its glTF (COLOR_0), or none when the set has no colour.
+const VertexColours* colours_of(const LodLevel& l) {
+  return l.colours.empty() ? nullptr : &l.colours;
+}
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -311,7 +316,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
     const LodLevel& l = set.levels[i];
     const std::string stem = "lod" + std::to_string(i);
     json files = json::object();
-    const GltfLevel level{l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr};
+    const GltfLevel level{l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr, colours_of(l)};
     const SetFile glb = write_file(set_dir, stem + ".glb", encode_glb(level, rig));
     manifest.files.push_back(glb);
     files["glb"] = file_json(glb);
@@ -319,7 +324,11 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
          {std::pair{formats.obj, ".obj"}, std::pair{formats.ply, ".ply"}}) {
       if (!wanted) continue;
       const std::string name = stem + ext;
-      write_mesh(set_dir / name, l.mesh);
+      if (std::string_view(ext) == ".ply" && !l.colours.empty()) {
+        write_coloured_mesh(set_dir / name, l.mesh, l.colours);
+      } else {
+        write_mesh(set_dir / name, l.mesh);
+      }
       const fs::path p = set_dir / name;
       const SetFile f{name, fs::file_size(p), storage::sha256_file(p)};
       manifest.files.push_back(f);
@@ -348,7 +357,7 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
 
   std::vector<GltfLevel> chain;
   for (const LodLevel& l : set.levels) {
-    chain.push_back({l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr});
+    chain.push_back({l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr, colours_of(l)});
   }
   const std::vector<double> coverage = chain_screen_coverage(set);
   const SetFile chain_file =

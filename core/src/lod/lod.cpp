@@ -151,6 +151,10 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
     throw std::invalid_argument("lod: " + std::to_string(params.skin.size()) + " skins for " +
                                 std::to_string(nv) + " vertices");
   }
+  if (!params.colours.empty() && params.colours.size() != nv) {
+    throw std::invalid_argument("lod: " + std::to_string(params.colours.size()) + " colours for " +
+                                std::to_string(nv) + " vertices");
+  }
 
   LodSet set;
   set.input_faces = input.faces.size();
@@ -205,6 +209,10 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
     if (!params.skin.empty()) {
       level.skin.reserve(origin.size());
       for (const std::uint32_t o : origin) level.skin.push_back(params.skin[o]);
+    }
+    if (!params.colours.empty()) {
+      level.colours.reserve(origin.size());
+      for (const std::uint32_t o : origin) level.colours.push_back(params.colours[o]);
     }
     set.levels.push_back(std::move(level));
   }

@@ -4,8 +4,9 @@
 //
 // What a file holds: per mesh, POSITION (float32 vec3, with the min/max glTF requires), NORMAL
 // (float32 vec3, unit length: the area-weighted mean of the faces' normals at each vertex) and
-// triangle indices (uint16 when the mesh has fewer than 65,535 vertices, else uint32), one
-// primitive of mode TRIANGLES, no material (engines use glTF's default material), all in one
+// triangle indices (uint16 when the mesh has fewer than 65,535 vertices, else uint32), COLOR_0
+// when the level has colours (uint8 RGBA, normalised, alpha opaque), one primitive of mode
+// TRIANGLES, no material (engines use glTF's default material), all in one
 // binary chunk with every view 4-byte aligned. Vertices no face uses are left out (glTF allows them
 // but their normals would be undefined). Positions are written as they are: the booth's meshes are
 // in metres with +Y up, which is glTF's convention, so no transform is added.
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "booth/core/animation.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/skin.hpp"
 
@@ -33,6 +35,9 @@ struct GltfLevel {
   std::string name;                   // the node's and mesh's name
   const TriMesh* mesh = nullptr;      // not owned; must outlive the call
   const SkinWeights* skin = nullptr;  // with a GltfRig: one per vertex of mesh; not owned
+  // When given, one per vertex of mesh (else std::invalid_argument): COLOR_0, unsigned bytes
+  // normalised, RGBA with alpha 255. Not owned.
+  const VertexColours* colours = nullptr;
 };
 
 // A skinned file (issue 16): the skeleton as a tree of joint nodes named as its joints (each at

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "booth/config/lod_ladder.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/simplify.hpp"
 #include "booth/core/skin.hpp"
@@ -53,6 +54,9 @@ struct LodParams {
   // Per input vertex, its skin (skin.hpp); empty for none. Every level's vertices keep their input
   // vertex's skin: the halfedge collapse moves no survivor, so nothing needs interpolating.
   std::span<const VertexSkin> skin;
+  // Per input vertex, its colour (colour.hpp); empty for none. Every level's vertices keep their
+  // input vertex's colour, as they keep its skin.
+  std::span<const Rgb8> colours;
   double curvature_weight = SimplifyParams{}.curvature_weight;
   double max_normal_change_deg = SimplifyParams{}.max_normal_change_deg;
   std::uint64_t seed = SimplifyParams{}.seed;
@@ -87,9 +91,10 @@ struct LodLevel {
   double screen_coverage = 1.0;             // config::screen_coverage at switch_distance_m
   std::optional<double> a;                  // the ladder's override, if any
   TriMesh mesh;
-  SkinWeights skin;                         // one per vertex of mesh when LodParams::skin was given
-  bool simplified = false;                  // false: a copy of the level before (or of the input)
-  SimplifyReport simplify;                  // the step that made it (zeros when not simplified)
+  SkinWeights skin;         // one per vertex of mesh when LodParams::skin was given
+  VertexColours colours;    // one per vertex of mesh when LodParams::colours was given
+  bool simplified = false;  // false: a copy of the level before (or of the input)
+  SimplifyReport simplify;  // the step that made it (zeros when not simplified)
   std::optional<double> switch_similarity;  // against the level before, when it was checked
   std::size_t raised_from_faces = 0;        // the ladder's target when the check raised it; 0: not
   std::size_t preserved_vertices = 0;       // this level's vertices with a >= 0
