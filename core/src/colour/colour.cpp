@@ -61,23 +61,15 @@ VertexColours colours_from_columns(std::span<const std::vector<double>> columns,
 
 VertexColours transfer_colours(const TriMesh& source, const VertexColours& colours,
                                const TriMesh& target) {
-  const TriangleBvh bvh(source);
   VertexColours out;
   out.reserve(target.vertex_count());
-  for (const Vec3f& pf : target.positions) {
-    const TriangleBvh::Hit hit = bvh.closest(pf.cast<double>());
-    const Face& f = source.faces[hit.face];
-    const Rgb8* exact = nullptr;
-    for (const std::uint32_t v : f) {
-      if (source.positions[v] == pf) exact = &colours[v];
-    }
-    if (exact != nullptr) {
-      out.push_back(*exact);
+  for (const SurfacePlace& place : surface_places(source, target)) {
+    if (place.vertex) {
+      out.push_back(colours[*place.vertex]);
       continue;
     }
-    const Vec3d w =
-        barycentric(hit.point, source.positions[f[0]].cast<double>(),
-                    source.positions[f[1]].cast<double>(), source.positions[f[2]].cast<double>());
+    const Face& f = source.faces[place.face];
+    const Vec3d& w = place.bary;
     const Rgb8 &a = colours[f[0]], &b = colours[f[1]], &c = colours[f[2]];
     out.push_back({channel(w[0] * a.r + w[1] * b.r + w[2] * c.r),
                    channel(w[0] * a.g + w[1] * b.g + w[2] * c.g),

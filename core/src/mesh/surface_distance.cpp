@@ -302,4 +302,26 @@ DistanceSummary summarize_distances(std::vector<double> distances) {
   return out;
 }
 
+std::vector<SurfacePlace> surface_places(const TriMesh& surface, const TriMesh& points) {
+  const TriangleBvh bvh(surface);
+  std::vector<SurfacePlace> out;
+  out.reserve(points.vertex_count());
+  for (const Vec3f& pf : points.positions) {
+    const TriangleBvh::Hit hit = bvh.closest(pf.cast<double>());
+    const Face& f = surface.faces[hit.face];
+    SurfacePlace place;
+    place.face = hit.face;
+    for (const std::uint32_t v : f) {
+      if (surface.positions[v] == pf) place.vertex = v;
+    }
+    if (!place.vertex) {
+      place.bary = barycentric(hit.point, surface.positions[f[0]].cast<double>(),
+                               surface.positions[f[1]].cast<double>(),
+                               surface.positions[f[2]].cast<double>());
+    }
+    out.push_back(place);
+  }
+  return out;
+}
+
 }  // namespace booth::core

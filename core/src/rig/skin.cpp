@@ -127,27 +127,16 @@ void check_skin(const SkinWeights& skin, std::size_t vertex_count, std::size_t j
 
 SkinWeights transfer_skin(const TriMesh& source, const SkinWeights& source_skin,
                           const TriMesh& target) {
-  const TriangleBvh bvh(source);
   SkinWeights out;
   out.reserve(target.vertex_count());
-  for (const Vec3f& pf : target.positions) {
-    const Vec3d p = pf.cast<double>();
-    const TriangleBvh::Hit hit = bvh.closest(p);
-    const Face& f = source.faces[hit.face];
+  for (const SurfacePlace& place : surface_places(source, target)) {
     // On a corner (what a halfedge collapse or a cleaner keeps): that vertex's skin, exactly.
-    const VertexSkin* exact = nullptr;
-    for (const std::uint32_t v : f) {
-      if (source.positions[v] == pf) exact = &source_skin[v];
-    }
-    if (exact != nullptr) {
-      out.push_back(*exact);
+    if (place.vertex) {
+      out.push_back(source_skin[*place.vertex]);
       continue;
     }
-    const Vec3d a = source.positions[f[0]].cast<double>();
-    const Vec3d b = source.positions[f[1]].cast<double>();
-    const Vec3d c = source.positions[f[2]].cast<double>();
-    out.push_back(blend({&source_skin[f[0]], &source_skin[f[1]], &source_skin[f[2]]},
-                        barycentric(hit.point, a, b, c)));
+    const Face& f = source.faces[place.face];
+    out.push_back(blend({&source_skin[f[0]], &source_skin[f[1]], &source_skin[f[2]]}, place.bary));
   }
   return out;
 }

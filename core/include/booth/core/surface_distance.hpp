@@ -22,6 +22,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "booth/core/mesh.hpp"
@@ -72,6 +73,19 @@ struct DistanceSummary {
 // triangle: (1 - v - w, v, w) with every coordinate in [0, 1]; a degenerate triangle gives its
 // first corner. For interpolating what a mesh's vertices carry at a closest point.
 [[nodiscard]] Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c);
+
+// Where each vertex of `points` lies on `surface` (which has a face), for carrying what the
+// surface's vertices hold onto another mesh (skins, colours): the face of its closest point and,
+// when the vertex is one of that face's corners bit for bit (what a halfedge collapse or a
+// cleaner keeps), that corner; else the closest point's barycentric coordinates in the face.
+// O((V_points + F_surface) log F_surface).
+struct SurfacePlace {
+  std::uint32_t face = 0;
+  std::optional<std::uint32_t> vertex;  // the surface vertex it coincides with
+  Vec3d bary = Vec3d::Zero();           // without one: the weights of the face's corners
+};
+[[nodiscard]] std::vector<SurfacePlace> surface_places(const TriMesh& surface,
+                                                       const TriMesh& points);
 
 // A bounding volume hierarchy over one mesh's faces for closest-point queries. It keeps a copy of
 // the triangles, not a reference to the mesh.
