@@ -136,19 +136,22 @@ json parse_json_text(const fs::path& path, std::string_view operation, const std
   }
 }
 
-json parse_json(const fs::path& path, std::string_view operation) {
+// A booth JSON file's text, refused unread when it is over kMaxJsonBytes (a hostile stick's).
+std::string read_json_text(const fs::path& path, std::string_view operation) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
   if (!ec && size > kMaxJsonBytes) {
     fail(path, operation, "is " + std::to_string(size) + " bytes, not a booth JSON file");
   }
-  std::string text;
   try {
-    text = storage::read_whole_file(path);
+    return storage::read_whole_file(path);
   } catch (const storage::FileError& e) {
     fail(path, operation, e.what());
   }
-  return parse_json_text(path, operation, text);
+}
+
+json parse_json(const fs::path& path, std::string_view operation) {
+  return parse_json_text(path, operation, read_json_text(path, operation));
 }
 
 class Reader {
@@ -451,19 +454,7 @@ void verify_in(const storage::SafeDir& dir, const LodManifest& manifest) {
 
 LodManifest read_manifest(const fs::path& set_dir) {
   const fs::path path = set_dir / "manifest.json";
-  const std::string op = "read manifest";
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (!ec && size > kMaxJsonBytes) {
-    fail(path, op, "is " + std::to_string(size) + " bytes, not a booth JSON file");
-  }
-  std::string text;
-  try {
-    text = storage::read_whole_file(path);
-  } catch (const storage::FileError& e) {
-    fail(path, op, e.what());
-  }
-  return manifest_from_text(path, text);
+  return manifest_from_text(path, read_json_text(path, "read manifest"));
 }
 
 // A level's switch distance as a ladder has it: LOD0 from 0 m, each next one farther.
