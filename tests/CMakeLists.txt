@@ -41,7 +41,7 @@ foreach(src ${BOOTH_UNIT_TESTS})
     BOOTH_TEST_DATA_DIR="${BOOTH_TEST_DATA_DIR}"
     BOOTH_NPM_DIR="${BOOTH_NPM_DIR}"
     BOOTH_CLI="$<TARGET_FILE:booth>")
-  if(name STREQUAL "test_depth_source")
+  if(name STREQUAL "test_depth_source" OR name STREQUAL "test_colour_capture")
     # The .oni writer is internal to booth_device: its header sits in device/src.
     target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/device/src")
   endif()

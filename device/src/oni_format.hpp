@@ -27,6 +27,10 @@ enum RecordType : std::uint32_t {
   kSeekTable = 0x0E,
 };
 
+// The node types of NODE_ADDED records (OpenNI's XnProductionNodeType) the booth reads.
+inline constexpr std::uint32_t kNodeTypeDepth = 2;
+inline constexpr std::uint32_t kNodeTypeImage = 3;
+
 // A codec's four characters as the little-endian u32 the node-added record holds ("16zT").
 constexpr std::uint32_t codec_id(char a, char b, char c, char d) {
   return static_cast<std::uint32_t>(static_cast<unsigned char>(a)) |

@@ -513,6 +513,71 @@ void decode_depth(Codec codec, std::span<const std::uint8_t> in, std::span<std::
   }
 }
 
+namespace {
+
+// The colour stream of an image node; ScanError with the reason when it is unusable.
+ColourTrack colour_track(const Node& n, std::uint32_t id) {
+  ColourTrack t;
+  t.node_id = id;
+  t.node_name = n.name;
+  if (auto it = n.ints.find("oniPixelFormat"); it == n.ints.end() || it->second != 200) {
+    throw ScanError("pixel format " +
+                    (it == n.ints.end() ? std::string("not given") : std::to_string(it->second)) +
+                    ", not RGB888 (ONI_PIXEL_FORMAT_RGB888 = 200)");
+  }
+  if (!n.mode) {
+    throw ScanError("no resolution (xnMapOutputMode)");
+  }
+  if (n.mode_changed) {
+    throw ScanError("the resolution changes during the recording");
+  }
+  const int w = static_cast<int>((*n.mode)[0]);
+  const int h = static_cast<int>((*n.mode)[1]);
+  if (w <= 0 || h <= 0 || w > 4096 || h > 4096) {
+    throw ScanError("impossible resolution " + std::to_string(w) + "x" + std::to_string(h));
+  }
+  auto fov = n.general.find("xnFOV");
+  double hfov = 0.0;
+  double vfov = 0.0;
+  if (fov == n.general.end() || fov->second.size() != 16) {
+    throw ScanError("no field of view (xnFOV), so no intrinsics");
+  }
+  std::memcpy(&hfov, fov->second.data(), 8);
+  std::memcpy(&vfov, fov->second.data() + 8, 8);
+  if (!(hfov > 0.0 && hfov < 3.0 && vfov > 0.0 && vfov < 3.0)) {
+    throw ScanError("impossible field of view (" + std::to_string(hfov) + ", " +
+                    std::to_string(vfov) + " rad)");
+  }
+  t.camera = kinect_v1_colour_camera(w, h);
+  t.camera.intrinsics = Intrinsics{w / (2.0 * std::tan(hfov / 2.0)),
+                                   h / (2.0 * std::tan(vfov / 2.0)), w / 2.0, h / 2.0};
+  if (auto it = n.general.find("boothDepthToColour"); it != n.general.end()) {
+    if (it->second.size() != 12 * sizeof(double)) {
+      throw ScanError("boothDepthToColour holds " + std::to_string(it->second.size()) +
+                      " bytes, not 12 doubles");
+    }
+    std::memcpy(t.camera.rotation.data(), it->second.data(), 9 * sizeof(double));
+    std::memcpy(t.camera.translation.data(), it->second.data() + 9 * sizeof(double),
+                3 * sizeof(double));
+  }
+  t.codec_name = codec_text(n.codec);
+  if (n.codec == codec_id('N', 'O', 'N', 'E')) {
+    t.codec = ColourCodec::kUncompressed;
+  } else if (n.codec == codec_id('J', 'P', 'E', 'G')) {
+    t.codec = ColourCodec::kJpeg;
+  } else {
+    throw ScanError("codec \"" + t.codec_name + "\" is not a colour codec (NONE, JPEG)");
+  }
+  t.frames = n.frames;
+  if (n.stated_frames && *n.stated_frames != t.frames.size()) {
+    throw ScanError("truncated or corrupt: the file says " + std::to_string(*n.stated_frames) +
+                    " frames, it holds " + std::to_string(t.frames.size()));
+  }
+  return t;
+}
+
+}  // namespace
+
 Recording scan(const std::filesystem::path& path) {
   const std::string name = path.string();
   auto fail = [&](const std::string& reason) -> DepthSourceError {
@@ -530,15 +595,21 @@ Recording scan(const std::filesystem::path& path) {
   }
   const Node* depth = nullptr;
   std::uint32_t depth_id = 0;
+  const Node* image = nullptr;
+  std::uint32_t image_id = 0;
   std::string kinds;
   for (const auto& [id, n] : r.nodes) {
     if (n.name.empty() && n.type == 0) {
       continue;  // properties of a node never added
     }
     kinds += (kinds.empty() ? "" : ", ") + n.name;
-    if (n.type == 2 && depth == nullptr) {
+    if (n.type == kNodeTypeDepth && depth == nullptr) {
       depth = &n;
       depth_id = id;
+    }
+    if (n.type == kNodeTypeImage && image == nullptr) {
+      image = &n;
+      image_id = id;
     }
   }
   if (depth == nullptr) {
@@ -616,6 +687,14 @@ Recording scan(const std::filesystem::path& path) {
                std::to_string(*depth->stated_frames) + " frames, it holds " +
                std::to_string(rec.frames.size()));
   }
+  if (image != nullptr) {
+    try {
+      rec.colour = colour_track(*image, image_id);
+    } catch (const ScanError& e) {
+      throw fail("colour stream " + std::to_string(image_id) + " (" + image->name +
+                 "): " + e.what());
+    }
+  }
   return rec;
 }
 
@@ -647,6 +726,12 @@ class OniSource final : public DepthSource {
     info_.intrinsics.cy = rec_.cy;
     info_.is_recording = true;
     info_.frame_count = static_cast<std::int64_t>(rec_.frames.size());
+    if (rec_.colour) {
+      info_.colour = rec_.colour->camera;
+      // Half the colour stream's frame period: a colour frame further from a depth frame than
+      // this belongs to another.
+      half_period_us_ = 500000 / std::max(1, rec_.fps);
+    }
   }
 
   [[nodiscard]] const DepthSourceInfo& info() const override { return info_; }
@@ -680,16 +765,68 @@ class OniSource final : public DepthSource {
     frame.intrinsics = info_.intrinsics;
     frame.timestamp_us = static_cast<std::int64_t>(fr.timestamp_us);
     frame.index = static_cast<std::int64_t>(i);
+    pair_colour(frame);
     next_ = i + 1;
     return FrameStatus::kFrame;
   }
 
  private:
+  // The colour frame nearest in time to `frame` (colour frames in increasing time, so a cursor
+  // that only moves forward finds it), decoded into frame.colour; its status says what came.
+  void pair_colour(DepthFrame& frame) {
+    frame.colour.width = 0;
+    frame.colour_problem.clear();
+    if (!rec_.colour) {
+      frame.colour_status = ColourStatus::kNoStream;
+      return;
+    }
+    const std::vector<FrameRecord>& colour = rec_.colour->frames;
+    const auto t = static_cast<std::int64_t>(frame.timestamp_us);
+    auto distance = [&](std::size_t j) {
+      return std::abs(static_cast<std::int64_t>(colour[j].timestamp_us) - t);
+    };
+    while (colour_next_ + 1 < colour.size() &&
+           distance(colour_next_ + 1) <= distance(colour_next_)) {
+      ++colour_next_;
+    }
+    if (colour.empty() || distance(colour_next_) > half_period_us_) {
+      frame.colour_status = ColourStatus::kMissing;
+      return;
+    }
+    const FrameRecord& cr = colour[colour_next_];
+    const ColourCamera& cam = rec_.colour->camera;
+    frame.colour.rgb.resize(static_cast<std::size_t>(cam.width) *
+                            static_cast<std::size_t>(cam.height) * 3);
+    try {
+      payload_.resize(cr.payload_size);
+      in_.clear();
+      in_.seekg(static_cast<std::streamoff>(cr.payload_offset));
+      in_.read(reinterpret_cast<char*>(payload_.data()),
+               static_cast<std::streamsize>(payload_.size()));
+      if (!in_) {
+        throw std::runtime_error("cannot read it (the file changed?)");
+      }
+      decode_colour(rec_.colour->codec, payload_, cam.width, cam.height, frame.colour.rgb);
+    } catch (const std::runtime_error& e) {
+      frame.colour_status = ColourStatus::kCorrupt;
+      frame.colour_problem = "colour frame " + std::to_string(colour_next_) + " (byte " +
+                             std::to_string(cr.payload_offset) + "): " + e.what();
+      return;
+    }
+    frame.colour.width = cam.width;
+    frame.colour.height = cam.height;
+    frame.colour.timestamp_us = static_cast<std::int64_t>(cr.timestamp_us);
+    frame.colour.index = static_cast<std::int64_t>(colour_next_);
+    frame.colour_status = ColourStatus::kPaired;
+  }
+
   Recording rec_;
   std::ifstream in_;
   DepthSourceInfo info_;
   std::size_t next_ = 0;
   std::vector<std::uint8_t> payload_;
+  std::size_t colour_next_ = 0;  // the colour frame the last depth frame was nearest to
+  std::int64_t half_period_us_ = 0;
 };
 
 }  // namespace

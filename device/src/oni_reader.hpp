@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -29,6 +30,25 @@ struct FrameRecord {
   std::uint32_t frame_id = 0;  // as recorded (OpenNI2's Recorder counts from 1)
 };
 
+enum class ColourCodec {
+  kUncompressed,  // "NONE": RGB888, 3 bytes a pixel
+  kJpeg,          // "JPEG": one JPEG image a frame (the Recorder's lossy colour)
+};
+
+// The colour stream of a recording (an image node of RGB888 pixels).
+struct ColourTrack {
+  std::uint32_t node_id = 0;
+  std::string node_name;  // "Image"
+  ColourCodec codec = ColourCodec::kUncompressed;
+  std::string codec_name;
+  // The camera: size and intrinsics from the node's resolution and field of view (the principal
+  // point at the centre, as OpenNI2 takes it); where it sits from the booth's own
+  // "boothDepthToColour" property (12 doubles: the rotation row-major, then the translation, m)
+  // when the file has it, else kinect_v1_colour_camera's.
+  ColourCamera camera;
+  std::vector<FrameRecord> frames;
+};
+
 struct Recording {
   std::filesystem::path path;
   std::string version;  // "1.0.1.0"
@@ -48,6 +68,7 @@ struct Recording {
   bool finalised = false;        // has its END record (the Recorder was destroyed properly)
   std::uint64_t end_offset = 0;  // the byte after the END record (or after the last record)
   std::vector<FrameRecord> frames;
+  std::optional<ColourTrack> colour;  // nullopt: the recording has no colour stream
 };
 
 // Scans and validates a whole file. Throws DepthSourceError "<path>: open: <reason>" for a missing
@@ -55,7 +76,11 @@ struct Recording {
 // offset and how many whole frames came before it), a frame count that disagrees with the one the
 // file states, no depth node, a pixel format other than 1 mm depth, a missing or changing
 // resolution, no field of view, a principal point outside the image, cropping, a codec that is not
-// a depth codec, or no frames. O(number of records) reads; payloads are not read.
+// a depth codec, or no frames; and for a colour stream that is there but unusable (its pixel
+// format not RGB888, its resolution missing or changing, no field of view, a codec other than
+// NONE and JPEG, a calibration property of the wrong size, its frame count not the one the file
+// states): "<path>: open: colour stream <id> (<name>): <reason>". O(number of records) reads;
+// payloads are not read.
 [[nodiscard]] Recording scan(const std::filesystem::path& path);
 
 // True once a file that OpenNI2's Recorder is still writing holds a NODE_DATA_BEGIN record: the
@@ -65,5 +90,11 @@ struct Recording {
 // Decodes one payload into out, which must receive exactly out.size() values. Throws
 // std::runtime_error with the reason (too short, too long, a table index out of range...).
 void decode_depth(Codec codec, std::span<const std::uint8_t> in, std::span<std::uint16_t> out);
+
+// Decodes one colour payload of a width x height RGB888 stream into out (width * height * 3
+// bytes). Throws std::runtime_error with the reason: a size that does not fit, a JPEG that does
+// not decode or is of another size. oni_colour.cpp; the one TurboJPEG user.
+void decode_colour(ColourCodec codec, std::span<const std::uint8_t> in, int width, int height,
+                   std::span<std::uint8_t> out);
 
 }  // namespace booth::device::oni

@@ -64,7 +64,6 @@ static_assert(std::endian::native == std::endian::little,
 constexpr std::size_t kRecordHeader = 28;  // from file format 1.0.1.0 on
 constexpr std::size_t kSeekEntry = 20;     // DataIndexEntry, packed
 constexpr std::uint32_t kNode = 1;
-constexpr std::uint32_t kNodeTypeDepth = 2;
 constexpr std::uint32_t kCodec16zT = codec_id('1', '6', 'z', 'T');
 constexpr std::uint64_t kMax64 = std::numeric_limits<std::uint64_t>::max();
 constexpr std::uint32_t kMax32 = std::numeric_limits<std::uint32_t>::max();

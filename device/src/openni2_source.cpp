@@ -359,9 +359,17 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
         stream.start() != openni::STATUS_OK) {
       throw fail("start the virtual Kinect", openni2::extended_error());
     }
+    // The colour stream, recorded as the Recorder records one with lossy compression allowed:
+    // JPEG (a 640x480 frame is 0.9 MB uncompressed, some 40 KB as JPEG).
+    openni::VideoStream colour;
+    if (s.colour && (colour.create(device, openni::SENSOR_COLOR) != openni::STATUS_OK ||
+                     colour.start() != openni::STATUS_OK)) {
+      throw fail("start the virtual Kinect's colour camera", openni2::extended_error());
+    }
     openni::Recorder recorder;
     if (recorder.create(target.c_str()) != openni::STATUS_OK ||
         recorder.attach(stream, false) != openni::STATUS_OK ||
+        (s.colour && recorder.attach(colour, true) != openni::STATUS_OK) ||
         recorder.start() != openni::STATUS_OK) {
       throw fail("start the recorder", openni2::extended_error());
     }
@@ -380,11 +388,20 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
         throw fail("record", "the virtual Kinect did not deliver frame " + std::to_string(k) +
                                  ": " + openni2::extended_error());
       }
+      if (s.colour &&
+          colour.invoke(kVirtualKinectCommandNextFrame, nullptr, 0) != openni::STATUS_OK) {
+        throw fail("record", "the virtual Kinect did not deliver colour frame " +
+                                 std::to_string(k) + ": " + openni2::extended_error());
+      }
     }
     // The Recorder writes the queued frames, the frame count and the seek table when it is
     // destroyed; it goes before the stream and the device.
     recorder.stop();
     recorder.destroy();
+    if (s.colour) {
+      colour.stop();
+      colour.destroy();
+    }
     stream.stop();
     stream.destroy();
     device.close();
@@ -395,6 +412,12 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
                              std::to_string(frames) + " were rendered" +
                              (rec.finalised ? "" : ", and has no END record"));
   }
+  const auto colour_frames = static_cast<std::int64_t>(rec.colour ? rec.colour->frames.size() : 0);
+  if (s.colour && colour_frames != frames) {
+    throw fail("record", "the recording holds " + std::to_string(colour_frames) +
+                             " colour frames, " + std::to_string(frames) + " were rendered");
+  }
+  report.colour_frames = colour_frames;
   // The zeros XnLib leaves after the END record (oni_reader.cpp, 5) are not part of the file.
   std::error_code ec;
   if (std::filesystem::file_size(target, ec) > rec.end_offset && !ec) {

@@ -102,6 +102,8 @@ void validate(const VirtualKinectSettings& s) {
   if (s.frames < 0) {
     fail("", "frames", std::to_string(s.frames), "must be >= 0 (0 = endless)");
   }
+  check_range("colour_offset_ms", s.colour_offset_ms, -16.0, 16.0, false, "[-16, 16]");
+  check_range("colour_noise", s.colour_noise, 0.0, 20.0, false, "[0, 20]");
 }
 
 VirtualKinectSettings parse_virtual_kinect_config(std::string_view text,
@@ -178,11 +180,17 @@ VirtualKinectSettings parse_virtual_kinect_config(std::string_view text,
       }
     } else if (key == "frames") {
       s.frames = parse_int(where, key, value);
+    } else if (key == "colour") {
+      s.colour = parse_bool(where, key, value);
+    } else if (key == "colour_offset_ms") {
+      s.colour_offset_ms = parse_double(where, key, value);
+    } else if (key == "colour_noise") {
+      s.colour_noise = parse_double(where, key, value);
     } else {
       fail(where, key, value,
            "unknown key (known: mesh, resolution, distance_m, camera_height_m, degrees_per_frame, "
            "wobble_deg, wobble_mm, wobble_period, noise, seed, wall_m, floor_m, shoulders_m, pace, "
-           "frames)");
+           "frames, colour, colour_offset_ms, colour_noise)");
     }
   }
   try {
@@ -226,8 +234,21 @@ std::string format_virtual_kinect_config(const VirtualKinectSettings& s) {
       << "floor_m = " << format_double(s.floor_m) << "\n"
       << "shoulders_m = " << format_double(s.shoulders_m) << "\n"
       << "pace = " << (s.pace == Pace::kRealtime ? "realtime" : "triggered") << "\n"
-      << "frames = " << s.frames << "\n";
+      << "frames = " << s.frames << "\n"
+      << "colour = " << (s.colour ? "true" : "false") << "\n"
+      << "colour_offset_ms = " << format_double(s.colour_offset_ms) << "\n"
+      << "colour_noise = " << format_double(s.colour_noise) << "\n";
   return out.str();
+}
+
+ColourCamera kinect_v1_colour_camera(int width, int height) {
+  ColourCamera c;
+  c.width = width;
+  c.height = height;
+  const double f = 520.0 * width / 640.0;
+  c.intrinsics = Intrinsics{f, f, width / 2.0, height / 2.0};
+  c.translation = {0.025, 0.0, 0.0};
+  return c;
 }
 
 Intrinsics virtual_kinect_intrinsics(int width, int height) {
@@ -282,8 +303,16 @@ core::TriMesh place_on_turntable(core::TriMesh mesh, const MeshConvention& c, do
   return mesh;
 }
 
+std::int64_t virtual_kinect_colour_timestamp_us(const VirtualKinectSettings& s,
+                                                std::int64_t frame) {
+  return virtual_kinect_timestamp_us(frame) + std::llround(s.colour_offset_ms * 1000.0);
+}
+
 Eigen::Isometry3d subject_to_world(const VirtualKinectSettings& s, std::int64_t frame) {
-  const double k = static_cast<double>(frame);
+  return subject_to_world_at(s, static_cast<double>(frame));
+}
+
+Eigen::Isometry3d subject_to_world_at(const VirtualKinectSettings& s, double k) {
   const double phase = 2.0 * std::numbers::pi * k / s.wobble_period;
   const double tilt_x = s.wobble_deg * std::sin(phase);
   const double tilt_z = s.wobble_deg * std::sin(phase + std::numbers::pi / 2.0);

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// libBoothVirtualKinect.so: an OpenNI2 driver that shows up as a Kinect v1 depth camera and
-// renders a mesh on a turntable (virtual_kinect.hpp is its contract). The only file that includes
-// <Driver/OniDriverAPI.h>; written from that API, with OpenNI2's DummyDevice as a model of the
-// calls, and with three things DummyDevice gets wrong done differently, each a cause of what we
-// saw when we first recorded DummyDevice (see oni_reader.cpp for the whole investigation):
+// libBoothVirtualKinect.so: an OpenNI2 driver that shows up as a Kinect v1 depth camera (and its
+// colour camera, with `colour = true`) and renders a mesh on a turntable (virtual_kinect.hpp is
+// its contract). The only file that includes <Driver/OniDriverAPI.h>; written from that API, with
+// OpenNI2's DummyDevice as a model of the calls, and with three things DummyDevice gets wrong done
+// differently, each a cause of what we saw when we first recorded DummyDevice (see oni_reader.cpp
+// for the whole investigation):
 //
 //  - The stream answers ONI_STREAM_PROPERTY_CROPPING (disabled). OpenNI2's Recorder writes the
 //    "xnCropping" property into a file only when the recorded stream answers it, and the OniFile
@@ -49,17 +50,18 @@ using booth::device::VirtualKinectSettings;
 
 constexpr int kMaxDepthMm = 10000;  // what a PS1080 reports; the codec's table size, not our range
 
-OniVideoMode video_mode(int width, int height) {
+OniVideoMode video_mode(int width, int height, OniSensorType sensor = ONI_SENSOR_DEPTH) {
   OniVideoMode m{};
-  m.pixelFormat = ONI_PIXEL_FORMAT_DEPTH_1_MM;
+  m.pixelFormat =
+      sensor == ONI_SENSOR_COLOR ? ONI_PIXEL_FORMAT_RGB888 : ONI_PIXEL_FORMAT_DEPTH_1_MM;
   m.resolutionX = width;
   m.resolutionY = height;
   m.fps = kVirtualKinectFps;
   return m;
 }
 
-bool supported(const OniVideoMode& m) {
-  return m.pixelFormat == ONI_PIXEL_FORMAT_DEPTH_1_MM && m.fps == kVirtualKinectFps &&
+bool supported(const OniVideoMode& m, OniSensorType sensor) {
+  return m.pixelFormat == video_mode(640, 480, sensor).pixelFormat && m.fps == kVirtualKinectFps &&
          ((m.resolutionX == 640 && m.resolutionY == 480) ||
           (m.resolutionX == 320 && m.resolutionY == 240));
 }
@@ -83,12 +85,14 @@ bool get(const void* data, int size, T& value) {
   return true;
 }
 
-class DepthStream final : public oni::driver::StreamBase {
+// One sensor's stream, depth (1 mm) or colour (RGB888): each renders its own copy of the scene.
+class SensorStream final : public oni::driver::StreamBase {
  public:
-  explicit DepthStream(const VirtualKinectScene& scene) : scene_(scene) {}
-  ~DepthStream() override { stop(); }
-  DepthStream(const DepthStream&) = delete;
-  DepthStream& operator=(const DepthStream&) = delete;
+  SensorStream(const VirtualKinectScene& scene, OniSensorType sensor)
+      : scene_(scene), sensor_(sensor) {}
+  ~SensorStream() override { stop(); }
+  SensorStream(const SensorStream&) = delete;
+  SensorStream& operator=(const SensorStream&) = delete;
 
   OniStatus start() override {
     std::lock_guard lock(control_);
@@ -122,20 +126,22 @@ class DepthStream final : public oni::driver::StreamBase {
   OniStatus getProperty(int id, void* data, int* size) override {
     const int w = scene_.settings().width;
     const int h = scene_.settings().height;
-    const booth::device::Intrinsics k = booth::device::virtual_kinect_intrinsics(w, h);
+    const booth::device::Intrinsics k =
+        sensor_ == ONI_SENSOR_COLOR ? booth::device::kinect_v1_colour_camera(w, h).intrinsics
+                                    : booth::device::virtual_kinect_intrinsics(w, h);
     switch (id) {
       case ONI_STREAM_PROPERTY_VIDEO_MODE:
-        return put(data, size, video_mode(w, h));
+        return put(data, size, video_mode(w, h, sensor_));
       case ONI_STREAM_PROPERTY_HORIZONTAL_FOV:
         return put(data, size, static_cast<float>(2.0 * std::atan(w / (2.0 * k.fx))));
       case ONI_STREAM_PROPERTY_VERTICAL_FOV:
         return put(data, size, static_cast<float>(2.0 * std::atan(h / (2.0 * k.fy))));
       case ONI_STREAM_PROPERTY_MAX_VALUE:
-        return put(data, size, kMaxDepthMm);
+        return put(data, size, sensor_ == ONI_SENSOR_COLOR ? 255 : kMaxDepthMm);
       case ONI_STREAM_PROPERTY_MIN_VALUE:
         return put(data, size, 0);
       case ONI_STREAM_PROPERTY_STRIDE:
-        return put(data, size, w * 2);
+        return put(data, size, w * bytes_per_pixel());
       case ONI_STREAM_PROPERTY_MIRRORING:
         return put(data, size, OniBool{FALSE});
       case ONI_STREAM_PROPERTY_CROPPING: {
@@ -157,7 +163,7 @@ class DepthStream final : public oni::driver::StreamBase {
         if (!get(data, size, m)) {
           return ONI_STATUS_BAD_PARAMETER;
         }
-        if (!supported(m)) {
+        if (!supported(m, sensor_)) {
           return ONI_STATUS_NOT_SUPPORTED;
         }
         std::lock_guard lock(control_);
@@ -231,25 +237,31 @@ class DepthStream final : public oni::driver::StreamBase {
     }
     const int w = scene_.settings().width;
     const int h = scene_.settings().height;
-    const auto bytes = static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 2u;
+    const auto pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    const std::size_t bytes = pixels * static_cast<std::size_t>(bytes_per_pixel());
     if (frame->dataSize < static_cast<int>(bytes)) {
       getServices().releaseFrame(frame);
       return false;
     }
-    scene_.render(next_, std::span(static_cast<std::uint16_t*>(frame->data),
-                                   static_cast<std::size_t>(w) * static_cast<std::size_t>(h)));
+    if (sensor_ == ONI_SENSOR_COLOR) {
+      scene_.render_colour(next_, std::span(static_cast<std::uint8_t*>(frame->data), bytes));
+      frame->timestamp = static_cast<std::uint64_t>(
+          booth::device::virtual_kinect_colour_timestamp_us(scene_.settings(), next_));
+    } else {
+      scene_.render(next_, std::span(static_cast<std::uint16_t*>(frame->data), pixels));
+      frame->timestamp =
+          static_cast<std::uint64_t>(booth::device::virtual_kinect_timestamp_us(next_));
+    }
     frame->dataSize = static_cast<int>(bytes);
-    frame->sensorType = ONI_SENSOR_DEPTH;
-    frame->timestamp =
-        static_cast<std::uint64_t>(booth::device::virtual_kinect_timestamp_us(next_));
+    frame->sensorType = sensor_;
     frame->frameIndex = static_cast<int>(next_ + 1);  // OpenNI2 counts frames from 1
-    frame->videoMode = video_mode(w, h);
+    frame->videoMode = video_mode(w, h, sensor_);
     frame->width = w;
     frame->height = h;
     frame->croppingEnabled = FALSE;
     frame->cropOriginX = 0;
     frame->cropOriginY = 0;
-    frame->stride = w * 2;
+    frame->stride = w * bytes_per_pixel();
     ++next_;
     raiseNewFrame(frame);
     getServices().releaseFrame(frame);
@@ -276,7 +288,10 @@ class DepthStream final : public oni::driver::StreamBase {
     }
   }
 
+  [[nodiscard]] int bytes_per_pixel() const { return sensor_ == ONI_SENSOR_COLOR ? 3 : 2; }
+
   VirtualKinectScene scene_;
+  OniSensorType sensor_;
   std::int64_t next_ = 0;
   std::mutex control_;  // start, stop, mode changes and triggered frames
   bool started_ = false;
@@ -291,27 +306,33 @@ class Device final : public oni::driver::DeviceBase {
   Device(const VirtualKinectScene& scene, oni::driver::DriverServices& services)
       : scene_(scene), services_(services) {
     const VirtualKinectSettings& s = scene_.settings();
-    modes_[0] = video_mode(s.width, s.height);
-    modes_[1] = s.width == 640 ? video_mode(320, 240) : video_mode(640, 480);
-    sensor_.sensorType = ONI_SENSOR_DEPTH;
-    sensor_.numSupportedVideoModes = 2;
-    sensor_.pSupportedVideoModes = modes_;
+    const OniSensorType types[2] = {ONI_SENSOR_DEPTH, ONI_SENSOR_COLOR};
+    for (int i = 0; i < 2; ++i) {
+      modes_[i][0] = video_mode(s.width, s.height, types[i]);
+      modes_[i][1] =
+          s.width == 640 ? video_mode(320, 240, types[i]) : video_mode(640, 480, types[i]);
+      sensors_[i].sensorType = types[i];
+      sensors_[i].numSupportedVideoModes = 2;
+      sensors_[i].pSupportedVideoModes = modes_[i];
+    }
   }
 
   OniStatus getSensorInfoList(OniSensorInfo** sensors, int* count) override {
-    *sensors = &sensor_;
-    *count = 1;
+    *sensors = sensors_;
+    *count = scene_.settings().colour ? 2 : 1;
     return ONI_STATUS_OK;
   }
 
   oni::driver::StreamBase* createStream(OniSensorType type) override {
-    if (type != ONI_SENSOR_DEPTH) {
-      services_.errorLoggerAppend("booth virtual Kinect: no sensor of type %d (depth only)",
-                                  static_cast<int>(type));
+    const bool colour = scene_.settings().colour;
+    if (type != ONI_SENSOR_DEPTH && !(colour && type == ONI_SENSOR_COLOR)) {
+      services_.errorLoggerAppend("booth virtual Kinect: no sensor of type %d (%s)",
+                                  static_cast<int>(type),
+                                  colour ? "depth and colour" : "depth only");
       return nullptr;
     }
     try {
-      return new DepthStream(scene_);
+      return new SensorStream(scene_, type);
     } catch (const std::exception& e) {
       services_.errorLoggerAppend("booth virtual Kinect: create stream: %s", e.what());
       return nullptr;
@@ -351,8 +372,8 @@ class Device final : public oni::driver::DeviceBase {
  private:
   VirtualKinectScene scene_;  // the prototype every stream copies (the mesh is read once)
   oni::driver::DriverServices& services_;
-  OniVideoMode modes_[2]{};
-  OniSensorInfo sensor_{};
+  OniVideoMode modes_[2][2]{};
+  OniSensorInfo sensors_[2]{};
 };
 
 class Driver final : public oni::driver::DriverBase {

@@ -107,7 +107,11 @@ VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
     : settings_(settings) {
   validate(settings_);
   if (!settings_.mesh.empty()) {
-    mesh_ = core::read_mesh(settings_.mesh);
+    core::ColouredMesh read = core::read_coloured_mesh(settings_.mesh);
+    mesh_ = std::move(read.mesh);
+    colours_ = read.colours.empty()
+                   ? core::VertexColours(mesh_.positions.size(), kVirtualKinectGrey)
+                   : std::move(read.colours);
   }
   if (settings_.shoulders_m > 0.0) {
     if (mesh_.empty()) {
@@ -115,6 +119,7 @@ VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
                                      ": needs a mesh (the shoulders sit under it)");
     }
     add_shoulders(mesh_, settings_.shoulders_m);
+    colours_.resize(mesh_.positions.size(), kVirtualKinectShirt);
   }
 
   // The wall and the floor stand still: put them in the camera frame once. Both face the camera
@@ -124,16 +129,20 @@ VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
   if (settings_.wall_m > 0.0) {
     const float z = -static_cast<float>(settings_.wall_m);
     add_quad(world, static_faces_, {-4, -4, z}, {4, -4, z}, {4, 4, z}, {-4, 4, z});
+    static_colours_.insert(static_colours_.end(), 2, kVirtualKinectWall);
   }
   if (settings_.floor_m > 0.0) {
     const float y = -static_cast<float>(settings_.floor_m);
     const float back = settings_.wall_m > 0.0 ? -static_cast<float>(settings_.wall_m) : -4.0f;
     const float front = d - 0.3f;
     add_quad(world, static_faces_, {-4, y, front}, {4, y, front}, {4, y, back}, {-4, y, back});
+    static_colours_.insert(static_colours_.end(), 2, kVirtualKinectFloor);
   }
   const Eigen::Isometry3f c = world_to_camera(settings_).cast<float>();
+  const Eigen::Isometry3f to_colour = depth_to_colour().cast<float>();
   for (const auto& p : world) {
     static_cam_.push_back(c * p);
+    static_colour_cam_.push_back(to_colour * (c * p));
   }
   normals_.resize(mesh_.faces.size() + static_faces_.size());
   allocate();
@@ -156,8 +165,8 @@ void VirtualKinectScene::allocate() {
 }
 
 void VirtualKinectScene::rasterise(const std::vector<core::Vec3f>& cam,
-                                   const std::vector<core::Face>& faces, std::uint32_t id_offset) {
-  const Intrinsics k = virtual_kinect_intrinsics(settings_.width, settings_.height);
+                                   const std::vector<core::Face>& faces, std::uint32_t id_offset,
+                                   const Intrinsics& k) {
   const int w = settings_.width;
   const int h = settings_.height;
   for (std::size_t f = 0; f < faces.size(); ++f) {
@@ -222,16 +231,11 @@ void VirtualKinectScene::render(std::int64_t frame, std::span<std::uint16_t> dep
   std::fill(zbuf_.begin(), zbuf_.end(), kNoSurface);
   std::fill(face_.begin(), face_.end(), kNoFace);
 
-  const Eigen::Isometry3f m =
-      (world_to_camera(settings_) * subject_to_world(settings_, frame)).cast<float>();
-  cam_.resize(mesh_.positions.size());
-  for (std::size_t i = 0; i < cam_.size(); ++i) {
-    cam_[i] = m * mesh_.positions[i];
-  }
-  rasterise(cam_, mesh_.faces, 0);
-  rasterise(static_cam_, static_faces_, static_cast<std::uint32_t>(mesh_.faces.size()));
-
+  place_subject((world_to_camera(settings_) * subject_to_world(settings_, frame)).cast<float>());
   const Intrinsics k = virtual_kinect_intrinsics(w, h);
+  rasterise(cam_, mesh_.faces, 0, k);
+  rasterise(static_cam_, static_faces_, static_cast<std::uint32_t>(mesh_.faces.size()), k);
+
   const double cos_limit = std::cos(kGrazingLimitDeg * std::numbers::pi / 180.0);
   // One generator per frame, seeded from (seed, frame), drawn in pixel order: frames do not depend
   // on each other, nor on the order in which they are asked for.
@@ -284,6 +288,90 @@ void VirtualKinectScene::render(std::int64_t frame, std::span<std::uint16_t> dep
         continue;
       }
       depth_mm[i] = static_cast<std::uint16_t>(std::lround(z * 1000.0));
+    }
+  }
+}
+
+void VirtualKinectScene::place_subject(const Eigen::Isometry3f& subject_to_camera) {
+  cam_.resize(mesh_.positions.size());
+  for (std::size_t i = 0; i < cam_.size(); ++i) {
+    cam_[i] = subject_to_camera * mesh_.positions[i];
+  }
+}
+
+Eigen::Isometry3d VirtualKinectScene::depth_to_colour() const {
+  const ColourCamera c = kinect_v1_colour_camera(settings_.width, settings_.height);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.rotation.data());
+  t.translation() = Eigen::Vector3d(c.translation[0], c.translation[1], c.translation[2]);
+  return t;
+}
+
+// The albedo where `ray` (a direction from the colour camera's centre) meets face `face`:
+// perspective-correct, the ray cut with the face's plane and the point's barycentric weights
+// taken in 3D.
+core::Rgb8 VirtualKinectScene::surface_colour(std::uint32_t face,
+                                              const Eigen::Vector3f& ray) const {
+  const auto subject_faces = static_cast<std::uint32_t>(mesh_.faces.size());
+  if (face >= subject_faces) {
+    return static_colours_[face - subject_faces];
+  }
+  const core::Face& f = mesh_.faces[face];
+  const Eigen::Vector3f a = cam_[f[0]], b = cam_[f[1]], c = cam_[f[2]];
+  const Eigen::Vector3f n = (b - a).cross(c - a);
+  const float denom = n.dot(ray);
+  if (denom == 0.0f) {
+    return colours_[f[0]];
+  }
+  const Eigen::Vector3f p = ray * (n.dot(a) / denom);
+  const float area = n.squaredNorm();
+  const float wa = std::clamp((b - p).cross(c - p).dot(n) / area, 0.0f, 1.0f);
+  const float wb = std::clamp((c - p).cross(a - p).dot(n) / area, 0.0f, 1.0f);
+  const float wc = std::max(0.0f, 1.0f - wa - wb);
+  const core::Rgb8 ca = colours_[f[0]], cb = colours_[f[1]], cc = colours_[f[2]];
+  auto channel = [&](std::uint8_t x, std::uint8_t y, std::uint8_t z) {
+    return static_cast<std::uint8_t>(std::clamp(std::lround(wa * x + wb * y + wc * z), 0L, 255L));
+  };
+  return {channel(ca.r, cb.r, cc.r), channel(ca.g, cb.g, cc.g), channel(ca.b, cb.b, cc.b)};
+}
+
+void VirtualKinectScene::render_colour(std::int64_t frame, std::span<std::uint8_t> rgb) {
+  const int w = settings_.width;
+  const int h = settings_.height;
+  std::fill(zbuf_.begin(), zbuf_.end(), kNoSurface);
+  std::fill(face_.begin(), face_.end(), kNoFace);
+  const double t = static_cast<double>(frame) +
+                   settings_.colour_offset_ms * 1e-3 * static_cast<double>(kVirtualKinectFps);
+  place_subject((depth_to_colour() * world_to_camera(settings_) * subject_to_world_at(settings_, t))
+                    .cast<float>());
+  const Intrinsics k = kinect_v1_colour_camera(w, h).intrinsics;
+  rasterise(cam_, mesh_.faces, 0, k);
+  rasterise(static_colour_cam_, static_faces_, static_cast<std::uint32_t>(mesh_.faces.size()), k);
+
+  // The camera's slow drift over the turn, and its noise (a generator of its own per frame).
+  const double kf = static_cast<double>(frame);
+  const double two_pi = 2.0 * std::numbers::pi;
+  const double exposure = 1.0 + 0.04 * std::sin(two_pi * kf / 200.0);
+  const double gain[3] = {exposure * (1.0 + 0.03 * std::sin(two_pi * kf / 150.0 + 1.0)), exposure,
+                          exposure * (1.0 + 0.03 * std::sin(two_pi * kf / 170.0 + 2.0))};
+  const double sigma = settings_.noise ? settings_.colour_noise : 0.0;
+  Random rng(settings_.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(frame) + 7);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = pixel(x, y, w);
+      core::Rgb8 albedo{0, 0, 0};  // nothing there: the dark of the room beyond
+      if (face_[i] != kNoFace) {
+        const Eigen::Vector3f ray(static_cast<float>((x - k.cx) / k.fx),
+                                  static_cast<float>((y - k.cy) / k.fy), 1.0f);
+        albedo = surface_colour(face_[i], ray);
+      }
+      const std::uint8_t in[3] = {albedo.r, albedo.g, albedo.b};
+      for (int ch = 0; ch < 3; ++ch) {
+        const double noise = sigma > 0.0 ? sigma * rng.gaussian() : 0.0;
+        const double v = in[ch] * gain[ch] + noise;
+        rgb[3 * i + static_cast<std::size_t>(ch)] =
+            static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+      }
     }
   }
 }

@@ -31,14 +31,25 @@ class VirtualKinectScene {
   // (it keeps its scratch buffers).
   void render(std::int64_t frame, std::span<std::uint16_t> depth_mm);
 
+  // Renders colour frame k (>= 0) into rgb (width * height * 3 bytes, R, G, B) as the colour
+  // camera of virtual_kinect.hpp sees it, exposed colour_offset_ms after depth frame k.
+  // Deterministic as render is. Precondition: settings().colour. O(V + F + W * H).
+  void render_colour(std::int64_t frame, std::span<std::uint8_t> rgb);
+
  private:
   void allocate();
   void rasterise(const std::vector<core::Vec3f>& cam, const std::vector<core::Face>& faces,
-                 std::uint32_t id_offset);
+                 std::uint32_t id_offset, const Intrinsics& k);
+  void place_subject(const Eigen::Isometry3f& subject_to_camera);
+  [[nodiscard]] core::Rgb8 surface_colour(std::uint32_t face, const Eigen::Vector3f& ray) const;
+  [[nodiscard]] Eigen::Isometry3d depth_to_colour() const;
 
   VirtualKinectSettings settings_;
-  core::TriMesh mesh_;                   // the subject (and its shoulders), in W at turn 0
-  std::vector<core::Vec3f> static_cam_;  // wall and floor, already in the camera frame
+  core::TriMesh mesh_;                          // the subject (and its shoulders), in W at turn 0
+  core::VertexColours colours_;                 // one per vertex of mesh_
+  std::vector<core::Rgb8> static_colours_;      // one per static face
+  std::vector<core::Vec3f> static_cam_;         // wall and floor, already in the camera frame
+  std::vector<core::Vec3f> static_colour_cam_;  // and in the colour camera's frame
   std::vector<core::Face> static_faces_;
   // Scratch, one per pixel or vertex or face.
   std::vector<core::Vec3f> cam_;

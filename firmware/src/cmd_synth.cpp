@@ -15,6 +15,7 @@
 #include <string>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
@@ -39,7 +40,25 @@ struct SynthOptions {
   bool shoulders = false;
   bool no_noise = false;
   std::string camera_config;
+  std::string colour = "auto";  // auto: a colour stream when the mesh has colours
 };
+
+// Whether to record the colour camera: --colour on, off, or auto (when the mesh has colours).
+bool records_colour(const SynthOptions& o, const core::VertexColours& colours) {
+  if (o.colour == "on") return true;
+  if (o.colour == "off") return false;
+  return !colours.empty();
+}
+
+// Writes `mesh` with its colours where it has them (and the path is a PLY), else without.
+void write_placed(const std::filesystem::path& path, const core::TriMesh& mesh,
+                  const core::VertexColours& colours) {
+  if (!colours.empty() && path.extension() == ".ply") {
+    core::write_coloured_mesh(path, mesh, colours);
+  } else {
+    core::write_mesh(path, mesh);
+  }
+}
 
 // "+x", "-y", "z" (= "+z") as a unit vector; nullopt for anything else.
 std::optional<Eigen::Vector3f> parse_axis(const std::string& s) {
@@ -100,7 +119,8 @@ std::filesystem::path beside(const std::string& path, const char* ext) {
 }
 
 void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettings& s,
-                        const core::TriMesh& placed, std::int64_t frames) {
+                        const core::TriMesh& placed, const core::VertexColours& colours,
+                        std::int64_t frames) {
   const std::filesystem::path gt = o.ground_truth;
   core::TriMesh ref = placed;
   const Eigen::Isometry3f to_ref =
@@ -108,7 +128,7 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
   for (auto& p : ref.positions) {
     p = to_ref * p;
   }
-  core::write_mesh(gt, ref);
+  write_placed(gt, ref, colours);
 
   const std::filesystem::path poses = beside(o.ground_truth, ".poses.json");
   const device::Intrinsics k = device::virtual_kinect_intrinsics(s.width, s.height);
@@ -121,6 +141,7 @@ void write_ground_truth(const SynthOptions& o, const device::VirtualKinectSettin
       {"height", s.height},
       {"fps", device::kVirtualKinectFps},
       {"intrinsics", {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}}},
+      {"colour", s.colour},
       {"convention",
        "camera_to_reference is 4x4, row-major: p_reference = T * p_camera. The reference frame is "
        "the first camera frame (x right, y down, z forward, metres), in which ground_truth is "
@@ -185,13 +206,15 @@ void run_synth(const SynthOptions& o) {
   device::validate(s);
   const std::int64_t frames = recording_frames(o, s.degrees_per_frame);
 
-  const core::TriMesh placed = place(core::read_mesh(o.mesh), o);
+  core::ColouredMesh read = core::read_coloured_mesh(o.mesh);
+  const core::TriMesh placed = place(std::move(read.mesh), o);
+  s.colour = records_colour(o, read.colours);
   // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
   const std::filesystem::path placed_path =
       std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
   // Removed afterwards, or by a signal that ends the recording (storage::TemporaryFile).
   const storage::TemporaryFile remove_placed(placed_path);
-  core::write_mesh(placed_path, placed);
+  write_placed(placed_path, placed, read.colours);
   s.mesh = placed_path;
   if (o.shoulders) {
     // 0.43 m under a 0.23 m head, scaled with the head as placed (its extent along up).
@@ -202,20 +225,22 @@ void run_synth(const SynthOptions& o) {
 
   const device::RecordingReport r = device::record_virtual_kinect(s, o.out, frames);
   std::printf(
-      "%s: %lld frames of %dx%d depth (one turn is %.0f frames), %.1f MB in %.2f s, "
+      "%s: %lld frames of %dx%d depth%s (one turn is %.0f frames), %.1f MB in %.2f s, "
       "recorded by OpenNI2's Recorder from the virtual Kinect (%s)\n",
       o.out.c_str(), static_cast<long long>(r.frames), s.width, s.height,
+      s.colour ? (read.colours.empty() ? " and colour (the mesh has none: grey)" : " and colour")
+               : "",
       360.0 / std::abs(s.degrees_per_frame), static_cast<double>(r.bytes) / 1e6, r.seconds,
       r.driver_path.c_str());
   if (!o.ground_truth.empty()) {
-    write_ground_truth(o, s, placed, frames);
+    write_ground_truth(o, s, placed, read.colours, frames);
   }
   if (!o.camera_config.empty()) {
     // The same scene as a live camera: the driver reads this file when OpenNI2 opens
     // "booth-virtual-kinect:<file>" and delivers frames in real time, without end.
     const std::filesystem::path mesh_path =
         beside(std::filesystem::absolute(o.camera_config).string(), ".ply");
-    core::write_mesh(mesh_path, placed);
+    write_placed(mesh_path, placed, read.colours);
     device::VirtualKinectSettings live = s;
     live.mesh = mesh_path;
     live.pace = device::Pace::kRealtime;
@@ -234,7 +259,8 @@ void add_synth_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "synth",
       "Record a synthetic scan: MESH turns once on the virtual Kinect's turntable, 0.7 m in front\n"
-      "of the camera, with Kinect v1 noise (seeded), recorded by OpenNI2's own Recorder into OUT.\n"
+      "of the camera, with Kinect v1 noise (seeded), recorded by OpenNI2's own Recorder into OUT\n"
+      "(and its colour camera, when the mesh has colours).\n"
       "The mesh is turned into the booth's frame (metres, +Y up, facing +Z) by --up, --front and\n"
       "--units, centred on the turntable and scaled to --height along up.");
   cmd->add_option("MESH", o->mesh, "mesh (.ply, .obj, .off)")->required();
@@ -275,6 +301,12 @@ void add_synth_command(CLI::App& app) {
                 "(wide, high, deep) for a 0.23 m head, scaled with it; in the depth frames only, "
                 "--ground-truth is still the head alone");
   cmd->add_flag("--no-noise", o->no_noise, "exact depth (rounded to mm), no sensor noise");
+  cmd->add_option("--colour", o->colour,
+                  "record the colour camera beside depth (JPEG, as OpenNI2's Recorder writes it): "
+                  "auto when MESH is a PLY with red/green/blue, on (a mesh without colours is "
+                  "grey), off; --ground-truth (a .ply) then carries the mesh's colours")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
   cmd->add_option("--camera-config", o->camera_config,
                   "also write the scene as a live virtual Kinect: its config file here (and the "
                   "placed mesh beside it, .ply), for camera.uri = \"booth-virtual-kinect:FILE\"")

@@ -213,6 +213,9 @@ TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
   s.shoulders_m = 0.43;
   s.pace = Pace::kTriggered;
   s.frames = 17;
+  s.colour = true;
+  s.colour_offset_ms = -3.5;
+  s.colour_noise = 0.5;
   const VirtualKinectSettings t = parse_virtual_kinect_config(format_virtual_kinect_config(s), "x");
   EXPECT_EQ(t.mesh, s.mesh);
   EXPECT_EQ(t.width, 320);
@@ -223,6 +226,9 @@ TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
   EXPECT_EQ(t.shoulders_m, 0.43);
   EXPECT_EQ(t.pace, Pace::kTriggered);
   EXPECT_EQ(t.frames, 17);
+  EXPECT_TRUE(t.colour);
+  EXPECT_EQ(t.colour_offset_ms, -3.5);
+  EXPECT_EQ(t.colour_noise, 0.5);
 
   auto message = [](std::string_view text) {
     try {
@@ -234,8 +240,11 @@ TEST(VirtualKinect, ConfigRoundTripsAndNamesTheBadLine) {
   };
   EXPECT_EQ(message("# comment\nresolution = 800x600\n"),
             "vk.conf:2: resolution = 800x600: must be 640x480 or 320x240");
-  EXPECT_NE(message("colour = red").find("vk.conf:1: colour = red: unknown key"),
+  EXPECT_NE(message("flavour = red").find("vk.conf:1: flavour = red: unknown key"),
             std::string::npos);
+  EXPECT_EQ(message("colour = red"), "vk.conf:1: colour = red: expected true or false");
+  EXPECT_EQ(message("colour_offset_ms = 20"),
+            "vk.conf: colour_offset_ms = 20: must be in [-16, 16]");
   EXPECT_EQ(message("seed = 1\nseed = 2"), "vk.conf:2: seed = 2: repeated key");
   EXPECT_EQ(message("distance_m = 9"), "vk.conf: distance_m = 9: must be in (0.3, 3.0]");
 }

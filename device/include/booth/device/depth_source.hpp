@@ -56,6 +56,44 @@ struct Intrinsics {
   double cy = 0.0;
 };
 
+// One RGB image of the colour camera beside the depth camera: rgb holds width * height * 3 bytes,
+// row-major from the top-left, R, G, B per pixel (8-bit sRGB as the camera delivers it).
+struct ColourImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;
+  std::int64_t timestamp_us = 0;  // on the depth stream's clock
+  std::int64_t index = 0;         // 0-based position in the colour stream
+};
+
+// Whether a depth frame came with its colour image.
+enum class ColourStatus {
+  kNoStream,  // the source has no colour stream: no frame of it ever has colour
+  kPaired,    // DepthFrame::colour holds the colour frame nearest in time (within half a period)
+  kMissing,   // the colour stream has no frame near this one (dropped, or out of step)
+  kCorrupt,   // the nearest colour frame could not be decoded (colour_problem says why)
+};
+
+// The colour camera: its image size and pinhole intrinsics (pixel (u, v) of a colour image sees
+// the colour-camera point (X, Y, Z) at u = fx X / Z + cx, v = fy Y / Z + cy, the convention of the
+// depth camera above), and where it sits: p_colour = rotation * p_depth + translation, metres,
+// rotation row-major. A source whose depth is registered to colour (the device warps depth into
+// the colour camera) has the identity here and the depth intrinsics as the colour ones.
+struct ColourCamera {
+  int width = 0;
+  int height = 0;
+  Intrinsics intrinsics;
+  std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::array<double, 3> translation{0, 0, 0};
+};
+
+// The Kinect v1's colour camera as the booth assumes it when a recording does not say otherwise:
+// 640x480 (or the given size) RGB, fx = fy = 520 * width / 640 (OpenNI2 stores a field of view,
+// 63.2 degrees wide), the principal point at the centre, no rotation, and its centre 25 mm to the
+// left of the IR camera's as the camera looks (translation (+0.025, 0, 0)). The virtual Kinect's
+// colour camera is exactly this.
+[[nodiscard]] ColourCamera kinect_v1_colour_camera(int width = 640, int height = 480);
+
 // One depth image. depth_mm holds width * height values, row-major from the top-left, in
 // millimetres, 0 = no measurement.
 struct DepthFrame {
@@ -68,6 +106,11 @@ struct DepthFrame {
   std::int64_t timestamp_us = 0;
   // 0-based position of the frame in the stream since it was opened (recordings: in the file).
   std::int64_t index = 0;
+  // The colour image taken with this depth frame (its buffer reused like depth_mm's), when
+  // colour_status is kPaired; otherwise colour.width is 0 and the reason is colour_status.
+  ColourImage colour;
+  ColourStatus colour_status = ColourStatus::kNoStream;
+  std::string colour_problem;  // kCorrupt: the decoder's reason
 
   // Depth at column u, row v. Precondition: 0 <= u < width, 0 <= v < height.
   [[nodiscard]] std::uint16_t at(int u, int v) const {
@@ -96,6 +139,9 @@ struct DepthSourceInfo {
   // Unit up direction in the camera frame (x right, y down, z forward) from the device's
   // accelerometer ("freenect"); nullopt when the source has none or has not read it yet.
   std::optional<std::array<double, 3>> up;
+  // The colour camera, when the source has a colour stream; nullopt: depth only (the avatar is
+  // then grey, and the report says so).
+  std::optional<ColourCamera> colour;
 };
 
 class DepthSource {

@@ -44,6 +44,18 @@
 // pixels seen at more than 78 degrees from the surface normal drop out (0); at depth edges (a jump
 // of more than 20 mm to a 4-neighbour) half of the front pixels become flying pixels somewhere
 // between the two surfaces, or drop out where there is nothing behind.
+//
+// The colour camera (when `colour` is on): a second sensor, RGB888 at the depth stream's
+// resolution and rate, the camera of kinect_v1_colour_camera (depth_source.hpp): fx = fy = 520 at
+// 640x480, centred, its centre 25 mm to the left of the IR camera's. It sees the subject's
+// per-vertex colours (a PLY's red/green/blue; a mesh without them is light grey, the shoulders
+// are a dark blue shirt), the wall and the floor in greys, evenly lit (a booth's light panels:
+// no shading), perspective-correct, through a sensor model: each colour frame is exposed
+// colour_offset_ms after its depth frame (the subject has turned on by that much; the colour
+// frame's timestamp says so), its exposure and white balance drift slowly over the turn
+// (exposure 1 + 0.04 sin(2 pi k / 200), red gain 1 + 0.03 sin(2 pi k / 150 + 1), blue gain
+// 1 + 0.03 sin(2 pi k / 170 + 2)), and each channel gets Gaussian noise of colour_noise DN
+// (seeded like the depth noise), then rounded and clamped to 0..255.
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -53,6 +65,7 @@
 #include <string_view>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/device/depth_source.hpp"
 
@@ -99,7 +112,16 @@ struct VirtualKinectSettings {
   double shoulders_m = 0.0;  // shoulder width under the mesh, 0 = none, else (0, 1.5]
   Pace pace = Pace::kRealtime;
   std::int64_t frames = 0;  // the stream ends (delivers nothing more) after this many; 0 = never
+  bool colour = false;      // the device has a colour sensor (above)
+  double colour_offset_ms = 8.0;  // colour exposure after depth, [-16, 16]
+  double colour_noise = 2.0;      // DN per channel, [0, 20]; 0 with noise = false
 };
+
+// Colours the colour camera sees where the subject has none, and the static scene.
+inline constexpr core::Rgb8 kVirtualKinectGrey{200, 200, 200};  // a mesh without colours
+inline constexpr core::Rgb8 kVirtualKinectShirt{40, 60, 110};   // the shoulders
+inline constexpr core::Rgb8 kVirtualKinectWall{150, 152, 158};
+inline constexpr core::Rgb8 kVirtualKinectFloor{110, 104, 96};
 
 // Reads a config file (format above). Unknown keys, repeated keys, bad values are errors naming
 // the file and line; a relative mesh path is taken relative to the file's folder.
@@ -123,6 +145,11 @@ void validate(const VirtualKinectSettings& settings);
 // S_k: subject (W at turn 0) to W at frame k.
 [[nodiscard]] Eigen::Isometry3d subject_to_world(const VirtualKinectSettings& s,
                                                  std::int64_t frame);
+// S at a time between frames: `frame` in frame periods, fractional (the colour exposures).
+[[nodiscard]] Eigen::Isometry3d subject_to_world_at(const VirtualKinectSettings& s, double frame);
+// The colour frame's timestamp: the depth frame's plus colour_offset_ms, in microseconds.
+[[nodiscard]] std::int64_t virtual_kinect_colour_timestamp_us(const VirtualKinectSettings& s,
+                                                              std::int64_t frame);
 // C: W to the camera frame.
 [[nodiscard]] Eigen::Isometry3d world_to_camera(const VirtualKinectSettings& s);
 // The reference frame of a reconstruction that holds the subject still is the first camera
@@ -147,23 +174,24 @@ struct MeshConvention {
                                                double height_m);
 
 struct RecordingReport {
-  std::int64_t frames = 0;   // depth frames in the file
-  std::uintmax_t bytes = 0;  // file size
-  double seconds = 0.0;      // wall time of the recording
-  std::string driver_path;   // the libOpenNI2 that loaded the driver (so: whose driver folder)
+  std::int64_t frames = 0;         // depth frames in the file
+  std::int64_t colour_frames = 0;  // colour frames in the file (settings.colour)
+  std::uintmax_t bytes = 0;        // file size
+  double seconds = 0.0;            // wall time of the recording
+  std::string driver_path;  // the libOpenNI2 that loaded the driver (so: whose driver folder)
 };
 
 // Records `frames` frames of the virtual Kinect with these settings (their pace and frame limit
 // are overridden: triggered, `frames`; so no frame is lost, and none is paced) through OpenNI2's
 // openni::Recorder into out: a genuine .oni, 16zT-compressed 1 mm depth, frame k rendered at turn
-// k. The driver gets the settings in a config file beside out ("<out>.vk.tmp", removed after);
-// the Recorder writes "<out>.tmp", renamed over out when the file holds every frame, so a failed
-// recording leaves no file that looks whole. The Recorder is stopped and destroyed before the
-// stream and the device. Throws
-// VirtualKinectConfigError for invalid settings, and DepthSourceError naming the operation: OpenNI2
-// finds no virtual Kinect driver (the message says where it looked), the device does not open (an
-// unreadable mesh: the message carries the mesh reader's), or the file does not hold the frames
-// rendered.
+// k, and with settings.colour a JPEG colour stream beside it, colour frame k exposed
+// colour_offset_ms after depth frame k. The driver gets the settings in a config file beside out
+// ("<out>.vk.tmp", removed after); the Recorder writes "<out>.tmp", renamed over out when the file
+// holds every frame, so a failed recording leaves no file that looks whole. The Recorder is stopped
+// and destroyed before the stream and the device. Throws VirtualKinectConfigError for invalid
+// settings, and DepthSourceError naming the operation: OpenNI2 finds no virtual Kinect driver (the
+// message says where it looked), the device does not open (an unreadable mesh: the message carries
+// the mesh reader's), or the file does not hold the frames rendered.
 RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
                                       const std::filesystem::path& out, std::int64_t frames);
 

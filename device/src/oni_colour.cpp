@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: Apache-2.0
+// The colour frames of a .oni recording: uncompressed RGB888, or the JPEG OpenNI2's Recorder
+// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded through
+// libjpeg-turbo's TurboJPEG API (no longjmp error handling to wrap: every call returns a status).
+
+#include <turbojpeg.h>
+
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "oni_reader.hpp"
+
+namespace booth::device::oni {
+namespace {
+
+struct TurboJpegFree {
+  void operator()(void* handle) const { tjDestroy(handle); }
+};
+using TurboJpeg = std::unique_ptr<void, TurboJpegFree>;
+
+std::string size_text(int width, int height) {
+  return std::to_string(width) + "x" + std::to_string(height);
+}
+
+void decode_jpeg(std::span<const std::uint8_t> in, int width, int height,
+                 std::span<std::uint8_t> out) {
+  // One decompressor per thread: a source decodes on its caller's thread, frame after frame.
+  thread_local const TurboJpeg handle(tjInitDecompress());
+  if (!handle) {
+    throw std::runtime_error("cannot start the JPEG decoder");
+  }
+  if (in.empty()) {
+    throw std::runtime_error("an empty JPEG frame");
+  }
+  int w = 0;
+  int h = 0;
+  int subsampling = 0;
+  int colourspace = 0;
+  if (tjDecompressHeader3(handle.get(), in.data(), static_cast<unsigned long>(in.size()), &w, &h,
+                          &subsampling, &colourspace) != 0) {
+    throw std::runtime_error(std::string("not a JPEG image: ") + tjGetErrorStr2(handle.get()));
+  }
+  if (w != width || h != height) {
+    throw std::runtime_error("a " + size_text(w, h) + " JPEG image in a " +
+                             size_text(width, height) + " stream");
+  }
+  if (tjDecompress2(handle.get(), in.data(), static_cast<unsigned long>(in.size()), out.data(),
+                    width, width * 3, height, TJPF_RGB, TJFLAG_ACCURATEDCT) != 0) {
+    // Warnings too (a JPEG cut short decodes with grey rows): the frame is not the one taken.
+    throw std::runtime_error(std::string("corrupt JPEG data: ") + tjGetErrorStr2(handle.get()));
+  }
+}
+
+}  // namespace
+
+void decode_colour(ColourCodec codec, std::span<const std::uint8_t> in, int width, int height,
+                   std::span<std::uint8_t> out) {
+  const std::size_t bytes = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3;
+  if (width <= 0 || height <= 0 || out.size() != bytes) {
+    throw std::invalid_argument("decode_colour: the output is not " + size_text(width, height) +
+                                " RGB888");
+  }
+  switch (codec) {
+    case ColourCodec::kUncompressed:
+      if (in.size() != bytes) {
+        throw std::runtime_error(std::to_string(in.size()) + " bytes for a " +
+                                 size_text(width, height) + " RGB888 frame of " +
+                                 std::to_string(bytes));
+      }
+      std::memcpy(out.data(), in.data(), bytes);
+      return;
+    case ColourCodec::kJpeg:
+      decode_jpeg(in, width, height, out);
+      return;
+  }
+}
+
+}  // namespace booth::device::oni

@@ -1,0 +1,258 @@
+// SPDX-License-Identifier: Apache-2.0
+// The colour camera end to end (issue 17, capture): the virtual Kinect's colour camera recorded by
+// OpenNI2's own Recorder beside depth (JPEG), read back by the booth's .oni reader, paired with
+// depth by timestamp, and registered: a painted head's vertices, seen in a depth frame and carried
+// into the colour camera by the recording's calibration, land on their own colour.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include "booth/core/colour.hpp"
+#include "booth/core/head_frame.hpp"
+#include "booth/core/mesh_io.hpp"
+#include "booth/core/paint.hpp"
+#include "booth/device/depth_source.hpp"
+#include "booth/device/virtual_kinect.hpp"
+#include "oni_reader.hpp"
+#include "test_support.hpp"
+
+namespace booth::device {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+
+struct TempDir {
+  fs::path path = fs::path(testing::TempDir()) / ("booth-colour-" + std::to_string(::getpid()));
+  TempDir() { fs::create_directories(path); }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+const fs::path& temp_dir() {
+  static TempDir dir;
+  return dir.path;
+}
+
+// The bundled head painted (light palette) and placed on the turntable as booth synth places it.
+struct PaintedHead {
+  core::TriMesh mesh;  // W at turn 0
+  core::VertexColours colours;
+  std::vector<core::PaintRegion> regions;
+  fs::path path;
+};
+
+const PaintedHead& painted_head() {
+  static const PaintedHead head = [] {
+    PaintedHead h;
+    core::TriMesh mesh = core::read_mesh(test::data_path("igea-head.ply"));
+    core::HeadFrameParams params;
+    params.up_hint = core::Vec3d::UnitY();
+    params.viewpoint = core::Vec3d(0.0, 0.0, 10.0);
+    const core::HeadFrame frame = core::head_frame(mesh, params).frame;
+    core::PaintedHead painted = core::paint_head(mesh, frame, core::head_palette("light"));
+    h.colours = std::move(painted.colours);
+    h.regions = std::move(painted.regions);
+    h.mesh = place_on_turntable(std::move(mesh), {}, 0.23);
+    h.path = temp_dir() / "painted-placed.ply";
+    core::write_coloured_mesh(h.path, h.mesh, h.colours);
+    return h;
+  }();
+  return head;
+}
+
+VirtualKinectSettings colour_settings() {
+  VirtualKinectSettings s;
+  s.mesh = painted_head().path;
+  s.width = 320;
+  s.height = 240;
+  s.degrees_per_frame = 6.0;
+  s.colour = true;
+  return s;
+}
+
+std::vector<DepthFrame> read_all(const fs::path& path) {
+  auto source = open_depth_source("oni", DepthSourceOptions{path.string()});
+  std::vector<DepthFrame> frames;
+  DepthFrame f;
+  while (source->next_frame(f, milliseconds(0)) == FrameStatus::kFrame) {
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+Eigen::Isometry3d depth_to_colour(const ColourCamera& c) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.rotation.data());
+  t.translation() = Eigen::Vector3d(c.translation[0], c.translation[1], c.translation[2]);
+  return t;
+}
+
+TEST(ColourCapture, TheRecorderKeepsAColourStreamBesideDepthPairedByTime) {
+  const VirtualKinectSettings s = colour_settings();
+  const fs::path path = temp_dir() / "paired.oni";
+  const RecordingReport r = record_virtual_kinect(s, path, 6);
+  EXPECT_EQ(r.colour_frames, 6);
+  const oni::Recording rec = oni::scan(path);
+  ASSERT_TRUE(rec.colour.has_value());
+  EXPECT_EQ(rec.colour->codec_name, "JPEG");
+  EXPECT_EQ(rec.colour->camera.width, 320);
+  EXPECT_NEAR(rec.colour->camera.intrinsics.fx, 260.0, 1e-3);  // 520 at 640x480, from the FOV
+  EXPECT_DOUBLE_EQ(rec.colour->camera.translation[0], 0.025);
+
+  const auto source = open_depth_source("oni", DepthSourceOptions{path.string()});
+  ASSERT_TRUE(source->info().colour.has_value());
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), 6u);
+  for (const DepthFrame& f : frames) {
+    EXPECT_EQ(f.colour_status, ColourStatus::kPaired) << "frame " << f.index;
+    EXPECT_EQ(f.colour.index, f.index);
+    // OpenNI2's Recorder starts every stream's timestamps at 0: the 8 ms the colour exposure
+    // comes after depth (colour_offset_ms) is in the images, not in the file.
+    EXPECT_EQ(f.colour.timestamp_us, f.timestamp_us);
+    EXPECT_EQ(f.colour.rgb.size(), 320u * 240u * 3u);
+  }
+}
+
+// The median dE76 between the painted colours of the head's vertices that depth frame f sees
+// (within 4 mm of its depth map) and the colour image where `to_colour` carries them, over the
+// vertices of the face's features only (hair, brows, lips, eyes: where a misregistration shows).
+double median_feature_error(const VirtualKinectSettings& s, const DepthFrame& f,
+                            const ColourCamera& cam, const Eigen::Isometry3d& to_colour) {
+  const PaintedHead& head = painted_head();
+  const Eigen::Isometry3d m = world_to_camera(s) * subject_to_world(s, f.index);
+  const Intrinsics& k = f.intrinsics;
+  const Intrinsics& kc = cam.intrinsics;
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < head.mesh.positions.size(); ++i) {
+    if (head.regions[i] == core::PaintRegion::kSkin) continue;
+    const Eigen::Vector3d p = m * head.mesh.positions[i].cast<double>();
+    const auto u = static_cast<int>(std::lround(k.fx * p.x() / p.z() + k.cx));
+    const auto v = static_cast<int>(std::lround(k.fy * p.y() / p.z() + k.cy));
+    if (u < 0 || v < 0 || u >= f.width || v >= f.height) continue;
+    const double d = f.at(u, v) * 1e-3;
+    if (d == 0.0 || std::abs(d - p.z()) > 0.004) continue;
+    const Eigen::Vector3d q = to_colour * p;
+    const auto x = static_cast<int>(std::lround(kc.fx * q.x() / q.z() + kc.cx));
+    const auto y = static_cast<int>(std::lround(kc.fy * q.y() / q.z() + kc.cy));
+    if (x < 0 || y < 0 || x >= cam.width || y >= cam.height) continue;
+    const std::size_t at = 3 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(cam.width) +
+                                static_cast<std::size_t>(x));
+    const core::Rgb8 seen{f.colour.rgb[at], f.colour.rgb[at + 1], f.colour.rgb[at + 2]};
+    errors.push_back(core::delta_e76(seen, head.colours[i]));
+  }
+  EXPECT_GT(errors.size(), 300u) << "frame " << f.index;
+  if (errors.empty()) return 1e9;
+  std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2),
+                   errors.end());
+  return errors[errors.size() / 2];
+}
+
+TEST(ColourCapture, AHeadsFeaturesLandOnTheirOwnColourThroughTheCalibration) {
+  const VirtualKinectSettings s = colour_settings();
+  const fs::path path = temp_dir() / "registered.oni";
+  (void)record_virtual_kinect(s, path, 4);
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), 4u);
+  const auto source = open_depth_source("oni", DepthSourceOptions{path.string()});
+  const ColourCamera cam = *source->info().colour;
+  const Eigen::Isometry3d right = depth_to_colour(cam);
+  Eigen::Isometry3d mirrored = right;  // the colour camera on the other side of the IR camera
+  mirrored.translation() = -right.translation();
+  for (const DepthFrame& f : frames) {
+    const double registered = median_feature_error(s, f, cam, right);
+    // Noise, JPEG, the drift of exposure and white balance, the 8 ms the head turns on by.
+    EXPECT_LT(registered, 8.0) << "frame " << f.index;
+    EXPECT_GT(median_feature_error(s, f, cam, mirrored), 2.0 * registered) << "frame " << f.index;
+  }
+}
+
+TEST(ColourCapture, ADepthOnlyRecordingSaysSo) {
+  VirtualKinectSettings s = colour_settings();
+  s.colour = false;
+  const fs::path path = temp_dir() / "depth-only.oni";
+  const RecordingReport r = record_virtual_kinect(s, path, 2);
+  EXPECT_EQ(r.colour_frames, 0);
+  const auto source = open_depth_source("oni", DepthSourceOptions{path.string()});
+  EXPECT_FALSE(source->info().colour.has_value());
+  for (const DepthFrame& f : read_all(path)) {
+    EXPECT_EQ(f.colour_status, ColourStatus::kNoStream);
+    EXPECT_EQ(f.colour.width, 0);
+  }
+}
+
+TEST(ColourCapture, ACorruptColourFrameIsLeftOutAndItsDepthKept) {
+  const VirtualKinectSettings s = colour_settings();
+  const fs::path path = temp_dir() / "corrupt-frame.oni";
+  (void)record_virtual_kinect(s, path, 4);
+  const std::vector<DepthFrame> clean = read_all(path);
+  const oni::Recording rec = oni::scan(path);
+  ASSERT_TRUE(rec.colour.has_value());
+  const oni::FrameRecord& bad = rec.colour->frames[2];
+  {
+    std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(static_cast<std::streamoff>(bad.payload_offset));
+    const std::vector<char> junk(bad.payload_size / 2, '\x5a');
+    f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), 4u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_EQ(frames[k].depth_mm, clean[k].depth_mm) << "frame " << k;
+    if (k == 2) {
+      EXPECT_EQ(frames[k].colour_status, ColourStatus::kCorrupt);
+      EXPECT_NE(frames[k].colour_problem.find("colour frame 2"), std::string::npos)
+          << frames[k].colour_problem;
+      EXPECT_EQ(frames[k].colour.width, 0);
+    } else {
+      EXPECT_EQ(frames[k].colour_status, ColourStatus::kPaired) << "frame " << k;
+      EXPECT_EQ(frames[k].colour.rgb, clean[k].colour.rgb) << "frame " << k;
+    }
+  }
+}
+
+// Sets the timestamp of the NEW_DATA record whose payload starts at `payload_offset` (its fields
+// begin with the u64 timestamp, right after the 28-byte record header).
+void set_timestamp(const fs::path& path, std::uint64_t payload_offset, std::uint64_t timestamp) {
+  std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+  std::vector<char> before(64);
+  f.seekg(static_cast<std::streamoff>(payload_offset - before.size()));
+  f.read(before.data(), static_cast<std::streamsize>(before.size()));
+  const std::string text(before.begin(), before.end());
+  const std::size_t magic = text.rfind(std::string("NIR\0", 4));
+  ASSERT_NE(magic, std::string::npos);
+  f.seekp(static_cast<std::streamoff>(payload_offset - before.size() + magic + 28));
+  f.write(reinterpret_cast<const char*>(&timestamp), sizeof(timestamp));
+}
+
+TEST(ColourCapture, ColourFramesOutOfStepArePairedByTimeOrLeftOut) {
+  const VirtualKinectSettings s = colour_settings();
+  const fs::path path = temp_dir() / "out-of-step.oni";
+  (void)record_virtual_kinect(s, path, 4);
+  const oni::Recording rec = oni::scan(path);
+  ASSERT_TRUE(rec.colour.has_value());
+  // Colour frames 2 and 3 taken 40 ms late: 0, 33, 107, 140 ms against depth at 0, 33, 67, 100.
+  for (std::size_t k = 2; k < 4; ++k) {
+    set_timestamp(path, rec.colour->frames[k].payload_offset,
+                  rec.colour->frames[k].timestamp_us + 40000);
+  }
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), 4u);
+  EXPECT_EQ(frames[0].colour.index, 0);
+  EXPECT_EQ(frames[1].colour.index, 1);
+  EXPECT_EQ(frames[2].colour_status, ColourStatus::kMissing);  // 33 ms from either neighbour
+  EXPECT_EQ(frames[3].colour_status, ColourStatus::kPaired);
+  EXPECT_EQ(frames[3].colour.index, 2);  // 7 ms away
+}
+
+}  // namespace
+}  // namespace booth::device
