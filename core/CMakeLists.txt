@@ -44,6 +44,7 @@ add_library(booth_core
   src/colour/paint.cpp
   src/recon/recon.cpp
   src/recon/marching_cubes.cpp
+  src/recon/colour_volume.cpp
   src/lod/lod.cpp
   src/lod/gltf_writer.cpp
   src/lod/library.cpp

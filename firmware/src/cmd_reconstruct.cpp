@@ -22,6 +22,7 @@
 #include "booth/config/booth_config.hpp"
 #include "booth/config/config_error.hpp"
 #include "booth/config/errors.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/recon.hpp"
 #include "booth/core/simplify.hpp"
@@ -45,6 +46,8 @@ struct ReconstructOptions {
   double voxel_mm = 0.0;
   int resolution = 0;
   bool no_turntable = false;
+  bool no_colour = false;
+  std::string colour_fusion = "weighted";
   double axis_estimation_deg = core::ReconSettings{}.axis_estimation_deg;
   double turn_sigma_deg = core::ReconSettings{}.prior_sigma_turn_deg;
 };
@@ -152,6 +155,7 @@ core::ReconSettings load_recon_settings(const ReconstructOptions& o) {
   const config::BoothConfig cfg = load_settings(o.config_file, o.overrides);
   core::ReconSettings rs;
   apply_recon_config(cfg.recon, rs);
+  rs.memory_budget_bytes = static_cast<std::size_t>(cfg.memory.budget_mb) << 20;  // as boothd's
   if (o.voxel_mm > 0.0) rs.voxel_size_m = o.voxel_mm * 1e-3;
   if (o.resolution > 0) rs.volume_resolution = o.resolution;
   if (o.threads > 0) rs.threads = o.threads;
@@ -176,6 +180,81 @@ nlohmann::json crop_json(const core::ReconSettings& s) {
           {"far_m", s.max_depth_m}};
 }
 
+// How the recording's frames came with colour (device::ColourStatus), for the report.
+struct ColourFrameCounts {
+  std::int64_t paired = 0, missing = 0, corrupt = 0;
+  std::string first_problem;
+  void add(const device::DepthFrame& f) {
+    switch (f.colour_status) {
+      case device::ColourStatus::kNoStream:
+        return;
+      case device::ColourStatus::kPaired:
+        ++paired;
+        return;
+      case device::ColourStatus::kMissing:
+        ++missing;
+        return;
+      case device::ColourStatus::kCorrupt:
+        if (corrupt++ == 0) first_problem = f.colour_problem;
+        return;
+    }
+  }
+};
+
+// Writes the mesh with its colours when it has them and OUT is a PLY; true when it did.
+bool write_reconstruction(const std::string& out, const core::TriMesh& mesh,
+                          const core::VertexColours& colours) {
+  if (colours.empty()) {
+    core::write_mesh(out, mesh);
+    return false;
+  }
+  if (std::filesystem::path(out).extension() != ".ply") {
+    spdlog::warn("{}: only a .ply keeps the reconstruction's colours; written without them", out);
+    core::write_mesh(out, mesh);
+    return false;
+  }
+  core::write_coloured_mesh(out, mesh, colours);
+  return true;
+}
+
+// One line on the colour: fused from how many frames, or why the mesh is grey.
+std::string colour_summary(const core::ReconSettings& rs, bool has_stream, bool no_colour,
+                           const ColourFrameCounts& c, const core::ReconReport& rep,
+                           bool coloured) {
+  if (!has_stream) return "none: the recording has no colour stream (the mesh is grey)";
+  if (no_colour) return "not fused (--no-colour)";
+  std::string text = fmt::format(
+      "fused from {} frames ({}); left out: {} of the recording's frames without a "
+      "colour frame near them in time, {} with a corrupt one, {} blurred; {} colour bricks "
+      "({:.1f} MiB){}",
+      rep.colour_frames,
+      rs.colour_fusion == core::ColourFusion::kPlain ? "plain averaging"
+                                                     : "weighted, exposure matched",
+      c.missing, c.corrupt, rep.colour_blurred_frames, rep.colour_bricks,
+      static_cast<double>(rep.colour_bytes) / (1 << 20),
+      rep.colour_bricks_dropped > 0
+          ? fmt::format(", {} bricks found no room (colour_max_bricks)", rep.colour_bricks_dropped)
+          : "");
+  if (!c.first_problem.empty()) text += "; first corrupt: " + c.first_problem;
+  if (!coloured) text += "; not written (OUT is not a .ply, or nothing was fused)";
+  return text;
+}
+
+nlohmann::json colour_json(const core::ReconSettings& rs, const ColourFrameCounts& c,
+                           const core::ReconReport& rep, bool coloured, const std::string& text) {
+  return {{"fused", rs.fuse_colour},
+          {"written", coloured},
+          {"summary", text},
+          {"frames_fused", rep.colour_frames},
+          {"frames_paired", c.paired},
+          {"frames_missing", c.missing},
+          {"frames_corrupt", c.corrupt},
+          {"frames_blurred", rep.colour_blurred_frames},
+          {"bricks", rep.colour_bricks},
+          {"bricks_dropped", rep.colour_bricks_dropped},
+          {"bytes", rep.colour_bytes}};
+}
+
 void run_reconstruct(const ReconstructOptions& o) {
   check_outputs({o.in, o.gt_poses, o.gt_mesh, o.config_file},
                 {{"OUT", o.out, mesh_extensions()}, {"--report", o.report, kJsonExtension}});
@@ -191,13 +270,19 @@ void run_reconstruct(const ReconstructOptions& o) {
   rs.turntable = !o.no_turntable;
   rs.axis_estimation_deg = o.axis_estimation_deg;
   rs.prior_sigma_turn_deg = o.turn_sigma_deg;
+  const std::optional<device::ColourCamera>& colour_camera = source->info().colour;
+  rs.fuse_colour = colour_camera.has_value() && !o.no_colour;
+  rs.colour_fusion =
+      o.colour_fusion == "plain" ? core::ColourFusion::kPlain : core::ColourFusion::kWeighted;
   core::Reconstructor recon(rs);
 
   device::DepthFrame frame;
   core::DepthImage image;
   std::int64_t losses_in_row = 0, max_losses_in_row = 0;
+  ColourFrameCounts colour_counts;
   while (next_recorded_frame(*source, frame) == device::FrameStatus::kFrame) {
-    to_depth_image(frame, image);
+    colour_counts.add(frame);
+    to_depth_image(frame, image, rs.fuse_colour ? &*colour_camera : nullptr);
     const core::FrameResult r = recon.add_frame(image);
     losses_in_row = r.tracked ? 0 : losses_in_row + 1;
     max_losses_in_row = std::max(max_losses_in_row, losses_in_row);
@@ -215,7 +300,8 @@ void run_reconstruct(const ReconstructOptions& o) {
         o.in, crop_text(rs));
     throw CLI::RuntimeError(kExitTarget);
   }
-  core::write_mesh(o.out, mesh);
+  const core::VertexColours colours = recon.extract_colours(mesh);
+  const bool coloured = write_reconstruction(o.out, mesh, colours);
   const core::ReconReport rep = recon.report();
   std::printf(
       "%s: %lld frames, %lld tracked (%lld losses), %.1f fps, turn %.1f deg, volume %.1f MiB; "
@@ -225,6 +311,9 @@ void run_reconstruct(const ReconstructOptions& o) {
       static_cast<double>(rep.volume_bytes) / (1 << 20), o.out.c_str(), mesh.vertex_count(),
       mesh.face_count());
   std::printf("crop: %s\n", crop_text(rs).c_str());
+  const std::string colour_text =
+      colour_summary(rs, colour_camera.has_value(), o.no_colour, colour_counts, rep, coloured);
+  std::printf("colour: %s\n", colour_text.c_str());
   nlohmann::json j = {
       {"input", o.in},
       {"output", o.out},
@@ -253,6 +342,7 @@ void run_reconstruct(const ReconstructOptions& o) {
       {"vertices", mesh.vertex_count()},
       {"faces", mesh.face_count()},
       {"peak_rss_mb", peak_rss_mb()},
+      {"colour", colour_json(rs, colour_counts, rep, coloured, colour_text)},
   };
   if (!truth.empty()) {
     const core::TrajectoryError e = core::trajectory_error(recon.poses(), truth);
@@ -276,9 +366,21 @@ void run_reconstruct(const ReconstructOptions& o) {
   }
   j["camera_to_reference"] = std::move(poses);
   if (!o.gt_mesh.empty()) {
-    j["surface_error"] = surface_error_json(mesh, core::read_mesh(o.gt_mesh));
+    const core::ColouredMesh gt = core::read_coloured_mesh(o.gt_mesh);
+    j["surface_error"] = surface_error_json(mesh, gt.mesh);
     std::printf("surface error (reconstruction to ground truth): %s\n",
                 j["surface_error"].dump().c_str());
+    if (!colours.empty() && !gt.colours.empty()) {
+      const core::ColourError e = core::colour_error(mesh, colours, gt.mesh, gt.colours);
+      j["colour_error"] = {{"vertices", e.vertices},
+                           {"median_de76", e.median},
+                           {"p90_de76", e.p90},
+                           {"mean_de76", e.mean}};
+      std::printf(
+          "colour error (CIELAB dE76 at each vertex, against the ground truth's colour at "
+          "the closest point): median %.2f, 90th percentile %.2f, mean %.2f\n",
+          e.median, e.p90, e.mean);
+    }
   }
   if (!o.report.empty()) write_json_report(o.report, j);
 }
@@ -296,6 +398,13 @@ void add_reconstruct_command(CLI::App& app) {
   cmd->add_option("IN", o->in, "depth recording (.oni)")->required();
   cmd->add_option("OUT", o->out, "mesh to write (.ply, .obj, .off)")->required();
   cmd->add_option("--report", o->report, "write a JSON report here");
+  cmd->add_flag("--no-colour", o->no_colour,
+                "do not fuse the recording's colour stream (the mesh is grey)");
+  cmd->add_option("--colour-fusion", o->colour_fusion,
+                  "weighted (views by their angle to the surface, each frame's exposure and white "
+                  "balance matched) or plain (every view alike: the benchmark's reference)")
+      ->check(CLI::IsMember({"weighted", "plain"}))
+      ->capture_default_str();
   cmd->add_option("--ground-truth-poses", o->gt_poses,
                   "true camera poses (GT.poses.json from booth synth): adds the trajectory error");
   cmd->add_option("--ground-truth-mesh", o->gt_mesh,

@@ -131,8 +131,9 @@ device::VirtualKinectSettings scene(const fs::path& dir, int width, double degre
 }
 
 core::DepthImage to_image(const device::DepthFrame& f) {
-  return {f.width,         f.height,        f.depth_mm,      f.intrinsics.fx,
-          f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy, f.timestamp_us};
+  return {f.width,         f.height,        f.depth_mm,
+          f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx,
+          f.intrinsics.cy, f.timestamp_us,  {}};
 }
 
 // Surface error of a mesh (area samples) or, without faces, of its points.

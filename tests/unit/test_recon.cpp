@@ -270,8 +270,9 @@ HeadRun head_run(int width, std::int64_t frames, const ReconSettings& settings =
   device::DepthFrame f;
   std::vector<Eigen::Isometry3d>& truth = run.truth;
   while (source->next_frame(f, std::chrono::milliseconds(1000)) == device::FrameStatus::kFrame) {
-    DepthImage img{f.width,         f.height,        f.depth_mm,      f.intrinsics.fx,
-                   f.intrinsics.fy, f.intrinsics.cx, f.intrinsics.cy, f.timestamp_us};
+    DepthImage img{f.width,         f.height,        f.depth_mm,
+                   f.intrinsics.fx, f.intrinsics.fy, f.intrinsics.cx,
+                   f.intrinsics.cy, f.timestamp_us,  {}};
     const FrameResult result = r.add_frame(img);
     run.lost += result.tracked ? 0 : 1;
     if (result.loop_closed) run.closed_at = f.index;

@@ -122,4 +122,26 @@ void write_coloured_mesh(const std::filesystem::path& path, const TriMesh& mesh,
   write_mesh(path, mesh, w);
 }
 
+ColourError colour_error(const TriMesh& mesh, const VertexColours& colours, const TriMesh& truth,
+                         const VertexColours& truth_colours) {
+  if (colours.size() != mesh.positions.size() || truth_colours.size() != truth.positions.size()) {
+    throw std::invalid_argument("colour_error: not one colour per vertex");
+  }
+  const VertexColours expected = transfer_colours(truth, truth_colours, mesh);
+  std::vector<double> d(colours.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    d[i] = delta_e76(colours[i], expected[i]);
+    sum += d[i];
+  }
+  ColourError e;
+  e.vertices = d.size();
+  if (d.empty()) return e;
+  e.mean = sum / static_cast<double>(d.size());
+  std::sort(d.begin(), d.end());
+  e.median = d[d.size() / 2];
+  e.p90 = d[std::min(d.size() - 1, d.size() * 9 / 10)];
+  return e;
+}
+
 }  // namespace booth::core

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "booth/core/simplify.hpp"  // MemoryBudgetError
+#include "recon/colour_volume.hpp"
 #include "recon/volume.hpp"
 
 namespace booth::core {
@@ -163,6 +164,28 @@ void validate(const ReconSettings& s) {
           "keyframe_track_deg = " + std::to_string(s.keyframe_track_deg) + ": must be in [0, 360)");
   require(s.threads >= 1 && s.threads <= 64,
           "threads = " + std::to_string(s.threads) + ": must be in [1, 64]");
+  require(s.colour_max_bricks >= 0,
+          "colour_max_bricks = " + std::to_string(s.colour_max_bricks) + ": must be >= 0");
+  require(
+      s.colour_max_angle_deg > 0 && s.colour_max_angle_deg < 90,
+      "colour_max_angle_deg = " + std::to_string(s.colour_max_angle_deg) + ": must be in (0, 90)");
+  require(s.colour_blur_ratio >= 0 && s.colour_blur_ratio < 1,
+          "colour_blur_ratio = " + std::to_string(s.colour_blur_ratio) + ": must be in [0, 1)");
+}
+
+int bricks_per_side(const ReconSettings& s) {
+  return (s.volume_resolution + kBrick - 1) / kBrick;
+}
+
+// The colour volume's coloured bricks: colour_max_bricks, or a quarter of the volume's.
+int colour_bricks(const ReconSettings& s) {
+  const int nb = bricks_per_side(s);
+  return s.colour_max_bricks > 0 ? s.colour_max_bricks : std::max(1, nb * nb * nb / 4);
+}
+
+// The colour volume's bytes; 0 without fuse_colour.
+std::size_t colour_bytes(const ReconSettings& s) {
+  return s.fuse_colour ? recon_parts::ColourVolume::bytes(bricks_per_side(s), colour_bricks(s)) : 0;
 }
 
 std::size_t volume_bytes(const ReconSettings& s) {
@@ -188,6 +211,7 @@ struct Reconstructor::Impl {
   std::vector<std::uint8_t> brick_seen;   // ever integrated
   std::vector<std::uint8_t> brick_touch;  // this frame
   std::vector<std::uint32_t> brick_list;
+  std::unique_ptr<recon_parts::ColourVolume> colour;  // fuse_colour only
 
   // Per-frame buffers, sized at the first frame.
   Camera full, track;
@@ -213,11 +237,12 @@ struct Reconstructor::Impl {
 
   explicit Impl(const ReconSettings& settings) : s(settings) {
     validate(s);
-    const std::size_t vb = volume_bytes(s);
+    const std::size_t vb = volume_bytes(s) + colour_bytes(s);
     if (s.memory_budget_bytes != 0 && vb > s.memory_budget_bytes) {
       throw MemoryBudgetError("reconstruction: a " + std::to_string(s.volume_resolution) +
-                              "^3 volume needs " + std::to_string(vb) + " bytes (" +
-                              std::to_string(vb >> 20) + " MiB), over the memory budget of " +
+                              "^3 volume" + (s.fuse_colour ? " with its colour" : "") + " needs " +
+                              std::to_string(vb) + " bytes (" + std::to_string(vb >> 20) +
+                              " MiB), over the memory budget of " +
                               std::to_string(s.memory_budget_bytes) + " bytes (" +
                               std::to_string(s.memory_budget_bytes >> 20) + " MiB)");
     }
@@ -231,9 +256,14 @@ struct Reconstructor::Impl {
     brick_seen.assign(bricks, 0);
     brick_touch.assign(bricks, 0);
     brick_list.reserve(bricks);
+    if (s.fuse_colour) {
+      colour = std::make_unique<recon_parts::ColourVolume>(n, nb, origin, s.voxel_size_m,
+                                                           colour_bricks(s), s);
+      rep.colour_bytes = colour_bytes(s);
+    }
     axis_a = s.axis_direction.normalized();
     axis_c = s.axis_point_m;
-    rep.volume_bytes = vb;
+    rep.volume_bytes = volume_bytes(s);
     rep.volume_resolution = n;
     rep.voxel_size_m = s.voxel_size_m;
   }
@@ -284,7 +314,8 @@ struct Reconstructor::Impl {
 
   static std::size_t memory_bytes_for(const ReconSettings& s, int width, int height) {
     const std::size_t nbs = static_cast<std::size_t>((s.volume_resolution + kBrick - 1) / kBrick);
-    std::size_t b = volume_bytes(s) + nbs * nbs * nbs * (2 + 4);
+    std::size_t b = volume_bytes(s) + colour_bytes(s) + nbs * nbs * nbs * (2 + 4);
+    if (s.fuse_colour) b += static_cast<std::size_t>(width) * height * 4;  // colour's own depth
     const int f = tracking_factor(s, width);
     const std::size_t tp = static_cast<std::size_t>(width / f) * (height / f);
     b += static_cast<std::size_t>(width) * height * 2 + tp * 8;
@@ -749,6 +780,54 @@ struct Reconstructor::Impl {
     });
   }
 
+  // 6b: the frame's colour into the colour volume, over the bricks integrate() touched.
+  void integrate_colour(const DepthImage& f, const Eigen::Isometry3d& pose) {
+    if (!colour) return;
+    recon_parts::DepthView view;
+    view.width = full.width;
+    view.height = full.height;
+    view.fx = full.fx;
+    view.fy = full.fy;
+    view.cx = full.cx;
+    view.cy = full.cy;
+    view.depth_mm = cropped;
+    view.normal_factor = factor;
+    view.normal_width = track.width;
+    view.normals = source[0].normal;
+    switch (colour->begin_frame(view, f.colour)) {
+      case recon_parts::ColourFrameUse::kNoColour:
+        ++rep.colour_missing_frames;
+        return;
+      case recon_parts::ColourFrameUse::kBlurred:
+        ++rep.colour_blurred_frames;
+        return;
+      case recon_parts::ColourFrameUse::kFused:
+        ++rep.colour_frames;
+        break;
+    }
+    colour->allocate(brick_list);
+    const auto nbricks = static_cast<int>(brick_list.size());
+    std::array<recon_parts::GainSums, kChunks> gains{};
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int ch) {
+      const int b0 = nbricks * ch / kChunks, b1 = nbricks * (ch + 1) / kChunks;
+      for (int bi = b0; bi < b1; ++bi) {
+        gains[static_cast<std::size_t>(ch)] +=
+            colour->measure_brick(brick_list[static_cast<std::size_t>(bi)], pose, s.truncation_m);
+      }
+    });
+    recon_parts::GainSums gain;
+    for (const auto& g : gains) gain += g;  // chunk by chunk, in order: any thread count alike
+    colour->set_gain(gain);
+    parallel_chunks(s.run_parallel, s.threads, kChunks, [&](int ch) {
+      const int b0 = nbricks * ch / kChunks, b1 = nbricks * (ch + 1) / kChunks;
+      for (int bi = b0; bi < b1; ++bi) {
+        colour->integrate_brick(brick_list[static_cast<std::size_t>(bi)], pose, s.truncation_m);
+      }
+    });
+    rep.colour_bricks = colour->used_bricks();
+    rep.colour_bricks_dropped = colour->dropped_bricks();
+  }
+
   // Current prior: the configured or estimated axis.
   [[nodiscard]] Mat6 prior() const {
     if (!s.turntable) return Mat6::Zero();
@@ -865,6 +944,7 @@ struct Reconstructor::Impl {
     const auto t1 = Clock::now();
     if (out.tracked) {
       integrate(out.pose);
+      integrate_colour(f, out.pose);
       out.integrated = true;
       ++rep.integrated_frames;
       ++rep.tracked_frames;
@@ -929,6 +1009,10 @@ FrameResult Reconstructor::add_frame(const DepthImage& frame) {
 
 TriMesh Reconstructor::extract_mesh() const {
   return impl_->extract();
+}
+
+VertexColours Reconstructor::extract_colours(const TriMesh& mesh) const {
+  return impl_->colour ? impl_->colour->sample(mesh) : VertexColours{};
 }
 
 const std::vector<Eigen::Isometry3d>& Reconstructor::poses() const {

@@ -418,7 +418,8 @@ void apply_recon_config(const config::ReconSettings& recon, core::ReconSettings&
   s.threads = recon.threads;
 }
 
-void to_depth_image(const device::DepthFrame& f, core::DepthImage& img) {
+void to_depth_image(const device::DepthFrame& f, core::DepthImage& img,
+                    const device::ColourCamera* colour) {
   img.width = f.width;
   img.height = f.height;
   img.depth_mm = f.depth_mm;
@@ -427,6 +428,24 @@ void to_depth_image(const device::DepthFrame& f, core::DepthImage& img) {
   img.cx = f.intrinsics.cx;
   img.cy = f.intrinsics.cy;
   img.timestamp_us = f.timestamp_us;
+  core::ColourImage& c = img.colour;
+  if (colour == nullptr || f.colour_status != device::ColourStatus::kPaired) {
+    c.rgb.clear();
+    c.width = 0;
+    c.height = 0;
+    return;
+  }
+  c.width = f.colour.width;
+  c.height = f.colour.height;
+  c.rgb = f.colour.rgb;
+  c.fx = colour->intrinsics.fx;
+  c.fy = colour->intrinsics.fy;
+  c.cx = colour->intrinsics.cx;
+  c.cy = colour->intrinsics.cy;
+  c.depth_to_colour.linear() =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(colour->rotation.data());
+  c.depth_to_colour.translation() =
+      Eigen::Vector3d(colour->translation[0], colour->translation[1], colour->translation[2]);
 }
 
 bool integrate_recording(device::DepthSource& source, core::Reconstructor& recon,

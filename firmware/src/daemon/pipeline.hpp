@@ -36,9 +36,11 @@ namespace booth::firmware {
 
 class LiveReconstruction;  // live_recon.hpp
 
-// Copies a camera's frame into the reconstruction's input, reusing `image`'s buffer (no
-// allocation once it has the frame's size).
-void to_depth_image(const device::DepthFrame& frame, core::DepthImage& image);
+// Copies a camera's frame into the reconstruction's input, reusing `image`'s buffers (no
+// allocation once they have the frame's size); with the source's colour camera given, the
+// frame's colour image when it came with one (DepthFrame::colour_status kPaired), else none.
+void to_depth_image(const device::DepthFrame& frame, core::DepthImage& image,
+                    const device::ColourCamera* colour = nullptr);
 
 // The booth's [recon] settings into the reconstruction's: the voxel size (recon.voxel_mm), the
 // volume's resolution (recon.volume_m / recon.voxel_mm, rounded), the subject crop (a vertical

@@ -63,4 +63,16 @@ void write_coloured_mesh(const std::filesystem::path& path, const TriMesh& mesh,
 [[nodiscard]] VertexColours transfer_colours(const TriMesh& source, const VertexColours& colours,
                                              const TriMesh& target);
 
+// The colour error of a coloured mesh against a coloured truth (issue 17's target): dE76 at
+// each vertex of `mesh` between its colour and the truth's at the closest point of `truth`
+// (transfer_colours). Preconditions: one colour per vertex of each mesh; truth has a face.
+struct ColourError {
+  std::size_t vertices = 0;
+  double median = 0.0;
+  double p90 = 0.0;
+  double mean = 0.0;
+};
+[[nodiscard]] ColourError colour_error(const TriMesh& mesh, const VertexColours& colours,
+                                       const TriMesh& truth, const VertexColours& truth_colours);
+
 }  // namespace booth::core

@@ -57,6 +57,16 @@
 //     weighted average, weight capped at max_weight) into a dense volume allocated once in the
 //     constructor. Only 8^3-voxel bricks that the frame's surface band touches are visited.
 //
+// Colour (fuse_colour): each integrated frame's colour image, when it has one and it is not
+// blurred (its sharpness against the recent frames'), is fused into a sparse colour volume
+// beside the TSDF: the bricks the frame touches get colour slots from a pool of
+// colour_max_bricks, and each voxel within half the truncation of the frame's surface takes the
+// colour where the calibration (depth_to_colour, the colour intrinsics) puts it in the colour
+// image (bilinear), if the colour camera sees that point (its own depth, splatted from the
+// frame's, within 1 cm) and the view is no more oblique than colour_max_angle_deg: a running
+// weighted average (8-bit colour, 8-bit weight) as colour_fusion says. extract_colours
+// samples it trilinearly at the vertices.
+//
 // extract_mesh: marching cubes in its tetrahedral form (every cube cut into six tetrahedra around
 // its main diagonal, Kuhn triangulation): no case table, no ambiguous cases, a watertight mesh
 // wherever the volume is observed; vertices on the lattice edges are shared (welded), triangles
@@ -87,9 +97,25 @@
 #include <string>
 #include <vector>
 
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 
 namespace booth::core {
+
+// The colour image taken with a depth image: width x height RGB888 (R, G, B bytes a pixel,
+// row-major from the top-left; rgb empty: the frame has no colour), the colour camera's pinhole
+// intrinsics (the convention of the depth image below), and where it sits:
+// p_colour = depth_to_colour * p_depth (metres).
+struct ColourImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;
+  double fx = 0.0;
+  double fy = 0.0;
+  double cx = 0.0;
+  double cy = 0.0;
+  Eigen::Isometry3d depth_to_colour = Eigen::Isometry3d::Identity();
+};
 
 // One depth image, core's own (firmware copies device::DepthFrame into it). depth_mm is width *
 // height values, row-major from the top-left, millimetres, 0 = no measurement. Pixel (u, v) with
@@ -103,6 +129,15 @@ struct DepthImage {
   double cx = 0.0;
   double cy = 0.0;
   std::int64_t timestamp_us = 0;
+  ColourImage colour;  // fused when ReconSettings::fuse_colour (below)
+};
+
+enum class ColourFusion {
+  // Each view weighted by its angle to the surface (full to 60 degrees, falling to 0 at 90), and
+  // each frame's exposure and white balance matched to the volume's (its per-channel gain against
+  // the voxels already settled), the scan's mean gain restored at the end.
+  kWeighted,
+  kPlain,  // every view alike, no exposure or white-balance correction: plain per-voxel averaging
 };
 
 enum class CropShape {
@@ -174,6 +209,16 @@ struct ReconSettings {
   // growing with every few starts (docs/findings.md, "Measured in the headers before").
   using ParallelRunner = std::function<void(int n, const std::function<void(int)>& job)>;
   ParallelRunner run_parallel = {};
+
+  // Colour (see "Colour" above). Off: frames' colour images are ignored and nothing is allocated
+  // for them; on, the colour volume counts in memory_bytes and the budget.
+  bool fuse_colour = false;
+  int colour_max_bricks = 0;  // coloured bricks (2 KiB each); 0 = a quarter of the volume's bricks
+  ColourFusion colour_fusion = ColourFusion::kWeighted;
+  double colour_max_angle_deg = 75.0;  // views more oblique to the surface are not used
+  // A frame whose sharpness (mean |Laplacian| of its grey image over the subject) is below this
+  // fraction of the median of the last 15 frames' is left out as blurred; 0 = none left out.
+  double colour_blur_ratio = 0.6;
 };
 
 struct FrameResult {
@@ -205,6 +250,15 @@ struct ReconReport {
   bool loop_closed = false;
   double loop_drift_deg = 0.0;  // turn-angle drift found at loop closure
   std::string note;             // why the axis estimate was rejected, etc.
+  // Colour (fuse_colour): frames whose colour was fused, integrated frames that came without
+  // colour, and those left out as blurred; the colour volume's bricks in use, those the pool
+  // had no room for, and its bytes.
+  std::int64_t colour_frames = 0;
+  std::int64_t colour_missing_frames = 0;
+  std::int64_t colour_blurred_frames = 0;
+  int colour_bricks = 0;
+  std::int64_t colour_bricks_dropped = 0;
+  std::size_t colour_bytes = 0;
 };
 
 class Reconstructor {
@@ -226,6 +280,10 @@ class Reconstructor {
 
   // The surface (TSDF zero level) as a mesh in the reference frame, metres. O(voxels).
   [[nodiscard]] TriMesh extract_mesh() const;
+
+  // The fused colour at each vertex of `mesh` (extract_mesh's, or any mesh in the reference
+  // frame): empty when no colour was fused. O(V).
+  [[nodiscard]] VertexColours extract_colours(const TriMesh& mesh) const;
 
   // Poses of every frame so far (camera to reference), loop-closure corrected.
   [[nodiscard]] const std::vector<Eigen::Isometry3d>& poses() const;
