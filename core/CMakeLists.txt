@@ -37,6 +37,7 @@ add_library(booth_core
   src/avatar/fusion/overlay.cpp
   src/avatar/fusion_zipper.cpp
   src/avatar/assemble.cpp
+  src/avatar/avatar_colour.cpp
   src/rig/skin.cpp
   src/rig/makehuman.cpp
   src/rig/animation.cpp

@@ -383,6 +383,9 @@ const std::vector<Field>& fields() {
       int_field(
           "recon", "threads", [](BoothConfig& c) -> int& { return c.recon.threads; }, 1, 16,
           "threads for tracking and integration"),
+      bool_field(
+          "recon", "colour", [](BoothConfig& c) -> bool& { return c.recon.colour; },
+          "fuse the camera's colour stream into the avatar (13 MiB more at 240^3)"),
       // pipeline
       path_field(
           "pipeline", "mask_preset",

@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "booth/config/body_template.hpp"
+#include "booth/core/avatar.hpp"
 #include "booth/core/colour.hpp"
 #include "booth/core/head_frame.hpp"
 #include "booth/core/mesh_io.hpp"
@@ -195,6 +197,83 @@ TEST(PaintHead, AnUnknownPaletteNamesTheChoices) {
     EXPECT_STREQ(e.what(), "no palette \"green\" (the choices: light, medium, dark)");
   }
   EXPECT_EQ(head_palettes().front().name, "light");
+}
+
+}  // namespace
+}  // namespace booth::core
+
+namespace booth::core {
+namespace {
+
+LoadedTemplate female_body() {
+  const fs::path bodies = fs::path(BOOTH_TEST_DATA_DIR) / ".." / ".." / "config" / "bodies";
+  return load_template(config::load_body_template(bodies / "female" / "female.toml"));
+}
+
+// The painted head through the avatar chain as boothd runs it (kHeadFrame, oriented).
+TEST(AvatarColour, TheHeadKeepsItsColoursAndTheBodyTakesTheNecksSkinTone) {
+  const PaintedIgea& p = igea();
+  AvatarParams params;
+  params.neck = NeckCut::kHeadFrame;
+  params.orient_by_head_frame = true;
+  params.head_frame.up_hint = Vec3d::UnitY();  // the bundled head is in the booth's frame
+  params.head_frame.viewpoint = Vec3d(0.0, 0.0, 10.0);
+  PreparedHead head = prepare_avatar_head(p.mesh, params, p.dark.colours);
+  ASSERT_EQ(head.colours.size(), head.mesh.vertex_count());
+  const LoadedTemplate body = female_body();
+  const Avatar avatar = fuse_avatar_head(head, body, params);
+  ASSERT_EQ(avatar.colours.size(), avatar.mesh.vertex_count());
+  ASSERT_TRUE(avatar.report.skin_tone.has_value());
+  // Measured on the neck, where the painting is skin.
+  EXPECT_LT(delta_e76(*avatar.report.skin_tone, head_palette("dark").skin), 6.0);
+  // The body away from the seam is the skin tone; the head above it keeps its painting.
+  const AlignReport& a = avatar.report.align;
+  const double neck_y = body.measured.centroid.y();  // the template's neck hole
+  std::size_t body_far = 0, body_tone = 0;
+  std::vector<double> head_errors;
+  TriMesh aligned = head.mesh;
+  for (Vec3f& q : aligned.positions) {
+    q = (a.scale * (a.rotation * q.cast<double>()) + a.translation).cast<float>();
+  }
+  const VertexColours expected = transfer_colours(aligned, head.colours, avatar.mesh);
+  for (std::size_t v = 0; v < avatar.mesh.vertex_count(); ++v) {
+    const double y = avatar.mesh.positions[v].y();
+    if (y < neck_y - 0.15) {
+      ++body_far;
+      body_tone += avatar.colours[v] == *avatar.report.skin_tone ? 1 : 0;
+    } else if (y > neck_y + 0.06) {
+      head_errors.push_back(delta_e76(avatar.colours[v], expected[v]));
+    }
+  }
+  EXPECT_GT(body_far, 1000u);
+  EXPECT_EQ(body_tone, body_far);
+  ASSERT_GT(head_errors.size(), 1000u);
+  std::sort(head_errors.begin(), head_errors.end());
+  EXPECT_LT(head_errors[head_errors.size() * 99 / 100], 1.0);
+  // Across the seam (within 1 cm of the neck hole: the painting has features above) no edge
+  // jumps in colour.
+  double worst = 0.0;
+  for (const Face& f : avatar.mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t u = f[k], w = f[(k + 1) % 3];
+      if (std::abs(avatar.mesh.positions[u].y() - neck_y) > 0.01) continue;
+      worst = std::max(worst, delta_e76(avatar.colours[u], avatar.colours[w]));
+    }
+  }
+  EXPECT_LT(worst, 6.0);
+}
+
+TEST(AvatarColour, AHeadWithoutColoursMakesAGreyAvatar) {
+  AvatarParams params;
+  params.neck = NeckCut::kHeadFrame;
+  params.orient_by_head_frame = true;
+  params.head_frame.up_hint = Vec3d::UnitY();  // the bundled head is in the booth's frame
+  params.head_frame.viewpoint = Vec3d(0.0, 0.0, 10.0);
+  const Avatar avatar = assemble_avatar(igea().mesh, female_body(), params);
+  EXPECT_TRUE(avatar.colours.empty());
+  EXPECT_FALSE(avatar.report.skin_tone.has_value());
+  EXPECT_THROW((void)prepare_avatar_head(igea().mesh, params, VertexColours(3)),
+               std::invalid_argument);
 }
 
 }  // namespace

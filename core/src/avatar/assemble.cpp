@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "avatar/avatar_colour.hpp"
 #include "booth/core/avatar.hpp"
 #include "booth/core/topology.hpp"
 
@@ -159,7 +160,13 @@ HeadFrame transformed(const HeadFrame& f, double s, const Eigen::Matrix3d& r, co
   return o;
 }
 
-PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params) {
+PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params,
+                                 const VertexColours& colours) {
+  if (!colours.empty() && colours.size() != head.positions.size()) {
+    throw std::invalid_argument("prepare_avatar_head: " + std::to_string(colours.size()) +
+                                " colours for " + std::to_string(head.positions.size()) +
+                                " vertices");
+  }
   PreparedHead out;
   PreparedHeadReport& report = out.report;
   report.head_faces = head.face_count();
@@ -170,6 +177,8 @@ PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params) {
                     ? orient_by_frame(head, report.head_frame->frame, params.head_height_m)
                     : report.head_frame->frame;
   }
+  TriMesh placed;  // the head as given, placed: where the prepared head's colours come from
+  if (!colours.empty()) placed = head;
   if (params.neck == NeckCut::kOwnLoop) {
     out.neck = own_neck_loop(head);
     report.neck_text = "one boundary loop already: used as the neck";
@@ -179,6 +188,7 @@ PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params) {
     out.neck = report.prepare->neck;
   }
   if (params.head_flags) out.flags = params.head_flags(head);
+  if (!colours.empty()) out.colours = transfer_colours(placed, colours, head);
   out.mesh = std::move(head);
   return out;
 }
@@ -271,6 +281,11 @@ Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body, const Ava
   out.report.band_width = params.fusion.band_width;
   out.report.topology = check_topology(out.mesh);
   if (body.rig) out.rig = rig_avatar(out.mesh, body, out.report.rig);
+  if (!head.colours.empty()) {
+    const Rgb8 tone = avatar_parts::neck_skin_tone(head);
+    out.report.skin_tone = tone;
+    out.colours = avatar_parts::colour_avatar(out.mesh, head, body.mesh, tone);
+  }
   return out;
 }
 
@@ -331,6 +346,11 @@ std::vector<std::string> AvatarReport::summary() const {
   out.push_back(fmt::format("result: {} vertices, {} faces; {}", r.output_vertices, r.output_faces,
                             topology.summary()));
   out.push_back(rig_text(rig));
+  if (skin_tone) {
+    out.push_back(fmt::format(
+        "colour: the head's own; the body in the skin tone of the neck, sRGB ({}, {}, {})",
+        skin_tone->r, skin_tone->g, skin_tone->b));
+  }
   return out;
 }
 

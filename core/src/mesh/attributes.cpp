@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "booth/core/attributes.hpp"
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,27 @@ KeptAttributes write_mesh_keeping_attributes(const std::filesystem::path& path, 
   options.columns = columns;
   write_mesh(path, mesh, options);
   return kept;
+}
+
+void write_attributed_mesh(const std::filesystem::path& path, const AttributedMesh& mesh,
+                           bool binary) {
+  const std::size_t n = mesh.mesh.vertex_count();
+  if ((!mesh.skin.empty() && mesh.skin.size() != n) ||
+      (!mesh.colours.empty() && mesh.colours.size() != n)) {
+    throw std::invalid_argument(path.string() + ": write: not one skin and colour per vertex");
+  }
+  std::vector<VertexColumn> columns;
+  if (format_from_path(path) == MeshFormat::kPly) {
+    if (!mesh.skin.empty()) columns = skin_columns(mesh.skin);
+    if (!mesh.colours.empty()) {
+      std::vector<VertexColumn> c = colour_columns(mesh.colours);
+      columns.insert(columns.end(), c.begin(), c.end());
+    }
+  }
+  WriteOptions options;
+  options.binary = binary;
+  options.columns = columns;
+  write_mesh(path, mesh.mesh, options);
 }
 
 }  // namespace booth::core

@@ -47,7 +47,8 @@ LiveReconstruction::~LiveReconstruction() {
   if (thread_.joinable()) thread_.join();
 }
 
-void LiveReconstruction::offer(const device::DepthFrame& frame) {
+void LiveReconstruction::offer(const device::DepthFrame& frame,
+                               const std::optional<device::ColourCamera>& colour) {
   core::DepthImage buffer;
   {
     const std::lock_guard<std::mutex> lock(m_);
@@ -65,7 +66,8 @@ void LiveReconstruction::offer(const device::DepthFrame& frame) {
     buffer = std::move(free_.back());
     free_.pop_back();
   }
-  to_depth_image(frame, buffer);  // outside the lock: the thread integrates meanwhile
+  // Outside the lock: the thread integrates meanwhile.
+  to_depth_image(frame, buffer, colour ? &*colour : nullptr);
   {
     const std::lock_guard<std::mutex> lock(m_);
     queued_.push_back(std::move(buffer));

@@ -23,6 +23,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -55,9 +56,11 @@ class LiveReconstruction {
   LiveReconstruction(const LiveReconstruction&) = delete;
   LiveReconstruction& operator=(const LiveReconstruction&) = delete;
 
-  // From the capture loop: copies the frame into a free buffer for the reconstruction and
-  // returns at once. After the first frame that found none, takes no more.
-  void offer(const device::DepthFrame& frame);
+  // From the capture loop: copies the frame (with its colour image, given the source's colour
+  // camera) into a free buffer for the reconstruction and returns at once. After the first frame
+  // that found none, takes no more.
+  void offer(const device::DepthFrame& frame,
+             const std::optional<device::ColourCamera>& colour = std::nullopt);
 
   // After the capture: waits until every queued frame is integrated, stops the thread and hands
   // the reconstruction over. Once only. While it waits, `integrated` (may be empty) hears the

@@ -24,6 +24,7 @@
 #include "booth/config/errors.hpp"
 #include "booth/config/lod_ladder.hpp"
 #include "booth/config/mask_file.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/avatar.hpp"
 #include "booth/core/clean.hpp"
 #include "booth/core/cut.hpp"
@@ -66,6 +67,7 @@ core::ReconSettings recon_settings(const config::BoothConfig& c) {
   core::ReconSettings s;
   apply_recon_config(c.recon, s);
   s.memory_budget_bytes = budget_bytes(c);
+  s.fuse_colour = c.recon.colour;
   // The process's workers, started once (workers.hpp says why).
   static Workers workers;
   s.run_parallel = [](int n, const std::function<void(int)>& job) { workers.run(n, job); };
@@ -160,6 +162,22 @@ void write_json_atomically(const fs::path& path, const nlohmann::json& j) {
 
 // --- the steps -------------------------------------------------------------------------------
 
+// The reconstruction's colour, in the job's log: fused from how many frames, or why it is grey.
+void log_colour(const core::ReconReport& r, bool coloured) {
+  if (coloured) {
+    spdlog::info(
+        "pipeline: colour fused from {} frames; left out {} without a colour frame, {} blurred",
+        r.colour_frames, r.colour_missing_frames, r.colour_blurred_frames);
+  } else if (r.colour_missing_frames > 0) {
+    spdlog::warn(
+        "pipeline: no colour: none of the {} frames came with a colour frame (the "
+        "avatar is grey)",
+        r.colour_missing_frames);
+  } else {
+    spdlog::info("pipeline: no colour: recon.colour is off (the avatar is grey)");
+  }
+}
+
 std::unique_ptr<device::DepthSource> open_capture(const fs::path& dir) {
   device::DepthSourceOptions o;
   o.uri = (dir / "capture.oni").string();
@@ -223,7 +241,10 @@ void reconstruct(const fs::path& dir, const config::BoothConfig& cfg,
   if (mesh.face_count() == 0) {
     throw PipelineError(ui::ErrorCode::kTrackingLost, "reconstruct: the volume holds no surface");
   }
-  core::write_mesh(dir / "head-raw.ply", mesh);
+  core::AttributedMesh head;
+  head.mesh = mesh;
+  head.colours = recon->extract_colours(mesh);
+  core::write_attributed_mesh(dir / "head-raw.ply", head);
   write_json_atomically(dir / "recon.json", {{"frames", r.frames},
                                              {"tracked_frames", r.tracked_frames},
                                              {"tracking_losses", r.tracking_losses},
@@ -231,13 +252,18 @@ void reconstruct(const fs::path& dir, const config::BoothConfig& cfg,
                                              {"volume_bytes", r.volume_bytes},
                                              {"loop_closed", r.loop_closed},
                                              {"loop_drift_deg", r.loop_drift_deg},
-                                             {"faces", mesh.face_count()}});
+                                             {"faces", mesh.face_count()},
+                                             {"colour_frames", r.colour_frames},
+                                             {"colour_missing_frames", r.colour_missing_frames},
+                                             {"colour_blurred_frames", r.colour_blurred_frames}});
   spdlog::info("pipeline: reconstructed {} frames at {:.1f} fps ({} lost): {} faces", r.frames,
                r.fps, r.tracking_losses, mesh.face_count());
+  log_colour(r, !head.colours.empty());
 }
 
 void clean(const fs::path& dir, const config::BoothConfig& cfg) {
-  core::TriMesh mesh = core::read_mesh(dir / "head-raw.ply");
+  const core::AttributedMesh raw = core::read_attributed_mesh(dir / "head-raw.ply");
+  core::TriMesh mesh = raw.mesh;
   const core::CleanReport r = core::clean(mesh, core::CleanParams{});
   const auto head_faces = static_cast<std::size_t>(cfg.pipeline.head_faces);
   std::size_t simplified = mesh.face_count();
@@ -247,7 +273,7 @@ void clean(const fs::path& dir, const config::BoothConfig& cfg) {
     sp.memory_budget_bytes = budget_bytes(cfg);
     simplified = core::simplify(mesh, sp).output_faces;
   }
-  core::write_mesh(dir / "head.ply", mesh);
+  (void)core::write_mesh_keeping_attributes(dir / "head.ply", mesh, raw);
   spdlog::info("pipeline: cleaned: {} -> {} faces, simplified to {}", r.input_faces, r.output_faces,
                simplified);
 }
@@ -273,9 +299,10 @@ void log_lines(const std::vector<std::string>& info, const std::vector<std::stri
   for (const std::string& line : warnings) spdlog::warn("pipeline: {}", line);
 }
 
-core::PreparedHead prepare_scanned_head(core::TriMesh head, const core::AvatarParams& params) {
+core::PreparedHead prepare_scanned_head(core::TriMesh head, const core::AvatarParams& params,
+                                        const core::VertexColours& colours) {
   try {
-    return core::prepare_avatar_head(std::move(head), params);
+    return core::prepare_avatar_head(std::move(head), params, colours);
   } catch (const core::HeadFrameError& e) {
     throw PipelineError(ui::ErrorCode::kTrackingLost,
                         std::string("head frame: the scan is not a usable head: ") + e.what());
@@ -288,7 +315,8 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg,
   if (up) spdlog::info("pipeline: the up hint is the camera's accelerometer");
   const core::LoadedTemplate body =
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
-  core::PreparedHead head = prepare_scanned_head(core::read_mesh(dir / "head.ply"), params);
+  core::AttributedMesh scanned = core::read_attributed_mesh(dir / "head.ply");
+  core::PreparedHead head = prepare_scanned_head(std::move(scanned.mesh), params, scanned.colours);
   log_lines(head.report.summary(), head.report.warnings());
   const core::Vec3d camera_up = head.report.head_frame->frame.up;
   const core::Avatar avatar = core::fuse_avatar_head(std::move(head), body, params);
@@ -302,13 +330,16 @@ void fuse(const fs::path& dir, const config::BoothConfig& cfg,
   // The rig first, then the avatar that the next steps start from: a rigged avatar.ply always has
   // its rig.json; a static one never has a stale one.
   std::error_code ec;
+  core::AttributedMesh out;
+  out.mesh = avatar.mesh;
+  out.colours = avatar.colours;
   if (avatar.rig) {
     write_json_atomically(dir / "rig.json", rig_json(*avatar.rig));
-    core::write_skinned_mesh(dir / "avatar.ply", avatar.mesh, avatar.rig->skin);
+    out.skin = avatar.rig->skin;
   } else {
     fs::remove(dir / "rig.json", ec);
-    core::write_mesh(dir / "avatar.ply", avatar.mesh);
   }
+  core::write_attributed_mesh(dir / "avatar.ply", out);
   spdlog::info("pipeline: fused: head scale {:.3g}, {} faces", avatar.report.align.scale,
                avatar.mesh.face_count());
 }
@@ -348,14 +379,11 @@ void log_switches(const core::LodSet& set, const config::LodLadder& ladder, bool
 void build_set(const fs::path& dir, const std::string& job_id, const config::BoothConfig& cfg,
                const std::atomic<bool>& cancel, const Progress& progress, ui::Renderer* renderer) {
   std::optional<StoredRig> rig;
-  core::SkinnedMesh skinned;
+  const core::AttributedMesh skinned = core::read_attributed_mesh(dir / "avatar.ply");
   if (fs::exists(dir / "rig.json")) {
     rig = parse_rig_json(dir / "rig.json");
-    skinned = core::read_skinned_mesh(dir / "avatar.ply");
     core::check_skin(skinned.skin, skinned.mesh.vertex_count(), rig->skeleton.size(),
                      (dir / "avatar.ply").string());
-  } else {
-    skinned.mesh = core::read_mesh(dir / "avatar.ply");
   }
   const core::TriMesh& avatar = skinned.mesh;
   const config::MaskFile mask = config::load_mask_file(dir / "masks.toml");
@@ -363,7 +391,8 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
   const config::LodLadder ladder = config::load_lod_ladder(cfg.pipeline.ladder);
   core::LodParams params;
   params.preserve = preserve;
-  params.skin = skinned.skin;
+  if (rig) params.skin = skinned.skin;
+  params.colours = skinned.colours;
   params.memory_budget_bytes = budget_bytes(cfg);
   if (renderer != nullptr) params.switch_similarity = ui::ladder_switch_check(*renderer, ladder);
   if (cancel) throw Cancelled();
@@ -472,7 +501,7 @@ bool integrate_recording(device::DepthSource& source, core::Reconstructor& recon
       if (frame_hash(frame.depth_mm) == (*live)[matched]) ++matched;
       continue;
     }
-    to_depth_image(frame, image);
+    to_depth_image(frame, image, source.info().colour ? &*source.info().colour : nullptr);
     recon.add_frame(image);
     ++added;
     if (progress && total > 0 && frame.index % 10 == 0) {
@@ -582,7 +611,7 @@ CaptureResult capture(const config::BoothConfig& cfg, const fs::path& replay, co
     waits = 0;
     reset = false;
     ++result.frames;
-    if (live != nullptr) live->offer(frame);
+    if (live != nullptr) live->offer(frame, source->info().colour);
     if (camera.preview) camera.preview(frame);
     if (result.frames % 30 == 0)
       progress("capturing",

@@ -10,7 +10,7 @@
 //   [gpio]     backend, chip, button, body_button, leds, active_low, button_bias, debounce_ms,
 //              long_press_ms
 //   [storage]  spool, media_root, library, min_spool_free_mb, formats
-//   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads
+//   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads, colour
 //   [pipeline] mask_preset, body, body_template, bodies, ladder, head_height_m, head_faces,
 //              done_timeout_s, fusion, require_rig
 //   [memory]   budget_mb
@@ -81,6 +81,7 @@ struct ReconSettings {
   double crop_near_m = 0.4;     // ... between these depths in front of the camera
   double crop_far_m = 1.5;
   int threads = 2;
+  bool colour = true;  // fuse the camera's colour stream (when it has one) into the avatar
   bool operator==(const ReconSettings&) const = default;
 };
 

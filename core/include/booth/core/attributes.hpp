@@ -35,4 +35,10 @@ struct KeptAttributes {
 KeptAttributes write_mesh_keeping_attributes(const std::filesystem::path& path, const TriMesh& mesh,
                                              const AttributedMesh& source, bool binary = true);
 
+// Writes `mesh.mesh` with the skin and the colours it carries (each when not empty) as PLY
+// vertex properties; a path that is not .ply gets the mesh alone. Throws std::invalid_argument
+// when a non-empty skin or colours is not one per vertex, MeshIoError as write_mesh does.
+void write_attributed_mesh(const std::filesystem::path& path, const AttributedMesh& mesh,
+                           bool binary = true);
+
 }  // namespace booth::core

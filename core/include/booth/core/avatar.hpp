@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "booth/core/colour.hpp"
 #include "booth/core/fusion.hpp"
 #include "booth/core/head.hpp"
 #include "booth/core/head_frame.hpp"
@@ -74,6 +75,7 @@ struct PreparedHead {
   BoundaryLoop neck;                // that loop
   std::optional<HeadFrame> frame;   // kHeadFrame: the head's frame, in the booth's frame
   std::vector<std::uint8_t> flags;  // params.head_flags of mesh (empty without)
+  VertexColours colours;            // of mesh, when the head came with colours (else empty)
   PreparedHeadReport report;
 };
 
@@ -101,6 +103,8 @@ struct AvatarReport {
   double band_width = 0.0;  // the fusion's band_width (0: bands of band_rings rings)
   TopologyReport topology;  // of the avatar
   AvatarRigReport rig;
+  // A coloured head: the skin tone measured on its neck, which the body takes.
+  std::optional<Rgb8> skin_tone;
   // The second half's lines (head.summary() has the first's): the alignment and the fusion (F1,
   // F2, Fc, the rims, the seam, the result's topology); warnings(): a clamped scale, a fallback,
   // a seam that still self-intersects.
@@ -113,13 +117,19 @@ struct Avatar {
   std::vector<std::uint8_t> flags;  // fuse()'s flags, one per vertex of mesh
   std::optional<HeadFrame> frame;   // kHeadFrame: the head's frame on the avatar
   std::optional<AvatarRig> rig;     // when the template has a rig
+  // One per vertex of mesh when the head came with colours (else empty): the head's own, the
+  // body in the skin tone measured on the neck, the two blended across the seam.
+  VertexColours colours;
   AvatarReport report;
 };
 
 // The first half: places `head` in the booth's frame (orient_by_head_frame), finds its neck and
 // prepares it (cut, other holes filled). Throws HeadFrameError (kHeadFrame: not a usable head),
 // CutError and HoleError (prepare_head), std::invalid_argument for parameters out of range.
-[[nodiscard]] PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params);
+// With `colours` (one per vertex of head), the prepared head carries them (its vertices take the
+// colour of the closest point of the head as given, once placed).
+[[nodiscard]] PreparedHead prepare_avatar_head(TriMesh head, const AvatarParams& params,
+                                               const VertexColours& colours = {});
 
 // The second half: aligns the prepared head onto the template's neck hole and fuses the two.
 // With a rigged template the avatar is rigged too: every vertex takes the skin of the closest
