@@ -9,11 +9,13 @@
 
 #include <OpenNI.h>
 #include <dlfcn.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -78,6 +80,11 @@ Intrinsics intrinsics_from_fov(int width, int height, double hfov, double vfov) 
   return Intrinsics{width / (2.0 * std::tan(hfov / 2.0)), height / (2.0 * std::tan(vfov / 2.0)),
                     width / 2.0, height / 2.0};
 }
+
+// How long a depth frame waits for its colour frame to arrive, at most (twice), and how many of
+// the colour stream's last frames are kept to pick the nearest in time from.
+constexpr int kColourWaitMs = 12;
+constexpr std::size_t kKeptColourFrames = 4;
 
 class Source final : public DepthSource {
  public:
@@ -161,11 +168,16 @@ class Source final : public DepthSource {
     if (stream_.start() != openni::STATUS_OK) {
       throw fail("start depth stream", extended_error());
     }
+    // A live device's colour camera beside it (a file played through OniFile gives its depth
+    // only: the "oni" backend reads its colour).
+    if (!info_.is_recording && device_.hasSensor(openni::SENSOR_COLOR)) start_colour(fail);
     if (!options.record_path.empty()) start_recorder(options.record_path, fail);
   }
 
   ~Source() override {
     frame_.release();
+    recent_colour_.clear();
+    if (colour_started_) colour_.stop();
     // The stream stops first: a live frame arriving on the camera's thread while the Recorder
     // stops and detaches would take OpenNI2's two recorder locks in the order opposite to the
     // detach's (tests/sanitizers/README, "Found (tsan)" 2). A stopped stream delivers nothing.
@@ -186,6 +198,7 @@ class Source final : public DepthSource {
       }
     }
     stream_.destroy();
+    colour_.destroy();
     device_.close();
   }
 
@@ -231,15 +244,131 @@ class Source final : public DepthSource {
                                                  stream_.getVerticalFieldOfView());
     frame.timestamp_us = static_cast<std::int64_t>(frame_.getTimestamp());
     frame.index = delivered_++;
+    pair_colour(frame);
     return FrameStatus::kFrame;
   }
 
  private:
+  // The colour stream: an RGB888 mode of the depth stream's size where the camera has one, else
+  // its current mode; its camera the Kinect v1's, with the intrinsics of its field of view.
+  template <typename Fail>
+  void start_colour(Fail& fail) {
+    if (colour_.create(device_, openni::SENSOR_COLOR) != openni::STATUS_OK) {
+      throw fail("create colour stream", extended_error());
+    }
+    const openni::Array<openni::VideoMode>& modes =
+        colour_.getSensorInfo().getSupportedVideoModes();
+    for (int i = 0; i < modes.getSize(); ++i) {
+      const openni::VideoMode& m = modes[i];
+      if (m.getPixelFormat() == openni::PIXEL_FORMAT_RGB888 && m.getResolutionX() == info_.width &&
+          m.getResolutionY() == info_.height) {
+        (void)colour_.setVideoMode(m);
+        break;
+      }
+    }
+    const openni::VideoMode mode = colour_.getVideoMode();
+    if (mode.getPixelFormat() != openni::PIXEL_FORMAT_RGB888) {
+      spdlog::warn("{}: the colour stream is not RGB888 (pixel format {}): depth only", info_.uri,
+                   static_cast<int>(mode.getPixelFormat()));
+      colour_.destroy();
+      return;
+    }
+    ColourCamera camera = kinect_v1_colour_camera(mode.getResolutionX(), mode.getResolutionY());
+    const double hfov = colour_.getHorizontalFieldOfView();
+    const double vfov = colour_.getVerticalFieldOfView();
+    if (hfov > 0.0 && vfov > 0.0) {
+      camera.intrinsics = intrinsics_from_fov(camera.width, camera.height, hfov, vfov);
+    }
+    if (colour_.start() != openni::STATUS_OK) {
+      throw fail("start colour stream", extended_error());
+    }
+    colour_started_ = true;
+    info_.colour = camera;
+  }
+
+  // Takes every colour frame that has come into the last few kept (the two cameras' frames
+  // arrive on their own threads, either first).
+  void take_colour_frames() {
+    openni::VideoStream* streams[] = {&colour_};
+    int ready = -1;
+    while (openni::OpenNI::waitForAnyStream(streams, 1, &ready, 0) == openni::STATUS_OK) {
+      openni::VideoFrameRef f;
+      if (colour_.readFrame(&f) != openni::STATUS_OK || !f.isValid()) break;
+      recent_colour_.push_back(f);
+      if (recent_colour_.size() > kKeptColourFrames) recent_colour_.pop_front();
+    }
+  }
+
+  // The kept colour frame nearest in time to depth_us within half_period_us; while none is and
+  // the newest is older than the depth frame, waits for the next one, twice at most. Null: none.
+  const openni::VideoFrameRef* nearest_colour(std::int64_t depth_us, std::int64_t half_period_us) {
+    const openni::VideoFrameRef* best = nullptr;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      take_colour_frames();
+      best = nullptr;
+      std::int64_t best_dt = half_period_us + 1;
+      for (const openni::VideoFrameRef& f : recent_colour_) {
+        const std::int64_t dt = std::abs(static_cast<std::int64_t>(f.getTimestamp()) - depth_us);
+        if (dt < best_dt) {
+          best = &f;
+          best_dt = dt;
+        }
+      }
+      const bool newer_may_come =
+          recent_colour_.empty() ||
+          static_cast<std::int64_t>(recent_colour_.back().getTimestamp()) < depth_us;
+      if (best != nullptr || !newer_may_come || attempt == 2) break;
+      openni::VideoStream* streams[] = {&colour_};
+      int ready = -1;
+      (void)openni::OpenNI::waitForAnyStream(streams, 1, &ready, kColourWaitMs);
+    }
+    return best;
+  }
+
+  void pair_colour(DepthFrame& frame) {
+    frame.colour.width = 0;
+    frame.colour_problem.clear();
+    if (!colour_started_) {
+      frame.colour_status = ColourStatus::kNoStream;
+      return;
+    }
+    const std::int64_t half = 500000 / std::max(1, info_.fps);
+    const openni::VideoFrameRef* found = nearest_colour(frame.timestamp_us, half);
+    if (found == nullptr) {
+      frame.colour_status = ColourStatus::kMissing;
+      return;
+    }
+    const openni::VideoFrameRef& c = *found;
+    const int w = c.getWidth();
+    const int h = c.getHeight();
+    const int stride = c.getStrideInBytes();
+    if (w != info_.colour->width || h != info_.colour->height || stride < 3 * w ||
+        c.getDataSize() < stride * (h - 1) + 3 * w) {
+      frame.colour_status = ColourStatus::kCorrupt;
+      frame.colour_problem = "a " + std::to_string(w) + "x" + std::to_string(h) +
+                             " colour frame of " + std::to_string(c.getDataSize()) + " bytes";
+      return;
+    }
+    frame.colour.rgb.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3u);
+    const auto* src = static_cast<const std::uint8_t*>(c.getData());
+    for (int y = 0; y < h; ++y) {
+      std::memcpy(frame.colour.rgb.data() + static_cast<std::size_t>(y) * w * 3u,
+                  src + static_cast<std::ptrdiff_t>(y) * stride, static_cast<std::size_t>(w) * 3u);
+    }
+    frame.colour.width = w;
+    frame.colour.height = h;
+    frame.colour.timestamp_us = static_cast<std::int64_t>(c.getTimestamp());
+    frame.colour.index = c.getFrameIndex() - 1;  // OpenNI2 counts from 1
+    frame.colour_status = ColourStatus::kPaired;
+  }
+
   template <typename Fail>
   void start_recorder(const std::string& path, Fail& fail) {
     record_path_ = path;
+    // The colour stream as JPEG (lossy allowed), as record_virtual_kinect records it.
     if (recorder_.create(path.c_str()) != openni::STATUS_OK ||
         recorder_.attach(stream_, false) != openni::STATUS_OK ||
+        (colour_started_ && recorder_.attach(colour_, true) != openni::STATUS_OK) ||
         recorder_.start() != openni::STATUS_OK) {
       throw fail("start the recorder into " + path, extended_error());
     }
@@ -280,6 +409,9 @@ class Source final : public DepthSource {
   openni::Device device_;
   openni::VideoStream stream_;
   openni::VideoFrameRef frame_;
+  openni::VideoStream colour_;  // a live device's colour camera, when colour_started_
+  std::deque<openni::VideoFrameRef> recent_colour_;  // the last kKeptColourFrames
+  bool colour_started_ = false;
   openni::Recorder recorder_;
   bool recording_ = false;
   std::string record_path_;

@@ -30,6 +30,7 @@
 #include <span>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "booth/device/virtual_kinect.hpp"
 #include "virtual_kinect_scene.hpp"
@@ -88,8 +89,11 @@ bool get(const void* data, int size, T& value) {
 // One sensor's stream, depth (1 mm) or colour (RGB888): each renders its own copy of the scene.
 class SensorStream final : public oni::driver::StreamBase {
  public:
-  SensorStream(const VirtualKinectScene& scene, OniSensorType sensor)
-      : scene_(scene), sensor_(sensor) {}
+  // `epoch` is the device's: its streams' frame k is due at epoch + k / 30 s (colour frames
+  // colour_offset_ms later), whenever each was started, as a camera's streams share its clock.
+  SensorStream(const VirtualKinectScene& scene, OniSensorType sensor,
+               std::chrono::steady_clock::time_point epoch)
+      : scene_(scene), sensor_(sensor), epoch_(epoch) {}
   ~SensorStream() override { stop(); }
   SensorStream(const SensorStream&) = delete;
   SensorStream& operator=(const SensorStream&) = delete;
@@ -102,6 +106,11 @@ class SensorStream final : public oni::driver::StreamBase {
     started_ = true;
     stopping_ = false;
     if (scene_.settings().pace == Pace::kRealtime) {
+      // Frames from the device clock's next one on: a stream started later joins in step.
+      const auto since = std::chrono::steady_clock::now() - epoch_;
+      first_ = std::chrono::duration_cast<std::chrono::microseconds>(since).count() *
+                   kVirtualKinectFps / 1000000 +
+               1;
       thread_ = std::thread([this] { run(); });
     }
     return ONI_STATUS_OK;
@@ -224,9 +233,31 @@ class SensorStream final : public oni::driver::StreamBase {
   }
 
  private:
-  // Renders the next frame into a frame from OpenNI2's pool and hands it on. False at the end
-  // (settings.frames reached) or when the pool has no frame.
-  bool emit() {
+  // Renders frame k (on the device's clock) into `data` (the stream's size), and returns its
+  // timestamp.
+  std::uint64_t render(std::int64_t k, void* data) {
+    const int w = scene_.settings().width;
+    const int h = scene_.settings().height;
+    const auto pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    if (sensor_ == ONI_SENSOR_COLOR) {
+      scene_.render_colour(k, std::span(static_cast<std::uint8_t*>(data), pixel_bytes()));
+      return static_cast<std::uint64_t>(
+          booth::device::virtual_kinect_colour_timestamp_us(scene_.settings(), k));
+    }
+    scene_.render(k, std::span(static_cast<std::uint16_t*>(data), pixels));
+    return static_cast<std::uint64_t>(booth::device::virtual_kinect_timestamp_us(k));
+  }
+
+  [[nodiscard]] std::size_t pixel_bytes() const {
+    return static_cast<std::size_t>(scene_.settings().width) *
+           static_cast<std::size_t>(scene_.settings().height) *
+           static_cast<std::size_t>(bytes_per_pixel());
+  }
+
+  // Hands the next frame on in a frame from OpenNI2's pool: the one rendered ahead into `ready`
+  // (with its timestamp), else rendered now. False at the end (settings.frames reached) or when
+  // the pool has no frame.
+  bool emit(const std::vector<std::uint8_t>* ready = nullptr, std::uint64_t ready_timestamp = 0) {
     const std::int64_t limit = scene_.settings().frames;
     if (limit > 0 && next_ >= limit) {
       return false;
@@ -237,20 +268,16 @@ class SensorStream final : public oni::driver::StreamBase {
     }
     const int w = scene_.settings().width;
     const int h = scene_.settings().height;
-    const auto pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-    const std::size_t bytes = pixels * static_cast<std::size_t>(bytes_per_pixel());
+    const std::size_t bytes = pixel_bytes();
     if (frame->dataSize < static_cast<int>(bytes)) {
       getServices().releaseFrame(frame);
       return false;
     }
-    if (sensor_ == ONI_SENSOR_COLOR) {
-      scene_.render_colour(next_, std::span(static_cast<std::uint8_t*>(frame->data), bytes));
-      frame->timestamp = static_cast<std::uint64_t>(
-          booth::device::virtual_kinect_colour_timestamp_us(scene_.settings(), next_));
+    if (ready != nullptr && ready->size() == bytes) {
+      std::memcpy(frame->data, ready->data(), bytes);
+      frame->timestamp = ready_timestamp;
     } else {
-      scene_.render(next_, std::span(static_cast<std::uint16_t*>(frame->data), pixels));
-      frame->timestamp =
-          static_cast<std::uint64_t>(booth::device::virtual_kinect_timestamp_us(next_));
+      frame->timestamp = render(first_ + next_, frame->data);
     }
     frame->dataSize = static_cast<int>(bytes);
     frame->sensorType = sensor_;
@@ -268,22 +295,29 @@ class SensorStream final : public oni::driver::StreamBase {
     return true;
   }
 
-  // Realtime pace: a frame every 1/30 s on the steady clock until stopped or at the end.
+  // Realtime pace: a frame every 1/30 s on the device's clock until stopped or at the end, each
+  // rendered before it is due and handed on when it is, as a camera's readout comes at its time.
   void run() {
-    using Clock = std::chrono::steady_clock;
-    const auto t0 = Clock::now();
-    for (std::int64_t k = 0;; ++k) {
-      const auto due =
-          t0 + std::chrono::microseconds(booth::device::virtual_kinect_timestamp_us(k));
+    const std::int64_t offset_us =
+        sensor_ == ONI_SENSOR_COLOR
+            ? booth::device::virtual_kinect_colour_timestamp_us(scene_.settings(), 0)
+            : 0;
+    std::vector<std::uint8_t> ready(pixel_bytes());
+    for (;;) {
+      const std::int64_t k = first_ + next_;
+      const std::uint64_t timestamp = render(k, ready.data());
+      const auto due = epoch_ + std::chrono::microseconds(
+                                    booth::device::virtual_kinect_timestamp_us(k) + offset_us);
       std::unique_lock lock(wake_mutex_);
       if (wake_.wait_until(lock, due, [this] { return stopping_; })) {
         return;
       }
       lock.unlock();
-      if (!emit()) {
+      if (!emit(&ready, timestamp)) {
         if (scene_.settings().frames > 0 && next_ >= scene_.settings().frames) {
           return;
         }
+        ++first_;  // no frame in the pool: this one is dropped, as a camera drops it
       }
     }
   }
@@ -292,6 +326,8 @@ class SensorStream final : public oni::driver::StreamBase {
 
   VirtualKinectScene scene_;
   OniSensorType sensor_;
+  std::chrono::steady_clock::time_point epoch_;
+  std::int64_t first_ = 0;  // realtime: the device clock's frame this stream started at
   std::int64_t next_ = 0;
   std::mutex control_;  // start, stop, mode changes and triggered frames
   bool started_ = false;
@@ -332,7 +368,7 @@ class Device final : public oni::driver::DeviceBase {
       return nullptr;
     }
     try {
-      return new SensorStream(scene_, type);
+      return new SensorStream(scene_, type, epoch_);
     } catch (const std::exception& e) {
       services_.errorLoggerAppend("booth virtual Kinect: create stream: %s", e.what());
       return nullptr;
@@ -371,6 +407,7 @@ class Device final : public oni::driver::DeviceBase {
 
  private:
   VirtualKinectScene scene_;  // the prototype every stream copies (the mesh is read once)
+  std::chrono::steady_clock::time_point epoch_ = std::chrono::steady_clock::now();  // its clock
   oni::driver::DriverServices& services_;
   OniVideoMode modes_[2][2]{};
   OniSensorInfo sensors_[2]{};

@@ -11,8 +11,10 @@
 # replays the same turn from a recording (booth synth) as fast as it reads, so that all of the
 # reconstruction comes after the capture. Times are medians over --runs runs; the CPU time of
 # boothd from the capture's end is printed beside them, since the machine is shared.
+# The head is painted (booth paint) and seen by the virtual Kinect's colour camera too, so that
+# the colour's cost is in the figures, as the booth runs; --colour off measures the grey head.
 # Usage: bench_booth.sh BUILD_DIR [--runs N] [--resolution 640x480|320x240] [--idle-seconds S]
-#                      [--source live|replay] [--set KEY=VALUE ...]
+#                      [--source live|replay] [--colour on|off] [--set KEY=VALUE ...]
 # --set passes settings to every boothd run (for example --set pipeline.body=makehuman against the
 # rigged default, to see what the rig adds).
 set -euo pipefail
@@ -22,6 +24,7 @@ runs=3
 resolution=640x480
 idle_s=20
 source=live
+colour=on
 settings=()
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -30,6 +33,7 @@ while [[ $# -gt 0 ]]; do
     --resolution) resolution=$2; shift 2 ;;
     --idle-seconds) idle_s=$2; shift 2 ;;
     --source) source=$2; shift 2 ;;
+    --colour) colour=$2; shift 2 ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -41,8 +45,13 @@ trap 'rm -rf "$tmp"' EXIT
 w=${resolution%x*}
 h=${resolution#*x}
 
-echo "$source: 360 frames at $resolution (12 s at 30 fps, 1 degree a frame)" >&2
-"$booth" synth "$root/tests/data/igea-head.ply" "$tmp/scan.oni" --resolution "$resolution" \
+head_mesh="$root/tests/data/igea-head.ply"
+if [[ $colour == on ]]; then
+  "$booth" paint "$head_mesh" "$tmp/painted.ply" >/dev/null
+  head_mesh="$tmp/painted.ply"
+fi
+echo "$source: 360 frames at $resolution (12 s at 30 fps, 1 degree a frame), colour $colour" >&2
+"$booth" synth "$head_mesh" "$tmp/scan.oni" --resolution "$resolution" \
   --frames 360 --seed 1 --camera-config "$tmp/vk.cfg" >/dev/null
 case $source in
   live) camera=(--set camera.backend=openni2 --set "camera.uri=booth-virtual-kinect:$tmp/vk.cfg"

@@ -19,6 +19,7 @@
 #include "booth/core/head_frame.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/paint.hpp"
+#include "booth/core/simplify.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "oni_reader.hpp"
@@ -252,6 +253,68 @@ TEST(ColourCapture, ColourFramesOutOfStepArePairedByTimeOrLeftOut) {
   EXPECT_EQ(frames[2].colour_status, ColourStatus::kMissing);  // 33 ms from either neighbour
   EXPECT_EQ(frames[3].colour_status, ColourStatus::kPaired);
   EXPECT_EQ(frames[3].colour.index, 2);  // 7 ms away
+}
+
+// The live virtual Kinect through OpenNI2 (the booth as it runs): its colour camera beside depth,
+// each depth frame paired with the colour frame taken with it, and both streams recorded.
+// The painted head simplified to 20,000 faces: a scene the live camera renders in a few
+// milliseconds a frame, so that it keeps its 30 frames a second on a loaded machine.
+const fs::path& light_painted_head() {
+  static const fs::path path = [] {
+    const PaintedHead& head = painted_head();
+    core::TriMesh mesh = head.mesh;
+    core::SimplifyParams params;
+    params.target_faces = 20000;
+    (void)core::simplify(mesh, params);
+    const fs::path p = temp_dir() / "painted-20k.ply";
+    core::write_coloured_mesh(p, mesh, core::transfer_colours(head.mesh, head.colours, mesh));
+    return p;
+  }();
+  return path;
+}
+
+TEST(ColourCapture, ALiveCameraGivesItsColourPairedAndRecordsIt) {
+  VirtualKinectSettings s = colour_settings();
+  s.mesh = light_painted_head();
+  s.pace = Pace::kRealtime;
+  const fs::path conf = temp_dir() / "live-colour.conf";
+  std::ofstream(conf) << format_virtual_kinect_config(s);
+  const fs::path recorded = temp_dir() / "live-colour.oni";
+  DepthSourceOptions o;
+  o.uri = std::string(kVirtualKinectUri) + ":" + conf.string();
+  o.record_path = recorded.string();
+  int paired = 0;
+  constexpr int kFrames = 20;
+  {
+    auto source = open_depth_source("openni2", o);
+    ASSERT_TRUE(source->info().colour.has_value());
+    EXPECT_EQ(source->info().colour->width, 320);
+    EXPECT_NEAR(source->info().colour->intrinsics.fx, 260.0, 1e-3);
+    DepthFrame f;
+    for (int k = 0; k < kFrames; ++k) {
+      ASSERT_EQ(source->next_frame(f, milliseconds(3000)), FrameStatus::kFrame) << k;
+      if (f.colour_status == ColourStatus::kPaired) {
+        ++paired;
+        EXPECT_EQ(f.colour.rgb.size(), 320u * 240u * 3u);
+        // Colour frame k is exposed colour_offset_ms after depth frame k, on the device's clock.
+        EXPECT_EQ(f.colour.timestamp_us - f.timestamp_us, 8000) << "frame " << k;
+      } else {
+        EXPECT_EQ(f.colour_status, ColourStatus::kMissing) << "frame " << k;
+      }
+    }
+  }
+  // How many pair is the machine's load, not the code's (a colour frame that comes later than
+  // the depth frame waits for it, 24 ms, is left out: 20 of 20 paired on an idle machine, 10 under
+  // two other test programs and a build): some must, every pair must be right (above).
+  EXPECT_GE(paired, 1);
+  const oni::Recording rec = oni::scan(recorded);
+  ASSERT_TRUE(rec.colour.has_value());
+  EXPECT_EQ(rec.colour->codec_name, "JPEG");
+  // The Recorder takes the frames each stream delivers while it records: as many as the depth
+  // frames read on an idle machine, fewer colour frames under load (a stream whose frame pool
+  // is empty drops the frame, as a camera does).
+  EXPECT_GE(rec.frames.size(), static_cast<std::size_t>(kFrames));
+  EXPECT_GT(rec.colour->frames.size(), 0u);
 }
 
 }  // namespace

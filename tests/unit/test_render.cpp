@@ -307,6 +307,54 @@ TEST(Glb, DecodeGivesBackWhatEncodeWrote) {
                booth::core::MeshIoError);
 }
 
+TEST(Glb, DecodeGivesBackTheColoursEncodeWrote) {
+  const TriMesh m = figure();
+  booth::core::VertexColours colours(m.positions.size());
+  for (std::size_t i = 0; i < colours.size(); ++i) {
+    colours[i] = {static_cast<std::uint8_t>(i % 256), static_cast<std::uint8_t>(i * 7 % 256), 9};
+  }
+  booth::core::GltfLevel level;
+  level.name = "figure";
+  level.mesh = &m;
+  level.colours = &colours;
+  EXPECT_EQ(booth::core::decode_glb_colours(booth::core::encode_glb(level, nullptr)), colours);
+  EXPECT_TRUE(booth::core::decode_glb_colours(booth::core::encode_glb(m, "figure")).empty());
+}
+
+// A coloured mesh draws in its colours, lit as the clay is: the figure's left half (+x, the
+// viewer's right in the front view) red, its right half blue.
+TEST_F(Render, AColouredMeshDrawsInItsColours) {
+  const TriMesh m = figure();
+  booth::core::VertexColours colours(m.positions.size());
+  for (std::size_t i = 0; i < colours.size(); ++i) {
+    colours[i] =
+        m.positions[i].x() > 0.0f ? booth::core::Rgb8{220, 30, 30} : booth::core::Rgb8{30, 30, 220};
+  }
+  booth::ui::RenderOptions o = small(View::kFront);
+  o.colours = colours;
+  const Image img = renderer().render(m, o);
+  int red_right = 0, blue_left = 0, wrong = 0;
+  for (int y = 0; y < img.height; ++y) {
+    for (int x = 0; x < img.width; ++x) {
+      if (is_background(img, x, y, o.background)) continue;
+      const std::uint8_t* p = img.pixel(x, y);
+      const bool red = p[0] > 2 * p[2], blue = p[2] > 2 * p[0];
+      if (x > img.width / 2 + 2) {
+        red_right += red ? 1 : 0;
+        wrong += blue ? 1 : 0;
+      } else if (x < img.width / 2 - 2) {
+        blue_left += blue ? 1 : 0;
+        wrong += red ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(red_right, 200);
+  EXPECT_GT(blue_left, 200);
+  EXPECT_EQ(wrong, 0);
+  o.colours = std::span<const booth::core::Rgb8>(colours.data(), 3);
+  EXPECT_THROW((void)renderer().render(m, o), std::invalid_argument);
+}
+
 // A real set on disk (booth lod's files), thumbnails added: listed in the manifest, verified and
 // copied into a library with the set.
 TEST_F(Render, ThumbnailsGoIntoTheSetAndItsManifest) {

@@ -15,6 +15,12 @@
 namespace booth::ui {
 namespace {
 
+// A level's colours for the renderer: its vertex colours when it has one a vertex, else none.
+std::span<const core::Rgb8> colours_of(const SheetLevel& level) {
+  if (level.colours == nullptr || level.colours->size() != level.mesh->positions.size()) return {};
+  return *level.colours;
+}
+
 constexpr int kPad = 8;  // around the sheet and between pictures
 
 int line_pitch(const SheetOptions& o) {
@@ -120,6 +126,7 @@ Image render_contact_sheet(Renderer& renderer, std::span<const SheetLevel> level
     const int x = kPad + static_cast<int>(i) * (o.cell_width + kPad);
     for (std::size_t r = 0; r < o.views.size(); ++r) {
       ro.view = o.views[r];
+      ro.colours = colours_of(levels[i]);
       blit(sheet, renderer.render(*levels[i].mesh, ro), x,
            grid_top + static_cast<int>(r) * (o.cell_height + kPad));
     }
@@ -137,8 +144,8 @@ Image render_contact_sheet(Renderer& renderer, std::span<const SheetLevel> level
 std::vector<SheetLevel> sheet_levels(const core::LodSet& set) {
   std::vector<SheetLevel> out;
   for (const core::LodLevel& l : set.levels) {
-    out.push_back(
-        {l.name, l.mesh.faces.size(), l.error.rms_m, l.error.max_m, l.switch_distance_m, &l.mesh});
+    out.push_back({l.name, l.mesh.faces.size(), l.error.rms_m, l.error.max_m, l.switch_distance_m,
+                   &l.mesh, &l.colours});
   }
   return out;
 }
@@ -147,8 +154,8 @@ std::vector<SheetLevel> LoadedSet::levels() const {
   std::vector<SheetLevel> out;
   for (std::size_t i = 0; i < manifest_levels.size() && i < meshes.size(); ++i) {
     const core::ManifestLevel& l = manifest_levels[i];
-    out.push_back(
-        {l.name, meshes[i].faces.size(), l.rms_m, l.max_m, l.switch_distance_m, &meshes[i]});
+    out.push_back({l.name, meshes[i].faces.size(), l.rms_m, l.max_m, l.switch_distance_m,
+                   &meshes[i], i < colours.size() ? &colours[i] : nullptr});
   }
   return out;
 }
@@ -164,6 +171,7 @@ LoadedSet load_set(const std::filesystem::path& set_dir) {
     try {
       const std::string bytes = storage::read_whole_file(file);
       set.meshes.push_back(core::decode_glb(bytes));
+      set.colours.push_back(core::decode_glb_colours(bytes));
       std::optional<core::GlbSkin> skin = core::decode_glb_skin(bytes);
       if (skin && skin->skin.size() == set.meshes.back().vertex_count()) {
         if (!set.skeleton) set.skeleton = std::move(skin->skeleton);
@@ -201,6 +209,7 @@ std::vector<core::SetExtraFile> render_set_thumbnails(Renderer& renderer,
   ro.background = sheet.background;
   if (!levels.empty()) ro.frame = core::bounding_box(*levels[0].mesh);
   for (std::size_t i = 0; i < levels.size(); ++i) {
+    ro.colours = colours_of(levels[i]);
     files.push_back({thumbnail_file(i), encode_png(renderer.render(*levels[i].mesh, ro))});
   }
   return files;

@@ -71,14 +71,19 @@ Program build_program(const char* vertex_source, const char* fragment_source) {
 
 namespace {
 
+// Attribute 6 is the vertex's colour (sRGB, 0..1), multiplied with u_clay: a mesh without colours
+// draws with the constant (1, 1, 1) there (kColourAttribute below), so in u_clay alone.
 constexpr const char* kVertexShader = R"(#version 300 es
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
+layout(location = 6) in vec3 a_colour;
 uniform mat4 u_view_projection;
 uniform mat3 u_view_rotation;
 out vec3 v_normal;
+out vec3 v_colour;
 void main() {
   v_normal = u_view_rotation * a_normal;
+  v_colour = a_colour;
   gl_Position = u_view_projection * vec4(a_position, 1.0);
 }
 )";
@@ -88,6 +93,7 @@ void main() {
 constexpr const char* kFragmentShader = R"(#version 300 es
 precision highp float;
 in vec3 v_normal;
+in vec3 v_colour;
 uniform vec3 u_clay;
 out vec4 o_colour;
 void main() {
@@ -97,7 +103,7 @@ void main() {
   const vec3 fill = normalize(vec3(0.70, 0.05, 0.45));
   float light = 0.20 + 0.70 * max(dot(n, key), 0.0) + 0.25 * max(dot(n, fill), 0.0);
   float highlight = 0.12 * pow(max(dot(n, normalize(key + vec3(0.0, 0.0, 1.0))), 0.0), 24.0);
-  o_colour = vec4(min(u_clay * light + highlight, vec3(1.0)), 1.0);
+  o_colour = vec4(min(u_clay * v_colour * light + highlight, vec3(1.0)), 1.0);
 }
 )";
 
@@ -106,10 +112,13 @@ constexpr const char* kInstancedVertexShader = R"(#version 300 es
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec4 a_instance;  // x, z, heading, scale
+layout(location = 6) in vec3 a_colour;
 uniform mat4 u_view_projection;
 uniform mat3 u_view_rotation;
 out vec3 v_normal;
+out vec3 v_colour;
 void main() {
+  v_colour = a_colour;
   float c = cos(a_instance.z), s = sin(a_instance.z);
   mat3 turn = mat3(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c);
   vec3 p = turn * (a_position * a_instance.w) + vec3(a_instance.x, 0.0, a_instance.y);
@@ -127,16 +136,19 @@ layout(location = 2) in vec4 a_instance;  // x, z, heading, scale
 layout(location = 3) in uvec4 a_joints;
 layout(location = 4) in vec4 a_weights;
 layout(location = 5) in float a_pose;
+layout(location = 6) in vec3 a_colour;
 uniform mat4 u_view_projection;
 uniform mat3 u_view_rotation;
 uniform highp sampler2D u_poses;
 out vec3 v_normal;
+out vec3 v_colour;
 mat4 bone(uint j, int row) {
   int x = int(j) * 4;
   return mat4(texelFetch(u_poses, ivec2(x, row), 0), texelFetch(u_poses, ivec2(x + 1, row), 0),
               texelFetch(u_poses, ivec2(x + 2, row), 0), texelFetch(u_poses, ivec2(x + 3, row), 0));
 }
 void main() {
+  v_colour = a_colour;
   int row = int(a_pose + 0.5);
   mat4 skin = a_weights.x * bone(a_joints.x, row) + a_weights.y * bone(a_joints.y, row) +
               a_weights.z * bone(a_joints.z, row) + a_weights.w * bone(a_joints.w, row);
@@ -150,6 +162,7 @@ void main() {
 }
 )";
 
+constexpr GLuint kColourAttribute = 6;
 constexpr int kSamples = 4;
 constexpr std::size_t kVertexCache = 16;  // vertices; what Tipsify orders faces for
 constexpr double kFovYDeg = 30.0;
@@ -410,6 +423,19 @@ struct GlState {
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                           reinterpret_cast<const void*>(3 * sizeof(float)));
+    const gl::Buffer colours = gl::make_buffer();
+    const bool coloured = !o.colours.empty();
+    if (coloured) {
+      glBindBuffer(GL_ARRAY_BUFFER, colours.get());
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(o.colours.size() * sizeof(core::Rgb8)),
+                   o.colours.data(), GL_STATIC_DRAW);
+      glEnableVertexAttribArray(kColourAttribute);
+      glVertexAttribPointer(kColourAttribute, 3, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(core::Rgb8),
+                            nullptr);
+    } else {
+      glDisableVertexAttribArray(kColourAttribute);
+      glVertexAttrib3f(kColourAttribute, 1.0f, 1.0f, 1.0f);
+    }
     gl::check("render: upload the mesh");
 
     const Target target = make_target(o.width, o.height);
@@ -425,8 +451,8 @@ struct GlState {
     glUseProgram(program.get());
     glUniformMatrix4fv(u_view_projection, 1, GL_FALSE, cam.view_projection.data());
     glUniformMatrix3fv(u_view_rotation, 1, GL_FALSE, cam.rotation.data());
-    glUniform3f(u_clay, float(o.clay.r) / 255.0f, float(o.clay.g) / 255.0f,
-                float(o.clay.b) / 255.0f);
+    const Rgb clay = coloured ? Rgb{255, 255, 255} : o.clay;  // colours: as they are
+    glUniform3f(u_clay, float(clay.r) / 255.0f, float(clay.g) / 255.0f, float(clay.b) / 255.0f);
     glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * mesh.faces.size()), GL_UNSIGNED_INT,
                    nullptr);
     gl::check("render: draw");
@@ -558,6 +584,7 @@ struct GlState {
     glUniformMatrix3fv(s_view_rotation, 1, GL_FALSE, cam.rotation.data());
     glUniform1i(s_poses, 0);
     glUseProgram(instanced.get());
+    glVertexAttrib3f(kColourAttribute, 1.0f, 1.0f, 1.0f);  // every batch in its own clay
     glUniformMatrix4fv(i_view_projection, 1, GL_FALSE, cam.view_projection.data());
     glUniformMatrix3fv(i_view_rotation, 1, GL_FALSE, cam.rotation.data());
     bool skinning = false;  // which program is in use
@@ -701,6 +728,11 @@ Image Renderer::render(const core::TriMesh& mesh, const RenderOptions& options) 
                                     " of " + std::to_string(mesh.positions.size()));
       }
     }
+  }
+  if (!options.colours.empty() && options.colours.size() != mesh.positions.size()) {
+    throw std::invalid_argument("render: " + std::to_string(options.colours.size()) +
+                                " colours for " + std::to_string(mesh.positions.size()) +
+                                " vertices");
   }
   const core::Aabb frame = options.frame ? *options.frame : core::bounding_box(mesh);
   if (!(frame.diagonal() > 0.0f) || !std::isfinite(frame.diagonal())) {

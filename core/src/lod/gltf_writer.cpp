@@ -572,6 +572,64 @@ std::optional<GlbSkin> decode_glb_skin(std::string_view bytes, std::size_t mesh_
   return out;
 }
 
+namespace {
+
+// One channel of a COLOR_0 value as 0..255: float 0..1, or normalised unsigned byte or short.
+std::uint8_t colour_channel(const unsigned char* at, int component) {
+  double v = 0.0;
+  if (component == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+    float f = 0.0f;
+    std::memcpy(&f, at, sizeof f);
+    v = f;
+  } else if (component == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE) {
+    v = at[0] / 255.0;
+  } else {
+    std::uint16_t u = 0;
+    std::memcpy(&u, at, sizeof u);
+    v = u / 65535.0;
+  }
+  return static_cast<std::uint8_t>(std::clamp(std::lround(v * 255.0), 0L, 255L));
+}
+
+}  // namespace
+
+VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index) {
+  const tinygltf::Model model = load_glb(bytes);
+  if (mesh_index >= model.meshes.size())
+    bad_glb("mesh " + std::to_string(mesh_index) + " asked for");
+  const tinygltf::Mesh& mesh = model.meshes[mesh_index];
+  const auto prim = std::find_if(mesh.primitives.begin(), mesh.primitives.end(), [](const auto& p) {
+    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
+  });
+  if (prim == mesh.primitives.end() || prim->attributes.count("COLOR_0") == 0) return {};
+  const int index = prim->attributes.at("COLOR_0");
+  if (index < 0 || static_cast<std::size_t>(index) >= model.accessors.size())
+    bad_glb("COLOR_0's accessor does not exist");
+  const int type = model.accessors[static_cast<std::size_t>(index)].type;
+  if (type != TINYGLTF_TYPE_VEC3 && type != TINYGLTF_TYPE_VEC4) bad_glb("COLOR_0 is not VEC3/4");
+  std::size_t count = 0, stride = 0, positions = 0, pstride = 0;
+  int component = 0, pcomponent = 0;
+  const unsigned char* c = accessor_data(model, index, type, count, stride, component);
+  (void)accessor_data(model, prim->attributes.at("POSITION"), TINYGLTF_TYPE_VEC3, positions,
+                      pstride, pcomponent);
+  if (count != positions) bad_glb("COLOR_0 has not one colour a vertex");
+  if (component != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+      component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+      component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) {
+    bad_glb("COLOR_0 is not float or normalised unsigned");
+  }
+  const std::size_t size = component == TINYGLTF_COMPONENT_TYPE_FLOAT            ? 4
+                           : component == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
+                                                                                 : 1;
+  VertexColours out(count);
+  for (std::size_t v = 0; v < count; ++v) {
+    const unsigned char* at = c + v * stride;
+    out[v] = {colour_channel(at, component), colour_channel(at + size, component),
+              colour_channel(at + 2 * size, component)};
+  }
+  return out;
+}
+
 TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
   const tinygltf::Model model = load_glb(bytes);
   if (mesh_index >= model.meshes.size()) {

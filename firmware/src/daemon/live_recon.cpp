@@ -22,9 +22,11 @@ std::uint64_t frame_hash(const std::vector<std::uint16_t>& depth_mm) {
          (static_cast<std::uint64_t>(depth_mm.size()) << 1);
 }
 
-std::size_t LiveReconstruction::buffer_bytes(std::size_t queue_frames, int width, int height) {
-  return queue_frames * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) *
-         sizeof(std::uint16_t);
+std::size_t LiveReconstruction::buffer_bytes(std::size_t queue_frames, int width, int height,
+                                             bool colour) {
+  // A queued frame's depth, and its colour image (RGB888 of the same size) when it has one.
+  const std::size_t pixel = sizeof(std::uint16_t) + (colour ? 3 : 0);
+  return queue_frames * static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * pixel;
 }
 
 LiveReconstruction::LiveReconstruction(const core::ReconSettings& settings,

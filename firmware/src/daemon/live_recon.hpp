@@ -69,8 +69,10 @@ class LiveReconstruction {
   [[nodiscard]] Handover finish(const std::atomic<bool>& cancel,
                                 const std::function<void(std::int64_t)>& integrated = {});
 
-  // The working memory beyond the reconstruction's own: the frame buffers.
-  [[nodiscard]] static std::size_t buffer_bytes(std::size_t queue_frames, int width, int height);
+  // The working memory beyond the reconstruction's own: the frame buffers (depth, and with
+  // `colour` each frame's colour image of the same size).
+  [[nodiscard]] static std::size_t buffer_bytes(std::size_t queue_frames, int width, int height,
+                                                bool colour);
 
  private:
   void run();

@@ -525,7 +525,7 @@ std::size_t live_queue_frames(const config::BoothConfig& cfg) {
   const std::size_t budget = budget_bytes(cfg);
   const std::size_t room = budget > recon ? std::min(budget - recon, kLiveQueueMaxBytes) : 0;
   const std::size_t frame =
-      LiveReconstruction::buffer_bytes(1, cfg.camera.width, cfg.camera.height);
+      LiveReconstruction::buffer_bytes(1, cfg.camera.width, cfg.camera.height, cfg.recon.colour);
   const auto capture_frames =
       static_cast<std::size_t>(std::max(0.0, std::ceil(cfg.camera.capture_seconds * 30.0)));
   const std::size_t n = std::min(frame > 0 ? room / frame : 0, capture_frames);
@@ -643,9 +643,9 @@ MemoryNeed memory_need(const config::BoothConfig& cfg) {
   need.width = cfg.camera.width;
   need.height = cfg.camera.height;
   need.volume_resolution = rs.volume_resolution;
-  need.recon_bytes =
-      core::Reconstructor::memory_bytes(rs, need.width, need.height) +
-      LiveReconstruction::buffer_bytes(live_queue_frames(cfg), need.width, need.height);
+  need.recon_bytes = core::Reconstructor::memory_bytes(rs, need.width, need.height) +
+                     LiveReconstruction::buffer_bytes(live_queue_frames(cfg), need.width,
+                                                      need.height, cfg.recon.colour);
   const core::LoadedTemplate body =
       core::load_template(config::load_body_template(cfg.pipeline.body_template));
   need.avatar_faces = static_cast<std::size_t>(cfg.pipeline.head_faces) + body.mesh.face_count();

@@ -83,6 +83,12 @@ struct GlbSkin {
 [[nodiscard]] std::optional<GlbSkin> decode_glb_skin(std::string_view bytes,
                                                      std::size_t mesh_index = 0);
 
+// The vertex colours of mesh `mesh_index` of .glb bytes: its first triangle primitive's COLOR_0
+// (VEC3 or VEC4; float, or normalised unsigned byte or short; alpha dropped), one per vertex of
+// decode_glb's mesh, rounded to 8 bits; empty for a mesh without COLOR_0. Throws MeshIoError as
+// decode_glb does, and for a COLOR_0 that does not fit the mesh.
+[[nodiscard]] VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index = 0);
+
 // The per-vertex unit normals that the files carry (see above), one per position; a vertex no
 // face uses gets +Y, and one whose faces' normals cancel exactly gets its largest face's.
 [[nodiscard]] std::vector<Vec3f> vertex_normals(const TriMesh& mesh);

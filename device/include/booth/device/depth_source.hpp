@@ -6,11 +6,15 @@
 //
 //   "oni"      a .oni recording, read by the booth's own reader (oni_reader.cpp says why not
 //              OpenNI2's OniFile driver): frame by frame, as fast as the caller asks, never paced
-//              by the wall clock; deterministic; a damaged file is an error that names it.
+//              by the wall clock; deterministic; a damaged file is an error that names it. Its
+//              colour stream, when it has one, paired with depth by timestamp.
 //   "openni2"  a live OpenNI2 device: by URI, or the first device OpenNI2 finds when the URI is
 //              empty. A .oni path given as the URI is played through OpenNI2's OniFile driver in
 //              its manual-step mode (one frame per next_frame); "oni" is the backend to use for
-//              recordings, this one is there to compare against OpenNI2 itself.
+//              recordings, this one is there to compare against OpenNI2 itself. A live device
+//              with a colour sensor gives its RGB888 stream too (DepthSourceInfo::colour; each
+//              depth frame paired with the newest colour frame within half a period, waiting up
+//              to 24 ms for it), and records it beside depth (JPEG); a file's depth only.
 //   "freenect" the Xbox Kinect v1 through libfreenect (Debian's OpenNI2 has no driver for it):
 //              by index ("0", "1"; empty = the first) or camera serial; 640x480 only, 30 fps;
 //              registered depth in millimetres (libfreenect's FREENECT_DEPTH_REGISTERED, nominal

@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "booth/core/colour.hpp"
 #include "booth/core/lod.hpp"
 #include "booth/core/lod_library.hpp"
 #include "booth/core/mesh.hpp"
@@ -43,6 +44,8 @@ struct SheetLevel {
   double max_m = 0.0;
   double switch_distance_m = 0.0;       // shown from this distance on
   const core::TriMesh* mesh = nullptr;  // not owned; must outlive the call
+  // Its vertex colours (drawn in place of the clay), or null / empty: clay. Not owned.
+  const core::VertexColours* colours = nullptr;
 };
 
 // The font the sheets use unless told otherwise (the BOOTH_FONT build setting).
@@ -84,7 +87,8 @@ struct LoadedSet {
   // A rigged set's (every level's .glb has the skin): the skeleton, and each level's skin.
   std::optional<core::Skeleton> skeleton;
   std::vector<core::SkinWeights> skins;
-  [[nodiscard]] std::vector<SheetLevel> levels() const;  // pointing into `meshes`
+  std::vector<core::VertexColours> colours;  // each level's COLOR_0, empty where it has none
+  [[nodiscard]] std::vector<SheetLevel> levels() const;  // pointing into `meshes`, `colours`
 };
 // Throws core::LodLibraryError for a folder without a valid manifest or whose files are not the
 // manifest's (verify_set: sizes and SHA-256), storage::FileError or core::MeshIoError for a level

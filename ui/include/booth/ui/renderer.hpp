@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/skin.hpp"
 #include "booth/ui/image.hpp"
@@ -64,6 +65,9 @@ struct RenderOptions {
   std::optional<core::Aabb> frame;  // the box the camera fits; default: the mesh's bounding box
   Rgb background{40, 43, 48};
   Rgb clay{204, 199, 189};
+  // The mesh's vertex colours (one per vertex; not owned), drawn lit in place of the clay; empty:
+  // the clay. render() throws std::invalid_argument for a count that is not the vertices'.
+  std::span<const core::Rgb8> colours;
 };
 
 // Scenes of many meshes (the crowd viewer): meshes uploaded once and drawn instanced.
