@@ -3,6 +3,8 @@
 // Small inline meshes for the tests: each is built by a formula whose expected properties are
 // stated where it is used.
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -25,6 +27,22 @@ inline bool require_tools() {
 inline std::filesystem::path data_path(const std::string& name) {
   return std::filesystem::path(BOOTH_TEST_DATA_DIR) / name;
 }
+
+// A folder of this test process's files, <gtest's temp dir>/<prefix><pid>, made at construction
+// and removed with everything in it at destruction (the process's end, for a function static).
+struct ScratchDir {
+  std::filesystem::path path;
+  explicit ScratchDir(const std::string& prefix)
+      : path(std::filesystem::temp_directory_path() / (prefix + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+};
 
 // A regular tetrahedron: 4 vertices, 4 faces, closed, outward-facing.
 inline core::TriMesh tetrahedron() {

@@ -31,16 +31,8 @@ namespace {
 namespace fs = std::filesystem;
 using std::chrono::milliseconds;
 
-struct TempDir {
-  fs::path path = fs::path(testing::TempDir()) / ("booth-colour-" + std::to_string(::getpid()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 const fs::path& temp_dir() {
-  static TempDir dir;
+  static const test::ScratchDir dir("booth-colour-");
   return dir.path;
 }
 

@@ -110,21 +110,23 @@ Vec3d closest_point_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, 
 TriangleBvh::TriangleBvh(const TriMesh& mesh) {
   if (mesh.faces.empty()) throw std::invalid_argument("surface distance: the mesh has no faces");
   const std::size_t n = mesh.faces.size();
-  triangles_.resize(n);
   std::vector<Vec3d> centroids(n);
   std::vector<std::uint32_t> order(n);
   for (std::size_t f = 0; f < n; ++f) {
     const Face& face = mesh.faces[f];
-    triangles_[f] = {position(mesh, face[0]), position(mesh, face[1]), position(mesh, face[2])};
-    centroids[f] = (triangles_[f][0] + triangles_[f][1] + triangles_[f][2]) / 3.0;
+    centroids[f] =
+        (position(mesh, face[0]) + position(mesh, face[1]) + position(mesh, face[2])) / 3.0;
     order[f] = static_cast<std::uint32_t>(f);
   }
   nodes_.reserve(2 * (n / kLeafSize + 1));
-  build(0, static_cast<std::uint32_t>(n), centroids, order);
-  // The triangles into leaf order, once (build only permutes `order`).
-  std::vector<std::array<Vec3d, 3>> sorted(n);
-  for (std::size_t i = 0; i < n; ++i) sorted[i] = triangles_[order[i]];
-  triangles_ = std::move(sorted);
+  build(mesh, 0, static_cast<std::uint32_t>(n), centroids, order);
+  // The triangles in leaf order, once (build only permutes `order`), straight from the mesh: a
+  // 700k-face mesh's tree is built without a second copy of its triangles.
+  triangles_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Face& face = mesh.faces[order[i]];
+    triangles_[i] = {mesh.positions[face[0]], mesh.positions[face[1]], mesh.positions[face[2]]};
+  }
   face_ids_ = std::move(order);
 }
 
@@ -132,7 +134,7 @@ TriangleBvh::TriangleBvh(const TriMesh& mesh) {
 // and the recursion is shallow whatever the mesh. `order` holds the faces of the subtree in
 // [first, first + count); the split partitions that range in place (the same partition as
 // sorting copies of the triangles at every node, without the copies).
-std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
+std::uint32_t TriangleBvh::build(const TriMesh& mesh, std::uint32_t first, std::uint32_t count,
                                  const std::vector<Vec3d>& centroids,
                                  std::vector<std::uint32_t>& order) {
   const auto index = static_cast<std::uint32_t>(nodes_.size());
@@ -142,9 +144,9 @@ std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
   Vec3d clo = lo;
   Vec3d chi = hi;
   for (std::uint32_t i = first; i < first + count; ++i) {
-    for (const Vec3d& v : triangles_[order[i]]) {
-      lo = lo.cwiseMin(v);
-      hi = hi.cwiseMax(v);
+    for (const std::uint32_t v : mesh.faces[order[i]]) {
+      lo = lo.cwiseMin(position(mesh, v));
+      hi = hi.cwiseMax(position(mesh, v));
     }
     clo = clo.cwiseMin(centroids[order[i]]);
     chi = chi.cwiseMax(centroids[order[i]]);
@@ -163,8 +165,8 @@ std::uint32_t TriangleBvh::build(std::uint32_t first, std::uint32_t count,
   std::nth_element(begin, begin + half, begin + count, [&](std::uint32_t x, std::uint32_t y) {
     return centroids[x][axis] < centroids[y][axis];
   });
-  build(first, half, centroids, order);
-  const std::uint32_t right = build(first + half, count - half, centroids, order);
+  build(mesh, first, half, centroids, order);
+  const std::uint32_t right = build(mesh, first + half, count - half, centroids, order);
   nodes_[index].first = right;
   nodes_[index].count = 0;
   return index;
@@ -184,7 +186,8 @@ TriangleBvh::Hit TriangleBvh::closest(const Vec3d& p) const {
     if (node.count > 0) {
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
         const auto& t = triangles_[i];
-        const Vec3d q = closest_point_on_triangle(p, t[0], t[1], t[2]);
+        const Vec3d q = closest_point_on_triangle(p, t[0].cast<double>(), t[1].cast<double>(),
+                                                  t[2].cast<double>());
         const double d2 = (q - p).squaredNorm();
         if (d2 < best.distance_squared) best = Hit{q, d2, face_ids_[i]};
       }

@@ -2,6 +2,7 @@
 #include "pipeline.hpp"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -657,6 +658,13 @@ MemoryNeed memory_need(const config::BoothConfig& cfg) {
 namespace {
 
 // The settings a job runs with: the booth's, with the body the visitor chose, if any.
+// Gives the memory the last step freed back to the system before the next one grows its own
+// (glibc keeps freed heap, and each thread's arena, for reuse: the capture's colour frames and
+// the reconstruction's buffers stayed resident through the steps after them).
+void return_freed_memory() {
+  (void)::malloc_trim(0);
+}
+
 config::BoothConfig job_settings(const config::BoothConfig& cfg, const JobState& state) {
   config::BoothConfig job = cfg;
   if (!state.body.empty()) {
@@ -671,6 +679,7 @@ config::BoothConfig job_settings(const config::BoothConfig& cfg, const JobState&
 Step run_next_step(const JobState& state, const fs::path& dir, const config::BoothConfig& booth,
                    const std::atomic<bool>& cancel, const Progress& progress,
                    ui::Renderer* renderer, LiveReconstruction* live) {
+  return_freed_memory();
   const config::BoothConfig cfg = job_settings(booth, state);
   try {
     switch (state.done) {

@@ -108,12 +108,14 @@ class TriangleBvh {
     std::uint32_t first = 0;  // leaf: first triangle; inner: the right child (left is this + 1)
     std::uint32_t count = 0;  // leaf: number of triangles; inner: 0
   };
-  std::uint32_t build(std::uint32_t first, std::uint32_t count, const std::vector<Vec3d>& centroids,
-                      std::vector<std::uint32_t>& order);
+  std::uint32_t build(const TriMesh& mesh, std::uint32_t first, std::uint32_t count,
+                      const std::vector<Vec3d>& centroids, std::vector<std::uint32_t>& order);
 
   std::vector<Node> nodes_;
-  std::vector<std::array<Vec3d, 3>> triangles_;  // reordered into leaf order
-  std::vector<std::uint32_t> face_ids_;          // the mesh's face index of each triangle
+  // In leaf order, as the mesh holds them (float: the mesh's own precision, half the memory of
+  // double; the distances are taken in double).
+  std::vector<std::array<Vec3f, 3>> triangles_;
+  std::vector<std::uint32_t> face_ids_;  // the mesh's face index of each triangle
 };
 
 // `samples` area-weighted random points on the mesh's surface (see above), deterministic in seed.
