@@ -20,7 +20,7 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   # boothd beside it: the replay tests run $(dirname booth)/boothd.
   foreach(program booth boothd)
     file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/emulated/${program}"
-      CONTENT "#!/bin/sh\n# The cross-built ${program} under emulation (tests/CMakeLists.txt).\nexec \"${BOOTH_EMULATOR_WORDS}\" \"$<TARGET_FILE:${program}>\" \"$@\"\n"
+      CONTENT "#!/bin/sh\n# The cross-built ${program} under emulation (tests/CMakeLists.txt); BOOTH_SELF: what\n# booth regress runs again for each recording (the host cannot exec the guest's binary).\nBOOTH_SELF=\"$0\" exec \"${BOOTH_EMULATOR_WORDS}\" \"$<TARGET_FILE:${program}>\" \"$@\"\n"
       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ
         WORLD_EXECUTE)
   endforeach()

@@ -234,7 +234,13 @@ void write_expectations(const fs::path& path, const std::map<std::string, Observ
 
 // ---- child processes -----------------------------------------------------------------------
 
+// The program each recording is replayed by: this one, or the one BOOTH_SELF names when a
+// wrapper runs the booth (the cross build's tests run it under qemu-user through a host script,
+// tests/CMakeLists.txt, which sets BOOTH_SELF to itself: the host cannot exec the guest's binary).
 fs::path self_exe() {
+  if (const char* wrapper = std::getenv("BOOTH_SELF"); wrapper != nullptr && *wrapper != '\0') {
+    return wrapper;
+  }
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   return ec ? fs::path("/proc/self/exe") : exe;

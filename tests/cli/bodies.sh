@@ -21,6 +21,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 no_display=""
 check_switches() {
   local set_dir=$1 rc=0 out
+  out=$("$booth" crowd "$set_dir" --agents 1 --frames 1 --lod auto 2>&1) || rc=$?
+  # No EGL display (qemu's softpipe has no 4x multisampling): boothd could not check the switches
+  # either, so the manifest has none to hold to.
+  [[ $rc == 7 ]] && { no_display=$out; return 0; }
+  [[ $rc == 0 ]] || fail "booth crowd judges a switch of $set_dir below 0.97 (exit $rc): $out"
   python3 - "$set_dir/manifest.json" <<'EOF' || fail "$set_dir: a level switch below the ladder's"
 import json, sys
 m = json.load(open(sys.argv[1]))
@@ -29,9 +34,6 @@ assert m["order"]["switches_hold"], m["order"]
 for level in m["levels"][1:]:
     assert level["switch_ssim"] is not None and level["switch_ssim"] >= 0.97, level
 EOF
-  out=$("$booth" crowd "$set_dir" --agents 1 --frames 1 --lod auto 2>&1) || rc=$?
-  [[ $rc == 7 ]] && { no_display=$out; return 0; }
-  [[ $rc == 0 ]] || fail "booth crowd judges a switch of $set_dir below 0.97 (exit $rc): $out"
 }
 
 "$booth" synth "$data/igea-head.ply" "$tmp/rec.oni" --frames 180 --resolution 320x240 \

@@ -62,7 +62,13 @@ done
 [[ ! -e $tmp/r.png ]] || fail "a refused render wrote its picture"
 
 # The switch at 400 m in a 16x16 picture: the agent covers no pixel, so the gate cannot pass.
-out=$(expect_exit 5 "$booth" crowd "$tmp/set" --agents 4 --frames 1 --width 16 --height 16 --ssim 0)
+rc=0
+out=$("$booth" crowd "$tmp/set" --agents 4 --frames 1 --width 16 --height 16 --ssim 0 2>&1) || rc=$?
+if [[ $rc == 7 ]]; then
+  # No EGL display (qemu's softpipe has no 4x multisampling): nothing is drawn, nothing judged.
+  skip_missing_tool "no EGL display: crowd's gate at 0 px not checked: $out"
+fi
+[[ $rc == 5 ]] || fail "crowd's gate at 0 px: exit $rc, expected 5: $out"
 grep -q "agent not on screen (0 px): the switch cannot be judged" <<<"$out" ||
   fail "crowd's gate at 0 px: $out"
 echo "set_inputs: every bad set refused, the gate needs the agent on screen"
