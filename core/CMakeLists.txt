@@ -46,6 +46,7 @@ add_library(booth_core
   src/recon/recon.cpp
   src/recon/marching_cubes.cpp
   src/recon/colour_volume.cpp
+  src/recon/settings.cpp
   src/lod/lod.cpp
   src/lod/gltf_writer.cpp
   src/lod/library.cpp
