@@ -300,11 +300,7 @@ void VirtualKinectScene::place_subject(const Eigen::Isometry3f& subject_to_camer
 }
 
 Eigen::Isometry3d VirtualKinectScene::depth_to_colour() const {
-  const ColourCamera c = kinect_v1_colour_camera(settings_.width, settings_.height);
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.rotation.data());
-  t.translation() = Eigen::Vector3d(c.translation[0], c.translation[1], c.translation[2]);
-  return t;
+  return kinect_v1_colour_camera(settings_.width, settings_.height).depth_to_colour();
 }
 
 // The albedo where `ray` (a direction from the colour camera's centre) meets face `face`:

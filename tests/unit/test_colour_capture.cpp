@@ -83,13 +83,6 @@ std::vector<DepthFrame> read_all(const fs::path& path) {
   return frames;
 }
 
-Eigen::Isometry3d depth_to_colour(const ColourCamera& c) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c.rotation.data());
-  t.translation() = Eigen::Vector3d(c.translation[0], c.translation[1], c.translation[2]);
-  return t;
-}
-
 TEST(ColourCapture, TheRecorderKeepsAColourStreamBesideDepthPairedByTime) {
   const VirtualKinectSettings s = colour_settings();
   const fs::path path = temp_dir() / "paired.oni";
@@ -158,7 +151,7 @@ TEST(ColourCapture, AHeadsFeaturesLandOnTheirOwnColourThroughTheCalibration) {
   ASSERT_EQ(frames.size(), 4u);
   const auto source = open_depth_source("oni", DepthSourceOptions{path.string()});
   const ColourCamera cam = *source->info().colour;
-  const Eigen::Isometry3d right = depth_to_colour(cam);
+  const Eigen::Isometry3d right = cam.depth_to_colour();
   Eigen::Isometry3d mirrored = right;  // the colour camera on the other side of the IR camera
   mirrored.translation() = -right.translation();
   for (const DepthFrame& f : frames) {

@@ -59,13 +59,11 @@ int bricks_per_side(const ReconSettings& s) {
   return (s.volume_resolution + kBrick - 1) / kBrick;
 }
 
-// The colour volume's coloured bricks: colour_max_bricks, or a quarter of the volume's.
 int colour_bricks(const ReconSettings& s) {
   const int nb = bricks_per_side(s);
   return s.colour_max_bricks > 0 ? s.colour_max_bricks : std::max(1, nb * nb * nb / 4);
 }
 
-// The colour volume's bytes; 0 without fuse_colour.
 std::size_t colour_bytes(const ReconSettings& s) {
   return s.fuse_colour ? recon_parts::ColourVolume::bytes(bricks_per_side(s), colour_bricks(s)) : 0;
 }

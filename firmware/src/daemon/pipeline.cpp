@@ -472,10 +472,7 @@ void to_depth_image(const device::DepthFrame& f, core::DepthImage& img,
   c.fy = colour->intrinsics.fy;
   c.cx = colour->intrinsics.cx;
   c.cy = colour->intrinsics.cy;
-  c.depth_to_colour.linear() =
-      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(colour->rotation.data());
-  c.depth_to_colour.translation() =
-      Eigen::Vector3d(colour->translation[0], colour->translation[1], colour->translation[2]);
+  c.depth_to_colour = colour->depth_to_colour();
 }
 
 bool integrate_recording(device::DepthSource& source, core::Reconstructor& recon,

@@ -31,6 +31,7 @@
 // with the camera frame x right, y down, z along the optical axis (metres when z is). A depth of 0
 // means "no measurement" (out of range, shadow, grazing surface, dropout).
 
+#include <Eigen/Geometry>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -89,6 +90,14 @@ struct ColourCamera {
   Intrinsics intrinsics;
   std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::array<double, 3> translation{0, 0, 0};
+
+  // rotation and translation as one transform: p_colour = depth_to_colour() * p_depth.
+  [[nodiscard]] Eigen::Isometry3d depth_to_colour() const {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation.data());
+    t.translation() = Eigen::Vector3d(translation[0], translation[1], translation[2]);
+    return t;
+  }
 };
 
 // The Kinect v1's colour camera as the booth assumes it when a recording does not say otherwise:
