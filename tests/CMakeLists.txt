@@ -67,11 +67,12 @@ if(CGAL_FOUND)
   target_compile_definitions(test_fusion PRIVATE BOOTH_TEST_HAVE_CGAL=1)
 endif()
 
-# The fault matrix's long repeats of the same daemon code run fewer times in a sanitizer build
-# (tests/sanitizers/README: 3 of fault.stick's 10 pulls, every fifth of cli.fault_kill's 28 kill
-# points, 3 of cli.replay_fat's 6 kills, 3 of soak.ci's 15 scans). The build says so itself: these
-# tests get BOOTH_SANITIZER in their environment and ".reduced" in their names, so that what
-# ctest reports is what ran.
+# The fault matrix's long repeats of the same daemon code run as a sample (3 of fault.stick's 10
+# pulls, every fifth of cli.fault_kill's kill points, 3 of cli.replay_fat's 6 kills) unless
+# BOOTH_REPEATS=full is in ctest's environment, as `firmware/scripts/dev full` puts it; each test
+# prints which it ran (repeats_sampled, tests/support/cli.sh; docs/ci.md). A sanitizer build
+# always samples them, soak.ci too (3 of its 15 scans; tests/sanitizers/README), and says so
+# itself: these tests get BOOTH_SANITIZER in their environment and ".reduced" in their names.
 set(BOOTH_REDUCED_TESTS fault.stick cli.fault_kill cli.replay_fat soak.ci)
 set(BOOTH_SANITIZER_KIND "")
 if(BOOTH_SANITIZE MATCHES "thread")
@@ -144,12 +145,12 @@ endforeach()
 # The long tests first. Without timings of its own (a fresh build tree, as in CI) CTest starts
 # tests in descending COST and the rest in the order they are defined, which puts these (defined
 # last) one after another at the end of `ctest -j2`, with the other CPU idle. The costs are their
-# seconds in the normal build on this 2-core machine (14 December), rounded: only their order
+# seconds in the normal build on this 2-core machine (24 December), rounded: only their order
 # matters, and CTest replaces them with the measured times after the first run of a tree. The
 # whole normal suite: 1,009 s of tests in 566 s on two CPUs without them (the last four alone
 # took the end).
-set(booth_test_costs fault.stick 270 cli.fault_kill 210 cli.replay_fat 120 soak.ci 100 cli.replay 60
-  cli.fault_camera 42 cli.fault_spool 28 cli.fault_inputs 16 cli.fuse 15)
+set(booth_test_costs soak.ci 100 fault.stick 90 cli.fault_kill 60 cli.replay_fat 60 cli.replay 60
+  cli.regress 60 cli.fault_camera 42 cli.fault_spool 28 cli.colour 27 cli.fault_inputs 16 cli.fuse 15)
 while(booth_test_costs)
   list(POP_FRONT booth_test_costs base cost)
   booth_test_name(${base} test)

@@ -21,9 +21,9 @@
 # stick), polled every 2 ms by tests/support/kill_when.py; the capture points use the live virtual
 # Kinect (30 fps in real time), so that the kill lands inside a capture that lasts 3 s.
 # Usage: fault_kill.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
-# Under a sanitizer (BOOTH_SANITIZER, set by firmware/scripts/sanitize) every fifth point only,
-# spread over capture, processing and export: the same code as the 27, which is what the
-# sanitizer checks, at 2 to 10 times the time; at least 4 of those 6 kills must land.
+# Every fifth point only unless BOOTH_REPEATS=full (dev full; repeats_sampled in
+# tests/support/cli.sh), spread over capture, processing and export: the same code as them all,
+# which is what a sanitizer checks, at 2 to 10 times the time; at least 4 of those 6 must land.
 set -euo pipefail
 booth=$1
 data=$2
@@ -102,12 +102,12 @@ run_boothd() {
 }
 
 need=20
-if [[ -n ${BOOTH_SANITIZER:-} ]]; then
+if repeats_sampled fault_kill; then
   sampled=()
   for ((i = 0; i < ${#points[@]}; i += 5)); do sampled+=("${points[i]}"); done
+  echo "fault_kill: ${#sampled[@]} of the ${#points[@]} points"
   points=("${sampled[@]}")
   need=4
-  echo "fault_kill: under $BOOTH_SANITIZER: ${#points[@]} of the points"
 fi
 # The phase a point kills in: each must have a kill that landed (the count alone let every point
 # of one phase miss).

@@ -5,9 +5,10 @@
 # with SIGKILL at several points of processing and export, then started again: the job finishes
 # exactly once, with no partial file on the stick.
 # Usage: replay_fat.sh BOOTH_BINARY DATA_DIR. Exit 0 = passed, 1 = failed, 77 = skipped.
-# Under a sanitizer (BOOTH_SANITIZER, set by firmware/scripts/sanitize) three of the six kill
-# points (the capture, after fusion, the export's start): each point is a whole scan's work, the
-# same threads and code, at 3 to 10 times the time.
+# Three of the six kill points (the capture, after fusion, the export's start) unless
+# BOOTH_REPEATS=full (dev full; repeats_sampled in tests/support/cli.sh): each point is a whole
+# scan's work, the same threads and code, at 3 to 10 times the time under a sanitizer; one
+# (after the fusion) with BOOTH_REPEATS=one, which CI's ThreadSanitizer run sets.
 set -euo pipefail
 booth=$1
 data=$2
@@ -58,8 +59,12 @@ kill_at() {  # pattern in the log at which boothd is killed
 }
 points=('capturing from' 'step "reconstructed" done' 'step "cleaned" done' 'step "fused" done'
   'step "masked" done' 'Processing --processed--> Exporting')
-[[ -z ${BOOTH_SANITIZER:-} ]] ||
+if [[ ${BOOTH_REPEATS:-} == one ]]; then
+  echo "replay_fat: one kill point (BOOTH_REPEATS=one, sanitize tsan-ci's): after the fusion"
+  points=('step "fused" done')
+elif repeats_sampled replay_fat; then
   points=('capturing from' 'step "fused" done' 'Processing --processed--> Exporting')
+fi
 expected=1
 for point in "${points[@]}"; do
   kill_at "$point"

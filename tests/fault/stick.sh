@@ -19,21 +19,21 @@
 #     spool, nothing written outside the booth's folder, the bytes that were there unchanged, and
 #     the job exported afterwards to a good stick, once.
 # Usage: stick.sh BOOTH_BINARY DATA_DIR [POINTS]. Exit 0 = passed, 1 = failed, 77 = skipped.
-# POINTS (or BOOTH_FAULT_POINTS) is the number of pulls, default 10; 3 under a sanitizer
-# (BOOTH_SANITIZER, set by firmware/scripts/sanitize: the same export code, which is what the
-# sanitizer checks, at 2 to 10 times the time).
+# POINTS (or BOOTH_FAULT_POINTS) is the number of pulls, default 10 with BOOTH_REPEATS=full (dev
+# full), else 3 (repeats_sampled in tests/support/cli.sh: the same export code, which is what a
+# sanitizer checks, at 2 to 10 times the time; in CI's normal build a third of the minutes).
 set -euo pipefail
 booth=$1
 data=$2
-default_points=10
-[[ -z ${BOOTH_SANITIZER:-} ]] || default_points=3
-points=${3:-${BOOTH_FAULT_POINTS:-$default_points}}
 boothd="$(dirname "$booth")/boothd"
 head_mesh="$data/igea-head.ply"
 [[ -f $head_mesh ]] || { echo "skip: no $head_mesh"; exit 77; }
 here=$(dirname "${BASH_SOURCE[0]}")
 source "$here/../support/cli.sh"
 source "$here/../support/stick.sh"
+default_points=10
+! repeats_sampled fault.stick || default_points=3
+points=${3:-${BOOTH_FAULT_POINTS:-$default_points}}
 stick_require_fat
 tmp=$(mktemp -d)
 cleanup() {

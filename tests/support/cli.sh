@@ -23,6 +23,22 @@ expect_exit() {
   printf '%s\n' "$out"
 }
 
+# The fault matrix's long repeats (fault.stick's pulls, cli.fault_kill's and cli.replay_fat's kill
+# points: the same code again and again) run whole only when BOOTH_REPEATS=full, which
+# `firmware/scripts/dev full` sets, and never under a sanitizer (BOOTH_SANITIZER, set by
+# firmware/scripts/sanitize); otherwise, in `dev test` and CI, a sample spread over the phases
+# (docs/ci.md). Returns 0 when the caller should run its sample, after saying so and why.
+repeats_sampled() {
+  local what=$1
+  if [[ -n ${BOOTH_SANITIZER:-} ]]; then
+    echo "$what: a sample of the repeats, under $BOOTH_SANITIZER"
+  elif [[ ${BOOTH_REPEATS:-sample} != full ]]; then
+    echo "$what: a sample of the repeats (BOOTH_REPEATS=full runs them all, as dev full does)"
+  else
+    return 1
+  fi
+}
+
 # A declared tool (firmware/scripts/debian-packages.txt, the validator from `dev deps`) is missing:
 # a skip (exit 77, ctest's skip code) for a hand-run ctest, a failure under BOOTH_REQUIRE_TOOLS=1,
 # which `firmware/scripts/dev test` (and so CI) sets, so that its run checks what CI checks.
