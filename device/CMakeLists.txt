@@ -97,7 +97,8 @@ target_include_directories(booth_device PUBLIC include)
 target_link_libraries(booth_device
   PUBLIC booth::config booth::core booth_device_sim
   PRIVATE booth_warnings booth_openni2 ${CMAKE_DL_LIBS} Threads::Threads spdlog::spdlog
-    PkgConfig::GPIODCXX PkgConfig::LIBUSB PkgConfig::LIBSYSTEMD PkgConfig::TURBOJPEG)
+    PkgConfig::GPIODCXX PkgConfig::LIBUSB PkgConfig::LIBSYSTEMD PkgConfig::TURBOJPEG
+    nlohmann_json::nlohmann_json)
 add_dependencies(booth_device booth_openni2_runtime booth_virtual_kinect)
 
 # libfreenect (the Xbox Kinect v1; freenect_source.cpp is the one <libfreenect.h> user) and the

@@ -41,9 +41,14 @@ foreach(src ${BOOTH_UNIT_TESTS})
     BOOTH_TEST_DATA_DIR="${BOOTH_TEST_DATA_DIR}"
     BOOTH_NPM_DIR="${BOOTH_NPM_DIR}"
     BOOTH_CLI="$<TARGET_FILE:booth>")
-  if(name STREQUAL "test_depth_source" OR name STREQUAL "test_colour_capture")
+  if(name STREQUAL "test_depth_source" OR name STREQUAL "test_colour_capture"
+      OR name STREQUAL "test_freenect_source")
     # The .oni writer is internal to booth_device: its header sits in device/src.
     target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/device/src")
+  endif()
+  if(name STREQUAL "test_colour_capture")
+    # OpenNI2's own player reads the booth's colour recordings there.
+    target_link_libraries(${name} PRIVATE booth_openni2)
   endif()
   if(name STREQUAL "test_freenect_source")
     # fakenect's libfreenect.so.0.5 in place of the real one (device/CMakeLists.txt finds it).

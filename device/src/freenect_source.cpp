@@ -14,11 +14,31 @@
 // FAKENECT_PATH; the backend checks the recording first (check_fakenect_recording), so that a bad
 // recording is a DepthSourceError, not the end of the process.
 //
+// Colour. The RGB camera's FREENECT_VIDEO_RGB stream (640x480 at 30 Hz) beside depth, on a live
+// Kinect always, from a fakenect recording when it holds RGB frames (r-*.ppm: "P6 640 480 255\n"
+// and 640 x 480 x 3 bytes). Each depth frame is paired with the colour frame nearest in time
+// among the last few (on the device's own 60 MHz frame clock, which stamps both streams and which
+// fakenect replays from the file names, so that a replay pairs as the capture did whatever the
+// host's load; within half a frame period, waiting up to 2 x 12 ms for it), as the OpenNI2
+// backend pairs; the colour frame's timestamp_us is the depth frame's plus the two stamps'
+// difference. Where the colour camera sits: registered depth is in the colour
+// camera's image already (the identity, the registered intrinsics). 11-bit depth (fakenect) is in
+// the IR camera's, registered offline by the booth's reconstruction through a pinhole calibration:
+// from the recording's device.json when it has one (the device's registration data, which newer
+// libfreenect's fakenect-record saves beside INDEX.txt: the IR focal length from the zero plane,
+// f = reference distance / (2 x reference pixel size), and the IR-to-RGB baseline,
+// dcmos_rcmos_distance), else the Kinect v1's nominal one (kinect_v1_colour_camera). Debian's
+// fakenect 0.5.3 exports no registration function, and its per-device lens polynomials (reg_info)
+// are not used here: docs/decisions.md, "Kinect colour through libfreenect".
+//
 // libfreenect has no recorder in OpenNI's format: with a record_path, every frame next_frame
-// delivers goes through the booth's own .oni writer (oni_writer.hpp), finished when the source is
-// destroyed, so that the pipeline keeps the capture as it does OpenNI2's.
+// delivers goes through the booth's own .oni writer (oni_writer.hpp), with each paired colour
+// frame once, finished when the source is destroyed, so that the pipeline keeps the capture as it
+// does OpenNI2's.
 
+#include <dlfcn.h>
 #include <libfreenect.h>
+#include <libfreenect_registration.h>
 
 #include <algorithm>
 #include <chrono>
@@ -26,14 +46,17 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "backends.hpp"
 #include "oni_writer.hpp"
@@ -54,6 +77,16 @@ constexpr int kHeight = 480;
 constexpr Intrinsics kRegisteredIntrinsics{525.0, 525.0, 319.5, 239.5};
 constexpr Intrinsics kIrIntrinsics{575.8, 575.8, 319.5, 239.5};
 
+constexpr std::size_t kColourBytes = static_cast<std::size_t>(kWidth) * kHeight * 3;
+// How long a depth frame waits for its colour frame, at most (twice), and how many of the colour
+// stream's last frames are kept to pick the nearest in time from (as the OpenNI2 backend).
+constexpr int kColourWaitMs = 12;
+constexpr std::size_t kKeptColourFrames = 4;
+// The Kinect v1 stamps both streams' frames on one 60 MHz clock (32 bits, wrapping; fakenect
+// gives the recorded stamps): frames are paired on it, within half a frame period.
+constexpr std::int64_t kTicksPerUs = 60;
+constexpr std::int64_t kHalfPeriodTicks = 60000000 / 60;
+
 std::uint16_t raw_to_mm(std::uint16_t raw) {
   if (raw >= FREENECT_DEPTH_RAW_NO_VALUE) return 0;
   const double z = 0.1236 * std::tan(static_cast<double>(raw) / 2842.5 + 1.1863);
@@ -63,13 +96,36 @@ std::uint16_t raw_to_mm(std::uint16_t raw) {
 
 }  // namespace
 
-std::int64_t check_fakenect_recording(const fs::path& dir) {
+namespace {
+
+// One r-*.ppm file: "P6 640 480 255\n" and the pixels, as fakenect's record writes them.
+void check_rgb_frame(const fs::path& file, const std::string& at, std::uintmax_t size) {
+  std::ifstream f(file, std::ios::binary);
+  std::string header;
+  std::getline(f, header);
+  int w = 0, h = 0, maxval = 0;
+  if (std::sscanf(header.c_str(), "P6 %d %d %d", &w, &h, &maxval) != 3 || w != kWidth ||
+      h != kHeight || maxval != 255) {
+    throw DepthSourceError(at + ": not a 640x480 8-bit PPM colour image (header \"" +
+                           header.substr(0, 40) + "\")");
+  }
+  const auto want = header.size() + 1 + static_cast<std::uintmax_t>(kColourBytes);
+  if (size < want) {
+    throw DepthSourceError(at + ": truncated: " + std::to_string(size) + " bytes of " +
+                           std::to_string(want));
+  }
+}
+
+}  // namespace
+
+std::int64_t check_fakenect_recording(const fs::path& dir, std::int64_t* rgb_frames) {
   const std::string name = dir.string();
   std::ifstream index(dir / "INDEX.txt");
   if (!index) {
     throw DepthSourceError(name + ": open: no INDEX.txt (not a fakenect recording)");
   }
   std::int64_t depth = 0;
+  std::int64_t rgb = 0;
   std::string line;
   int line_no = 0;
   while (std::getline(index, line)) {
@@ -104,12 +160,130 @@ std::int64_t check_fakenect_recording(const fs::path& dir) {
                                std::to_string(want));
       }
       ++depth;
+    } else if (type == 'r') {
+      check_rgb_frame(dir / line, at + line, size);
+      ++rgb;
     }
   }
+  if (rgb_frames != nullptr) *rgb_frames = rgb;
   return depth;
 }
 
 namespace {
+
+// A small file's bytes, empty when it is not there.
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The colour camera of a fakenect recording (11-bit depth in the IR camera's image): the
+// nominal Kinect v1's, its baseline from the recording's device.json when it has one.
+ColourCamera fakenect_colour_camera(const fs::path& dir) {
+  ColourCamera camera = kinect_v1_colour_camera(kWidth, kHeight);
+  const fs::path file = dir / "device.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return camera;
+  const std::string name = file.string();
+  nlohmann::json j;
+  try {
+    std::ifstream in(file);
+    j = nlohmann::json::parse(in);
+    const nlohmann::json& zero = j.at("reg_info").at("zero_plane_info");
+    const double baseline_cm = zero.at("dcmos_rcmos_distance").get<double>();
+    if (!(baseline_cm > 0.5 && baseline_cm < 10.0)) {
+      throw DepthSourceError(name + ": dcmos_rcmos_distance " + std::to_string(baseline_cm) +
+                             " cm is not a Kinect's IR-to-RGB baseline (0.5 to 10 cm)");
+    }
+    camera.translation = {baseline_cm / 100.0, 0.0, 0.0};
+  } catch (const nlohmann::json::exception& e) {
+    throw DepthSourceError(
+        name + ": not the device's registration (reg_info.zero_plane_info): " + e.what());
+  }
+  return camera;
+}
+
+// The device's registration data in device.json's layout (fakenect/fakenect.c reads it so).
+std::string registration_json(const freenect_registration& r) {
+  const freenect_reg_info& i = r.reg_info;
+  nlohmann::json reg = {{"dx_center", i.dx_center},
+                        {"ax", i.ax},
+                        {"bx", i.bx},
+                        {"cx", i.cx},
+                        {"dx", i.dx},
+                        {"dx_start", i.dx_start},
+                        {"ay", i.ay},
+                        {"by", i.by},
+                        {"cy", i.cy},
+                        {"dy", i.dy},
+                        {"dy_start", i.dy_start},
+                        {"dx_beta_start", i.dx_beta_start},
+                        {"dy_beta_start", i.dy_beta_start},
+                        {"rollout_blank", i.rollout_blank},
+                        {"rollout_size", i.rollout_size},
+                        {"dx_beta_inc", i.dx_beta_inc},
+                        {"dy_beta_inc", i.dy_beta_inc},
+                        {"dxdx_start", i.dxdx_start},
+                        {"dxdy_start", i.dxdy_start},
+                        {"dydx_start", i.dydx_start},
+                        {"dydy_start", i.dydy_start},
+                        {"dxdxdx_start", i.dxdxdx_start},
+                        {"dydxdx_start", i.dydxdx_start},
+                        {"dxdxdy_start", i.dxdxdy_start},
+                        {"dydxdy_start", i.dydxdy_start},
+                        {"back_comp1", i.back_comp1},
+                        {"dydydx_start", i.dydydx_start},
+                        {"back_comp2", i.back_comp2},
+                        {"dydydy_start", i.dydydy_start}};
+  reg["pad_info"] = {{"start_lines", r.reg_pad_info.start_lines},
+                     {"end_lines", r.reg_pad_info.end_lines},
+                     {"cropping_lines", r.reg_pad_info.cropping_lines}};
+  const freenect_zero_plane_info& z = r.zero_plane_info;
+  reg["zero_plane_info"] = {{"dcmos_emitter_distance", z.dcmos_emitter_dist},
+                            {"dcmos_rcmos_distance", z.dcmos_rcmos_dist},
+                            {"reference_distance", z.reference_distance},
+                            {"reference_pixel_size", z.reference_pixel_size}};
+  return nlohmann::json{{"reg_info", reg}, {"const_shift", r.const_shift}}.dump();
+}
+
+// A live Kinect's registration data, looked up at run time: the real libfreenect exports
+// freenect_copy_registration, fakenect does not (a direct call would not load under it). Empty
+// when there is none.
+std::string live_registration(freenect_device* dev) {
+  using Copy = freenect_registration (*)(freenect_device*);
+  using Destroy = int (*)(freenect_registration*);
+  auto* copy = reinterpret_cast<Copy>(dlsym(RTLD_DEFAULT, "freenect_copy_registration"));
+  auto* destroy = reinterpret_cast<Destroy>(dlsym(RTLD_DEFAULT, "freenect_destroy_registration"));
+  if (copy == nullptr || destroy == nullptr) return "";
+  freenect_registration r = copy(dev);
+  std::string json = registration_json(r);
+  (void)destroy(&r);
+  return json;
+}
+
+// The IR camera's intrinsics from the recording's device.json (the zero plane), when it has one.
+std::optional<Intrinsics> fakenect_ir_intrinsics(const fs::path& dir) {
+  const fs::path file = dir / "device.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return std::nullopt;
+  try {
+    std::ifstream in(file);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json& zero = j.at("reg_info").at("zero_plane_info");
+    const double distance = zero.at("reference_distance").get<double>();
+    const double pixel = zero.at("reference_pixel_size").get<double>();
+    const double f = distance / (2.0 * pixel);
+    if (!(pixel > 0.0 && f > 200.0 && f < 2000.0)) {
+      throw DepthSourceError(file.string() + ": reference_distance " + std::to_string(distance) +
+                             " mm and reference_pixel_size " + std::to_string(pixel) +
+                             " mm give no IR focal length (200 to 2000 px)");
+    }
+    return Intrinsics{f, f, kIrIntrinsics.cx, kIrIntrinsics.cy};
+  } catch (const nlohmann::json::exception& e) {
+    throw DepthSourceError(
+        file.string() + ": not the device's registration (reg_info.zero_plane_info): " + e.what());
+  }
+}
 
 class FreenectSource final : public DepthSource {
  public:
@@ -137,8 +311,9 @@ class FreenectSource final : public DepthSource {
     // With FAKENECT_PATH set, the library in use may be fakenect: check the recording so that
     // fakenect never meets a file it would exit(1) on. (Real libfreenect ignores the variable.)
     std::optional<std::int64_t> recorded;
+    std::int64_t rgb_recorded = 0;
     if (fake != nullptr) {
-      recorded = check_fakenect_recording(fake);
+      recorded = check_fakenect_recording(fake, &rgb_recorded);
       if (*recorded < o.min_frames) {
         throw DepthSourceError(std::string(fake) + ": open: " + std::to_string(*recorded) +
                                " depth frames, fewer than the " + std::to_string(o.min_frames) +
@@ -210,18 +385,59 @@ class FreenectSource final : public DepthSource {
     info_.height = kHeight;
     info_.fps = 30;
     info_.intrinsics = millimetres_ ? kRegisteredIntrinsics : kIrIntrinsics;
+    if (!millimetres_ && fake != nullptr) {
+      info_.intrinsics = fakenect_ir_intrinsics(fake).value_or(kIrIntrinsics);
+    }
     info_.is_recording = fake != nullptr;
     info_.frame_count = recorded;
+    // A live Kinect always has its RGB camera; a recording, when it holds RGB frames.
+    if (fake == nullptr || rgb_recorded > 0) start_colour(fake);
     read_accelerometer();
     if (!o.record_path.empty()) {
-      recorder_.open(o.record_path, kWidth, kHeight, info_.fps, info_.intrinsics,
-                     info_.device_name);
+      // The device's registration data go into the recording, as they came: a live Kinect's
+      // from libfreenect, a fakenect recording's device.json.
+      const std::string registration =
+          fake == nullptr ? live_registration(dev_) : read_text(fs::path(fake) / "device.json");
+      recorder_.open(o.record_path, kWidth, kHeight, info_.fps, info_.intrinsics, info_.device_name,
+                     info_.colour, registration);
+    }
+  }
+
+  // The RGB stream (640x480 RGB888, found by enumeration as the depth modes) and where its
+  // camera sits (the top of this file).
+  void start_colour(const char* fake) {
+    std::optional<freenect_frame_mode> rgb;
+    for (int i = 0; i < freenect_get_video_mode_count(); ++i) {
+      const freenect_frame_mode m = freenect_get_video_mode(i);
+      if (m.is_valid != 0 && m.resolution == FREENECT_RESOLUTION_MEDIUM &&
+          m.video_format == FREENECT_VIDEO_RGB && m.width == kWidth && m.height == kHeight) {
+        rgb = m;
+      }
+    }
+    if (!rgb) {
+      spdlog::warn("{}: no 640x480 RGB video mode: depth only", info_.uri);
+      return;
+    }
+    if (freenect_set_video_mode(dev_, *rgb) < 0) {
+      throw DepthSourceError(info_.uri + ": open: freenect_set_video_mode failed");
+    }
+    freenect_set_video_callback(dev_, &FreenectSource::on_video);
+    if (freenect_start_video(dev_) < 0) {
+      throw DepthSourceError(info_.uri + ": open: freenect_start_video failed");
+    }
+    video_started_ = true;
+    if (millimetres_) {
+      info_.colour = ColourCamera{kWidth, kHeight, kRegisteredIntrinsics};
+    } else {
+      info_.colour =
+          fake != nullptr ? fakenect_colour_camera(fake) : kinect_v1_colour_camera(kWidth, kHeight);
     }
   }
 
   void close() {
     if (dev_ != nullptr) {
       if (depth_started_) freenect_stop_depth(dev_);
+      if (video_started_) freenect_stop_video(dev_);
       freenect_close_device(dev_);
       dev_ = nullptr;
     }
@@ -237,9 +453,9 @@ class FreenectSource final : public DepthSource {
 
  public:
   FrameStatus next_frame_impl(DepthFrame& frame, std::chrono::milliseconds timeout) {
-    if (ended_) return FrameStatus::kEnd;
+    // (A depth frame that came while the last one waited for its colour is this one.)
+    if (ended_ && !fresh_) return FrameStatus::kEnd;
     const auto deadline = Clock::now() + timeout;
-    fresh_ = false;
     while (!fresh_) {
       const auto left = std::chrono::duration_cast<std::chrono::microseconds>(
           std::max(deadline - Clock::now(), Clock::duration::zero()));
@@ -261,11 +477,18 @@ class FreenectSource final : public DepthSource {
     } else {
       std::transform(buffer_.begin(), buffer_.end(), frame.depth_mm.begin(), raw_to_mm);
     }
+    fresh_ = false;
     frame.timestamp_us = stamp_us_;
     frame.index = frames_++;
+    pair_colour(frame, depth_ticks_);
     if (recorder_.is_open()) {
       try {
         recorder_.write(frame);
+        if (frame.colour_status == ColourStatus::kPaired &&
+            frame.colour.index != recorded_colour_) {
+          recorder_.write_colour(frame.colour);
+          recorded_colour_ = frame.colour.index;
+        }
       } catch (const DepthSourceError&) {
         ended_ = true;  // a failed write leaves the recorder closed and the source at its end
         throw;
@@ -276,15 +499,91 @@ class FreenectSource final : public DepthSource {
   }
 
  private:
-  static void on_depth(freenect_device* dev, void* /*depth*/, std::uint32_t /*timestamp*/) {
-    auto* self = static_cast<FreenectSource*>(freenect_get_user(dev));
-    // The device's 32-bit timestamp has no documented unit; the host's steady clock (relative to
-    // the first frame) is used instead: fakenect paces replay to the recording's times.
+  // A colour frame with its stamp on the device's clock.
+  struct KeptColour {
+    ColourImage image;
+    std::uint32_t ticks = 0;
+  };
+
+  // Depth frames are stamped on the host's steady clock (relative to the first one; fakenect
+  // paces replay to the recording's times); the device's own 60 MHz stamps pair the two streams
+  // (pair_colour).
+  std::int64_t stamp_now() {
     const auto now = Clock::now();
-    if (!self->first_) self->first_ = now;
-    self->stamp_us_ =
-        std::chrono::duration_cast<std::chrono::microseconds>(now - *self->first_).count();
+    if (!first_) first_ = now;
+    return std::chrono::duration_cast<std::chrono::microseconds>(now - *first_).count();
+  }
+
+  static void on_depth(freenect_device* dev, void* /*depth*/, std::uint32_t timestamp) {
+    auto* self = static_cast<FreenectSource*>(freenect_get_user(dev));
+    self->stamp_us_ = self->stamp_now();
+    self->depth_ticks_ = timestamp;
     self->fresh_ = true;
+  }
+
+  // A colour frame: kept among the last kKeptColourFrames (the oldest one's buffer reused).
+  static void on_video(freenect_device* dev, void* rgb, std::uint32_t timestamp) {
+    auto* self = static_cast<FreenectSource*>(freenect_get_user(dev));
+    KeptColour kept;
+    if (self->recent_colour_.size() >= kKeptColourFrames) {
+      kept = std::move(self->recent_colour_.front());
+      self->recent_colour_.pop_front();
+    }
+    const auto* p = static_cast<const std::uint8_t*>(rgb);
+    kept.image.rgb.assign(p, p + kColourBytes);
+    kept.image.width = kWidth;
+    kept.image.height = kHeight;
+    kept.image.index = self->colour_frames_++;
+    kept.ticks = timestamp;
+    self->recent_colour_.push_back(std::move(kept));
+  }
+
+  // b - a on the device's wrapping 32-bit clock, in ticks.
+  static std::int64_t ticks_between(std::uint32_t a, std::uint32_t b) {
+    return static_cast<std::int32_t>(b - a);
+  }
+
+  // The kept colour frame nearest in time to the depth frame stamped depth_ticks, within half a
+  // period; while none is and a newer one may still come, the events are processed for up to
+  // kColourWaitMs, twice.
+  const KeptColour* nearest_colour(std::uint32_t depth_ticks) {
+    for (int attempt = 0;; ++attempt) {
+      const KeptColour* best = nullptr;
+      for (const KeptColour& c : recent_colour_) {
+        const std::int64_t d = std::abs(ticks_between(depth_ticks, c.ticks));
+        if (d <= kHalfPeriodTicks &&
+            (best == nullptr || d < std::abs(ticks_between(depth_ticks, best->ticks)))) {
+          best = &c;
+        }
+      }
+      const bool newer_may_come =
+          recent_colour_.empty() || ticks_between(depth_ticks, recent_colour_.back().ticks) < 0;
+      if ((best != nullptr && !newer_may_come) || attempt == 2 || ended_) return best;
+      timeval tv{};
+      tv.tv_usec = kColourWaitMs * 1000;
+      if (freenect_process_events_timeout(ctx_, &tv) < 0) ended_ = true;
+    }
+  }
+
+  void pair_colour(DepthFrame& frame, std::uint32_t frame_ticks) {
+    frame.colour.width = 0;
+    frame.colour_problem.clear();
+    if (!video_started_) {
+      frame.colour_status = ColourStatus::kNoStream;
+      return;
+    }
+    const KeptColour* found = nearest_colour(frame_ticks);
+    if (found == nullptr) {
+      frame.colour_status = ColourStatus::kMissing;
+      return;
+    }
+    frame.colour.rgb.assign(found->image.rgb.begin(), found->image.rgb.end());
+    frame.colour.width = found->image.width;
+    frame.colour.height = found->image.height;
+    frame.colour.timestamp_us =
+        frame.timestamp_us + ticks_between(frame_ticks, found->ticks) / kTicksPerUs;
+    frame.colour.index = found->image.index;
+    frame.colour_status = ColourStatus::kPaired;
   }
 
   // The accelerometer as up: at rest it reads the reaction to gravity; this backend takes the
@@ -308,12 +607,17 @@ class FreenectSource final : public DepthSource {
   freenect_frame_mode mode_{};
   bool millimetres_ = false;
   bool depth_started_ = false;
+  bool video_started_ = false;
   bool fresh_ = false;
   bool ended_ = false;
   std::vector<std::uint16_t> buffer_;
   std::optional<Clock::time_point> first_;
   std::int64_t stamp_us_ = 0;
   std::int64_t frames_ = 0;
+  std::uint32_t depth_ticks_ = 0;  // the last depth frame's stamp on the device's clock
+  std::deque<KeptColour> recent_colour_;
+  std::int64_t colour_frames_ = 0;
+  std::int64_t recorded_colour_ = -1;  // the last colour frame written to the recording
   oni::OniWriter recorder_;
 };
 

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The colour frames of a .oni recording: uncompressed RGB888, or the JPEG OpenNI2's Recorder
-// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded through
-// libjpeg-turbo's TurboJPEG API (no longjmp error handling to wrap: every call returns a status).
+// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded and (for the
+// booth's own writer) encoded through libjpeg-turbo's TurboJPEG API (no longjmp error handling to
+// wrap: every call returns a status).
 
 #include <turbojpeg.h>
 
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "oni_reader.hpp"
+#include "oni_writer.hpp"
 
 namespace booth::device::oni {
 namespace {
@@ -54,6 +56,33 @@ void decode_jpeg(std::span<const std::uint8_t> in, int width, int height,
 }
 
 }  // namespace
+
+std::size_t max_jpeg_bytes(int width, int height) {
+  return tjBufSize(width, height, TJSAMP_420);
+}
+
+std::size_t encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height,
+                        std::span<std::uint8_t> out) {
+  if (width <= 0 || height <= 0 ||
+      rgb.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3 ||
+      out.size() < max_jpeg_bytes(width, height)) {
+    throw std::invalid_argument("encode_jpeg: " + size_text(width, height) +
+                                " does not fit the image or the output");
+  }
+  // One compressor per thread, as the decoder.
+  thread_local const TurboJpeg handle(tjInitCompress());
+  if (!handle) {
+    throw std::runtime_error("cannot start the JPEG encoder");
+  }
+  unsigned char* dst = out.data();
+  unsigned long size = out.size();
+  // TJFLAG_NOREALLOC: into the caller's buffer, which max_jpeg_bytes makes large enough.
+  if (tjCompress2(handle.get(), rgb.data(), width, width * 3, height, TJPF_RGB, &dst, &size,
+                  TJSAMP_420, 90, TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0) {
+    throw std::runtime_error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(handle.get()));
+  }
+  return size;
+}
 
 void decode_colour(ColourCodec codec, std::span<const std::uint8_t> in, int width, int height,
                    std::span<std::uint8_t> out) {

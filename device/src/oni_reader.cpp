@@ -551,6 +551,16 @@ ColourTrack colour_track(const Node& n, std::uint32_t id) {
   t.camera = kinect_v1_colour_camera(w, h);
   t.camera.intrinsics = Intrinsics{w / (2.0 * std::tan(hfov / 2.0)),
                                    h / (2.0 * std::tan(vfov / 2.0)), w / 2.0, h / 2.0};
+  if (auto it = n.general.find("boothPrincipalPoint");
+      it != n.general.end() && it->second.size() == 16) {
+    Intrinsics& k = t.camera.intrinsics;
+    std::memcpy(&k.cx, it->second.data(), 8);
+    std::memcpy(&k.cy, it->second.data() + 8, 8);
+    if (!(k.cx >= 0.0 && k.cx <= w && k.cy >= 0.0 && k.cy <= h)) {
+      throw ScanError("principal point (" + std::to_string(k.cx) + ", " + std::to_string(k.cy) +
+                      ") outside the image");
+    }
+  }
   if (auto it = n.general.find("boothDepthToColour"); it != n.general.end()) {
     if (it->second.size() != 12 * sizeof(double)) {
       throw ScanError("boothDepthToColour holds " + std::to_string(it->second.size()) +
@@ -667,6 +677,9 @@ Recording scan(const std::filesystem::path& path) {
   }
   if (auto it = depth->general.find("oniOriginalDevice"); it != depth->general.end()) {
     rec.device_name.assign(it->second.begin(), std::find(it->second.begin(), it->second.end(), 0));
+  }
+  if (auto it = depth->general.find("boothDeviceRegistration"); it != depth->general.end()) {
+    rec.device_registration.assign(it->second.begin(), it->second.end());
   }
   rec.codec_name = codec_text(depth->codec);
   if (depth->codec == codec_id('N', 'O', 'N', 'E')) {

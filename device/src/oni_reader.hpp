@@ -42,7 +42,8 @@ struct ColourTrack {
   ColourCodec codec = ColourCodec::kUncompressed;
   std::string codec_name;
   // The camera: size and intrinsics from the node's resolution and field of view (the principal
-  // point at the centre, as OpenNI2 takes it); where it sits from the booth's own
+  // point from the booth's own "boothPrincipalPoint" when the file has it, else at the centre,
+  // as OpenNI2 takes it); where it sits from the booth's own
   // "boothDepthToColour" property (12 doubles: the rotation row-major, then the translation, m)
   // when the file has it, else kinect_v1_colour_camera's.
   ColourCamera camera;
@@ -56,6 +57,9 @@ struct Recording {
   std::string codec_name;   // the four characters, "16zT"
   std::string node_name;    // "Depth"
   std::string device_name;  // "oniOriginalDevice", empty when the file does not say
+  // The capturing device's own registration data as the booth's writer keeps it (a Kinect's
+  // through libfreenect: device.json's JSON, oni_writer.hpp), empty when the file has none.
+  std::string device_registration;
   int width = 0;
   int height = 0;
   int fps = 0;

@@ -5,7 +5,7 @@
 // libopenni2 is built from), in its order; oni_reader.cpp gives the record layout:
 //
 //   file header: "NI10", version 1.0.1.0, max timestamp (the last frame's, patched on close; the
-//     Recorder leaves XN_MAX_UINT64), max node id 1
+//     Recorder leaves XN_MAX_UINT64), max node id (1, or 2 with colour)
 //   NODE_ADDED node 1 "Depth", type 2, codec "16zT", frames XN_MAX_UINT32, min timestamp, max
 //     timestamp XN_MAX_UINT64, seek table 0 (rewritten in place on close with the real values)
 //   properties: oniOriginalDevice (256 bytes), oniRequiredFrameSize, xnIsGenerating,
@@ -15,12 +15,19 @@
 //     radians), boothPrincipalPoint (the booth's own: cx, cy as two doubles), Cropping and
 //     xnCropping (off). OniFile's PlayerStream drops every frame of a
 //     stream without a CROPPING property (oni_reader.cpp, point 2), so xnCropping is written.
-//   NODE_STATE_READY, NODE_DATA_BEGIN (frames XN_MAX_UINT32, max timestamp XN_MAX_UINT64)
-//   NEW_DATA per frame: timestamp, frame id from 1, the 16zT payload; its undo position is the
-//     previous NEW_DATA record's (0 for the first), which OniFile's backward seek follows
-//   on close: NODE_REMOVED (undo position: the NODE_ADDED record), SEEK_TABLE (an empty entry,
-//     then per frame u64 timestamp, u32 configuration id 0, u64 record position: 20 bytes
-//     packed), NODE_ADDED rewritten, END.
+//     With the capturing device's registration data: boothDeviceRegistration (the booth's own).
+//   with colour, NODE_ADDED node 2 "Image", type 3, codec "JPEG", and its properties: the same
+//     but oniOriginalDevice and xnDeviceMaxDepth, xnSupportedPixelFormats m_bRGB24, xnPixelFormat
+//     1 (RGB24), oniPixelFormat 200 (RGB888), oniRequiredFrameSize 3 bytes a pixel, and the
+//     booth's boothDepthToColour (12 doubles: the rotation row-major, the translation in metres)
+//   each node's NODE_STATE_READY, NODE_DATA_BEGIN (frames XN_MAX_UINT32, max timestamp
+//     XN_MAX_UINT64), in node order, as the Recorder writes them after both nodes
+//   NEW_DATA per frame: timestamp, frame id from 1 (per node), the 16zT or JPEG payload; its undo
+//     position is the same node's previous NEW_DATA record's (0 for the first), which OniFile's
+//     backward seek follows
+//   on close, per node: NODE_REMOVED (undo position: the NODE_ADDED record), SEEK_TABLE (an empty
+//     entry, then per frame of the node u64 timestamp, u32 configuration id 0, u64 record
+//     position: 20 bytes packed); the NODE_ADDED records rewritten; END.
 //
 // The 16z code, from XnStreamCompressDepth16Z and XnStreamCompressDepth16ZWithEmbTable in
 // OpenNI2's Source/Drivers/OniFile/Formats/XnStreamCompression.cpp: the first value as u16; then
@@ -63,8 +70,10 @@ static_assert(std::endian::native == std::endian::little,
 
 constexpr std::size_t kRecordHeader = 28;  // from file format 1.0.1.0 on
 constexpr std::size_t kSeekEntry = 20;     // DataIndexEntry, packed
-constexpr std::uint32_t kNode = 1;
+constexpr std::uint32_t kDepthNode = 1;
+constexpr std::uint32_t kColourNode = 2;
 constexpr std::uint32_t kCodec16zT = codec_id('1', '6', 'z', 'T');
+constexpr std::uint32_t kCodecJpeg = codec_id('J', 'P', 'E', 'G');
 constexpr std::uint64_t kMax64 = std::numeric_limits<std::uint64_t>::max();
 constexpr std::uint32_t kMax32 = std::numeric_limits<std::uint32_t>::max();
 constexpr std::uint64_t kMaxDepthMm = 10000;
@@ -73,10 +82,12 @@ constexpr std::size_t kDeviceNameSize = 256;  // ONI_MAX_STR
 // Assembles one record in a buffer whose capacity is reserved up front.
 class Record {
  public:
-  Record(std::vector<std::uint8_t>& buf, std::uint32_t type, std::uint64_t undo) : buf_(buf) {
+  Record(std::vector<std::uint8_t>& buf, std::uint32_t type, std::uint64_t undo,
+         std::uint32_t node = kDepthNode)
+      : buf_(buf) {
     buf_.clear();
     buf_.resize(kRecordHeader);
-    const std::uint32_t h[5] = {kRecordMagic, type, kNode, 0, 0};
+    const std::uint32_t h[5] = {kRecordMagic, type, node, 0, 0};
     std::memcpy(buf_.data(), h, sizeof(h));
     std::memcpy(buf_.data() + 20, &undo, 8);
   }
@@ -254,48 +265,113 @@ void OniWriter::get_at(std::uint64_t pos, void* data, std::size_t n) {
   }
 }
 
-void OniWriter::node_added(std::uint32_t frames, std::uint64_t min_ts, std::uint64_t max_ts,
-                           std::uint64_t seek_table) {
-  Record(record_, kNodeAdded, 0)
-      .string("Depth")
-      .field(kNodeTypeDepth)
-      .field(kCodec16zT)
-      .field(frames)
-      .field(min_ts)
-      .field(max_ts)
+void OniWriter::node_added(const Stream& stream, std::uint64_t seek_table) {
+  const bool depth = stream.node == kDepthNode;
+  const bool closed = seek_table != 0;
+  Record(record_, kNodeAdded, 0, stream.node)
+      .string(depth ? "Depth" : "Image")
+      .field(depth ? kNodeTypeDepth : kNodeTypeImage)
+      .field(depth ? kCodec16zT : kCodecJpeg)
+      .field(closed ? static_cast<std::uint32_t>(stream.frames) : kMax32)
+      .field(closed ? stream.first_ts : std::uint64_t{0})
+      .field(closed ? stream.last_ts : kMax64)
       .field(seek_table)
       .done();
 }
 
-void OniWriter::open(const std::filesystem::path& path, int width, int height, int fps,
-                     const Intrinsics& intrinsics, const std::string& device_name) {
-  if (is_open()) throw std::logic_error(path_.string() + ": open: the writer is open already");
-  const std::string name = path.string();
+void OniWriter::general_property(std::uint32_t node, const char* name, const void* data,
+                                 std::size_t n) {
+  const auto size = static_cast<std::uint32_t>(n);
+  Record(record_, kGeneralProperty, 0, node).string(name).field(size).bytes(data, n).done();
+  put(record_.data(), record_.size());
+}
+
+void OniWriter::int_property(std::uint32_t node, const char* name, std::uint64_t value) {
+  const std::uint32_t size = 8;
+  Record(record_, kIntProperty, 0, node).string(name).field(size).field(value).done();
+  put(record_.data(), record_.size());
+}
+
+// The properties both of the Recorder's streams have: the mode, the field of view, cropping off
+// (and the booth's principal point, which OpenNI2 puts at the centre).
+void OniWriter::image_properties(std::uint32_t node, int width, int height, int fps,
+                                 const Intrinsics& intrinsics) {
+  int_property(node, "xnSupportedMapOutputModesCount", 1);
+  const std::uint32_t mode[3] = {static_cast<std::uint32_t>(width),
+                                 static_cast<std::uint32_t>(height),
+                                 static_cast<std::uint32_t>(fps)};
+  general_property(node, "xnSupportedMapOutputModes", mode, sizeof(mode));
+  general_property(node, "xnMapOutputMode", mode, sizeof(mode));
+  const bool depth = node == kDepthNode;
+  // XnSupportedPixelFormats: m_bGrayscale16Bit or m_bRGB24; XN_PIXEL_FORMAT_GRAYSCALE_16_BIT (4)
+  // or XN_PIXEL_FORMAT_RGB24 (1); ONI_PIXEL_FORMAT_DEPTH_1_MM (100) or _RGB888 (200).
+  const std::uint32_t pixel_formats = depth ? 1u << 3 : 1u;
+  general_property(node, "xnSupportedPixelFormats", &pixel_formats, sizeof(pixel_formats));
+  int_property(node, "xnPixelFormat", depth ? 4 : 1);
+  int_property(node, "oniPixelFormat", depth ? 100 : 200);
+  const double fov[2] = {2.0 * std::atan(width / (2.0 * intrinsics.fx)),
+                         2.0 * std::atan(height / (2.0 * intrinsics.fy))};
+  general_property(node, "xnFOV", fov, sizeof(fov));
+  // Not in OpenNI's format (its player ignores a property it does not know): the booth's reader
+  // takes the principal point from it, which OpenNI puts at the centre.
+  const double principal[2] = {intrinsics.cx, intrinsics.cy};
+  general_property(node, "boothPrincipalPoint", principal, sizeof(principal));
+  int_property(node, "Cropping", 1);
+  const std::uint8_t cropping[12] = {};  // XnCropping: XnBool enabled = 0, four u16 = 0
+  general_property(node, "xnCropping", cropping, sizeof(cropping));
+}
+
+namespace {
+
+// What open() takes, checked before the file is touched.
+void check_image(const std::string& name, const char* what, int width, int height,
+                 const Intrinsics& intrinsics) {
   if (width <= 0 || height <= 0 || width > 4096 || height > 4096) {
-    throw std::invalid_argument(name + ": open: impossible size " + std::to_string(width) + "x" +
-                                std::to_string(height));
+    throw std::invalid_argument(name + ": open: impossible " + what + " size " +
+                                std::to_string(width) + "x" + std::to_string(height));
   }
-  if (fps <= 0) throw std::invalid_argument(name + ": open: fps " + std::to_string(fps));
   if (!(intrinsics.fx > 0.0 && intrinsics.fy > 0.0)) {
-    throw std::invalid_argument(name + ": open: focal lengths must be positive");
+    throw std::invalid_argument(name + ": open: " + what + " focal lengths must be positive");
   }
   if (!(intrinsics.cx >= 0.0 && intrinsics.cx <= width && intrinsics.cy >= 0.0 &&
         intrinsics.cy <= height)) {
-    throw std::invalid_argument(name + ": open: principal point outside the image");
+    throw std::invalid_argument(name + ": open: " + what + " principal point outside the image");
   }
+}
+
+}  // namespace
+
+void OniWriter::open(const std::filesystem::path& path, int width, int height, int fps,
+                     const Intrinsics& intrinsics, const std::string& device_name,
+                     const std::optional<ColourCamera>& colour,
+                     const std::string& device_registration) {
+  if (is_open()) throw std::logic_error(path_.string() + ": open: the writer is open already");
+  const std::string name = path.string();
+  check_image(name, "depth", width, height, intrinsics);
+  if (colour) check_image(name, "colour", colour->width, colour->height, colour->intrinsics);
+  if (fps <= 0) throw std::invalid_argument(name + ": open: fps " + std::to_string(fps));
   if (device_name.size() >= kDeviceNameSize) {
     throw std::invalid_argument(name + ": open: device name longer than 255 bytes");
+  }
+  if (device_registration.size() > (1u << 20)) {
+    throw std::invalid_argument(name + ": open: device registration over 1 MiB");
   }
   path_ = path;
   width_ = width;
   height_ = height;
-  frames_ = 0;
-  first_timestamp_ = last_timestamp_ = 0;
-  last_frame_pos_ = 0;
+  colour_ = colour;
+  depth_stream_ = Stream{kDepthNode};
+  colour_stream_ = Stream{kColourNode};
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  // One NEW_DATA record: header, timestamp and frame id, 16zT (table, then the code).
-  record_.reserve(kRecordHeader + 12 + 2 + 2 * std::min<std::size_t>(pixels, 65536) +
-                  max_16z_bytes(pixels));
+  // One NEW_DATA record: header, timestamp and frame id, 16zT (table, then the code), or JPEG.
+  std::size_t record =
+      kRecordHeader + 12 + 2 + 2 * std::min<std::size_t>(pixels, 65536) + max_16z_bytes(pixels);
+  jpeg_.clear();
+  if (colour) {
+    jpeg_.resize(max_jpeg_bytes(colour->width, colour->height));
+    record = std::max(record, kRecordHeader + 12 + jpeg_.size());
+  }
+  record_.reserve(record);
   index_.assign(pixels, 0);
   slot_.assign(65536, 0);
 
@@ -304,56 +380,54 @@ void OniWriter::open(const std::filesystem::path& path, int width, int height, i
   pos_ = 0;
 
   std::uint8_t header[kFileHeaderSize] = {'N', 'I', '1', '0', 1, 0, 1, 0, 0, 0, 0, 0};
+  const std::uint32_t max_node = colour ? kColourNode : kDepthNode;
   std::memcpy(header + 12, &kMax64, 8);
-  std::memcpy(header + 20, &kNode, 4);
+  std::memcpy(header + 20, &max_node, 4);
   put(header, sizeof(header));
 
-  node_added_pos_ = pos_;
-  node_added(kMax32, 0, kMax64, 0);
+  // As the Recorder: each stream's NODE_ADDED and properties, then each one's STATE_READY and
+  // DATA_BEGIN.
+  depth_stream_.added_pos = pos_;
+  node_added(depth_stream_, 0);
   put(record_.data(), record_.size());
-
-  auto general = [&](const char* prop, const void* data, std::size_t n) {
-    const auto size = static_cast<std::uint32_t>(n);
-    Record(record_, kGeneralProperty, 0).string(prop).field(size).bytes(data, n).done();
-    put(record_.data(), record_.size());
-  };
-  auto integer = [&](const char* prop, std::uint64_t v) {
-    const std::uint32_t size = 8;
-    Record(record_, kIntProperty, 0).string(prop).field(size).field(v).done();
-    put(record_.data(), record_.size());
-  };
   char device[kDeviceNameSize] = {};
   std::memcpy(device, device_name.data(), device_name.size());
-  general("oniOriginalDevice", device, sizeof(device));
-  integer("oniRequiredFrameSize", 2 * pixels);
-  integer("xnIsGenerating", 1);
-  integer("xnDeviceMaxDepth", kMaxDepthMm);
-  integer("xnSupportedMapOutputModesCount", 1);
-  const std::uint32_t mode[3] = {static_cast<std::uint32_t>(width),
-                                 static_cast<std::uint32_t>(height),
-                                 static_cast<std::uint32_t>(fps)};
-  general("xnSupportedMapOutputModes", mode, sizeof(mode));
-  general("xnMapOutputMode", mode, sizeof(mode));
-  const std::uint32_t pixel_formats = 1u << 3;  // XnSupportedPixelFormats: m_bGrayscale16Bit
-  general("xnSupportedPixelFormats", &pixel_formats, sizeof(pixel_formats));
-  integer("xnPixelFormat", 4);     // XN_PIXEL_FORMAT_GRAYSCALE_16_BIT
-  integer("oniPixelFormat", 100);  // ONI_PIXEL_FORMAT_DEPTH_1_MM
-  const double fov[2] = {2.0 * std::atan(width / (2.0 * intrinsics.fx)),
-                         2.0 * std::atan(height / (2.0 * intrinsics.fy))};
-  general("xnFOV", fov, sizeof(fov));
-  // Not in OpenNI's format (its player ignores a property it does not know): the booth's reader
-  // takes the principal point from it, which OpenNI puts at the centre.
-  const double principal[2] = {intrinsics.cx, intrinsics.cy};
-  general("boothPrincipalPoint", principal, sizeof(principal));
-  integer("Cropping", 1);
-  const std::uint8_t cropping[12] = {};  // XnCropping: XnBool enabled = 0, four u16 = 0
-  general("xnCropping", cropping, sizeof(cropping));
-
-  Record(record_, kNodeStateReady, 0).done();
-  put(record_.data(), record_.size());
-  Record(record_, kNodeDataBegin, 0).field(kMax32).field(kMax64).done();
-  put(record_.data(), record_.size());
+  general_property(kDepthNode, "oniOriginalDevice", device, sizeof(device));
+  int_property(kDepthNode, "oniRequiredFrameSize", 2 * pixels);
+  int_property(kDepthNode, "xnIsGenerating", 1);
+  int_property(kDepthNode, "xnDeviceMaxDepth", kMaxDepthMm);
+  image_properties(kDepthNode, width, height, fps, intrinsics);
+  if (!device_registration.empty()) {
+    general_property(kDepthNode, "boothDeviceRegistration", device_registration.data(),
+                     device_registration.size());
+  }
+  if (colour) {
+    colour_stream_.added_pos = pos_;
+    node_added(colour_stream_, 0);
+    put(record_.data(), record_.size());
+    int_property(kColourNode, "oniRequiredFrameSize",
+                 3 * static_cast<std::uint64_t>(colour->width) * colour->height);
+    int_property(kColourNode, "xnIsGenerating", 1);
+    image_properties(kColourNode, colour->width, colour->height, fps, colour->intrinsics);
+    double placement[12];
+    std::copy(colour->rotation.begin(), colour->rotation.end(), placement);
+    std::copy(colour->translation.begin(), colour->translation.end(), placement + 9);
+    general_property(kColourNode, "boothDepthToColour", placement, sizeof(placement));
+  }
+  for (std::uint32_t node = kDepthNode; node <= max_node; ++node) {
+    Record(record_, kNodeStateReady, 0, node).done();
+    put(record_.data(), record_.size());
+    Record(record_, kNodeDataBegin, 0, node).field(kMax32).field(kMax64).done();
+    put(record_.data(), record_.size());
+  }
   first_frame_pos_ = pos_;
+}
+
+void OniWriter::new_data(Stream& stream, std::uint64_t at, std::uint64_t ts) {
+  if (stream.frames == 0) stream.first_ts = ts;
+  stream.last_ts = ts;
+  stream.last_pos = at;
+  ++stream.frames;
 }
 
 void OniWriter::write(const DepthFrame& frame) {
@@ -369,29 +443,52 @@ void OniWriter::write(const DepthFrame& frame) {
                                 std::to_string(frame.timestamp_us));
   }
   const auto ts = static_cast<std::uint64_t>(frame.timestamp_us);
-  const auto id = static_cast<std::uint32_t>(frames_ + 1);
-  Record r(record_, kNewData, last_frame_pos_);
+  const auto id = static_cast<std::uint32_t>(depth_stream_.frames + 1);
+  Record r(record_, kNewData, depth_stream_.last_pos, kDepthNode);
   r.field(ts).field(id).end_fields();
   encode_16zt_into(frame.depth_mm, record_, slot_, index_);
   r.done();
   const std::uint64_t at = pos_;
   put(record_.data(), record_.size());
-  if (frames_ == 0) first_timestamp_ = ts;
-  last_timestamp_ = ts;
-  last_frame_pos_ = at;
-  ++frames_;
+  new_data(depth_stream_, at, ts);
 }
 
-void OniWriter::close() {
-  if (!is_open()) return;
-  const std::uint64_t frames_end = pos_;
-  Record(record_, kNodeRemoved, node_added_pos_).done();
+void OniWriter::write_colour(const ColourImage& image) {
+  if (!is_open()) throw std::logic_error("oni writer: write_colour: not open");
+  if (!colour_) throw std::logic_error(path_.string() + ": write_colour: no colour stream");
+  if (image.width != colour_->width || image.height != colour_->height ||
+      image.rgb.size() != 3 * static_cast<std::size_t>(image.width) * image.height) {
+    throw std::invalid_argument(path_.string() + ": write_colour: a " +
+                                std::to_string(image.width) + "x" + std::to_string(image.height) +
+                                " image (" + std::to_string(image.rgb.size()) + " bytes) in a " +
+                                std::to_string(colour_->width) + "x" +
+                                std::to_string(colour_->height) + " colour stream");
+  }
+  if (image.timestamp_us < 0) {
+    throw std::invalid_argument(path_.string() + ": write_colour: negative timestamp " +
+                                std::to_string(image.timestamp_us));
+  }
+  const std::size_t bytes = encode_jpeg(image.rgb, image.width, image.height, jpeg_);
+  const auto ts = static_cast<std::uint64_t>(image.timestamp_us);
+  const auto id = static_cast<std::uint32_t>(colour_stream_.frames + 1);
+  Record r(record_, kNewData, colour_stream_.last_pos, kColourNode);
+  r.field(ts).field(id).end_fields();
+  r.bytes(jpeg_.data(), bytes);
+  r.done();
+  const std::uint64_t at = pos_;
   put(record_.data(), record_.size());
+  new_data(colour_stream_, at, ts);
+}
 
-  // The seek table from the NEW_DATA records themselves (so that memory stays fixed).
+// One stream's NODE_REMOVED and seek table (an empty entry, then each of its frames' timestamp,
+// configuration 0 and record position), the table built from the file's NEW_DATA records of that
+// node (so that memory stays fixed); returns the table's position.
+std::uint64_t OniWriter::remove_node(const Stream& stream, std::uint64_t frames_end) {
+  Record(record_, kNodeRemoved, stream.added_pos, stream.node).done();
+  put(record_.data(), record_.size());
   const std::uint64_t seek_table = pos_;
-  const auto frames = static_cast<std::uint32_t>(frames_);
-  Record(record_, kSeekTable, 0).done();
+  const auto frames = static_cast<std::uint32_t>(stream.frames);
+  Record(record_, kSeekTable, 0, stream.node).done();
   const auto payload = static_cast<std::uint32_t>((frames + 1) * kSeekEntry);
   std::memcpy(record_.data() + 16, &payload, 4);
   put(record_.data(), record_.size());
@@ -400,32 +497,46 @@ void OniWriter::close() {
   while (at < frames_end) {
     std::uint8_t h[kRecordHeader + 8];
     get_at(at, h, sizeof(h));
-    std::uint32_t magic = 0, type = 0, fields = 0, size = 0;
+    std::uint32_t magic = 0, type = 0, node = 0, fields = 0, size = 0;
     std::memcpy(&magic, h, 4);
     std::memcpy(&type, h + 4, 4);
+    std::memcpy(&node, h + 8, 4);
     std::memcpy(&fields, h + 12, 4);
     std::memcpy(&size, h + 16, 4);
     if (magic != kRecordMagic || type != kNewData || fields < kRecordHeader) {
       fail("close: the file changed under the writer", EIO);
     }
-    record_.insert(record_.end(), h + kRecordHeader, h + kRecordHeader + 8);  // timestamp
-    record_.insert(record_.end(), 4, 0);                                      // configuration 0
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&at);
-    record_.insert(record_.end(), p, p + 8);
-    if (record_.size() + kSeekEntry > record_.capacity()) {
-      put(record_.data(), record_.size());
-      record_.clear();
+    if (node == stream.node) {
+      record_.insert(record_.end(), h + kRecordHeader, h + kRecordHeader + 8);  // timestamp
+      record_.insert(record_.end(), 4, 0);                                      // configuration 0
+      const auto* p = reinterpret_cast<const std::uint8_t*>(&at);
+      record_.insert(record_.end(), p, p + 8);
+      if (record_.size() + kSeekEntry > record_.capacity()) {
+        put(record_.data(), record_.size());
+        record_.clear();
+      }
     }
     at += static_cast<std::uint64_t>(fields) + size;
   }
   put(record_.data(), record_.size());
+  return seek_table;
+}
 
-  node_added(frames, first_timestamp_, last_timestamp_, seek_table);
-  put_at(node_added_pos_, record_.data(), record_.size());
-  Record(record_, kEnd, 0).done();
-  std::memcpy(record_.data() + 8, "\0\0\0\0", 4);  // END belongs to no node
+void OniWriter::close() {
+  if (!is_open()) return;
+  const std::uint64_t frames_end = pos_;
+  const std::uint64_t depth_table = remove_node(depth_stream_, frames_end);
+  const std::uint64_t colour_table = colour_ ? remove_node(colour_stream_, frames_end) : 0;
+  node_added(depth_stream_, depth_table);
+  put_at(depth_stream_.added_pos, record_.data(), record_.size());
+  if (colour_) {
+    node_added(colour_stream_, colour_table);
+    put_at(colour_stream_.added_pos, record_.data(), record_.size());
+  }
+  Record(record_, kEnd, 0, 0).done();  // END belongs to no node
   put(record_.data(), record_.size());
-  put_at(12, &last_timestamp_, 8);
+  const std::uint64_t max_ts = std::max(depth_stream_.last_ts, colour_stream_.last_ts);
+  put_at(12, &max_ts, 8);
 
   const int fd = fd_;
   fd_ = -1;

@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // The colour camera end to end (issue 17, capture): the virtual Kinect's colour camera recorded by
-// OpenNI2's own Recorder beside depth (JPEG), read back by the booth's .oni reader, paired with
+// OpenNI2's own Recorder beside depth (JPEG), and by the booth's own writer (the freenect
+// backend's recorder), read back by the booth's .oni reader and OpenNI2's player, paired with
 // depth by timestamp, and registered: a painted head's vertices, seen in a depth frame and carried
 // into the colour camera by the recording's calibration, land on their own colour.
 
+#include <OpenNI.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <vector>
 
 #include "booth/core/colour.hpp"
@@ -23,6 +26,7 @@
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "oni_reader.hpp"
+#include "oni_writer.hpp"
 #include "test_support.hpp"
 
 namespace booth::device {
@@ -300,6 +304,136 @@ TEST(ColourCapture, ALiveCameraGivesItsColourPairedAndRecordsIt) {
   // is empty drops the frame, as a camera does).
   EXPECT_GE(rec.frames.size(), static_cast<std::size_t>(kFrames));
   EXPECT_GT(rec.colour->frames.size(), 0u);
+}
+
+// A smooth colour image that changes from frame to frame (JPEG keeps such an image to a few DN).
+ColourImage gradient_image(int w, int h, int k) {
+  ColourImage c;
+  c.width = w;
+  c.height = h;
+  c.index = k;
+  c.rgb.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = c.rgb.data() + 3 * (static_cast<std::size_t>(y) * w + x);
+      p[0] = static_cast<std::uint8_t>(40 + x + 10 * k);
+      p[1] = static_cast<std::uint8_t>(60 + y);
+      p[2] = static_cast<std::uint8_t>(200 - (x + y) / 2);
+    }
+  }
+  return c;
+}
+
+double mean_abs_difference(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
+  EXPECT_EQ(a.size(), b.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) sum += std::abs(a[i] - b[i]);
+  return a.empty() ? 1e9 : sum / static_cast<double>(a.size());
+}
+
+// The colour frames of a .oni as OpenNI2's own player (OniFile) reads them, stepped one by one.
+std::vector<std::vector<std::uint8_t>> openni2_colour_frames(const fs::path& path, int n) {
+  std::vector<std::vector<std::uint8_t>> out;
+  EXPECT_EQ(openni::OpenNI::initialize(), openni::STATUS_OK);
+  {
+    openni::Device device;
+    EXPECT_EQ(device.open(path.c_str()), openni::STATUS_OK) << openni::OpenNI::getExtendedError();
+    EXPECT_TRUE(device.hasSensor(openni::SENSOR_COLOR));
+    EXPECT_EQ(device.getPlaybackControl()->setSpeed(-1.0f), openni::STATUS_OK);
+    openni::VideoStream colour;
+    EXPECT_EQ(colour.create(device, openni::SENSOR_COLOR), openni::STATUS_OK);
+    EXPECT_EQ(colour.getVideoMode().getPixelFormat(), openni::PIXEL_FORMAT_RGB888);
+    EXPECT_EQ(device.getPlaybackControl()->getNumberOfFrames(colour), n);
+    EXPECT_EQ(colour.start(), openni::STATUS_OK);
+    openni::VideoFrameRef f;
+    for (int k = 0; k < n && colour.readFrame(&f) == openni::STATUS_OK && f.isValid(); ++k) {
+      const auto* p = static_cast<const std::uint8_t*>(f.getData());
+      out.emplace_back(p, p + f.getDataSize());
+    }
+    colour.stop();
+    colour.destroy();
+    device.close();
+  }
+  openni::OpenNI::shutdown();
+  return out;
+}
+
+TEST(ColourCapture, TheBoothsWriterKeepsAColourStreamThatBothPlayersRead) {
+  const int w = 160, h = 120, n = 5;
+  ColourCamera camera{w, h, Intrinsics{150.0, 151.0, 78.5, 60.5}};
+  camera.rotation = {0.9998, 0.0, 0.02, 0.0, 1.0, 0.0, -0.02, 0.0, 0.9998};
+  camera.translation = {0.025, 0.001, -0.002};
+  const fs::path path = temp_dir() / "booth-written-colour.oni";
+  std::vector<ColourImage> images;
+  {
+    oni::OniWriter writer;
+    writer.open(path, w, h, 30, Intrinsics{180.0, 180.0, 79.5, 59.5}, "Test Kinect", camera);
+    EXPECT_TRUE(writer.has_colour());
+    for (int k = 0; k < n; ++k) {
+      DepthFrame d;
+      d.width = w;
+      d.height = h;
+      d.depth_mm.assign(static_cast<std::size_t>(w) * h, static_cast<std::uint16_t>(700 + k));
+      d.timestamp_us = 33333 * k;
+      writer.write(d);
+      images.push_back(gradient_image(w, h, k));
+      images.back().timestamp_us = 33333 * k + 8000;  // exposed 8 ms after depth, as a Kinect's
+      writer.write_colour(images.back());
+    }
+    EXPECT_EQ(writer.colour_frames(), n);
+    writer.close();
+  }
+  // The Recorder's records: both NODE_ADDED records and their properties, then each node's
+  // STATE_READY and DATA_BEGIN, the frames in the order written, each node's NODE_REMOVED and
+  // seek table, END.
+  const oni::Recording rec = oni::scan(path);
+  EXPECT_TRUE(rec.finalised);
+  ASSERT_EQ(rec.frames.size(), static_cast<std::size_t>(n));
+  ASSERT_TRUE(rec.colour.has_value());
+  EXPECT_EQ(rec.colour->codec_name, "JPEG");
+  EXPECT_EQ(rec.colour->frames.size(), static_cast<std::size_t>(n));
+  const ColourCamera& got = rec.colour->camera;
+  EXPECT_EQ(got.width, w);
+  EXPECT_NEAR(got.intrinsics.fx, 150.0, 1e-9);
+  EXPECT_NEAR(got.intrinsics.fy, 151.0, 1e-9);
+  EXPECT_EQ(got.intrinsics.cx, 78.5);
+  EXPECT_EQ(got.intrinsics.cy, 60.5);
+  EXPECT_EQ(got.rotation, camera.rotation);
+  EXPECT_EQ(got.translation, camera.translation);
+
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(n));
+  for (const DepthFrame& f : frames) {
+    ASSERT_EQ(f.colour_status, ColourStatus::kPaired) << "frame " << f.index;
+    EXPECT_EQ(f.colour.index, f.index);
+    EXPECT_EQ(f.colour.timestamp_us, f.timestamp_us + 8000);
+    EXPECT_LT(mean_abs_difference(f.colour.rgb, images[static_cast<std::size_t>(f.index)].rgb), 2.0)
+        << "frame " << f.index;
+  }
+  const auto theirs = openni2_colour_frames(path, n);
+  ASSERT_EQ(theirs.size(), static_cast<std::size_t>(n));
+  for (std::size_t k = 0; k < theirs.size(); ++k) {
+    EXPECT_LT(mean_abs_difference(theirs[k], images[k].rgb), 2.0) << "frame " << k;
+  }
+}
+
+TEST(ColourCapture, TheBoothsWriterRefusesColourItCannotKeep) {
+  const fs::path path = temp_dir() / "booth-written-refused.oni";
+  oni::OniWriter writer;
+  ColourCamera bad{0, 480, Intrinsics{520.0, 520.0, 320.0, 240.0}};
+  EXPECT_THROW(writer.open(path, 64, 48, 30, Intrinsics{60, 60, 32, 24}, "", bad),
+               std::invalid_argument);
+  EXPECT_FALSE(writer.is_open());
+  writer.open(path, 64, 48, 30, Intrinsics{60, 60, 32, 24});
+  EXPECT_THROW(writer.write_colour(gradient_image(64, 48, 0)), std::logic_error);
+  writer.close();
+  writer.open(path, 64, 48, 30, Intrinsics{60, 60, 32, 24}, "",
+              ColourCamera{64, 48, Intrinsics{60, 60, 32, 24}});
+  EXPECT_THROW(writer.write_colour(gradient_image(32, 24, 0)), std::invalid_argument);
+  ColourImage late = gradient_image(64, 48, 0);
+  late.timestamp_us = -1;
+  EXPECT_THROW(writer.write_colour(late), std::invalid_argument);
+  writer.close();
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 // OpenKinect/libfreenect): a folder with INDEX.txt, one file name a line, "d-TIME-STAMP.pgm" for
 // depth ("P5 640 480 65535\n" + 640 x 480 native uint16 11-bit raw disparities) and
 // "a-TIME-STAMP.dump" for the accelerometer (the bytes of freenect_raw_tilt_state: int16 x, y, z,
-// int8 tilt angle, one pad byte, int32 tilt status: 12 bytes), TIME in seconds.
+// int8 tilt angle, one pad byte, int32 tilt status: 12 bytes), "r-TIME-STAMP.ppm" for colour
+// ("P6 640 480 255\n" + 640 x 480 RGB888), TIME in seconds; and beside them device.json, the
+// device's registration as newer libfreenect's record saves it.
 //
 // ctest runs this program with LD_LIBRARY_PATH=<libdir>/fakenect (tests/CMakeLists.txt), so the
 // dynamic loader takes fakenect's libfreenect.so.0.5 for the real one; run by hand without it,
@@ -34,6 +36,7 @@
 #include "booth/config/booth_config.hpp"
 #include "booth/device/depth_source.hpp"
 #include "daemon/pipeline.hpp"
+#include "oni_reader.hpp"
 
 namespace booth {
 namespace {
@@ -108,6 +111,35 @@ struct Recording {
     bytes.append(reinterpret_cast<const char*>(raw.data()), raw.size() * 2);
     std::ofstream(dir / file('d', k, "pgm"), std::ios::binary)
         .write(bytes.data(), static_cast<std::streamsize>(std::min(keep_bytes, bytes.size())));
+  }
+
+  // Colour frame k: a pattern that changes with k (pixel (u, v) is rgb_at(u, v, k)).
+  void rgb(int k, std::size_t keep_bytes = SIZE_MAX) {
+    std::string bytes = "P6 640 480 255\n";
+    for (int v = 0; v < kH; ++v) {
+      for (int u = 0; u < kW; ++u) {
+        const std::array<std::uint8_t, 3> c = rgb_at(u, v, k);
+        bytes.append(reinterpret_cast<const char*>(c.data()), 3);
+      }
+    }
+    std::ofstream(dir / file('r', k, "ppm"), std::ios::binary)
+        .write(bytes.data(), static_cast<std::streamsize>(std::min(keep_bytes, bytes.size())));
+  }
+
+  static std::array<std::uint8_t, 3> rgb_at(int u, int v, int k) {
+    return {static_cast<std::uint8_t>(u / 4 + 10 * k), static_cast<std::uint8_t>(v / 2),
+            static_cast<std::uint8_t>(200 - (u + v) / 8)};
+  }
+
+  // The registration data of one Kinect (zero plane: IR-to-RGB 2.4 cm, reference distance 120 mm,
+  // pixel 0.1042 mm), in device.json's layout.
+  void device_json(double baseline_cm = 2.4) {
+    std::ofstream(dir / "device.json")
+        << R"({"reg_info": {"ax": 0, "pad_info": {"start_lines": 0, "end_lines": 0,
+             "cropping_lines": 0}, "zero_plane_info": {"dcmos_emitter_distance": 7.5,
+             "dcmos_rcmos_distance": )"
+        << baseline_cm << R"(, "reference_distance": 120.0, "reference_pixel_size": 0.1042}},
+             "const_shift": 200})";
   }
 
   void accel(int k, std::int16_t x, std::int16_t y, std::int16_t z) {
@@ -311,6 +343,93 @@ TEST(FreenectSource, RecordsEveryFrameItDeliversIntoAnOniFile) {
     EXPECT_EQ(f.at(10, 10), 0);
   }
   EXPECT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kEnd);
+}
+
+// A fakenect recording with RGB frames and the device's registration: each depth frame comes with
+// its colour frame, the colour camera sits where device.json says, and the booth's recording of
+// the capture keeps the colour (JPEG) beside depth, read back paired.
+TEST(FreenectSource, PlaysAndRecordsTheKinectsColourRegisteredFromTheDevicesData) {
+  REQUIRE_FAKENECT();
+  Recording rec("colour");
+  constexpr int kFrames = 4;
+  for (int k = 0; k < kFrames; ++k) {
+    rec.depth(k);
+    rec.rgb(k);
+  }
+  rec.device_json(2.4);
+  const fs::path oni = rec.dir / "kinect-colour.oni";
+  ::setenv("FAKENECT_PATH", rec.dir.c_str(), 1);
+  DepthSourceOptions o;
+  o.record_path = oni.string();
+  auto src = device::open_depth_source("freenect", o);
+  const device::DepthSourceInfo& info = src->info();
+  ASSERT_TRUE(info.colour.has_value());
+  EXPECT_EQ(info.colour->width, kW);
+  EXPECT_DOUBLE_EQ(info.colour->translation[0], 0.024);           // device.json's 2.4 cm
+  EXPECT_NEAR(info.intrinsics.fx, 120.0 / (2.0 * 0.1042), 1e-9);  // the zero plane's focal
+  DepthFrame f;
+  for (int k = 0; k < kFrames; ++k) {
+    ASSERT_EQ(src->next_frame(f, std::chrono::milliseconds(2000)), FrameStatus::kFrame) << k;
+    ASSERT_EQ(f.colour_status, device::ColourStatus::kPaired) << "frame " << k;
+    EXPECT_EQ(f.colour.index, k);
+    ASSERT_EQ(f.colour.rgb.size(), static_cast<std::size_t>(kW * kH * 3));
+    for (const auto& [u, v] : {std::pair{0, 0}, std::pair{321, 17}, std::pair{639, 479}}) {
+      const std::size_t at = 3 * (static_cast<std::size_t>(v) * kW + static_cast<std::size_t>(u));
+      const std::array<std::uint8_t, 3> want = Recording::rgb_at(u, v, k);
+      EXPECT_EQ(f.colour.rgb[at], want[0]) << k << " " << u << "," << v;
+      EXPECT_EQ(f.colour.rgb[at + 1], want[1]);
+      EXPECT_EQ(f.colour.rgb[at + 2], want[2]);
+    }
+  }
+  EXPECT_EQ(src->next_frame(f, std::chrono::milliseconds(200)), FrameStatus::kEnd);
+  src.reset();  // finishes the recording
+
+  // The device's registration data went into the recording as they came.
+  {
+    std::ifstream in(rec.dir / "device.json");
+    const std::string json{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    EXPECT_EQ(device::oni::scan(oni).device_registration, json);
+  }
+  auto replay = device::open_depth_source("oni", DepthSourceOptions{oni.string()});
+  ASSERT_TRUE(replay->info().colour.has_value());
+  EXPECT_DOUBLE_EQ(replay->info().colour->translation[0], 0.024);
+  EXPECT_NEAR(replay->info().colour->intrinsics.fx, info.colour->intrinsics.fx, 1e-9);
+  for (int k = 0; k < kFrames; ++k) {
+    ASSERT_EQ(replay->next_frame(f, std::chrono::milliseconds(0)), FrameStatus::kFrame) << k;
+    ASSERT_EQ(f.colour_status, device::ColourStatus::kPaired) << "frame " << k;
+    EXPECT_EQ(f.colour.index, k);
+    const std::size_t at = 3 * (200 * kW + 300);
+    const std::array<std::uint8_t, 3> want = Recording::rgb_at(300, 200, k);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(f.colour.rgb[at + c], want[c], 6) << k;  // JPEG
+  }
+}
+
+TEST(FreenectSource, BadColourInARecordingIsAnErrorThatNamesTheFile) {
+  REQUIRE_FAKENECT();
+  {
+    Recording rec("rgb-short");
+    rec.depth(0);
+    rec.rgb(0, 5000);
+    const std::string msg = open_error(rec.dir);
+    EXPECT_NE(msg.find("INDEX.txt:2: r-"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(": truncated: 5000 bytes of"), std::string::npos) << msg;
+  }
+  {
+    Recording rec("rgb-baseline");
+    rec.depth(0);
+    rec.rgb(0);
+    rec.device_json(40.0);
+    const std::string msg = open_error(rec.dir);
+    EXPECT_NE(msg.find("device.json: dcmos_rcmos_distance 40"), std::string::npos) << msg;
+  }
+  {
+    Recording rec("rgb-json");
+    rec.depth(0);
+    rec.rgb(0);
+    std::ofstream(rec.dir / "device.json") << "{\"reg_info\": 3}";
+    const std::string msg = open_error(rec.dir);
+    EXPECT_NE(msg.find("device.json: not the device's registration"), std::string::npos) << msg;
+  }
 }
 
 TEST(FreenectSource, ARecordPathThatCannotBeWrittenIsAnOpenError) {

@@ -23,7 +23,10 @@
 //              /usr/lib/<arch>/fakenect), it plays that fakenect recording: Debian's fakenect has
 //              11-bit raw depth only, converted here to millimetres (IR intrinsics, f = 575.8), and
 //              a recording is checked before fakenect sees it (fakenect exit()s on a missing file).
-//              The end of the recording is kEnd; timestamps are the host's steady clock.
+//              The end of the recording is kEnd; timestamps are the host's steady clock. The RGB
+//              camera's stream beside depth (a live Kinect's; a recording's r-*.ppm frames),
+//              paired by time as OpenNI2's, recorded beside depth (JPEG) with the device's
+//              registration data; its placement: freenect_source.cpp.
 //
 // Frames are plain values. Pixel (u, v) is column u and row v from the top-left, its centre at
 // integer coordinates; a depth z > 0 back-projects to the camera-frame point
