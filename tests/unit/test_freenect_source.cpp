@@ -17,6 +17,7 @@
 // (firmware/src/daemon/pipeline.hpp) on the backend.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <atomic>
@@ -83,11 +84,20 @@ struct Recording {
   std::ofstream index;
 
   explicit Recording(const std::string& name)
-      : dir(fs::path(testing::TempDir()) / ("fakenect-" + name)) {
+      // The process id in the name: two build trees' tests on one machine never share a folder.
+      : dir(fs::path(testing::TempDir()) /
+            ("fakenect-" + name + "-" + std::to_string(::getpid()))) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     index.open(dir / "INDEX.txt");
   }
+  ~Recording() {
+    index.close();
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
 
   std::string file(char type, int k, const char* ext) {
     char buf[96];

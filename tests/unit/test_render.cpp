@@ -8,6 +8,7 @@
 // the goldens. Where no EGL display can be opened the render tests skip visibly.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -368,7 +369,8 @@ TEST_F(Render, ThumbnailsGoIntoTheSetAndItsManifest) {
   booth::core::LodParams params;
   params.error.samples = 2000;
   const booth::core::LodSet set = booth::core::build_lod_set(sphere, ladder, params);
-  const fs::path tmp = fs::path(::testing::TempDir()) / "booth-thumbnails";
+  const fs::path tmp =
+      fs::path(::testing::TempDir()) / ("booth-thumbnails-" + std::to_string(::getpid()));
   fs::remove_all(tmp);
   booth::core::LodSetInfo info;
   info.set_id = "thumbs-1";
@@ -417,7 +419,8 @@ namespace {
 // A manifest the library accepts (read_manifest needs only faces) but a viewer cannot use: the
 // viewer's reader names the missing field.
 TEST(LoadSet, NamesWhatTheManifestLacks) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "booth-load-set";
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("booth-load-set-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   booth::storage::write_file_atomically(
       dir / "manifest.json",
