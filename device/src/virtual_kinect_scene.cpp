@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "booth/core/mesh_io.hpp"
 
@@ -106,7 +107,14 @@ void add_shoulders(core::TriMesh& mesh, double width_m) {
 VirtualKinectScene::VirtualKinectScene(const VirtualKinectSettings& settings)
     : settings_(settings) {
   validate(settings_);
-  if (!settings_.mesh.empty()) {
+  std::optional<core::TexturedMesh> textured;
+  if (!settings_.mesh.empty()) textured = core::read_textured_mesh(settings_.mesh);
+  if (textured) {
+    colours_ = core::vertex_colours(*textured);
+    mesh_ = std::move(textured->mesh);
+    corner_uv_ = std::move(textured->corner_uv);
+    texture_ = std::move(textured->texture);
+  } else if (!settings_.mesh.empty()) {
     core::ColouredMesh read = core::read_coloured_mesh(settings_.mesh);
     mesh_ = std::move(read.mesh);
     colours_ = read.colours.empty()
@@ -324,6 +332,10 @@ core::Rgb8 VirtualKinectScene::surface_colour(std::uint32_t face,
   const float wa = std::clamp((b - p).cross(c - p).dot(n) / area, 0.0f, 1.0f);
   const float wb = std::clamp((c - p).cross(a - p).dot(n) / area, 0.0f, 1.0f);
   const float wc = std::max(0.0f, 1.0f - wa - wb);
+  if (face < corner_uv_.size()) {
+    const std::array<core::Vec2f, 3>& uv = corner_uv_[face];
+    return texture_.sample(wa * uv[0] + wb * uv[1] + wc * uv[2]);
+  }
   const core::Rgb8 ca = colours_[f[0]], cb = colours_[f[1]], cc = colours_[f[2]];
   auto channel = [&](std::uint8_t x, std::uint8_t y, std::uint8_t z) {
     return static_cast<std::uint8_t>(std::clamp(std::lround(wa * x + wb * y + wc * z), 0L, 255L));

@@ -5,11 +5,13 @@
 // sensor model of virtual_kinect.hpp. Plain C++, no GL, no OpenNI: the driver wraps it. A scene is
 // a value: copy it to render the same subject in another stream.
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
 
 #include "booth/core/mesh.hpp"
+#include "booth/core/texture.hpp"
 #include "booth/device/virtual_kinect.hpp"
 
 namespace booth::device {
@@ -45,8 +47,12 @@ class VirtualKinectScene {
   [[nodiscard]] Eigen::Isometry3d depth_to_colour() const;
 
   VirtualKinectSettings settings_;
-  core::TriMesh mesh_;                          // the subject (and its shoulders), in W at turn 0
-  core::VertexColours colours_;                 // one per vertex of mesh_
+  core::TriMesh mesh_;           // the subject (and its shoulders), in W at turn 0
+  core::VertexColours colours_;  // one per vertex of mesh_
+  // A textured mesh's mapping, one per face of the mesh as read (the shoulders after them take
+  // colours_), and its image: the colour camera samples the texture where it has one.
+  std::vector<std::array<core::Vec2f, 3>> corner_uv_;
+  core::Texture texture_;
   std::vector<core::Rgb8> static_colours_;      // one per static face
   std::vector<core::Vec3f> static_cam_;         // wall and floor, already in the camera frame
   std::vector<core::Vec3f> static_colour_cam_;  // and in the colour camera's frame

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "booth/config/errors.hpp"
 #include "booth/core/colour.hpp"
 #include "booth/core/mesh_io.hpp"
+#include "booth/core/texture.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "booth/storage/file_io.hpp"
@@ -50,10 +52,29 @@ bool records_colour(const SynthOptions& o, const core::VertexColours& colours) {
   return !colours.empty();
 }
 
-// Writes `mesh` with its colours where it has them (and the path is a PLY), else without.
+// The mesh's texture mapping and image when it is a textured OBJ (core/texture.hpp).
+std::optional<core::TexturedMesh> texture_of(const std::string& mesh) {
+  std::string ext = std::filesystem::path(mesh).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".obj") return std::nullopt;
+  return core::read_textured_mesh(mesh);
+}
+
+// Where the placed mesh goes for the driver: PLY, or OBJ (and its .mtl) for a textured mesh.
+std::filesystem::path placed_path_for(std::filesystem::path path, bool textured) {
+  return path.replace_extension(textured ? ".obj" : ".ply");
+}
+
+// Writes `mesh` with its texture (an OBJ and its material library, the image where it was) or
+// its colours where it has them (and the path is a PLY), else without.
 void write_placed(const std::filesystem::path& path, const core::TriMesh& mesh,
-                  const core::VertexColours& colours) {
-  if (!colours.empty() && path.extension() == ".ply") {
+                  const core::VertexColours& colours,
+                  const std::optional<core::TexturedMesh>& texture = std::nullopt) {
+  if (texture && path.extension() == ".obj") {
+    core::TexturedMesh placed{mesh, texture->corner_uv, {}, texture->image};
+    core::write_textured_obj(path, placed);
+  } else if (!colours.empty() && path.extension() == ".ply") {
     core::write_coloured_mesh(path, mesh, colours);
   } else {
     core::write_mesh(path, mesh);
@@ -207,14 +228,18 @@ void run_synth(const SynthOptions& o) {
   const std::int64_t frames = recording_frames(o, s.degrees_per_frame);
 
   core::ColouredMesh read = core::read_coloured_mesh(o.mesh);
+  const std::optional<core::TexturedMesh> texture = texture_of(o.mesh);
   const core::TriMesh placed = place(std::move(read.mesh), o);
   s.colour = records_colour(o, read.colours);
   // The driver reads the placed mesh from a file of its own beside OUT, removed afterwards.
-  const std::filesystem::path placed_path =
-      std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply");
+  const std::filesystem::path placed_path = placed_path_for(
+      std::filesystem::absolute(o.out + ".placed-" + std::to_string(::getpid()) + ".ply"),
+      texture.has_value());
   // Removed afterwards, or by a signal that ends the recording (storage::TemporaryFile).
   const storage::TemporaryFile remove_placed(placed_path);
-  write_placed(placed_path, placed, read.colours);
+  const storage::TemporaryFile remove_material(
+      std::filesystem::path(placed_path).replace_extension(".mtl"));
+  write_placed(placed_path, placed, read.colours, texture);
   s.mesh = placed_path;
   if (o.shoulders) {
     // 0.43 m under a 0.23 m head, scaled with the head as placed (its extent along up).
@@ -239,8 +264,8 @@ void run_synth(const SynthOptions& o) {
     // The same scene as a live camera: the driver reads this file when OpenNI2 opens
     // "booth-virtual-kinect:<file>" and delivers frames in real time, without end.
     const std::filesystem::path mesh_path =
-        beside(std::filesystem::absolute(o.camera_config).string(), ".ply");
-    write_placed(mesh_path, placed, read.colours);
+        beside(std::filesystem::absolute(o.camera_config).string(), texture ? ".obj" : ".ply");
+    write_placed(mesh_path, placed, read.colours, texture);
     device::VirtualKinectSettings live = s;
     live.mesh = mesh_path;
     live.pace = device::Pace::kRealtime;
@@ -263,7 +288,9 @@ void add_synth_command(CLI::App& app) {
       "(and its colour camera, when the mesh has colours).\n"
       "The mesh is turned into the booth's frame (metres, +Y up, facing +Z) by --up, --front and\n"
       "--units, centred on the turntable and scaled to --height along up.");
-  cmd->add_option("MESH", o->mesh, "mesh (.ply, .obj, .off)")->required();
+  cmd->add_option("MESH", o->mesh,
+                  "mesh (.ply, .obj, .off; a PLY's vertex colours or an OBJ's texture)")
+      ->required();
   cmd->add_option("OUT", o->out, "recording to write (.oni)")->required();
   cmd->add_option("--frames", o->frames, "frames to record (default: one turn)")
       ->check(CLI::PositiveNumber);

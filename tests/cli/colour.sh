@@ -52,4 +52,51 @@ out=$(expect_exit 0 "$booth" synth "$tmp/painted.ply" "$tmp/off.oni" --resolutio
 ! grep -q "and colour" <<<"$out" || fail "--colour off: $out"
 out=$(expect_exit 2 "$booth" synth "$tmp/painted.ply" "$tmp/x.oni" --colour maybe)
 grep -q -- "--colour" <<<"$out" || fail "--colour maybe: $out"
+# A textured OBJ (a PNG of two colours, left half red, right half blue, mapped by x): seen in its
+# texture, --colour auto records colour, --ground-truth writes its colours per vertex.
+python3 - "$tmp" <<'PY' || fail "writing the textured OBJ"
+import struct, sys, zlib
+d = sys.argv[1]
+w, h = 64, 8
+rows = b"".join(b"\0" + b"".join(bytes((220, 30, 30)) if x < w // 2 else bytes((30, 30, 220))
+                                 for x in range(w)) for _ in range(h))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
+       chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+open(f"{d}/two.png", "wb").write(png)
+open(f"{d}/box.mtl", "w").write("newmtl paint\nmap_Kd two.png\n")
+# A box 0.2 m wide: u from x, so the left half is red and the right half blue.
+v = [(x, y, z) for x in (-0.1, 0.1) for y in (-0.1, 0.1) for z in (-0.1, 0.1)]
+quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+with open(f"{d}/box.obj", "w") as f:
+    f.write("mtllib box.mtl\nusemtl paint\n")
+    for p in v:
+        f.write("v %g %g %g\n" % p)
+    for p in v:
+        f.write("vt %g 0.5\n" % (0.25 if p[0] < 0 else 0.75))
+    for q in quads:
+        f.write("f " + " ".join(f"{i + 1}/{i + 1}" for i in q) + "\n")
+PY
+out=$(expect_exit 0 "$booth" synth "$tmp/box.obj" "$tmp/box.oni" --resolution 320x240 \
+  --frames 2 --height 0.2 --ground-truth "$tmp/box-truth.ply")
+grep -q "2 frames of 320x240 depth and colour" <<<"$out" || fail "textured synth: $out"
+python3 - "$tmp/box-truth.ply" <<'PY' || fail "the textured truth's colours"
+import struct, sys
+data = open(sys.argv[1], "rb").read()
+end = data.index(b"end_header\n") + len(b"end_header\n")
+header = data[:end].decode().split("\n")
+assert "format binary_little_endian 1.0" in header, header
+n = next(int(l.split()[2]) for l in header if l.startswith("element vertex"))
+props = [l.split()[1:] for l in header if l.startswith("property") and "list" not in l]
+props = props[: next(i for i, p in enumerate(props) if p[1] == "blue") + 1]
+fmt = "<" + "".join({"float": "f", "uchar": "B", "double": "d"}[p[0]] for p in props)
+names = [p[1] for p in props]
+size = struct.calcsize(fmt)
+rows = [dict(zip(names, struct.unpack_from(fmt, data, end + i * size))) for i in range(n)]
+# The box is turned into the booth's frame: its two x-halves are the two colours, whichever way.
+red = [r for r in rows if r["red"] > 150 and r["blue"] < 80]
+blue = [r for r in rows if r["blue"] > 150 and r["red"] < 80]
+assert len(red) == len(blue) == n // 2, (len(red), len(blue), n)
+PY
 echo "cli colour: ok"

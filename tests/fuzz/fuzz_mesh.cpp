@@ -4,7 +4,9 @@
 // that extension and read with core::read_mesh. Any input must either read into a mesh that keeps
 // read_mesh's contract (faces, every index in range, finite coordinates; check_topology runs on
 // it; written as binary PLY it reads back the same) or throw MeshIoError naming the file; anything
-// else (a crash, another exception, a contract broken on success) is a finding.
+// else (a crash, another exception, a contract broken on success) is a finding. The texture
+// mapping reader (read_mesh_texture_mapping: OBJ's vt, mtllib, usemtl) reads the same input: the
+// same mesh and one mapping a face, or none, or MeshIoError naming the file.
 
 #include <unistd.h>
 
@@ -66,6 +68,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check_contract(booth::core::read_mesh(path), back_path);
   } catch (const booth::core::MeshIoError& e) {
     // "<path>: read: <reason>" (or the write-back's path, which would itself be a finding).
+    if (std::string_view(e.what()).substr(0, path.size()) != path) std::abort();
+  }
+  try {
+    booth::core::TextureMapping mapping;
+    const TriMesh mesh = booth::core::read_mesh_texture_mapping(path, mapping);
+    if (!mapping.corner_uv.empty() && mapping.corner_uv.size() != mesh.faces.size()) std::abort();
+    for (const auto& corners : mapping.corner_uv) {
+      for (const auto& uv : corners) {
+        if (!std::isfinite(uv.x()) || !std::isfinite(uv.y())) std::abort();
+      }
+    }
+  } catch (const booth::core::MeshIoError& e) {
     if (std::string_view(e.what()).substr(0, path.size()) != path) std::abort();
   }
   return 0;

@@ -15,6 +15,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -23,6 +25,7 @@
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/paint.hpp"
 #include "booth/core/simplify.hpp"
+#include "booth/core/texture.hpp"
 #include "booth/device/depth_source.hpp"
 #include "booth/device/virtual_kinect.hpp"
 #include "oni_reader.hpp"
@@ -113,19 +116,20 @@ TEST(ColourCapture, TheRecorderKeepsAColourStreamBesideDepthPairedByTime) {
   }
 }
 
-// The median dE76 between the painted colours of the head's vertices that depth frame f sees
-// (within 4 mm of its depth map) and the colour image where `to_colour` carries them, over the
-// vertices of the face's features only (hair, brows, lips, eyes: where a misregistration shows).
-double median_feature_error(const VirtualKinectSettings& s, const DepthFrame& f,
-                            const ColourCamera& cam, const Eigen::Isometry3d& to_colour) {
-  const PaintedHead& head = painted_head();
+// The median dE76 between the true colours of the mesh's vertices (`mesh` as placed, W at turn 0)
+// that depth frame f sees (within 4 mm of its depth map) and the colour image where `to_colour`
+// carries them, over the vertices `use` marks.
+double median_seen_error(const VirtualKinectSettings& s, const DepthFrame& f,
+                         const ColourCamera& cam, const Eigen::Isometry3d& to_colour,
+                         const core::TriMesh& mesh, const core::VertexColours& truth,
+                         const std::vector<bool>& use) {
   const Eigen::Isometry3d m = world_to_camera(s) * subject_to_world(s, f.index);
   const Intrinsics& k = f.intrinsics;
   const Intrinsics& kc = cam.intrinsics;
   std::vector<double> errors;
-  for (std::size_t i = 0; i < head.mesh.positions.size(); ++i) {
-    if (head.regions[i] == core::PaintRegion::kSkin) continue;
-    const Eigen::Vector3d p = m * head.mesh.positions[i].cast<double>();
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    if (!use[i]) continue;
+    const Eigen::Vector3d p = m * mesh.positions[i].cast<double>();
     const auto u = static_cast<int>(std::lround(k.fx * p.x() / p.z() + k.cx));
     const auto v = static_cast<int>(std::lround(k.fy * p.y() / p.z() + k.cy));
     if (u < 0 || v < 0 || u >= f.width || v >= f.height) continue;
@@ -138,13 +142,25 @@ double median_feature_error(const VirtualKinectSettings& s, const DepthFrame& f,
     const std::size_t at = 3 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(cam.width) +
                                 static_cast<std::size_t>(x));
     const core::Rgb8 seen{f.colour.rgb[at], f.colour.rgb[at + 1], f.colour.rgb[at + 2]};
-    errors.push_back(core::delta_e76(seen, head.colours[i]));
+    errors.push_back(core::delta_e76(seen, truth[i]));
   }
   EXPECT_GT(errors.size(), 300u) << "frame " << f.index;
   if (errors.empty()) return 1e9;
   std::nth_element(errors.begin(), errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2),
                    errors.end());
   return errors[errors.size() / 2];
+}
+
+// median_seen_error over the painted head's features only (hair, brows, lips, eyes: where a
+// misregistration shows).
+double median_feature_error(const VirtualKinectSettings& s, const DepthFrame& f,
+                            const ColourCamera& cam, const Eigen::Isometry3d& to_colour) {
+  const PaintedHead& head = painted_head();
+  std::vector<bool> features(head.mesh.positions.size());
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    features[i] = head.regions[i] != core::PaintRegion::kSkin;
+  }
+  return median_seen_error(s, f, cam, to_colour, head.mesh, head.colours, features);
 }
 
 TEST(ColourCapture, AHeadsFeaturesLandOnTheirOwnColourThroughTheCalibration) {
@@ -434,6 +450,148 @@ TEST(ColourCapture, TheBoothsWriterRefusesColourItCannotKeep) {
   late.timestamp_us = -1;
   EXPECT_THROW(writer.write_colour(late), std::invalid_argument);
   writer.close();
+}
+
+// The bundled head as a textured OBJ, placed as booth synth places it: a cylindrical mapping
+// around its vertical axis (u the angle, v the height) onto a JPEG of eight stripes of colour.
+struct TexturedHead {
+  core::TexturedMesh textured;
+  std::vector<core::Vec2f> vertex_uv;  // each vertex's (u, v); the seam's faces go past u = 1
+  fs::path path;
+};
+
+constexpr int kStripes = 8;
+const core::Rgb8 kStripeColours[kStripes] = {{200, 40, 40},  {40, 160, 60},  {40, 70, 200},
+                                             {220, 200, 40}, {200, 60, 200}, {40, 190, 200},
+                                             {240, 140, 40}, {120, 120, 120}};
+
+const TexturedHead& textured_head() {
+  static const TexturedHead head = [] {
+    TexturedHead h;
+    core::TriMesh mesh =
+        place_on_turntable(core::read_mesh(test::data_path("igea-head.ply")), {}, 0.23);
+    const core::Aabb box = core::bounding_box(mesh);
+    for (const core::Vec3f& p : mesh.positions) {
+      const float u = std::atan2(p.x(), p.z()) / (2.0f * std::numbers::pi_v<float>)+0.5f;
+      h.vertex_uv.emplace_back(u, (p.y() - box.min.y()) / (box.max.y() - box.min.y()));
+    }
+    for (const core::Face& f : mesh.faces) {
+      std::array<core::Vec2f, 3> uv{h.vertex_uv[f[0]], h.vertex_uv[f[1]], h.vertex_uv[f[2]]};
+      const float hi = std::max({uv[0].x(), uv[1].x(), uv[2].x()});
+      for (core::Vec2f& c : uv) {
+        if (hi - c.x() > 0.5f) c.x() += 1.0f;  // across the seam: the texture repeats
+      }
+      h.textured.corner_uv.push_back(uv);
+    }
+    ColourImage image = gradient_image(256, 64, 0);
+    for (int y = 0; y < image.height; ++y) {
+      for (int x = 0; x < image.width; ++x) {
+        const core::Rgb8 c = kStripeColours[x * kStripes / image.width];
+        std::uint8_t* p = image.rgb.data() + 3 * (static_cast<std::size_t>(y) * image.width + x);
+        p[0] = c.r;
+        p[1] = c.g;
+        p[2] = c.b;
+      }
+    }
+    std::vector<std::uint8_t> jpeg(oni::max_jpeg_bytes(image.width, image.height));
+    jpeg.resize(oni::encode_jpeg(image.rgb, image.width, image.height, jpeg));
+    h.textured.image = temp_dir() / "stripes.jpg";
+    std::ofstream(h.textured.image, std::ios::binary)
+        .write(reinterpret_cast<const char*>(jpeg.data()),
+               static_cast<std::streamsize>(jpeg.size()));
+    h.textured.mesh = std::move(mesh);
+    h.path = temp_dir() / "textured-head.obj";
+    core::write_textured_obj(h.path, h.textured);
+    return h;
+  }();
+  return head;
+}
+
+TEST(ColourCapture, ATexturedMeshIsSeenInItsTexture) {
+  const TexturedHead& head = textured_head();
+  // Read back as written: the mapping and the image.
+  const std::optional<core::TexturedMesh> back = core::read_textured_mesh(head.path);
+  ASSERT_TRUE(back.has_value());
+  ASSERT_EQ(back->corner_uv.size(), head.textured.mesh.faces.size());
+  EXPECT_EQ(back->texture.width, 256);
+  EXPECT_NEAR(back->corner_uv[7][1].x(), head.textured.corner_uv[7][1].x(), 1e-6);
+  // The truth a vertex should show: its stripe's colour; only the vertices well inside a stripe
+  // (JPEG and the pixel footprint blur the stripes' edges).
+  core::VertexColours truth;
+  std::vector<bool> inside;
+  for (const core::Vec2f& uv : head.vertex_uv) {
+    const float x = uv.x() * kStripes;
+    const int stripe = std::clamp(static_cast<int>(x), 0, kStripes - 1);
+    truth.push_back(kStripeColours[stripe]);
+    inside.push_back(std::abs(x - std::floor(x) - 0.5f) < 0.3f);
+  }
+  // booth's colour error sees the stripes too: read_coloured_mesh gives each vertex the mean of
+  // its corners' texture colours.
+  const core::ColouredMesh coloured = core::read_coloured_mesh(head.path);
+  ASSERT_EQ(coloured.colours.size(), truth.size());
+  std::size_t agree = 0, counted = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (!inside[i]) continue;
+    ++counted;
+    agree += core::delta_e76(coloured.colours[i], truth[i]) < 6.0 ? 1 : 0;
+  }
+  EXPECT_GT(agree, counted * 95 / 100);
+
+  VirtualKinectSettings s = colour_settings();
+  s.mesh = head.path;
+  const fs::path path = temp_dir() / "textured.oni";
+  (void)record_virtual_kinect(s, path, 3);
+  const std::vector<DepthFrame> frames = read_all(path);
+  ASSERT_EQ(frames.size(), 3u);
+  const ColourCamera cam = kinect_v1_colour_camera(320, 240);
+  for (const DepthFrame& f : frames) {
+    // Noise, JPEG twice, the drift of exposure and white balance.
+    EXPECT_LT(
+        median_seen_error(s, f, cam, cam.depth_to_colour(), head.textured.mesh, truth, inside), 8.0)
+        << "frame " << f.index;
+  }
+}
+
+TEST(ColourCapture, ABrokenTextureIsAnErrorThatNamesTheFile) {
+  const fs::path dir = temp_dir() / "broken-texture";
+  fs::create_directories(dir);
+  const auto write = [&](const char* name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  const std::string obj =
+      "mtllib m.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+      "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+  const auto error = [](const fs::path& p) -> std::string {
+    try {
+      (void)core::read_textured_mesh(p);
+    } catch (const core::MeshIoError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  const fs::path no_library = write("a.obj", obj);
+  EXPECT_NE(error(no_library).find("m.mtl: read: no such file"), std::string::npos)
+      << error(no_library);
+  write("m.mtl", "newmtl other\nmap_Kd x.png\n");
+  EXPECT_NE(error(no_library).find("m.mtl: read: no material 'skin'"), std::string::npos)
+      << error(no_library);
+  write("m.mtl", "newmtl skin\nmap_Kd -s 1 1 1 missing.png\n");
+  EXPECT_NE(error(no_library).find("missing.png: read: no such file"), std::string::npos)
+      << error(no_library);
+  write("m.mtl", "newmtl skin\nmap_Kd notes.txt\n");
+  write("notes.txt", "hello");
+  EXPECT_NE(error(no_library).find("notes.txt: read: not a PNG or JPEG image"), std::string::npos)
+      << error(no_library);
+  const fs::path far = write("b.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/5\n");
+  EXPECT_NE(error(far).find("b.obj: read: line 5: texture coordinate 5, but the file has 1"),
+            std::string::npos)
+      << error(far);
+  const fs::path two = write("c.obj", obj + "usemtl hair\nf 1/1 2/2 3/3\n");
+  EXPECT_NE(error(two).find("a second material 'hair' after 'skin'"), std::string::npos)
+      << error(two);
+  // No texture coordinates, no material: a mesh without a texture, not an error.
+  EXPECT_FALSE(core::read_textured_mesh(write("d.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")));
 }
 
 }  // namespace

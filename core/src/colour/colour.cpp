@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "booth/core/colour.hpp"
+#include "booth/core/texture.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -102,6 +104,19 @@ Rgb8 mix(Rgb8 a, Rgb8 b, double weight) {
 
 ColouredMesh read_coloured_mesh(const std::filesystem::path& path) {
   ColouredMesh out;
+  bool obj = false;
+  try {
+    obj = format_from_path(path) == MeshFormat::kObj;
+  } catch (const MeshIoError&) {  // read_mesh below names the extension
+  }
+  if (obj) {
+    std::optional<TexturedMesh> textured = read_textured_mesh(path);
+    if (textured) {
+      out.colours = vertex_colours(*textured);
+      out.mesh = std::move(textured->mesh);
+      return out;
+    }
+  }
   std::vector<std::vector<double>> columns;
   out.mesh = read_mesh_columns(path, colour_property_names(), columns, /*optional=*/true);
   if (columns.size() == 3) out.colours = colours_from_columns(columns, out.mesh.vertex_count());

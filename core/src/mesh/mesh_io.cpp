@@ -245,6 +245,18 @@ TriMesh read_mesh(const std::filesystem::path& path) {
   });
 }
 
+TriMesh read_mesh_texture_mapping(const std::filesystem::path& path, TextureMapping& mapping) {
+  mapping = TextureMapping{};
+  if (format_of(path) != MeshFormat::kObj) return read_mesh(path);
+  return reading(path, [&]() -> TriMesh {
+    const std::string bytes = read_file(path);
+    if (bytes.empty()) {
+      fail("empty file");
+    }
+    return read_obj(bytes, &mapping);
+  });
+}
+
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
                           std::vector<std::vector<double>>& columns, bool optional) {
   if (optional && format_of(path) != MeshFormat::kPly) {

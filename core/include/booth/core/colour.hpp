@@ -39,7 +39,9 @@ struct ColouredMesh {
 };
 
 // read_mesh, and the vertices' red, green and blue when the file is a PLY that has all three (any
-// PLY scalar type; values rounded and clamped to 0..255). Throws MeshIoError as read_mesh does.
+// PLY scalar type; values rounded and clamped to 0..255), or a textured OBJ (texture.hpp: each
+// vertex the mean of its corners' texture colours). Throws MeshIoError as read_mesh and
+// read_textured_mesh do.
 [[nodiscard]] ColouredMesh read_coloured_mesh(const std::filesystem::path& path);
 
 // write_mesh with each vertex's red, green and blue (uchar) after x, y, z; PLY only. Throws

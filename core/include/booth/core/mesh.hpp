@@ -10,6 +10,7 @@
 
 namespace booth::core {
 
+using Vec2f = Eigen::Vector2f;
 using Vec3f = Eigen::Vector3f;
 using Vec3d = Eigen::Vector3d;
 using Face = std::array<std::uint32_t, 3>;

@@ -4,6 +4,7 @@
 // booth's own validating parsers (mesh_io.cpp says why not OpenMesh's IO), so that a bad file is an
 // error that names the file and the reason, never a crash or a silently wrong mesh.
 
+#include <array>
 #include <filesystem>
 #include <span>
 #include <stdexcept>
@@ -62,6 +63,21 @@ struct VertexColumn {
 // `columns` comes back empty.
 TriMesh read_mesh_columns(const std::filesystem::path& path, std::span<const std::string> names,
                           std::vector<std::vector<double>>& columns, bool optional = false);
+
+// An OBJ's texture mapping, when every face gives its corners' texture coordinates (f v/vt ...):
+// one (u, v) per corner of each triangle, in the order of the mesh's faces (polygons split into
+// fans as the faces are), and the material library and the one material the faces use ("" when
+// the file names none).
+struct TextureMapping {
+  std::vector<std::array<Vec2f, 3>> corner_uv;  // empty: some face has no texture coordinates
+  std::string mtllib;
+  std::string material;
+};
+
+// read_mesh, plus the texture mapping of an OBJ (a file of another format comes back with none).
+// Throws MeshIoError as read_mesh does, also for a vt reference out of range, a vt line without
+// two finite numbers, or faces that use more than one material.
+TriMesh read_mesh_texture_mapping(const std::filesystem::path& path, TextureMapping& mapping);
 
 // read_mesh, plus each group of vertex properties the file has whole: columns[g] holds group g's
 // properties in order (one value per vertex each), or is empty when the file is not PLY or its

@@ -210,7 +210,10 @@ inline void append_uint(std::string& out, std::uint64_t v) {
 // The names of the scalar properties of a PLY's vertex element, in file order (Failure for a
 // header read_ply would refuse).
 [[nodiscard]] std::vector<std::string> ply_vertex_scalars(std::string_view bytes);
-[[nodiscard]] TriMesh read_obj(std::string_view text);
+using ObjTexture = TextureMapping;  // mesh_io.hpp
+// With `texture`, also the texture mapping (Failure for a vt reference out of range, a vt line
+// without two numbers, or faces that use more than one material).
+[[nodiscard]] TriMesh read_obj(std::string_view text, ObjTexture* texture = nullptr);
 [[nodiscard]] TriMesh read_off(std::string_view text);
 
 // The writers: a mesh check_writable accepted, as the file's bytes.

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Wavefront OBJ read (v and f lines; polygons as fans) and written.
+// Wavefront OBJ read (v and f lines, polygons as fans; on request vt, mtllib and usemtl) and
+// written.
 
 #include "formats.hpp"
 
@@ -29,8 +30,96 @@ namespace {
 
 }  // namespace
 
-TriMesh read_obj(std::string_view text) {
+namespace {
+
+// The texture coordinate reference of a face corner "v/vt[/vn]": the vt index as written (0: none).
+std::int64_t vt_reference(std::string_view corner) {
+  const std::size_t slash = corner.find('/');
+  if (slash == std::string_view::npos) return 0;
+  const std::string_view rest = corner.substr(slash + 1);
+  const std::string_view ref = rest.substr(0, rest.find('/'));
+  std::int64_t idx = 0;
+  if (ref.empty() || !parse_int(ref, idx)) return 0;
+  return idx;
+}
+
+// What read_obj gathers of the texture mapping: the vt lines, each corner's vt reference (0-based,
+// resolved at the end since they may come later; -1: none), the materials named.
+struct TextureRefs {
+  std::vector<Vec2f> uv;
+  std::vector<std::int64_t> corners;  // three per triangle
+  std::vector<std::size_t> corner_lines;
+  bool complete = true;
+  std::string mtllib;
+  std::string material;
+};
+
+void read_vt(const std::vector<std::string_view>& tok, std::size_t line, TextureRefs& t) {
+  double u = 0.0, v = 0.0;
+  if (tok.size() < 3 || !parse_real(tok[1], u) || !parse_real(tok[2], v) || !std::isfinite(u) ||
+      !std::isfinite(v)) {
+    fail("line ", line, ": a texture coordinate (vt) needs two finite numbers");
+  }
+  t.uv.emplace_back(static_cast<float>(u), static_cast<float>(v));
+}
+
+void read_material_line(const std::vector<std::string_view>& tok, std::size_t line,
+                        TextureRefs& t) {
+  if (tok.size() < 2) fail("line ", line, ": ", tok[0], " names nothing");
+  const std::string name(tok[1]);
+  std::string& slot = tok[0] == "mtllib" ? t.mtllib : t.material;
+  if (!slot.empty() && slot != name) {
+    fail("line ", line, ": a second ", tok[0] == "mtllib" ? "material library" : "material", " '",
+         name, "' after '", slot, "': the booth reads one textured material a mesh");
+  }
+  slot = name;
+}
+
+// A face's corners' vt references, fanned as add_fan fans the polygon.
+void add_corner_fan(const std::vector<std::string_view>& tok, std::size_t line, TextureRefs& t) {
+  std::vector<std::int64_t> refs;
+  const auto defined = static_cast<std::int64_t>(t.uv.size());
+  for (std::size_t k = 1; k < tok.size(); ++k) {
+    std::int64_t r = vt_reference(tok[k]);
+    if (r == 0) {
+      t.complete = false;
+      return;
+    }
+    if (r < 0) {
+      if (r < -defined) {
+        fail("line ", line, ": texture coordinate ", r, ", but only ", defined, " precede it");
+      }
+      r += defined + 1;
+    }
+    refs.push_back(r - 1);
+  }
+  for (std::size_t k = 1; k + 1 < refs.size(); ++k) {
+    t.corners.insert(t.corners.end(), {refs[0], refs[k], refs[k + 1]});
+    t.corner_lines.insert(t.corner_lines.end(), 3, line);
+  }
+}
+
+void resolve_texture(const TextureRefs& t, ObjTexture& out) {
+  out.mtllib = t.mtllib;
+  out.material = t.material;
+  out.corner_uv.clear();
+  if (!t.complete || t.corners.empty()) return;
+  out.corner_uv.resize(t.corners.size() / 3);
+  for (std::size_t c = 0; c < t.corners.size(); ++c) {
+    const std::int64_t r = t.corners[c];
+    if (r >= static_cast<std::int64_t>(t.uv.size())) {
+      fail("line ", t.corner_lines[c], ": texture coordinate ", r + 1, ", but the file has ",
+           t.uv.size());
+    }
+    out.corner_uv[c / 3][c % 3] = t.uv[static_cast<std::size_t>(r)];
+  }
+}
+
+}  // namespace
+
+TriMesh read_obj(std::string_view text, ObjTexture* texture) {
   TriMesh mesh;
+  TextureRefs refs;
   Lines lines(text);
   std::string_view line;
   std::vector<std::string_view> tok;
@@ -100,9 +189,14 @@ TriMesh read_obj(std::string_view text) {
              poly.size() == 1 ? " vertex" : " vertices", "; a face needs at least 3");
       }
       add_fan(mesh, poly);
+      if (texture != nullptr) add_corner_fan(tok, lines.number(), refs);
       ++face;
+    } else if (texture != nullptr && tok[0] == "vt") {
+      read_vt(tok, lines.number(), refs);
+    } else if (texture != nullptr && (tok[0] == "mtllib" || tok[0] == "usemtl")) {
+      read_material_line(tok, lines.number(), refs);
     }
-    // Everything else (vn, vt, g, o, s, usemtl, mtllib, l, p, ...) carries nothing the booth uses.
+    // Everything else (vn, g, o, s, l, p, ...) carries nothing the booth uses.
   }
   for (const Forward& f : forward) {
     if (static_cast<std::uint64_t>(f.index) > mesh.positions.size()) {
@@ -113,6 +207,7 @@ TriMesh read_obj(std::string_view text) {
   if (mesh.faces.empty()) {
     fail("no faces (the file has ", mesh.positions.size(), " vertices)");
   }
+  if (texture != nullptr) resolve_texture(refs, *texture);
   return mesh;
 }
 
