@@ -30,6 +30,7 @@ struct SimplifyOptions {
   std::string placement = "halfedge";
   std::string order = "batched";
   double curvature_weight = core::SimplifyParams{}.curvature_weight;
+  double colour_weight = core::SimplifyParams{}.colour_weight;
   double max_normal_change = core::SimplifyParams{}.max_normal_change_deg;
   std::size_t memory_budget_mb = 0;
   bool ascii = false;
@@ -47,6 +48,8 @@ void run_simplify(const SimplifyOptions& o) {
   params.rate = o.rate;
   params.seed = o.seed;
   params.curvature_weight = o.curvature_weight;
+  params.colours = input.colours;  // a coloured PLY's colour edges hold (--colour-weight)
+  params.colour_weight = o.colour_weight;
   params.max_normal_change_deg = o.max_normal_change;
   params.placement = o.placement == "quadric"      ? core::Placement::kQuadric
                      : o.placement == "candidates" ? core::Placement::kCandidates
@@ -102,6 +105,7 @@ void run_simplify(const SimplifyOptions& o) {
         {"seed", o.seed},
         {"placement", o.placement},
         {"curvature_weight", o.curvature_weight},
+        {"colour_weight", input.colours.empty() ? 0.0 : o.colour_weight},
     };
     write_json_report(o.report, j);
   }
@@ -143,6 +147,10 @@ void add_simplify_command(CLI::App& app) {
                   "each pass (lower error); greedy: one collapse at a time from a heap, stale "
                   "edges re-costed when they reach the top (faster)")
       ->check(CLI::IsMember({"batched", "greedy"}))
+      ->capture_default_str();
+  cmd->add_option("--colour-weight", o->colour_weight,
+                  "weight of a coloured PLY's colour term (simplify.hpp; dimensionless, >= 0)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--curvature-weight", o->curvature_weight,
                   "weight of Ec against the area term Es/A0 (dimensionless, >= 0)")

@@ -79,6 +79,19 @@ target_link_libraries(bench_simplify PRIVATE
   CGAL::CGAL CGAL::Eigen3_support meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
   CLI11::CLI11 Threads::Threads)
 
+# bench_colour_simplify: the simplifier's colour term on the painted head, beside meshoptimizer
+# and OpenMesh (their survivors keep their colours too); see bench_colour_simplify.cpp.
+add_executable(bench_colour_simplify
+  bench_colour_simplify.cpp
+  methods_booth.cpp
+  methods_meshopt.cpp
+  methods_openmesh.cpp
+)
+target_compile_definitions(bench_colour_simplify PRIVATE BOOTH_SOURCE_DIR="${BOOTH_BENCH_SOURCE_ROOT}")
+target_link_libraries(bench_colour_simplify PRIVATE
+  booth_warnings booth::config booth::core meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
+  CLI11::CLI11)
+
 # The benchmark's own check of its surface-distance code on known cases, as a test.
 add_test(NAME bench.simplify_self_test COMMAND bench_simplify --self-test)
 set_tests_properties(bench.simplify_self_test PROPERTIES LABELS bench)

@@ -6,9 +6,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <random>
 
+#include "booth/core/colour.hpp"
 #include "booth/core/masks.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/simplify.hpp"
@@ -398,6 +400,75 @@ TEST(Simplify, RealHeadScanAtThePapersRate) {
   EXPECT_FALSE(r.stopped_early);
   expect_clean_closed(m);
   EXPECT_EQ(check_topology(m).components, 1u);
+}
+
+}  // namespace
+}  // namespace booth::core
+
+namespace booth::core {
+namespace {
+
+// A flat grid painted red left of a circle's edge and blue inside it: a colour edge on a flat
+// surface, where geometry alone gives every collapse the same (zero) cost.
+struct PaintedGrid {
+  TriMesh mesh;
+  VertexColours colours;
+};
+PaintedGrid painted_grid() {
+  PaintedGrid g{test::grid(48), {}};
+  for (const Vec3f& p : g.mesh.positions) {
+    const bool inside = (p - Vec3f(0.5f, 0.5f, 0.0f)).norm() < 0.3f;
+    g.colours.push_back(inside ? Rgb8{30, 40, 200} : Rgb8{210, 40, 30});
+  }
+  return g;
+}
+
+TEST(SimplifyColour, TheColourTermKeepsAColourEdge) {
+  const PaintedGrid g = painted_grid();
+  const auto simplified = [&](double weight) {
+    TriMesh m = g.mesh;
+    SimplifyParams p;
+    p.target_faces = 300;
+    p.colours = g.colours;
+    p.colour_weight = weight;
+    (void)simplify(m, p);
+    // What the coarse grid shows at each fine vertex, against its own colour.
+    return colour_error(g.mesh, g.colours, m, transfer_colours(g.mesh, g.colours, m));
+  };
+  const ColourError without = simplified(0.0);
+  const ColourError with = simplified(1.0);
+  // (9.65 without, 5.68 with when written: the edge itself must go at last, at 300 faces.)
+  EXPECT_LT(with.mean, 0.75 * without.mean) << "without " << without.mean << ", with " << with.mean;
+}
+
+TEST(SimplifyColour, OneColourEverywhereChangesNothing) {
+  TriMesh a = bumpy_sphere(3, 7);
+  TriMesh b = a;
+  SimplifyParams p;
+  p.target_faces = 200;
+  (void)simplify(a, p);
+  const VertexColours grey(b.positions.size(), Rgb8{128, 128, 128});
+  p.colours = grey;
+  p.colour_weight = 1.0;
+  (void)simplify(b, p);
+  EXPECT_EQ(a.faces, b.faces);
+  EXPECT_EQ(a.positions, b.positions);
+}
+
+TEST(SimplifyColour, BadColourInputsAreRefusedBeforeAnyWork) {
+  TriMesh m = test::grid(4);
+  SimplifyParams p;
+  p.target_faces = 10;
+  const VertexColours few(3, Rgb8{});
+  p.colours = few;
+  EXPECT_THROW((void)simplify(m, p), std::invalid_argument);
+  const VertexColours all(m.positions.size(), Rgb8{});
+  p.colours = all;
+  p.colour_weight = -1.0;
+  EXPECT_THROW((void)simplify(m, p), std::invalid_argument);
+  p.colour_weight = std::numeric_limits<double>::infinity();
+  EXPECT_THROW((void)simplify(m, p), std::invalid_argument);
+  EXPECT_EQ(m.faces.size(), test::grid(4).faces.size());
 }
 
 }  // namespace

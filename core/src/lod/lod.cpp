@@ -43,6 +43,7 @@ struct ChainInput {
   const std::vector<std::uint32_t>& origin;
   const std::vector<float>& weights;
   const std::vector<std::uint8_t>& locks;
+  const std::vector<Rgb8>& colours;
 };
 
 // One step down the chain: the level made, its vertices' input vertices, the simplifier's report.
@@ -60,6 +61,8 @@ ChainStep simplify_step(const ChainInput& from, std::size_t target_faces, const 
   sp.placement = Placement::kHalfedge;  // the levels nest only if survivors stay put
   sp.preserve = from.weights;
   sp.locked = from.locks;
+  sp.colours = from.colours;
+  sp.colour_weight = params.colour_weight;
   sp.seed = params.seed;
   sp.memory_budget_bytes = params.memory_budget_bytes;
   ChainStep step;
@@ -188,9 +191,15 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
       for (std::size_t v = 0; v < locks.size(); ++v) locks[v] = params.locked[origin[v]];
     }
 
+    std::vector<Rgb8> colours;
+    if (!params.colours.empty()) {
+      colours.reserve(current.positions.size());
+      for (const std::uint32_t o : origin) colours.push_back(params.colours[o]);
+    }
+
     const auto t0 = Clock::now();
     if (spec.faces && *spec.faces < current.faces.size()) {
-      const ChainInput from{current, origin, weights, locks};
+      const ChainInput from{current, origin, weights, locks, colours};
       ChainStep step = simplify_step(from, *spec.faces, params);
       if (i > 0 && ladder.switch_ssim && params.switch_similarity) {
         step = hold_switch(from, std::move(step), *ladder.switch_ssim, spec.switch_distance_m,

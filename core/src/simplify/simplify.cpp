@@ -195,10 +195,13 @@ class Simplifier {
   // quadric minimiser near the midpoint, rounded to float, within one edge length of it), or
   // false when there is none.
   [[nodiscard]] bool edge_point(std::uint32_t x, std::uint32_t y, Vec3d& out) const;
-  // The Es above which a collapse with curvature term ec surely costs more than `bound`.
-  [[nodiscard]] double es_limit_below(double bound, double ec) const {
-    return (bound * (1.0 + 1e-9) + 1e-12 - params_.curvature_weight * ec) / inv_area0_;
+  // The Es above which a collapse whose other terms (curvature, colour) sum to `fixed` surely
+  // costs more than `bound`.
+  [[nodiscard]] double es_limit_below(double bound, double fixed) const {
+    return (bound * (1.0 + 1e-9) + 1e-12 - fixed) / inv_area0_;
   }
+  // The colour term of removing u toward v (SimplifyParams::colours), 0 without colours.
+  [[nodiscard]] double colour_cost(std::uint32_t u, std::uint32_t v) const;
   [[nodiscard]] double curvature_cost(std::uint32_t huv, std::uint32_t hvu) const;
   // Costs the edge of halfedge h both ways: sets the edge's direction and time and returns the
   // cheaper legal direction's cost (+inf when neither is legal). `geometric` gets the cost before
@@ -257,6 +260,7 @@ class Simplifier {
   std::uint32_t stamp_now_ = 0;
   std::uint32_t clock_ = 0;
   double inv_area0_ = 1.0;
+  std::vector<Vec3f> lab_;  // per vertex: its colour in CIELAB, when colours are weighed
   double cos_max_ = 0.5;
   double mean_cost_ = 0.0;
   bool use_mask_ = false;
@@ -267,9 +271,10 @@ class Simplifier {
 
 std::size_t working_set_bytes(std::size_t vertices, std::size_t faces) {
   // per vertex: position (double), vout, changed, stamp, alive, quadric (counted even without
-  // placement), and the batched order's touched list and pass stamp (counted for both orders)
-  return vertices *
-             (sizeof(Vec3d) + 5 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(Quadric)) +
+  // placement), the batched order's touched list and pass stamp (counted for both orders), and
+  // the colour in CIELAB (counted even without colours)
+  return vertices * (sizeof(Vec3d) + 5 * sizeof(std::uint32_t) + sizeof(std::uint8_t) +
+                     sizeof(Quadric) + sizeof(Vec3f)) +
          // per face: corners, twins, alive, cached normal and twice the area
          faces * (6 * sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(FaceGeom)) +
          // per halfedge: edge time, direction, heap position, the cached direction cost; the heap
@@ -473,10 +478,11 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
 
   const Vec3d& pv = p_[v];
   double es = 0.0;
+  const double fixed = params_.curvature_weight * ec + colour_cost(u, v);
   // The early exit, in units of Es: with a margin far above the rounding of the terms (each about
   // 1e-16 of a face area, and 1 - cos can round a hair below 0), so that a direction is cut off
   // only when its full cost is surely above the bound and the choice is the one the full sums make.
-  const double es_limit = es_limit_below(bound, ec);
+  const double es_limit = es_limit_below(bound, fixed);
   const std::uint32_t fl = huv == kNone ? kNone : huv / 3;
   const std::uint32_t fr = hvu == kNone ? kNone : hvu / 3;
   // Dearer than the other direction once es passes the limit (Eb only adds).
@@ -494,7 +500,25 @@ double Simplifier::direction_cost(std::uint32_t u, std::uint32_t v, std::uint32_
     }
     eb = 0.5 * (pos(u) - pos(w)).cross(pv - pos(w)).norm();
   }
-  return params_.curvature_weight * ec + (es + eb) * inv_area0_;
+  return fixed + (es + eb) * inv_area0_;
+}
+
+double Simplifier::colour_cost(std::uint32_t u, std::uint32_t v) const {
+  if (lab_.empty()) return 0.0;
+  constexpr double kScale = 10.0;  // dE76 of a difference plain at arm's length
+  const double d2 = static_cast<double>((lab_[u] - lab_[v]).squaredNorm()) / (kScale * kScale);
+  if (d2 == 0.0) return 0.0;
+  // u's share of its fan: a third of the faces' area (fg_ holds twice each face's area).
+  double a2 = 0.0;
+  const std::uint32_t h0 = vout_[u];
+  std::uint32_t h = h0;
+  do {
+    const std::uint32_t f = h / 3;
+    a2 += fg_[f].a2;
+    const std::uint32_t hp = (h - 3 * f == 0) ? h + 2 : h - 1;
+    h = twin_[hp];
+  } while (h != kNone && h != h0);
+  return params_.colour_weight * (a2 / 6.0) * inv_area0_ * d2;
 }
 
 double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
@@ -536,13 +560,14 @@ double Simplifier::cost_edge(std::uint32_t h, double* geometric) {
   const bool forward = cxy < cyx || (cxy == cyx && x > y);
   edge_flip_[e] = forward ? 0 : 1;
   double cost = forward ? cxy : cyx;
-  if (params_.placement == Placement::kCandidates && hyx != kNone && !boundary_vertex(x) &&
-      !boundary_vertex(y) &&
+  if (params_.placement == Placement::kCandidates && lab_.empty() && hyx != kNone &&
+      !boundary_vertex(x) && !boundary_vertex(y) &&
       (params_.locked.empty() || (params_.locked[x] == 0 && params_.locked[y] == 0))) {
     // The third candidate: both ends move to the edge's point; its Es is over both fans.
     Vec3d p;
     if (edge_point(x, y, p)) {
-      const double es_limit = es_limit_below(cost, ec);  // +inf for an +inf cost
+      const double es_limit =
+          es_limit_below(cost, params_.curvature_weight * ec);  // +inf for an +inf cost
       double es = 0.0;
       if (fan_cost(x, p, hxy / 3, hyx / 3, es_limit, es) &&
           fan_cost(y, p, hxy / 3, hyx / 3, es_limit, es)) {
@@ -906,6 +931,13 @@ SimplifyReport Simplifier::run() {
     throw std::invalid_argument("simplify: " + std::to_string(params_.locked.size()) +
                                 " lock flags for " + std::to_string(nv) + " vertices");
   }
+  if (!params_.colours.empty() && params_.colours.size() != nv) {
+    throw std::invalid_argument("simplify: " + std::to_string(params_.colours.size()) +
+                                " colours for " + std::to_string(nv) + " vertices");
+  }
+  if (!(params_.colour_weight >= 0.0) || !std::isfinite(params_.colour_weight)) {
+    throw std::invalid_argument("simplify: colour_weight must be a finite number >= 0");
+  }
   if (nf == 0) throw std::invalid_argument("simplify: the mesh has no faces");
   const std::size_t target_count =
       params_.target_faces
@@ -922,6 +954,14 @@ SimplifyReport Simplifier::run() {
   }
   cos_max_ = std::cos(params_.max_normal_change_deg * std::numbers::pi / 180.0);
   use_mask_ = !params_.preserve.empty();
+  lab_.clear();
+  if (!params_.colours.empty() && params_.colour_weight > 0.0) {
+    lab_.reserve(nv);
+    for (const Rgb8 c : params_.colours) {
+      const Lab l = to_lab(c);
+      lab_.emplace_back(static_cast<float>(l.l), static_cast<float>(l.a), static_cast<float>(l.b));
+    }
+  }
 
   build();
   for (std::size_t v = 0; v < nv; ++v) {

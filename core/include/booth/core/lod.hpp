@@ -55,8 +55,10 @@ struct LodParams {
   // vertex's skin: the halfedge collapse moves no survivor, so nothing needs interpolating.
   std::span<const VertexSkin> skin;
   // Per input vertex, its colour (colour.hpp); empty for none. Every level's vertices keep their
-  // input vertex's colour, as they keep its skin.
+  // input vertex's colour, as they keep its skin; the simplifier weighs them (colour_weight,
+  // simplify.hpp) so that the colour edges of the face hold.
   std::span<const Rgb8> colours;
+  double colour_weight = SimplifyParams{}.colour_weight;
   double curvature_weight = SimplifyParams{}.curvature_weight;
   double max_normal_change_deg = SimplifyParams{}.max_normal_change_deg;
   std::uint64_t seed = SimplifyParams{}.seed;

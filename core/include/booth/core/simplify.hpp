@@ -77,6 +77,7 @@
 #include <stdexcept>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 
 namespace booth::core {
@@ -128,6 +129,15 @@ struct SimplifyParams {
   std::span<const float> preserve;
   // Per-vertex lock flags (non-zero: never removed), empty for none; else one per vertex.
   std::span<const std::uint8_t> locked;
+  // Per-vertex colour (colour.hpp), empty for none; else one per vertex. With colours, removing
+  // u toward v also costs colour_weight * (u's share of its fan's area / A0) * (dE76(u, v) / 10)^2:
+  // the kept vertex's colour then covers where u's was, so collapses across a colour edge (lips,
+  // eyes, brows, hairline) wait. Placement::kCandidates then offers no third candidate (the moved
+  // vertex would keep one end's colour at a point between them). colour_weight >= 0, finite; 0
+  // ignores the colours. The default was chosen with bench_colour_simplify (tests/bench/README.md,
+  // "The simplifier's colour term").
+  std::span<const Rgb8> colours;
+  double colour_weight = 0.003;
   std::uint64_t seed = 0x5eed;
 
   // Refuse, before any work, an input whose working set exceeds this; 0 for no limit.
