@@ -171,36 +171,50 @@ std::int64_t check_fakenect_recording(const fs::path& dir, std::int64_t* rgb_fra
 
 namespace {
 
-// A small file's bytes, empty when it is not there.
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+// A fakenect recording's device.json (the device's registration data, as newer libfreenect's
+// record saves them), read once: its text, kept in the booth's recording as it came, and the
+// pinhole calibration taken from its zero plane (the top of this file).
+struct DeviceJson {
+  std::string text;
+  Intrinsics ir;            // f = reference distance / (2 x reference pixel size)
+  double baseline_m = 0.0;  // dcmos_rcmos_distance: the IR camera to the RGB camera
+};
 
-// The colour camera of a fakenect recording (11-bit depth in the IR camera's image): the
-// nominal Kinect v1's, its baseline from the recording's device.json when it has one.
-ColourCamera fakenect_colour_camera(const fs::path& dir) {
-  ColourCamera camera = kinect_v1_colour_camera(kWidth, kHeight);
+// The recording's device.json, nullopt when it has none; DepthSourceError naming the file for
+// one that is not the registration or holds no Kinect's values.
+std::optional<DeviceJson> read_device_json(const fs::path& dir) {
   const fs::path file = dir / "device.json";
   std::error_code ec;
-  if (!fs::exists(file, ec)) return camera;
+  if (!fs::exists(file, ec)) return std::nullopt;
   const std::string name = file.string();
-  nlohmann::json j;
+  DeviceJson out;
+  {
+    std::ifstream in(file, std::ios::binary);
+    out.text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   try {
-    std::ifstream in(file);
-    j = nlohmann::json::parse(in);
+    const nlohmann::json j = nlohmann::json::parse(out.text);
     const nlohmann::json& zero = j.at("reg_info").at("zero_plane_info");
     const double baseline_cm = zero.at("dcmos_rcmos_distance").get<double>();
     if (!(baseline_cm > 0.5 && baseline_cm < 10.0)) {
       throw DepthSourceError(name + ": dcmos_rcmos_distance " + std::to_string(baseline_cm) +
                              " cm is not a Kinect's IR-to-RGB baseline (0.5 to 10 cm)");
     }
-    camera.translation = {baseline_cm / 100.0, 0.0, 0.0};
+    out.baseline_m = baseline_cm / 100.0;
+    const double distance = zero.at("reference_distance").get<double>();
+    const double pixel = zero.at("reference_pixel_size").get<double>();
+    const double f = distance / (2.0 * pixel);
+    if (!(pixel > 0.0 && f > 200.0 && f < 2000.0)) {
+      throw DepthSourceError(name + ": reference_distance " + std::to_string(distance) +
+                             " mm and reference_pixel_size " + std::to_string(pixel) +
+                             " mm give no IR focal length (200 to 2000 px)");
+    }
+    out.ir = Intrinsics{f, f, kIrIntrinsics.cx, kIrIntrinsics.cy};
   } catch (const nlohmann::json::exception& e) {
     throw DepthSourceError(
         name + ": not the device's registration (reg_info.zero_plane_info): " + e.what());
   }
-  return camera;
+  return out;
 }
 
 // The device's registration data in device.json's layout (fakenect/fakenect.c reads it so).
@@ -261,30 +275,6 @@ std::string live_registration(freenect_device* dev) {
   return json;
 }
 
-// The IR camera's intrinsics from the recording's device.json (the zero plane), when it has one.
-std::optional<Intrinsics> fakenect_ir_intrinsics(const fs::path& dir) {
-  const fs::path file = dir / "device.json";
-  std::error_code ec;
-  if (!fs::exists(file, ec)) return std::nullopt;
-  try {
-    std::ifstream in(file);
-    const nlohmann::json j = nlohmann::json::parse(in);
-    const nlohmann::json& zero = j.at("reg_info").at("zero_plane_info");
-    const double distance = zero.at("reference_distance").get<double>();
-    const double pixel = zero.at("reference_pixel_size").get<double>();
-    const double f = distance / (2.0 * pixel);
-    if (!(pixel > 0.0 && f > 200.0 && f < 2000.0)) {
-      throw DepthSourceError(file.string() + ": reference_distance " + std::to_string(distance) +
-                             " mm and reference_pixel_size " + std::to_string(pixel) +
-                             " mm give no IR focal length (200 to 2000 px)");
-    }
-    return Intrinsics{f, f, kIrIntrinsics.cx, kIrIntrinsics.cy};
-  } catch (const nlohmann::json::exception& e) {
-    throw DepthSourceError(
-        file.string() + ": not the device's registration (reg_info.zero_plane_info): " + e.what());
-  }
-}
-
 class FreenectSource final : public DepthSource {
  public:
   explicit FreenectSource(const DepthSourceOptions& o) {
@@ -312,8 +302,10 @@ class FreenectSource final : public DepthSource {
     // fakenect never meets a file it would exit(1) on. (Real libfreenect ignores the variable.)
     std::optional<std::int64_t> recorded;
     std::int64_t rgb_recorded = 0;
+    std::optional<DeviceJson> device;
     if (fake != nullptr) {
       recorded = check_fakenect_recording(fake, &rgb_recorded);
+      device = read_device_json(fake);
       if (*recorded < o.min_frames) {
         throw DepthSourceError(std::string(fake) + ": open: " + std::to_string(*recorded) +
                                " depth frames, fewer than the " + std::to_string(o.min_frames) +
@@ -385,19 +377,17 @@ class FreenectSource final : public DepthSource {
     info_.height = kHeight;
     info_.fps = 30;
     info_.intrinsics = millimetres_ ? kRegisteredIntrinsics : kIrIntrinsics;
-    if (!millimetres_ && fake != nullptr) {
-      info_.intrinsics = fakenect_ir_intrinsics(fake).value_or(kIrIntrinsics);
-    }
+    if (!millimetres_ && device) info_.intrinsics = device->ir;
     info_.is_recording = fake != nullptr;
     info_.frame_count = recorded;
     // A live Kinect always has its RGB camera; a recording, when it holds RGB frames.
-    if (fake == nullptr || rgb_recorded > 0) start_colour(fake);
+    if (fake == nullptr || rgb_recorded > 0) start_colour(device);
     read_accelerometer();
     if (!o.record_path.empty()) {
       // The device's registration data go into the recording, as they came: a live Kinect's
       // from libfreenect, a fakenect recording's device.json.
       const std::string registration =
-          fake == nullptr ? live_registration(dev_) : read_text(fs::path(fake) / "device.json");
+          fake == nullptr ? live_registration(dev_) : (device ? device->text : std::string());
       recorder_.open(o.record_path, kWidth, kHeight, info_.fps, info_.intrinsics, info_.device_name,
                      info_.colour, registration);
     }
@@ -405,7 +395,7 @@ class FreenectSource final : public DepthSource {
 
   // The RGB stream (640x480 RGB888, found by enumeration as the depth modes) and where its
   // camera sits (the top of this file).
-  void start_colour(const char* fake) {
+  void start_colour(const std::optional<DeviceJson>& device) {
     std::optional<freenect_frame_mode> rgb;
     for (int i = 0; i < freenect_get_video_mode_count(); ++i) {
       const freenect_frame_mode m = freenect_get_video_mode(i);
@@ -429,8 +419,10 @@ class FreenectSource final : public DepthSource {
     if (millimetres_) {
       info_.colour = ColourCamera{kWidth, kHeight, kRegisteredIntrinsics};
     } else {
-      info_.colour =
-          fake != nullptr ? fakenect_colour_camera(fake) : kinect_v1_colour_camera(kWidth, kHeight);
+      // 11-bit depth in the IR camera's image: the nominal Kinect v1's colour camera, at the
+      // device's own baseline when the recording gives it.
+      info_.colour = kinect_v1_colour_camera(kWidth, kHeight);
+      if (device) info_.colour->translation = {device->baseline_m, 0.0, 0.0};
     }
   }
 
