@@ -31,6 +31,10 @@ if(Open3D_FOUND AND OpenMP_CXX_FOUND)
   target_sources(bench_recon PRIVATE peer_open3d.cpp)
   target_compile_definitions(bench_recon PRIVATE BOOTH_BENCH_OPEN3D=1)
   target_link_libraries(bench_recon PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+  # bench_colour_open3d: the colour benchmark's Open3D peer (bench_colour.sh runs it when built).
+  add_executable(bench_colour_open3d bench_colour_open3d.cpp)
+  target_link_libraries(bench_colour_open3d PRIVATE booth_warnings booth::config booth::core
+    booth::device booth_firmware Open3D::Open3D OpenMP::OpenMP_CXX)
 else()
   message(STATUS "bench_recon: Open3D (libopen3d-dev) or OpenMP not found: no Open3D peer")
 endif()

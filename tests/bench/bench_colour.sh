@@ -7,7 +7,8 @@
 # the colour error is CIELAB dE76 at each vertex of the reconstruction against the painted
 # truth's colour at the closest point. Each head is reconstructed twice from the same recording:
 # the booth's fusion (views weighted by angle, each frame's exposure and white balance matched)
-# and plain per-voxel averaging. Targets: median <= 6, 90th percentile <= 15.
+# and plain per-voxel averaging; and, where the build has it, by Open3D's coloured TSDF fed with
+# the booth's poses (bench_colour_open3d.cpp). Targets: median <= 6, 90th percentile <= 15.
 # Usage: bench_colour.sh BUILD_DIR [--resolution 640x480|320x240] [--frames N]
 set -euo pipefail
 build=${1:?usage: bench_colour.sh BUILD_DIR [--resolution WxH] [--frames N]}
@@ -23,6 +24,7 @@ while [[ $# -gt 0 ]]; do
 done
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 booth="$build/firmware/booth"
+peer="$build/tests/bench/bench_colour_open3d"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -90,5 +92,14 @@ for head in light medium dark broad-medium; do
     printf '%-13s %-34s %8s %8s %8s %8.1f\n' "$head" "$label" "$median" "$p90" "$fused" \
       "$(python3 -c "print($end - $start)")"
   done
+  # The peer, where the build has it (Open3D): its own line of bench_colour_open3d's two (the
+  # other is the booth again, which it runs for the poses it feeds Open3D).
+  if [[ -x $peer ]]; then
+    read -r median p90 vertices seconds <<<"$("$peer" "$tmp/$head.oni" "$tmp/$head-gt.ply" |
+      sed -n 's/^Open3D VBG colour, booth poses *//p')"
+    printf '%-13s %-34s %8s %8s %8s %8s\n' "$head" "Open3D VBG colour, booth poses" "$median" \
+      "$p90" "$frames" "$seconds"
+  fi
 done
+[[ -x $peer ]] || echo "(no Open3D peer: $peer was not built; libopen3d-dev)"
 echo "targets: median <= 6, p90 <= 15 (CIELAB dE76); $resolution, $frames frames a turn"
