@@ -32,6 +32,7 @@
 #include "booth/core/recon.hpp"
 #include "booth/device/depth_source.hpp"
 #include "daemon/pipeline.hpp"
+#include "open3d_frames.hpp"
 
 namespace {
 
@@ -84,17 +85,11 @@ Method open3d_coloured(const std::vector<core::DepthImage>& frames,
     const core::DepthImage& f = frames[k];
     if (f.colour.width == 0) continue;
     const auto t0 = Clock::now();
-    const o3g::Image depth(o3c::Tensor(f.depth_mm, {f.height, f.width, 1}, o3c::UInt16, cpu));
+    const o3g::Image depth = bench::open3d_frames::depth_image(f, cpu);
     const o3g::Image colour(
         o3c::Tensor(registered_colour(f), {f.height, f.width, 3}, o3c::UInt8, cpu));
-    const o3c::Tensor intrinsic =
-        o3c::Tensor::Init<double>({{f.fx, 0.0, f.cx}, {0.0, f.fy, f.cy}, {0.0, 0.0, 1.0}}, cpu);
-    const Eigen::Matrix4d w2c = poses[k].inverse().matrix();
-    std::vector<double> e(16);
-    for (int r = 0; r < 4; ++r) {
-      for (int c = 0; c < 4; ++c) e[static_cast<std::size_t>(r * 4 + c)] = w2c(r, c);
-    }
-    const o3c::Tensor extrinsic(e, {4, 4}, o3c::Float64, cpu);
+    const o3c::Tensor intrinsic = bench::open3d_frames::intrinsic(f, cpu);
+    const o3c::Tensor extrinsic = bench::open3d_frames::extrinsic(poses[k], cpu);
     const o3c::Tensor blocks =
         vbg.GetUniqueBlockCoordinates(depth, intrinsic, extrinsic, 1000.0f, depth_max, trunc);
     vbg.Integrate(blocks, depth, colour, intrinsic, extrinsic, 1000.0f, depth_max, trunc);
