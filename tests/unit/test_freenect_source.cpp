@@ -372,7 +372,7 @@ TEST(FreenectSource, PlaysAndRecordsTheKinectsColourRegisteredFromTheDevicesData
   DepthSourceOptions o;
   o.record_path = oni.string();
   auto src = device::open_depth_source("freenect", o);
-  const device::DepthSourceInfo& info = src->info();
+  const device::DepthSourceInfo info = src->info();  // a copy: the source goes before the replay
   ASSERT_TRUE(info.colour.has_value());
   EXPECT_EQ(info.colour->width, kW);
   EXPECT_DOUBLE_EQ(info.colour->translation[0], 0.024);           // device.json's 2.4 cm
