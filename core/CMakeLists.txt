@@ -44,6 +44,7 @@ add_library(booth_core
   src/colour/colour.cpp
   src/colour/paint.cpp
   src/colour/texture.cpp
+  src/colour/jpeg.cpp
   src/recon/recon.cpp
   src/recon/marching_cubes.cpp
   src/recon/colour_volume.cpp
@@ -63,7 +64,8 @@ target_link_libraries(booth_core
 # MakeHuman's rig and weights files, src/rig/makehuman.cpp).
 find_package(TinyGLTF REQUIRED)
 target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
-# The images of textured meshes (src/colour/texture.cpp): PNG and JPEG.
+# The images of textured meshes (src/colour/texture.cpp): PNG; and JPEG (src/colour/jpeg.cpp, the
+# .oni colour frames too).
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CORE_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)

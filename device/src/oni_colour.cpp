@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The colour frames of a .oni recording: uncompressed RGB888, or the JPEG OpenNI2's Recorder
-// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded and (for the
-// booth's own writer) encoded through libjpeg-turbo's TurboJPEG API (no longjmp error handling to
-// wrap: every call returns a status).
+// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded by core's
+// decoder (core/jpeg.hpp) and, for the booth's own writer, encoded through libjpeg-turbo's
+// TurboJPEG API (no longjmp error handling to wrap: every call returns a status).
 
 #include <turbojpeg.h>
 
@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "booth/core/jpeg.hpp"
 #include "oni_reader.hpp"
 #include "oni_writer.hpp"
 
@@ -26,33 +27,16 @@ std::string size_text(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
 }
 
-void decode_jpeg(std::span<const std::uint8_t> in, int width, int height,
-                 std::span<std::uint8_t> out) {
-  // One decompressor per thread: a source decodes on its caller's thread, frame after frame.
-  thread_local const TurboJpeg handle(tjInitDecompress());
-  if (!handle) {
-    throw std::runtime_error("cannot start the JPEG decoder");
-  }
-  if (in.empty()) {
-    throw std::runtime_error("an empty JPEG frame");
-  }
-  int w = 0;
-  int h = 0;
-  int subsampling = 0;
-  int colourspace = 0;
-  if (tjDecompressHeader3(handle.get(), in.data(), static_cast<unsigned long>(in.size()), &w, &h,
-                          &subsampling, &colourspace) != 0) {
-    throw std::runtime_error(std::string("not a JPEG image: ") + tjGetErrorStr2(handle.get()));
-  }
-  if (w != width || h != height) {
-    throw std::runtime_error("a " + size_text(w, h) + " JPEG image in a " +
+// A colour frame of the stream: core's decoder, the size checked against the stream's first.
+void decode_jpeg_frame(std::span<const std::uint8_t> in, int width, int height,
+                       std::span<std::uint8_t> out) {
+  if (in.empty()) throw std::runtime_error("an empty JPEG frame");
+  const core::JpegSize size = core::jpeg_size(in);
+  if (size.width != width || size.height != height) {
+    throw std::runtime_error("a " + size_text(size.width, size.height) + " JPEG image in a " +
                              size_text(width, height) + " stream");
   }
-  if (tjDecompress2(handle.get(), in.data(), static_cast<unsigned long>(in.size()), out.data(),
-                    width, width * 3, height, TJPF_RGB, TJFLAG_ACCURATEDCT) != 0) {
-    // Warnings too (a JPEG cut short decodes with grey rows): the frame is not the one taken.
-    throw std::runtime_error(std::string("corrupt JPEG data: ") + tjGetErrorStr2(handle.get()));
-  }
+  core::decode_jpeg(in, width, height, out);
 }
 
 }  // namespace
@@ -101,7 +85,7 @@ void decode_colour(ColourCodec codec, std::span<const std::uint8_t> in, int widt
       std::memcpy(out.data(), in.data(), bytes);
       return;
     case ColourCodec::kJpeg:
-      decode_jpeg(in, width, height, out);
+      decode_jpeg_frame(in, width, height, out);
       return;
   }
 }

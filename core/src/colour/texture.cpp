@@ -1,21 +1,20 @@
 // SPDX-License-Identifier: Apache-2.0
 // Textured OBJ meshes: the material library's diffuse map found and decoded (PNG through libpng's
-// simplified API, JPEG through libjpeg-turbo's TurboJPEG: neither needs setjmp/longjmp here).
+// simplified API, JPEG through core's TurboJPEG decoder, jpeg.hpp: neither needs setjmp/longjmp).
 
 #include "booth/core/texture.hpp"
 
 #include <png.h>
-#include <turbojpeg.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
-#include <memory>
 #include <sstream>
 #include <string>
 
+#include "booth/core/jpeg.hpp"
 #include "booth/core/mesh_io.hpp"
 
 namespace booth::core {
@@ -72,29 +71,22 @@ Texture decode_png(const fs::path& path, const std::string& bytes) {
   return t;
 }
 
-struct TurboJpegFree {
-  void operator()(void* handle) const { tjDestroy(handle); }
-};
-
-Texture decode_jpeg(const fs::path& path, const std::string& bytes) {
-  const std::unique_ptr<void, TurboJpegFree> handle(tjInitDecompress());
-  if (!handle) fail(path, "cannot start the JPEG decoder");
-  const auto* in = reinterpret_cast<const unsigned char*>(bytes.data());
-  int w = 0, h = 0, subsampling = 0, colourspace = 0;
-  if (tjDecompressHeader3(handle.get(), in, static_cast<unsigned long>(bytes.size()), &w, &h,
-                          &subsampling, &colourspace) != 0) {
-    fail(path, std::string("not a JPEG image: ") + tjGetErrorStr2(handle.get()));
+Texture decode_jpeg_texture(const fs::path& path, const std::string& bytes) {
+  const std::span<const std::uint8_t> in(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                         bytes.size());
+  try {
+    const JpegSize size = jpeg_size(in);
+    check_size(path, size.width, size.height);
+    Texture t;
+    t.width = size.width;
+    t.height = size.height;
+    t.rgb.resize(static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height) * 3);
+    decode_jpeg(in, t.width, t.height, t.rgb);
+    return t;
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const MeshIoError*>(&e) != nullptr) throw;
+    fail(path, e.what());
   }
-  check_size(path, w, h);
-  Texture t;
-  t.width = w;
-  t.height = h;
-  t.rgb.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3);
-  if (tjDecompress2(handle.get(), in, static_cast<unsigned long>(bytes.size()), t.rgb.data(), w,
-                    w * 3, h, TJPF_RGB, TJFLAG_ACCURATEDCT) != 0) {
-    fail(path, std::string("corrupt JPEG data: ") + tjGetErrorStr2(handle.get()));
-  }
-  return t;
 }
 
 // The diffuse map of `material` in the material library `mtl` (its last word: map_Kd's options
@@ -160,7 +152,7 @@ Texture read_texture(const fs::path& path) {
   if (bytes.size() >= 4 && std::memcmp(bytes.data(), kPng, 4) == 0) return decode_png(path, bytes);
   if (bytes.size() >= 3 && static_cast<unsigned char>(bytes[0]) == 0xFF &&
       static_cast<unsigned char>(bytes[1]) == 0xD8) {
-    return decode_jpeg(path, bytes);
+    return decode_jpeg_texture(path, bytes);
   }
   fail(path, "not a PNG or JPEG image");
 }
