@@ -76,8 +76,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(GPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx>=1.6)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-# The JPEG colour frames of .oni recordings (oni_colour.cpp).
-pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 add_library(booth_device STATIC
   src/depth_source.cpp
@@ -97,7 +95,7 @@ target_include_directories(booth_device PUBLIC include)
 target_link_libraries(booth_device
   PUBLIC booth::config booth::core booth_device_sim
   PRIVATE booth_warnings booth_openni2 ${CMAKE_DL_LIBS} Threads::Threads spdlog::spdlog
-    PkgConfig::GPIODCXX PkgConfig::LIBUSB PkgConfig::LIBSYSTEMD PkgConfig::TURBOJPEG
+    PkgConfig::GPIODCXX PkgConfig::LIBUSB PkgConfig::LIBSYSTEMD
     nlohmann_json::nlohmann_json)
 add_dependencies(booth_device booth_openni2_runtime booth_virtual_kinect)
 

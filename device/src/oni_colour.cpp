@@ -1,10 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The colour frames of a .oni recording: uncompressed RGB888, or the JPEG OpenNI2's Recorder
-// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded by core's
-// decoder (core/jpeg.hpp) and, for the booth's own writer, encoded through libjpeg-turbo's
-// TurboJPEG API (no longjmp error handling to wrap: every call returns a status).
-
-#include <turbojpeg.h>
+// writes when lossy compression is allowed (one baseline JPEG image a frame), decoded and, for the
+// booth's own writer, encoded by core's JPEG codec (core/jpeg.hpp).
 
 #include <cstring>
 #include <memory>
@@ -17,11 +14,6 @@
 
 namespace booth::device::oni {
 namespace {
-
-struct TurboJpegFree {
-  void operator()(void* handle) const { tjDestroy(handle); }
-};
-using TurboJpeg = std::unique_ptr<void, TurboJpegFree>;
 
 std::string size_text(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
@@ -40,33 +32,6 @@ void decode_jpeg_frame(std::span<const std::uint8_t> in, int width, int height,
 }
 
 }  // namespace
-
-std::size_t max_jpeg_bytes(int width, int height) {
-  return tjBufSize(width, height, TJSAMP_420);
-}
-
-std::size_t encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height,
-                        std::span<std::uint8_t> out) {
-  if (width <= 0 || height <= 0 ||
-      rgb.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3 ||
-      out.size() < max_jpeg_bytes(width, height)) {
-    throw std::invalid_argument("encode_jpeg: " + size_text(width, height) +
-                                " does not fit the image or the output");
-  }
-  // One compressor per thread, as the decoder.
-  thread_local const TurboJpeg handle(tjInitCompress());
-  if (!handle) {
-    throw std::runtime_error("cannot start the JPEG encoder");
-  }
-  unsigned char* dst = out.data();
-  unsigned long size = out.size();
-  // TJFLAG_NOREALLOC: into the caller's buffer, which max_jpeg_bytes makes large enough.
-  if (tjCompress2(handle.get(), rgb.data(), width, width * 3, height, TJPF_RGB, &dst, &size,
-                  TJSAMP_420, 90, TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0) {
-    throw std::runtime_error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(handle.get()));
-  }
-  return size;
-}
 
 void decode_colour(ColourCodec codec, std::span<const std::uint8_t> in, int width, int height,
                    std::span<std::uint8_t> out) {

@@ -58,6 +58,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "booth/core/jpeg.hpp"
 #include "oni_format.hpp"
 
 namespace booth::device::oni {
@@ -368,7 +369,7 @@ void OniWriter::open(const std::filesystem::path& path, int width, int height, i
       kRecordHeader + 12 + 2 + 2 * std::min<std::size_t>(pixels, 65536) + max_16z_bytes(pixels);
   jpeg_.clear();
   if (colour) {
-    jpeg_.resize(max_jpeg_bytes(colour->width, colour->height));
+    jpeg_.resize(core::max_jpeg_bytes(colour->width, colour->height));
     record = std::max(record, kRecordHeader + 12 + jpeg_.size());
   }
   record_.reserve(record);
@@ -468,7 +469,7 @@ void OniWriter::write_colour(const ColourImage& image) {
     throw std::invalid_argument(path_.string() + ": write_colour: negative timestamp " +
                                 std::to_string(image.timestamp_us));
   }
-  const std::size_t bytes = encode_jpeg(image.rgb, image.width, image.height, jpeg_);
+  const std::size_t bytes = core::encode_jpeg(image.rgb, image.width, image.height, jpeg_);
   const auto ts = static_cast<std::uint64_t>(image.timestamp_us);
   const auto id = static_cast<std::uint32_t>(colour_stream_.frames + 1);
   Record r(record_, kNewData, colour_stream_.last_pos, kColourNode);

@@ -42,17 +42,6 @@ void encode_16z(std::span<const std::uint16_t> values, std::vector<std::uint8_t>
 // OpenNI2's Recorder writes it. Allocates (the writer below keeps its own buffers).
 [[nodiscard]] std::vector<std::uint8_t> encode_16zt(std::span<const std::uint16_t> values);
 
-// The most bytes encode_jpeg writes for a width x height image (TurboJPEG's bound).
-[[nodiscard]] std::size_t max_jpeg_bytes(int width, int height);
-
-// Encodes width x height RGB888 pixels (rgb: 3 bytes a pixel, row-major) as one baseline JPEG
-// image (quality 90, 4:2:0, as OpenNI2's Recorder compresses colour) into out, whose size must be
-// at least max_jpeg_bytes(width, height); returns the bytes written. No allocation. Throws
-// std::invalid_argument for a size that does not fit rgb or out, std::runtime_error when the
-// encoder fails.
-std::size_t encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height,
-                        std::span<std::uint8_t> out);
-
 // Writes one .oni recording of depth frames, and of colour frames when opened with a colour
 // camera. Memory is fixed at open: one frame's buffers (about 5 bytes a depth pixel plus 256 KiB,
 // and about 2 bytes a colour pixel); the seek tables are built on close from the file itself. Every

@@ -23,6 +23,7 @@
 
 #include "booth/core/colour.hpp"
 #include "booth/core/head_frame.hpp"
+#include "booth/core/jpeg.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/core/paint.hpp"
 #include "booth/core/simplify.hpp"
@@ -499,8 +500,7 @@ const TexturedHead& textured_head() {
         p[2] = c.b;
       }
     }
-    std::vector<std::uint8_t> jpeg(oni::max_jpeg_bytes(image.width, image.height));
-    jpeg.resize(oni::encode_jpeg(image.rgb, image.width, image.height, jpeg));
+    const std::vector<std::uint8_t> jpeg = core::encode_jpeg(image.rgb, image.width, image.height);
     h.textured.image = temp_dir() / "stripes.jpg";
     std::ofstream(h.textured.image, std::ios::binary)
         .write(reinterpret_cast<const char*>(jpeg.data()),

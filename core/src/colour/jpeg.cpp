@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// JPEG decoding through TurboJPEG (jpeg.hpp).
+// JPEG decoding and encoding through TurboJPEG (jpeg.hpp).
 
 #include "booth/core/jpeg.hpp"
 
@@ -60,6 +60,40 @@ void decode_jpeg(std::span<const std::uint8_t> in, int width, int height,
                     width * 3, height, TJPF_RGB, TJFLAG_ACCURATEDCT) != 0) {
     throw std::runtime_error(std::string("corrupt JPEG data: ") + tjGetErrorStr2(handle));
   }
+}
+
+std::size_t max_jpeg_bytes(int width, int height) {
+  return tjBufSize(width, height, TJSAMP_420);
+}
+
+std::size_t encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height,
+                        std::span<std::uint8_t> out) {
+  if (width <= 0 || height <= 0 ||
+      rgb.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3 ||
+      out.size() < max_jpeg_bytes(width, height)) {
+    throw std::invalid_argument("encode_jpeg: " + size_text(width, height) +
+                                " does not fit the image or the output");
+  }
+  // One compressor per thread, as the decoder.
+  thread_local const TurboJpeg handle(tjInitCompress());
+  if (!handle) throw std::runtime_error("cannot start the JPEG encoder");
+  unsigned char* dst = out.data();
+  unsigned long size = out.size();
+  // TJFLAG_NOREALLOC: into the caller's buffer, which max_jpeg_bytes makes large enough.
+  if (tjCompress2(handle.get(), rgb.data(), width, width * 3, height, TJPF_RGB, &dst, &size,
+                  TJSAMP_420, 90, TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0) {
+    throw std::runtime_error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(handle.get()));
+  }
+  return size;
+}
+
+std::vector<std::uint8_t> encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height) {
+  if (width <= 0 || height <= 0) {
+    throw std::invalid_argument("encode_jpeg: " + size_text(width, height) + " is not an image");
+  }
+  std::vector<std::uint8_t> out(max_jpeg_bytes(width, height));
+  out.resize(encode_jpeg(rgb, width, height, out));
+  return out;
 }
 
 }  // namespace booth::core

@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// JPEG images decoded through libjpeg-turbo's TurboJPEG API (every call returns a status: no
-// longjmp error handling to wrap), one decompressor per thread: the .oni colour frames (device/)
-// and the textures of textured meshes (texture.hpp) both decode here.
+// JPEG images decoded and encoded through libjpeg-turbo's TurboJPEG API (every call returns a
+// status: no longjmp error handling to wrap), one decompressor and one compressor per thread: the
+// .oni colour frames (device/), the textures of textured meshes (texture.hpp) and the LOD levels'
+// baked textures (texture_bake.hpp) are all coded here.
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace booth::core {
 
@@ -24,5 +26,20 @@ struct JpegSize {
 // (warnings too: a JPEG cut short decodes with grey rows, which is not the image taken).
 void decode_jpeg(std::span<const std::uint8_t> in, int width, int height,
                  std::span<std::uint8_t> out);
+
+// The most bytes encode_jpeg writes for a width x height image (TurboJPEG's bound).
+[[nodiscard]] std::size_t max_jpeg_bytes(int width, int height);
+
+// Encodes width x height RGB888 pixels (rgb: 3 bytes a pixel, row-major, rows from the top) as one
+// baseline JPEG image (quality 90, 4:2:0, as OpenNI2's Recorder compresses colour) into out, whose
+// size must be at least max_jpeg_bytes(width, height); returns the bytes written. No allocation.
+// Throws std::invalid_argument for a size that does not fit rgb or out, std::runtime_error when
+// the encoder fails.
+std::size_t encode_jpeg(std::span<const std::uint8_t> rgb, int width, int height,
+                        std::span<std::uint8_t> out);
+
+// The same into a new buffer of the image's own size.
+[[nodiscard]] std::vector<std::uint8_t> encode_jpeg(std::span<const std::uint8_t> rgb, int width,
+                                                    int height);
 
 }  // namespace booth::core
