@@ -31,6 +31,7 @@
 #include "booth/config/body_template.hpp"
 #include "booth/config/errors.hpp"
 #include "booth/config/mask_file.hpp"
+#include "booth/core/attributes.hpp"
 #include "booth/core/avatar.hpp"
 #include "booth/core/cut.hpp"
 #include "booth/core/frame.hpp"
@@ -184,14 +185,16 @@ core::AvatarParams avatar_params(const FuseOptions& o, const core::TriMesh& head
   return p;
 }
 
-// The avatar, with its skin where it is rigged and OUT is a PLY (the only format that holds it).
+// The avatar, with its skin where it is rigged and its colours where the head had them, when OUT
+// is a PLY (the only format that holds them).
 void write_avatar(const std::filesystem::path& out, const core::Avatar& avatar) {
-  if (avatar.rig && core::format_from_path(out) == core::MeshFormat::kPly) {
-    core::write_skinned_mesh(out, avatar.mesh, avatar.rig->skin);
+  if (core::format_from_path(out) == core::MeshFormat::kPly) {
+    core::write_attributed_mesh(
+        out, {avatar.mesh, avatar.rig ? avatar.rig->skin : core::SkinWeights{}, avatar.colours});
     return;
   }
-  if (avatar.rig) {
-    spdlog::warn("fuse: {} holds no skin weights: write a .ply to keep the rig (booth lod --rig)",
+  if (avatar.rig || !avatar.colours.empty()) {
+    spdlog::warn("fuse: {} holds no skin weights or colours: write a .ply to keep them",
                  out.string());
   }
   core::write_mesh(out, avatar.mesh);
@@ -234,7 +237,8 @@ void run_fuse(const FuseOptions& o) {
         "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
   }
   const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
-  core::TriMesh head = core::read_mesh(o.head);
+  core::AttributedMesh read = core::read_attributed_mesh(o.head);  // a head's skin is not used
+  core::TriMesh head = std::move(read.mesh);
   // The mask's regions as per-vertex weights of HEAD as read, before anything moves it.
   config::MaskFile mask;
   std::vector<std::uint8_t> in_flags;  // per vertex of HEAD, see region_flags
@@ -271,7 +275,7 @@ void run_fuse(const FuseOptions& o) {
       return prepared_flags(prepared, converted, in_flags, to_out, mask);
     };
   }
-  const core::Avatar fused = core::assemble_avatar(std::move(head), body, params);
+  const core::Avatar fused = core::assemble_avatar(std::move(head), body, params, read.colours);
   write_avatar(o.output, fused);
   std::size_t masked = 0;
   if (!o.mask_out.empty()) {

@@ -289,8 +289,9 @@ Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body, const Ava
   return out;
 }
 
-Avatar assemble_avatar(TriMesh head, const LoadedTemplate& body, const AvatarParams& params) {
-  return fuse_avatar_head(prepare_avatar_head(std::move(head), params), body, params);
+Avatar assemble_avatar(TriMesh head, const LoadedTemplate& body, const AvatarParams& params,
+                       const VertexColours& colours) {
+  return fuse_avatar_head(prepare_avatar_head(std::move(head), params, colours), body, params);
 }
 
 std::vector<std::string> PreparedHeadReport::summary() const {

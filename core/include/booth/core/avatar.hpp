@@ -140,9 +140,9 @@ struct Avatar {
 [[nodiscard]] Avatar fuse_avatar_head(PreparedHead head, const LoadedTemplate& body,
                                       const AvatarParams& params);
 
-// Both halves: the avatar of `head` on `body`.
+// Both halves: the avatar of `head` (coloured when `colours` is given, one per vertex) on `body`.
 [[nodiscard]] Avatar assemble_avatar(TriMesh head, const LoadedTemplate& body,
-                                     const AvatarParams& params);
+                                     const AvatarParams& params, const VertexColours& colours = {});
 
 // p' = s R p + t applied to a head frame: directions turn, points move, lengths scale.
 [[nodiscard]] HeadFrame transformed(const HeadFrame& frame, double s, const Eigen::Matrix3d& r,
