@@ -51,6 +51,7 @@ add_library(booth_core
   src/recon/settings.cpp
   src/lod/lod.cpp
   src/lod/gltf_writer.cpp
+  src/lod/texture_bake.cpp
   src/lod/library.cpp
 )
 add_library(booth::core ALIAS booth_core)
@@ -64,8 +65,8 @@ target_link_libraries(booth_core
 # MakeHuman's rig and weights files, src/rig/makehuman.cpp).
 find_package(TinyGLTF REQUIRED)
 target_link_libraries(booth_core PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
-# The images of textured meshes (src/colour/texture.cpp): PNG; and JPEG (src/colour/jpeg.cpp, the
-# .oni colour frames too).
+# The images of textured meshes (src/colour/texture.cpp): PNG; and JPEG (src/colour/jpeg.cpp: the
+# .oni colour frames and the LOD levels' baked textures too).
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CORE_TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)

@@ -39,6 +39,7 @@ struct LodOptions {
   std::uint64_t seed = core::LodParams{}.seed;
   std::size_t samples = core::SurfaceDistanceParams{}.samples;
   std::size_t memory_budget_mb = 0;
+  int texture_size = core::LodParams{}.max_texture_size;
 };
 
 // SOURCE_DATE_EPOCH (reproducible-builds.org) pins the time written into manifests, so a replayed
@@ -178,6 +179,7 @@ core::LodParams lod_params(const LodOptions& o, const core::AttributedMesh& skin
   params.error.seed = o.seed;
   params.error.samples = o.samples;
   params.memory_budget_bytes = o.memory_budget_mb << 20;
+  params.max_texture_size = o.texture_size;
   if (masked) params.preserve = preserve;
   return params;
 }
@@ -208,6 +210,18 @@ bool any_stopped_early(const core::LodSet& set) {
   return stopped_early;
 }
 
+// A coloured set's textures: each level's size, charts, texel density and bake time.
+void print_textures(const core::LodSet& set) {
+  if (set.levels.empty() || set.levels[0].texture.empty()) return;
+  std::printf("  textures (baked baseColorTexture, JPEG):\n");
+  for (std::size_t i = 0; i < set.levels.size(); ++i) {
+    const core::LodLevel& l = set.levels[i];
+    std::printf("    lod%zu %4d px, %zu charts, %.0f%% of the texels, %.0f texels/m, %.1f ms\n", i,
+                l.texture.width, l.atlas.charts, 100.0 * l.atlas.fill, l.atlas.texels_per_m,
+                l.texture_ms);
+  }
+}
+
 // The summary on stdout: one line per level, the checked switches, the times.
 void print_lod_set(const LodOptions& o, const LodInputs& in, const core::LodSet& set,
                    const core::LodManifest& manifest, const LodTimes& t) {
@@ -223,6 +237,7 @@ void print_lod_set(const LodOptions& o, const LodInputs& in, const core::LodSet&
                 l.screen_coverage);
   }
   print_switches(set, in.ladder);
+  print_textures(set);
   std::printf("  built in %.1f ms (simplify + errors), written in %.1f ms, total %.1f ms\n",
               ms_between(t.read, t.built), ms_between(t.built, t.written),
               ms_between(t.start, t.done));
@@ -247,7 +262,8 @@ nlohmann::json levels_json(const core::LodSet& set) {
                                                           : nlohmann::json(nullptr)},
                       {"raised_from_faces", l.raised_from_faces},
                       {"build_ms", l.build_ms},
-                      {"error_ms", l.error_ms}});
+                      {"error_ms", l.error_ms},
+                      {"texture_ms", l.texture_ms}});
   }
   return levels;
 }
@@ -386,6 +402,11 @@ void add_lod_command(CLI::App& app) {
                   "refuse a simplify step whose working set exceeds this (MiB; 0: no limit)")
       ->capture_default_str()
       ->check(kUnsigned);
+  cmd->add_option("--texture-size", o->texture_size,
+                  "a coloured mesh's levels get a baked baseColorTexture this many texels a side "
+                  "at screen coverage 1, smaller further down (0: COLOR_0 instead)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({0, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192}));
   cmd->add_option("--report", o->report, "write a JSON report here");
   cmd->callback([o] {
     const int rc = run_lod(*o);

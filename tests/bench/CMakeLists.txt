@@ -96,6 +96,12 @@ target_link_libraries(bench_colour_simplify PRIVATE
   booth_warnings booth::config booth::core meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools
   CLI11::CLI11)
 
+# bench_texture: the LOD levels' baked textures against their vertex colours (COLOR_0), on the
+# painted head or a coloured PLY; see bench_texture.cpp.
+add_executable(bench_texture bench_texture.cpp)
+target_compile_definitions(bench_texture PRIVATE BOOTH_SOURCE_DIR="${BOOTH_BENCH_SOURCE_ROOT}")
+target_link_libraries(bench_texture PRIVATE booth_warnings booth::config booth::core CLI11::CLI11)
+
 # The benchmark's own check of its surface-distance code on known cases, as a test.
 add_test(NAME bench.simplify_self_test COMMAND bench_simplify --self-test)
 set_tests_properties(bench.simplify_self_test PROPERTIES LABELS bench)

@@ -140,8 +140,21 @@ set -e
 [ "$rc" -eq 3 ] && grep -q "makehuman.toml: the template has no \[rig\]" "$tmp/err.txt" ||
   fail "lod --rig with a static template: exit $rc: $(cat "$tmp/err.txt")"
 
-# Last, the Khronos glTF-Validator over both LOD sets (zero errors), and three.js playing the walk
-# on every file of the rigged one.
-gltf_validate_or_skip "$npm_dir" 8 "$tmp/set"/*.glb "$tmp/rigset"/*.glb
-three_play_or_skip "$npm_dir" 53 walk,idle "$tmp/rigset"/*.glb
+# A painted head fused onto the rigged body keeps its colours (the body in its skin tone), and its
+# rigged set is textured: each level a baked baseColorTexture.
+"$booth" paint "$head" "$tmp/painted.ply" > /dev/null
+"$booth" fuse "$tmp/painted.ply" "$female" "$tmp/painted-rigged.ply" > "$tmp/painted.txt" 2> /dev/null
+grep -q "colour: the head's own; the body in the skin tone of the neck" "$tmp/painted.txt" ||
+  fail "the painted fusion says nothing of its colour: $(cat "$tmp/painted.txt")"
+"$booth" lod "$tmp/painted-rigged.ply" "$tmp/colourset" --rig "$female" > /dev/null
+python3 - "$tmp/colourset/manifest.json" <<'EOF' || fail "the painted rigged set has no textures"
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert all(level["texture"]["format"] == "image/jpeg" for level in m["levels"]), m["levels"]
+EOF
+
+# Last, the Khronos glTF-Validator over the LOD sets (zero errors), and three.js playing the walk
+# on every file of the rigged ones (the textured one with its texture as each material's map).
+gltf_validate_or_skip "$npm_dir" 12 "$tmp/set"/*.glb "$tmp/rigset"/*.glb "$tmp/colourset"/*.glb
+three_play_or_skip "$npm_dir" 53 walk,idle "$tmp/rigset"/*.glb "$tmp/colourset"/*.glb
 echo "cli fuse: ok"

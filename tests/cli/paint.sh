@@ -90,24 +90,49 @@ grep -q -- "--up" <<<"$out" || fail "--up: $out"
 out=$(expect_exit 3 "$booth" paint "$data/no-such-head.ply" "$tmp/x.ply")
 grep -q "no-such-head.ply" <<<"$out" || fail "missing HEAD: $out"
 [[ ! -e $tmp/x.ply && ! -e $tmp/x.obj ]] || fail "a refused run wrote its output"
-# A LOD set of the painted head: every level's .glb (and the chain) carries COLOR_0, the .ply
-# levels their red, green and blue; the Khronos validator finds no error in any of them.
+# A LOD set of the painted head: every level's .glb (and the chain) carries a baked JPEG
+# baseColorTexture over TEXCOORD_0 (no COLOR_0: glTF would multiply the two), the manifest its
+# size, the .ply levels their red, green and blue; with --texture-size 0, COLOR_0 instead. The
+# Khronos validator finds no error in any of them.
 expect_exit 0 "$booth" lod "$tmp/simple.ply" "$tmp/set" --formats ply --samples 2000 >/dev/null
-python3 - "$tmp/set" <<'PY' || fail "the LOD set lost its colours"
+expect_exit 0 "$booth" lod "$tmp/simple.ply" "$tmp/set0" --samples 2000 --texture-size 0 >/dev/null
+out=$(expect_exit 2 "$booth" lod "$tmp/simple.ply" "$tmp/set1" --texture-size 300)
+grep -q -- "--texture-size" <<<"$out" || fail "--texture-size 300: $out"
+python3 - "$tmp/set" "$tmp/set0" <<'PY' || fail "the LOD set lost its colours"
 import glob, json, struct, sys
+def gltf(f):
+    data = open(f, "rb").read()
+    n = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20:20 + n]), data[20 + n + 8:]
 files = sorted(glob.glob(sys.argv[1] + "/*.glb"))
 assert len(files) == 4, files
 for f in files:
-    data = open(f, "rb").read()
-    n = struct.unpack_from("<I", data, 12)[0]
-    g = json.loads(data[20:20 + n])
+    g, binary = gltf(f)
+    for mesh in g["meshes"]:
+        for prim in mesh["primitives"]:
+            assert "COLOR_0" not in prim["attributes"], (f, prim)
+            uv = g["accessors"][prim["attributes"]["TEXCOORD_0"]]
+            assert uv["type"] == "VEC2" and uv["componentType"] == 5126, uv
+            assert g["accessors"][prim["attributes"]["_BOOTH_VERTEX"]]["count"] == uv["count"]
+            tex = g["materials"][prim["material"]]["pbrMetallicRoughness"]["baseColorTexture"]
+            image = g["images"][g["textures"][tex["index"]]["source"]]
+            view = g["bufferViews"][image["bufferView"]]
+            assert image["mimeType"] == "image/jpeg", image
+            start = view.get("byteOffset", 0)
+            assert binary[start:start + 2] == b"\xff\xd8", "not a JPEG image"
+manifest = json.load(open(sys.argv[1] + "/manifest.json"))
+sizes = [level["texture"]["size"] for level in manifest["levels"]]
+assert sizes[0] == 1024 and all(128 <= s <= 1024 for s in sizes), sizes
+for f in sorted(glob.glob(sys.argv[2] + "/*.glb")):
+    g, _ = gltf(f)
     for mesh in g["meshes"]:
         for prim in mesh["primitives"]:
             a = g["accessors"][prim["attributes"]["COLOR_0"]]
             assert a["type"] == "VEC4" and a["componentType"] == 5121 and a["normalized"], a
+            assert "TEXCOORD_0" not in prim["attributes"] and "material" not in prim
 for f in sorted(glob.glob(sys.argv[1] + "/lod*.ply")):
     header = open(f, "rb").read(400).split(b"end_header")[0].decode()
     assert "property uchar red" in header and "property uchar blue" in header, (f, header)
 PY
-gltf_validate_or_skip "$npm_dir" 4 "$tmp/set"/*.glb
+gltf_validate_or_skip "$npm_dir" 8 "$tmp/set"/*.glb "$tmp/set0"/*.glb
 echo "cli paint: ok"

@@ -2,7 +2,8 @@
 // Loads .glb files with three.js (npm package three, installed by `firmware/scripts/dev deps` into
 // <build>/npm) as a real engine would, and plays their walk: each file must load as a SkinnedMesh
 // with its skeleton, hold the clips named on the command line, and its vertices must move under
-// the walk (a foot by more than 5 cm over a quarter of the cycle) and stay finite.
+// the walk (a foot by more than 5 cm over a quarter of the cycle) and stay finite; a textured
+// file's mesh must have its texture as its material's map and a UV on every vertex.
 //
 //   node three_play.mjs NPM_PREFIX BONES CLIP[,CLIP...] FILE...
 //
@@ -30,6 +31,46 @@ try {
 } catch (e) {
   console.error(`three is not installed under ${prefix} (run firmware/scripts/dev deps): ${e.message}`);
   process.exit(77);
+}
+
+// three.js takes images from the browser (createImageBitmap), which node lacks: here an image is
+// the size its JPEG header states (a file whose image is not a whole JPEG fails to load), so that
+// three's own path from the file's buffer view to the material's map runs as in a browser.
+function jpegSize(bytes) {
+  if (bytes.length < 4 || bytes[0] !== 0xff || bytes[1] !== 0xd8) throw new Error('not a JPEG image');
+  if (bytes[bytes.length - 2] !== 0xff || bytes[bytes.length - 1] !== 0xd9) {
+    throw new Error('a JPEG image cut short');
+  }
+  for (let at = 2; at + 9 < bytes.length;) {
+    if (bytes[at] !== 0xff) throw new Error(`a JPEG marker expected at byte ${at}`);
+    const marker = bytes[at + 1];
+    const length = (bytes[at + 2] << 8) | bytes[at + 3];
+    if (marker >= 0xc0 && marker <= 0xc3) {
+      return { height: (bytes[at + 5] << 8) | bytes[at + 6], width: (bytes[at + 7] << 8) | bytes[at + 8] };
+    }
+    at += 2 + length;
+  }
+  throw new Error('a JPEG image without a frame header');
+}
+globalThis.self = globalThis;
+globalThis.createImageBitmap = async (blob) => {
+  const size = jpegSize(new Uint8Array(await blob.arrayBuffer()));
+  return { width: size.width, height: size.height, close() {} };
+};
+
+// A textured file's mesh: its material's map is the file's image, every vertex has a UV in [0, 1].
+function checkTexture(gltf, mesh) {
+  if ((gltf.parser.json.images || []).length === 0) return '';
+  const map = mesh.material.map;
+  if (!map || !map.image || !(map.image.width > 0)) throw new Error('the material has no texture');
+  const uv = mesh.geometry.attributes.uv;
+  const n = mesh.geometry.attributes.position.count;
+  if (!uv || uv.count !== n) throw new Error('the vertices have no texture coordinates');
+  for (let i = 0; i < uv.count; ++i) {
+    const u = uv.getX(i), v = uv.getY(i);
+    if (!(u >= 0 && u <= 1 && v >= 0 && v <= 1)) throw new Error(`vertex ${i}'s UV is outside [0, 1]`);
+  }
+  return `, a ${map.image.width}x${map.image.height} texture`;
 }
 
 // Every vertex of the mesh as the skinning places it now.
@@ -79,7 +120,8 @@ async function play(file) {
   if (!(travel > 0.05 && travel < 1.0)) {
     throw new Error(`the walk moves no vertex plausibly: largest travel ${travel.toFixed(3)} m`);
   }
-  return `SkinnedMesh of ${mesh.geometry.attributes.position.count} vertices, ` +
+  const texture = checkTexture(gltf, mesh);
+  return `SkinnedMesh of ${mesh.geometry.attributes.position.count} vertices${texture}, ` +
          `${mesh.skeleton.bones.length} bones; clips ${gltf.animations.map((a) => `${a.name} ` +
          `(${a.duration.toFixed(2)} s)`).join(', ')}; the walk moves a vertex ` +
          `${(100 * travel).toFixed(1)} cm in a quarter cycle (three.js r${THREE.REVISION})`;

@@ -17,8 +17,11 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <unordered_map>
 
 #include "booth/config/errors.hpp"
+#include "booth/core/jpeg.hpp"
 #include "booth/core/mesh_io.hpp"
 
 namespace booth::core {
@@ -28,6 +31,9 @@ constexpr int kArrayBuffer = 34962;         // GL_ARRAY_BUFFER
 constexpr int kElementArrayBuffer = 34963;  // GL_ELEMENT_ARRAY_BUFFER
 // Index values must stay below the type's largest value (primitive restart in GL/Vulkan/Metal).
 constexpr std::size_t kMaxUint16Vertices = 65535;
+// A textured level's vertex attribute: the mesh vertex each file vertex is a copy of.
+constexpr std::string_view kVertexAttribute = "_BOOTH_VERTEX";
+constexpr std::size_t kMaxVertexIds = std::size_t{1} << 24;  // a float's exact integers
 
 void check_mesh(const TriMesh& mesh, const std::string& name) {
   if (mesh.faces.empty()) throw std::invalid_argument("glTF: mesh \"" + name + "\" has no faces");
@@ -107,14 +113,12 @@ void check_skin_for(const TriMesh& mesh, const SkinWeights* skin, const GltfRig&
   }
 }
 
-// JOINTS_0 and WEIGHTS_0 of the vertices kept (old index of each new vertex in `kept_from`).
+// JOINTS_0 and WEIGHTS_0 of the file's vertices (source[i]: the mesh vertex file vertex i is).
 void add_skin_attributes(tinygltf::Model& model, tinygltf::Primitive& prim, const SkinWeights& skin,
-                         const std::vector<std::uint32_t>& new_index, std::size_t v_count,
-                         std::size_t joint_count) {
+                         const std::vector<std::uint32_t>& source, std::size_t joint_count) {
+  const std::size_t v_count = source.size();
   std::vector<VertexSkin> kept(v_count);
-  for (std::size_t v = 0; v < new_index.size(); ++v) {
-    if (new_index[v] != UINT32_MAX) kept[new_index[v]] = skin[v];
-  }
+  for (std::size_t v = 0; v < v_count; ++v) kept[v] = skin[source[v]];
   std::vector<float> weights;
   weights.reserve(4 * v_count);
   for (const VertexSkin& s : kept)
@@ -136,19 +140,17 @@ void add_skin_attributes(tinygltf::Model& model, tinygltf::Primitive& prim, cons
                                           TINYGLTF_TYPE_VEC4, kArrayBuffer);
 }
 
-// Appends one level's mesh (buffer data, views, accessors, mesh, node); returns the node index.
 // COLOR_0: the vertices' colours as normalised unsigned bytes, RGBA (alpha opaque; four bytes a
 // vertex keep every element 4-byte aligned, as glTF asks of vertex attributes).
 void add_colour_attribute(tinygltf::Model& model, tinygltf::Primitive& prim,
-                          const VertexColours& colours, const std::vector<std::uint32_t>& new_index,
-                          std::size_t v_count) {
+                          const VertexColours& colours, const std::vector<std::uint32_t>& source) {
+  const std::size_t v_count = source.size();
   std::vector<std::uint8_t> rgba(4 * v_count, 255);
-  for (std::size_t v = 0; v < new_index.size(); ++v) {
-    if (new_index[v] == UINT32_MAX) continue;
-    const std::size_t at = 4 * static_cast<std::size_t>(new_index[v]);
-    rgba[at] = colours[v].r;
-    rgba[at + 1] = colours[v].g;
-    rgba[at + 2] = colours[v].b;
+  for (std::size_t v = 0; v < v_count; ++v) {
+    const std::size_t at = 4 * v;
+    rgba[at] = colours[source[v]].r;
+    rgba[at + 1] = colours[source[v]].g;
+    rgba[at + 2] = colours[source[v]].b;
   }
   std::vector<unsigned char>& data = model.buffers[0].data;
   pad4(data);
@@ -161,85 +163,183 @@ void add_colour_attribute(tinygltf::Model& model, tinygltf::Primitive& prim,
   prim.attributes["COLOR_0"] = acc;
 }
 
-int add_level(tinygltf::Model& model, const TriMesh& input, const std::string& name,
-              const SkinWeights* skin = nullptr, const GltfRig* rig = nullptr,
-              const VertexColours* colours = nullptr) {
-  check_mesh(input, name);
-  if (rig != nullptr) check_skin_for(input, skin, *rig, name);
-  if (colours != nullptr && colours->size() != input.vertex_count()) {
-    throw std::invalid_argument("glTF level '" + name + "': " + std::to_string(colours->size()) +
-                                " colours for " + std::to_string(input.vertex_count()) +
-                                " vertices");
-  }
-  TriMesh mesh = input;
-  const std::vector<std::uint32_t> new_index = remove_unreferenced_vertices(mesh);
-  const std::vector<Vec3f> normals = vertex_normals(mesh);
-  std::vector<unsigned char>& data = model.buffers[0].data;
+// The file's vertices: which mesh vertex each is (`source`), the faces over them and, with an
+// atlas, each one's UV. Without one, the vertices faces use, in the mesh's order; with one, a
+// vertex once per chart it lies in, in the order the faces first reach them.
+struct FileVertices {
+  std::vector<std::uint32_t> source;
+  std::vector<Face> faces;
+  std::vector<Vec2f> uv;
+};
 
-  const std::size_t v_count = mesh.positions.size();
-  pad4(data);
-  const std::size_t pos_at = data.size();
-  std::vector<float> flat(3 * v_count);
-  for (std::size_t v = 0; v < v_count; ++v) {
-    for (int k = 0; k < 3; ++k) flat[3 * v + static_cast<std::size_t>(k)] = mesh.positions[v][k];
+FileVertices file_vertices(const TriMesh& mesh, const UvAtlas* atlas) {
+  FileVertices out;
+  out.faces.resize(mesh.faces.size());
+  if (atlas == nullptr) {
+    std::vector<std::uint32_t> index(mesh.positions.size(), UINT32_MAX);
+    for (const Face& f : mesh.faces) {
+      for (const std::uint32_t v : f) index[v] = 0;
+    }
+    for (std::uint32_t v = 0; v < index.size(); ++v) {
+      if (index[v] == UINT32_MAX) continue;
+      index[v] = static_cast<std::uint32_t>(out.source.size());
+      out.source.push_back(v);
+    }
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      for (int k = 0; k < 3; ++k) out.faces[f][k] = index[mesh.faces[f][k]];
+    }
+    return out;
   }
-  append(data, flat.data(), flat.size());
-  const int pos_view = add_view(model, pos_at, flat.size() * sizeof(float), kArrayBuffer);
-  const int pos =
-      add_accessor(model, pos_view, TINYGLTF_COMPONENT_TYPE_FLOAT, v_count, TINYGLTF_TYPE_VEC3);
+  std::unordered_map<std::uint64_t, std::uint32_t> index;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.faces[f][k];
+      const std::uint64_t key = (std::uint64_t{v} << 32) | atlas->chart[f];
+      const auto [it, added] = index.emplace(key, static_cast<std::uint32_t>(out.source.size()));
+      if (added) {
+        out.source.push_back(v);
+        out.uv.push_back(atlas->corner_uv[f][k]);
+      }
+      out.faces[f][k] = it->second;
+    }
+  }
+  return out;
+}
+
+// The level's attributes that every file vertex takes from its mesh vertex, as float vec3.
+int add_vec3_attribute(tinygltf::Model& model, const std::vector<Vec3f>& values,
+                       const std::vector<std::uint32_t>& source) {
+  std::vector<float> flat;
+  flat.reserve(3 * source.size());
+  for (const std::uint32_t v : source)
+    flat.insert(flat.end(), {values[v].x(), values[v].y(), values[v].z()});
+  return add_data(model, flat, TINYGLTF_COMPONENT_TYPE_FLOAT, source.size(), TINYGLTF_TYPE_VEC3,
+                  kArrayBuffer);
+}
+
+int add_indices(tinygltf::Model& model, const std::vector<Face>& faces, std::size_t v_count) {
+  if (v_count < kMaxUint16Vertices) {
+    std::vector<std::uint16_t> idx;
+    idx.reserve(3 * faces.size());
+    for (const Face& f : faces) {
+      for (const std::uint32_t v : f) idx.push_back(static_cast<std::uint16_t>(v));
+    }
+    return add_data(model, idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, idx.size(),
+                    TINYGLTF_TYPE_SCALAR, kElementArrayBuffer);
+  }
+  std::vector<std::uint32_t> idx;
+  idx.reserve(3 * faces.size());
+  for (const Face& f : faces) idx.insert(idx.end(), f.begin(), f.end());
+  return add_data(model, idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, idx.size(),
+                  TINYGLTF_TYPE_SCALAR, kElementArrayBuffer);
+}
+
+// TEXCOORD_0, _BOOTH_VERTEX and the material whose baseColorTexture is the level's JPEG image.
+void add_texture(tinygltf::Model& model, tinygltf::Primitive& prim, const FileVertices& vertices,
+                 const std::vector<std::uint8_t>& jpeg) {
+  std::vector<float> uv;
+  uv.reserve(2 * vertices.uv.size());
+  for (const Vec2f& t : vertices.uv) uv.insert(uv.end(), {t.x(), t.y()});
+  prim.attributes["TEXCOORD_0"] = add_data(model, uv, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                           vertices.uv.size(), TINYGLTF_TYPE_VEC2, kArrayBuffer);
+  // As float (glTF allows no uint32 vertex attribute), exact below 2^24 (check_level).
+  const std::vector<float> ids(vertices.source.begin(), vertices.source.end());
+  prim.attributes[std::string(kVertexAttribute)] = add_data(
+      model, ids, TINYGLTF_COMPONENT_TYPE_FLOAT, ids.size(), TINYGLTF_TYPE_SCALAR, kArrayBuffer);
+
+  std::vector<unsigned char>& data = model.buffers[0].data;
+  pad4(data);
+  const std::size_t at = data.size();
+  append(data, jpeg.data(), jpeg.size());
+  tinygltf::Image image;
+  image.bufferView = add_view(model, at, jpeg.size(), 0);
+  image.mimeType = "image/jpeg";
+  model.images.push_back(image);
+  tinygltf::Sampler sampler;
+  sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+  sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+  sampler.wrapS = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+  sampler.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+  model.samplers.push_back(sampler);
+  tinygltf::Texture texture;
+  texture.sampler = static_cast<int>(model.samplers.size() - 1);
+  texture.source = static_cast<int>(model.images.size() - 1);
+  model.textures.push_back(texture);
+  tinygltf::Material material;
+  material.pbrMetallicRoughness.baseColorTexture.index =
+      static_cast<int>(model.textures.size() - 1);
+  material.pbrMetallicRoughness.metallicFactor = 0.0;
+  material.pbrMetallicRoughness.roughnessFactor = 0.9;
+  model.materials.push_back(material);
+  prim.material = static_cast<int>(model.materials.size() - 1);
+}
+
+void check_level(const GltfLevel& level, const GltfRig* rig) {
+  if (level.mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
+  const TriMesh& mesh = *level.mesh;
+  check_mesh(mesh, level.name);
+  if (rig != nullptr) check_skin_for(mesh, level.skin, *rig, level.name);
+  if (level.colours != nullptr && level.colours->size() != mesh.vertex_count()) {
+    throw std::invalid_argument("glTF level '" + level.name +
+                                "': " + std::to_string(level.colours->size()) + " colours for " +
+                                std::to_string(mesh.vertex_count()) + " vertices");
+  }
+  if ((level.atlas == nullptr) != (level.base_colour_jpeg == nullptr)) {
+    throw std::invalid_argument("glTF level '" + level.name +
+                                "': a texture needs both its atlas and its image");
+  }
+  if (level.atlas != nullptr && mesh.vertex_count() >= kMaxVertexIds) {
+    throw std::invalid_argument("glTF level '" + level.name + "': a textured level of " +
+                                std::to_string(mesh.vertex_count()) + " vertices; at most " +
+                                std::to_string(kMaxVertexIds - 1));
+  }
+  if (level.atlas != nullptr && (level.atlas->corner_uv.size() != mesh.faces.size() ||
+                                 level.atlas->chart.size() != mesh.faces.size())) {
+    throw std::invalid_argument("glTF level '" + level.name + "': an atlas of " +
+                                std::to_string(level.atlas->corner_uv.size()) + " faces for " +
+                                std::to_string(mesh.faces.size()));
+  }
+}
+
+// Appends one level's mesh (buffer data, views, accessors, mesh, node); returns the node index.
+int add_level(tinygltf::Model& model, const GltfLevel& level, const GltfRig* rig = nullptr) {
+  check_level(level, rig);
+  const TriMesh& mesh = *level.mesh;
+  const FileVertices vertices = file_vertices(mesh, level.atlas);
+  std::vector<Vec3f> positions(vertices.source.size());
+  for (std::size_t v = 0; v < positions.size(); ++v)
+    positions[v] = mesh.positions[vertices.source[v]];
+
+  tinygltf::Primitive prim;
+  prim.attributes["POSITION"] = add_vec3_attribute(model, mesh.positions, vertices.source);
   // glTF requires POSITION's bounds; taken from the float values as written, so they are exact.
-  Vec3f lo = mesh.positions[0];
-  Vec3f hi = mesh.positions[0];
-  for (const Vec3f& p : mesh.positions) {
+  Vec3f lo = positions[0];
+  Vec3f hi = positions[0];
+  for (const Vec3f& p : positions) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  model.accessors[static_cast<std::size_t>(pos)].minValues = {lo.x(), lo.y(), lo.z()};
-  model.accessors[static_cast<std::size_t>(pos)].maxValues = {hi.x(), hi.y(), hi.z()};
-
-  const std::size_t nrm_at = data.size();
-  for (std::size_t v = 0; v < v_count; ++v) {
-    for (int k = 0; k < 3; ++k) flat[3 * v + static_cast<std::size_t>(k)] = normals[v][k];
-  }
-  append(data, flat.data(), flat.size());
-  const int nrm_view = add_view(model, nrm_at, flat.size() * sizeof(float), kArrayBuffer);
-  const int nrm =
-      add_accessor(model, nrm_view, TINYGLTF_COMPONENT_TYPE_FLOAT, v_count, TINYGLTF_TYPE_VEC3);
-
-  const std::size_t idx_at = data.size();
-  const std::size_t i_count = 3 * mesh.faces.size();
-  int component = 0;
-  if (v_count < kMaxUint16Vertices) {
-    std::vector<std::uint16_t> idx;
-    idx.reserve(i_count);
-    for (const Face& f : mesh.faces) {
-      for (std::uint32_t v : f) idx.push_back(static_cast<std::uint16_t>(v));
-    }
-    append(data, idx.data(), idx.size());
-    component = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
-  } else {
-    append(data, mesh.faces.data()->data(), i_count);
-    component = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-  }
-  const int idx_view = add_view(model, idx_at, data.size() - idx_at, kElementArrayBuffer);
-  const int idx = add_accessor(model, idx_view, component, i_count, TINYGLTF_TYPE_SCALAR);
-
-  tinygltf::Primitive prim;
-  prim.attributes["POSITION"] = pos;
-  prim.attributes["NORMAL"] = nrm;
-  prim.indices = idx;
+  tinygltf::Accessor& pos = model.accessors[static_cast<std::size_t>(prim.attributes["POSITION"])];
+  pos.minValues = {lo.x(), lo.y(), lo.z()};
+  pos.maxValues = {hi.x(), hi.y(), hi.z()};
+  prim.attributes["NORMAL"] = add_vec3_attribute(model, vertex_normals(mesh), vertices.source);
+  prim.indices = add_indices(model, vertices.faces, vertices.source.size());
   prim.mode = TINYGLTF_MODE_TRIANGLES;
   if (rig != nullptr) {
-    add_skin_attributes(model, prim, *skin, new_index, v_count, rig->skeleton->size());
+    add_skin_attributes(model, prim, *level.skin, vertices.source, rig->skeleton->size());
   }
-  if (colours != nullptr) add_colour_attribute(model, prim, *colours, new_index, v_count);
+  if (level.atlas != nullptr) {
+    add_texture(model, prim, vertices, *level.base_colour_jpeg);
+  } else if (level.colours != nullptr) {
+    add_colour_attribute(model, prim, *level.colours, vertices.source);
+  }
   tinygltf::Mesh gmesh;
-  gmesh.name = name;
+  gmesh.name = level.name;
   gmesh.primitives.push_back(prim);
   model.meshes.push_back(gmesh);
 
   tinygltf::Node node;
-  node.name = name;
+  node.name = level.name;
   node.mesh = static_cast<int>(model.meshes.size() - 1);
   if (rig != nullptr) node.skin = 0;  // the one skin add_skeleton adds
   model.nodes.push_back(node);
@@ -378,14 +478,13 @@ std::vector<Vec3f> vertex_normals(const TriMesh& mesh) {
 
 std::string encode_glb(const TriMesh& mesh, const std::string& name) {
   tinygltf::Model model = new_model();
-  add_level(model, mesh, name);
+  add_level(model, GltfLevel{name, &mesh});
   return encode(model);
 }
 
 std::string encode_glb(const GltfLevel& level, const GltfRig* rig) {
-  if (level.mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
   tinygltf::Model model = new_model();
-  add_level(model, *level.mesh, level.name, level.skin, rig, level.colours);
+  add_level(model, level, rig);
   std::vector<int> scene_nodes = {0};
   if (rig != nullptr) add_rig(model, *rig, scene_nodes);
   return encode(model, scene_nodes);
@@ -410,9 +509,7 @@ std::string encode_glb_lod_chain(std::span<const GltfLevel> levels,
   tinygltf::Model model = new_model();
   tinygltf::Value::Array ids;
   for (std::size_t i = 0; i < levels.size(); ++i) {
-    if (levels[i].mesh == nullptr) throw std::invalid_argument("glTF: level without a mesh");
-    const int node =
-        add_level(model, *levels[i].mesh, levels[i].name, levels[i].skin, rig, levels[i].colours);
+    const int node = add_level(model, levels[i], rig);
     if (i > 0) ids.emplace_back(node);
   }
   if (levels.size() > 1) {
@@ -477,9 +574,18 @@ const unsigned char* accessor_data(const tinygltf::Model& model, int index, int 
 
 namespace {
 
+// Images stay in their buffer views, undecoded (decode_glb_colours decodes the one it samples).
+bool keep_image_undecoded(tinygltf::Image* image, const int /*index*/, std::string* /*err*/,
+                          std::string* /*warn*/, int /*width*/, int /*height*/,
+                          const unsigned char* /*bytes*/, int /*size*/, void* /*user*/) {
+  image->as_is = true;
+  return true;
+}
+
 tinygltf::Model load_glb(std::string_view bytes) {
   tinygltf::Model model;
   tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(keep_image_undecoded, nullptr);
   std::string err, warn;
   if (!loader.LoadBinaryFromMemory(&model, &err, &warn,
                                    reinterpret_cast<const unsigned char*>(bytes.data()),
@@ -525,21 +631,85 @@ Skeleton skeleton_of(const tinygltf::Model& model, const tinygltf::Skin& skin) {
   return out;
 }
 
+// Mesh `mesh_index`'s first TRIANGLES primitive with positions, or nullptr.
+const tinygltf::Primitive* triangle_primitive(const tinygltf::Model& model,
+                                              std::size_t mesh_index) {
+  if (mesh_index >= model.meshes.size()) {
+    bad_glb("mesh " + std::to_string(mesh_index) + " asked for, the file has " +
+            std::to_string(model.meshes.size()));
+  }
+  const tinygltf::Mesh& mesh = model.meshes[mesh_index];
+  const auto prim = std::find_if(mesh.primitives.begin(), mesh.primitives.end(), [](const auto& p) {
+    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
+  });
+  return prim == mesh.primitives.end() ? nullptr : &*prim;
+}
+
+std::size_t position_count(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
+  std::size_t count = 0, stride = 0;
+  int component = 0;
+  (void)accessor_data(model, prim.attributes.at("POSITION"), TINYGLTF_TYPE_VEC3, count, stride,
+                      component);
+  return count;
+}
+
+// The mesh vertex of each file vertex, and the mesh's vertex count: a textured level's copies of
+// a vertex (the same _BOOTH_VERTEX) are one, numbered in the order of their values; else each
+// file vertex is its own.
+struct Welding {
+  std::vector<std::uint32_t> vertex;
+  std::size_t count = 0;
+};
+
+Welding welding(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
+  const std::size_t positions = position_count(model, prim);
+  Welding out;
+  out.vertex.resize(positions);
+  const auto it = prim.attributes.find(std::string(kVertexAttribute));
+  if (it == prim.attributes.end()) {
+    for (std::size_t v = 0; v < positions; ++v) out.vertex[v] = static_cast<std::uint32_t>(v);
+    out.count = positions;
+    return out;
+  }
+  std::size_t count = 0, stride = 0;
+  int component = 0;
+  const unsigned char* ids =
+      accessor_data(model, it->second, TINYGLTF_TYPE_SCALAR, count, stride, component);
+  if (component != TINYGLTF_COMPONENT_TYPE_FLOAT || count != positions) {
+    bad_glb(std::string(kVertexAttribute) + " is not one float a vertex");
+  }
+  std::vector<std::uint32_t> values(count);
+  for (std::size_t v = 0; v < count; ++v) {
+    float id = 0.0f;
+    std::memcpy(&id, ids + v * stride, sizeof id);
+    if (!(id >= 0.0f && id < static_cast<float>(kMaxVertexIds)) || id != std::floor(id)) {
+      bad_glb(std::string(kVertexAttribute) + " of vertex " + std::to_string(v) +
+              " is not a vertex number");
+    }
+    values[v] = static_cast<std::uint32_t>(id);
+  }
+  std::vector<std::uint32_t> distinct = values;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  for (std::size_t v = 0; v < count; ++v) {
+    out.vertex[v] = static_cast<std::uint32_t>(
+        std::lower_bound(distinct.begin(), distinct.end(), values[v]) - distinct.begin());
+  }
+  out.count = distinct.size();
+  return out;
+}
+
 }  // namespace
 
 std::optional<GlbSkin> decode_glb_skin(std::string_view bytes, std::size_t mesh_index) {
   const tinygltf::Model model = load_glb(bytes);
   if (model.skins.empty()) return std::nullopt;
-  if (mesh_index >= model.meshes.size())
-    bad_glb("mesh " + std::to_string(mesh_index) + " asked for");
-  const tinygltf::Mesh& mesh = model.meshes[mesh_index];
-  const auto prim = std::find_if(mesh.primitives.begin(), mesh.primitives.end(), [](const auto& p) {
-    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
-  });
-  if (prim == mesh.primitives.end() || prim->attributes.count("JOINTS_0") == 0 ||
+  const tinygltf::Primitive* prim = triangle_primitive(model, mesh_index);
+  if (prim == nullptr || prim->attributes.count("JOINTS_0") == 0 ||
       prim->attributes.count("WEIGHTS_0") == 0) {
     return std::nullopt;
   }
+  const Welding weld = welding(model, *prim);
   GlbSkin out;
   out.skeleton = skeleton_of(model, model.skins[0]);
   std::size_t count = 0, stride = 0, wcount = 0, wstride = 0;
@@ -553,7 +723,8 @@ std::optional<GlbSkin> decode_glb_skin(std::string_view bytes, std::size_t mesh_
        component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)) {
     bad_glb("JOINTS_0 / WEIGHTS_0 are not unsigned joints and float weights of one count");
   }
-  out.skin.resize(count);
+  if (count != weld.vertex.size()) bad_glb("JOINTS_0 has not one value a vertex");
+  out.skin.resize(weld.count);
   for (std::size_t v = 0; v < count; ++v) {
     for (std::size_t k = 0; k < kSkinInfluences; ++k) {
       std::uint16_t joint = 0;
@@ -565,8 +736,8 @@ std::optional<GlbSkin> decode_glb_skin(std::string_view bytes, std::size_t mesh_
       float weight = 0.0f;
       std::memcpy(&weight, w + v * wstride + 4 * k, sizeof weight);
       if (weight > 0.0f && joint >= out.skeleton.size()) bad_glb("a joint index beyond the skin");
-      out.skin[v].joints[k] = joint;
-      out.skin[v].weights[k] = weight;
+      out.skin[weld.vertex[v]].joints[k] = joint;
+      out.skin[weld.vertex[v]].weights[k] = weight;
     }
   }
   return out;
@@ -593,26 +764,19 @@ std::uint8_t colour_channel(const unsigned char* at, int component) {
 
 }  // namespace
 
-VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index) {
-  const tinygltf::Model model = load_glb(bytes);
-  if (mesh_index >= model.meshes.size())
-    bad_glb("mesh " + std::to_string(mesh_index) + " asked for");
-  const tinygltf::Mesh& mesh = model.meshes[mesh_index];
-  const auto prim = std::find_if(mesh.primitives.begin(), mesh.primitives.end(), [](const auto& p) {
-    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
-  });
-  if (prim == mesh.primitives.end() || prim->attributes.count("COLOR_0") == 0) return {};
-  const int index = prim->attributes.at("COLOR_0");
+namespace {
+
+// The primitive's colours from COLOR_0, one per file vertex.
+VertexColours colour_attribute(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
+  const int index = prim.attributes.at("COLOR_0");
   if (index < 0 || static_cast<std::size_t>(index) >= model.accessors.size())
     bad_glb("COLOR_0's accessor does not exist");
   const int type = model.accessors[static_cast<std::size_t>(index)].type;
   if (type != TINYGLTF_TYPE_VEC3 && type != TINYGLTF_TYPE_VEC4) bad_glb("COLOR_0 is not VEC3/4");
-  std::size_t count = 0, stride = 0, positions = 0, pstride = 0;
-  int component = 0, pcomponent = 0;
+  std::size_t count = 0, stride = 0;
+  int component = 0;
   const unsigned char* c = accessor_data(model, index, type, count, stride, component);
-  (void)accessor_data(model, prim->attributes.at("POSITION"), TINYGLTF_TYPE_VEC3, positions,
-                      pstride, pcomponent);
-  if (count != positions) bad_glb("COLOR_0 has not one colour a vertex");
+  if (count != position_count(model, prim)) bad_glb("COLOR_0 has not one colour a vertex");
   if (component != TINYGLTF_COMPONENT_TYPE_FLOAT &&
       component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
       component != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) {
@@ -630,17 +794,110 @@ VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index)
   return out;
 }
 
+// The largest texture decode_glb_colours decodes (the booth writes at most 8192 a side).
+constexpr long kMaxTextureTexels = 8192L * 8192L;
+
+// The JPEG baseColorTexture of the primitive's material, decoded; empty without one.
+Texture base_colour_texture(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
+  if (prim.material < 0 || static_cast<std::size_t>(prim.material) >= model.materials.size()) {
+    return {};
+  }
+  const int t = model.materials[static_cast<std::size_t>(prim.material)]
+                    .pbrMetallicRoughness.baseColorTexture.index;
+  if (t < 0) return {};
+  if (static_cast<std::size_t>(t) >= model.textures.size())
+    bad_glb("a texture that does not exist");
+  const int i = model.textures[static_cast<std::size_t>(t)].source;
+  if (i < 0 || static_cast<std::size_t>(i) >= model.images.size())
+    bad_glb("an image that does not exist");
+  const tinygltf::Image& image = model.images[static_cast<std::size_t>(i)];
+  if (image.mimeType != "image/jpeg" || image.bufferView < 0) return {};  // not the booth's kind
+  const tinygltf::BufferView& view = model.bufferViews[static_cast<std::size_t>(image.bufferView)];
+  const std::vector<unsigned char>& data =
+      model.buffers[static_cast<std::size_t>(view.buffer)].data;
+  const std::span<const std::uint8_t> jpeg(data.data() + view.byteOffset, view.byteLength);
+  Texture out;
+  try {
+    const JpegSize size = jpeg_size(jpeg);
+    if (size.width <= 0 || size.height <= 0 ||
+        static_cast<long>(size.width) * size.height > kMaxTextureTexels) {
+      bad_glb("a texture of " + std::to_string(size.width) + "x" + std::to_string(size.height));
+    }
+    out.width = size.width;
+    out.height = size.height;
+    out.rgb.resize(static_cast<std::size_t>(size.width) * static_cast<std::size_t>(size.height) *
+                   3);
+    decode_jpeg(jpeg, size.width, size.height, out.rgb);
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const MeshIoError*>(&e) != nullptr) throw;
+    bad_glb(std::string("the base colour texture: ") + e.what());
+  }
+  return out;
+}
+
+// The texture sampled at each file vertex's TEXCOORD_0.
+VertexColours sampled_colours(const tinygltf::Model& model, const tinygltf::Primitive& prim,
+                              const Texture& texture) {
+  if (prim.attributes.count("TEXCOORD_0") == 0) bad_glb("a texture without TEXCOORD_0");
+  std::size_t count = 0, stride = 0;
+  int component = 0;
+  const unsigned char* uv = accessor_data(model, prim.attributes.at("TEXCOORD_0"),
+                                          TINYGLTF_TYPE_VEC2, count, stride, component);
+  if (component != TINYGLTF_COMPONENT_TYPE_FLOAT || count != position_count(model, prim)) {
+    bad_glb("TEXCOORD_0 is not one float vec2 a vertex");
+  }
+  VertexColours out(count);
+  for (std::size_t v = 0; v < count; ++v) {
+    float t[2];
+    std::memcpy(t, uv + v * stride, sizeof t);
+    if (!std::isfinite(t[0]) || !std::isfinite(t[1])) bad_glb("a texture coordinate is not finite");
+    out[v] = sample_gltf_texture(texture, Vec2f(t[0], t[1]));
+  }
+  return out;
+}
+
+}  // namespace
+
+VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index) {
+  const tinygltf::Model model = load_glb(bytes);
+  const tinygltf::Primitive* prim = triangle_primitive(model, mesh_index);
+  if (prim == nullptr) return {};
+  VertexColours per_file_vertex;
+  if (prim->attributes.count("COLOR_0") != 0) {
+    per_file_vertex = colour_attribute(model, *prim);
+  } else if (const Texture texture = base_colour_texture(model, *prim); !texture.empty()) {
+    per_file_vertex = sampled_colours(model, *prim, texture);
+  } else {
+    return {};
+  }
+  // Each mesh vertex: the mean of its copies'.
+  const Welding weld = welding(model, *prim);
+  std::vector<std::array<double, 4>> sum(weld.count, {0.0, 0.0, 0.0, 0.0});
+  for (std::size_t v = 0; v < per_file_vertex.size(); ++v) {
+    std::array<double, 4>& s = sum[weld.vertex[v]];
+    s[0] += per_file_vertex[v].r;
+    s[1] += per_file_vertex[v].g;
+    s[2] += per_file_vertex[v].b;
+    s[3] += 1.0;
+  }
+  VertexColours out(weld.count);
+  for (std::size_t v = 0; v < weld.count; ++v) {
+    const auto channel = [&](int c) {
+      return static_cast<std::uint8_t>(std::lround(sum[v][c] / std::max(sum[v][3], 1.0)));
+    };
+    out[v] = {channel(0), channel(1), channel(2)};
+  }
+  return out;
+}
+
 TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
   const tinygltf::Model model = load_glb(bytes);
-  if (mesh_index >= model.meshes.size()) {
-    bad_glb("mesh " + std::to_string(mesh_index) + " asked for, the file has " +
-            std::to_string(model.meshes.size()));
+  const tinygltf::Primitive* prim = triangle_primitive(model, mesh_index);
+  if (prim == nullptr) {
+    bad_glb("mesh \"" + model.meshes[mesh_index].name + "\" has no triangle primitive");
   }
-  const tinygltf::Mesh& m = model.meshes[mesh_index];
-  const auto prim = std::find_if(m.primitives.begin(), m.primitives.end(), [](const auto& p) {
-    return p.mode == TINYGLTF_MODE_TRIANGLES && p.attributes.count("POSITION") != 0;
-  });
-  if (prim == m.primitives.end()) bad_glb("mesh \"" + m.name + "\" has no triangle primitive");
+  const std::string& name = model.meshes[mesh_index].name;
+  const Welding weld = welding(model, *prim);
 
   TriMesh out;
   std::size_t count = 0, stride = 0;
@@ -648,14 +905,16 @@ TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
   const unsigned char* p = accessor_data(model, prim->attributes.at("POSITION"), TINYGLTF_TYPE_VEC3,
                                          count, stride, component);
   if (component != TINYGLTF_COMPONENT_TYPE_FLOAT) bad_glb("POSITION is not float");
-  out.positions.resize(count);
+  out.positions.resize(weld.count);
   for (std::size_t i = 0; i < count; ++i) {
     float xyz[3];
     std::memcpy(xyz, p + i * stride, sizeof xyz);
-    out.positions[i] = Vec3f(xyz[0], xyz[1], xyz[2]);
-    if (!out.positions[i].allFinite()) bad_glb("vertex " + std::to_string(i) + " is not finite");
+    const Vec3f position(xyz[0], xyz[1], xyz[2]);
+    if (!position.allFinite()) bad_glb("vertex " + std::to_string(i) + " is not finite");
+    out.positions[weld.vertex[i]] = position;
   }
-  if (prim->indices < 0) bad_glb("mesh \"" + m.name + "\" has no indices");
+  const std::size_t file_vertices = count;
+  if (prim->indices < 0) bad_glb("mesh \"" + name + "\" has no indices");
   const unsigned char* q =
       accessor_data(model, prim->indices, TINYGLTF_TYPE_SCALAR, count, stride, component);
   if (count % 3 != 0) bad_glb("index count " + std::to_string(count) + " is not a multiple of 3");
@@ -673,11 +932,11 @@ TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index) {
     } else {
       bad_glb("indices are not unsigned integers");
     }
-    if (v >= out.positions.size()) {
-      bad_glb("index " + std::to_string(v) + " is past the " +
-              std::to_string(out.positions.size()) + " vertices");
+    if (v >= file_vertices) {
+      bad_glb("index " + std::to_string(v) + " is past the " + std::to_string(file_vertices) +
+              " vertices");
     }
-    out.faces[i / 3][i % 3] = v;
+    out.faces[i / 3][i % 3] = weld.vertex[v];
   }
   return out;
 }

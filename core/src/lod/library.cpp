@@ -16,6 +16,7 @@
 #include "booth/config/lod_ladder.hpp"
 #include "booth/core/animation.hpp"
 #include "booth/core/gltf_writer.hpp"
+#include "booth/core/jpeg.hpp"
 #include "booth/core/mesh_io.hpp"
 #include "booth/storage/file_io.hpp"
 #include "booth/storage/safe_dir.hpp"
@@ -24,9 +25,27 @@
 namespace booth::core {
 namespace {
 
-// A level's colours for its glTF (COLOR_0), or none when the set has no colour.
-const VertexColours* colours_of(const LodLevel& l) {
-  return l.colours.empty() ? nullptr : &l.colours;
+// A level as its glTF holds it: with its texture (`jpeg`, its image) when it has one, else with
+// its colours (COLOR_0) when the set has colour.
+GltfLevel gltf_level(const LodLevel& l, const GltfRig* rig, const std::vector<std::uint8_t>& jpeg) {
+  GltfLevel level{l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr,
+                  l.colours.empty() ? nullptr : &l.colours};
+  if (!l.texture.empty()) {
+    level.atlas = &l.atlas;
+    level.base_colour_jpeg = &jpeg;
+  }
+  return level;
+}
+
+// The manifest's record of a level's texture, null without one.
+nlohmann::json texture_json(const LodLevel& l, const std::vector<std::uint8_t>& jpeg) {
+  if (l.texture.empty()) return nullptr;
+  return {{"size", l.texture.width},
+          {"format", "image/jpeg"},
+          {"bytes", jpeg.size()},
+          {"charts", l.atlas.charts},
+          {"texels_per_m", l.atlas.texels_per_m},
+          {"fill", l.atlas.fill}};
 }
 
 namespace fs = std::filesystem;
@@ -314,12 +333,22 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
     rig = &rig_storage;
   }
 
+  std::vector<std::vector<std::uint8_t>> jpegs;
+  std::vector<GltfLevel> chain;
+  for (const LodLevel& l : set.levels) {
+    jpegs.push_back(l.texture.empty()
+                        ? std::vector<std::uint8_t>{}
+                        : encode_jpeg(l.texture.rgb, l.texture.width, l.texture.height));
+  }
+  for (std::size_t i = 0; i < set.levels.size(); ++i)
+    chain.push_back(gltf_level(set.levels[i], rig, jpegs[i]));
+
   json levels = json::array();
   for (std::size_t i = 0; i < set.levels.size(); ++i) {
     const LodLevel& l = set.levels[i];
     const std::string stem = "lod" + std::to_string(i);
     json files = json::object();
-    const GltfLevel level{l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr, colours_of(l)};
+    const GltfLevel& level = chain[i];
     const SetFile glb = write_file(set_dir, stem + ".glb", encode_glb(level, rig));
     manifest.files.push_back(glb);
     files["glb"] = file_json(glb);
@@ -353,15 +382,12 @@ LodManifest write_lod_set(const fs::path& set_dir, const LodSet& set, const LodS
         {"screen_coverage", l.screen_coverage},
         {"screen_coverage_until", until},
         {"switch_ssim", l.switch_similarity ? json(*l.switch_similarity) : json(nullptr)},
+        {"texture", texture_json(l, jpegs[i])},
         {"files", files},
     });
     manifest.faces.push_back(l.mesh.faces.size());
   }
 
-  std::vector<GltfLevel> chain;
-  for (const LodLevel& l : set.levels) {
-    chain.push_back({l.name, &l.mesh, rig != nullptr ? &l.skin : nullptr, colours_of(l)});
-  }
   const std::vector<double> coverage = chain_screen_coverage(set);
   const SetFile chain_file =
       write_file(set_dir, "lods.glb", encode_glb_lod_chain(chain, coverage, rig));

@@ -2,7 +2,9 @@
 #include "booth/core/lod.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -133,6 +135,31 @@ void note_switches(const config::LodLadder& ladder, LodSet& set) {
   }
 }
 
+// A level's texture size: max_size at screen coverage 1, in proportion below (see lod.hpp).
+int level_texture_size(double screen_coverage, int max_size) {
+  const auto wanted =
+      static_cast<unsigned>(std::ceil(std::clamp(screen_coverage, 0.0, 1.0) * max_size));
+  return std::clamp(static_cast<int>(std::bit_ceil(std::max(wanted, 1u))),
+                    std::min(kMinLevelTexture, max_size), max_size);
+}
+
+// Each level's atlas and its texture, baked from the input's colours (the finest there are).
+void bake_level_textures(const TriMesh& input, std::span<const Rgb8> colours, int max_size,
+                         LodSet& set) {
+  const TriangleBvh input_bvh(input);
+  for (LodLevel& level : set.levels) {
+    const auto t0 = Clock::now();
+    const std::vector<float> weights = colour_detail_weights(level.mesh, input, input_bvh, colours);
+    AtlasParams atlas;
+    atlas.size = level_texture_size(level.screen_coverage, max_size);
+    atlas.grow_to_fit = true;
+    atlas.face_weight = weights;
+    level.atlas = make_uv_atlas(level.mesh, atlas);
+    level.texture = bake_colour_texture(level.mesh, level.atlas, input, input_bvh, colours);
+    level.texture_ms = ms_since(t0);
+  }
+}
+
 }  // namespace
 
 LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
@@ -157,6 +184,11 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
   if (!params.colours.empty() && params.colours.size() != nv) {
     throw std::invalid_argument("lod: " + std::to_string(params.colours.size()) + " colours for " +
                                 std::to_string(nv) + " vertices");
+  }
+  if (params.max_texture_size != 0 &&
+      (params.max_texture_size < 16 || params.max_texture_size > 8192)) {
+    throw std::invalid_argument("lod: max_texture_size " + std::to_string(params.max_texture_size) +
+                                ": must be 0 (no textures) or 16 to 8192");
   }
 
   LodSet set;
@@ -267,6 +299,9 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
   }
   set.order_problems = problems;
   note_switches(ladder, set);
+  if (!params.colours.empty() && params.max_texture_size > 0) {
+    bake_level_textures(input, params.colours, params.max_texture_size, set);
+  }
   set.total_ms = ms_since(t_start);
   return set;
 }

@@ -11,6 +11,14 @@
 // but their normals would be undefined). Positions are written as they are: the booth's meshes are
 // in metres with +Y up, which is glTF's convention, so no transform is added.
 //
+// A textured level (a UV atlas and its baked image, texture_bake.hpp) has instead of COLOR_0
+// (which glTF multiplies with the texture) TEXCOORD_0 (float32 vec2), each vertex written once
+// per chart it lies in (its copies share position, normal and skin, so no seam shades or bends),
+// "_BOOTH_VERTEX" (float32 scalar, an application attribute: the mesh vertex each copy is, so
+// that decode_glb gives back the mesh; glTF allows no uint32 vertex attribute, so a textured
+// level has fewer than 2^24 vertices), and a material: baseColorTexture the JPEG image in the
+// binary chunk, linear filtering with mipmaps, clamped to the edge, metallic 0, roughness 0.9.
+//
 // A LOD chain (MSFT_lod, Microsoft's vendor extension, listed in extensionsUsed and not in
 // extensionsRequired, so a loader without it shows the finest level): node 0 holds LOD0 and is
 // the scene's only node; its extension lists the nodes of LOD1..LODn in order, and its extras hold
@@ -28,6 +36,7 @@
 #include "booth/core/colour.hpp"
 #include "booth/core/mesh.hpp"
 #include "booth/core/skin.hpp"
+#include "booth/core/texture_bake.hpp"
 
 namespace booth::core {
 
@@ -38,6 +47,10 @@ struct GltfLevel {
   // When given, one per vertex of mesh (else std::invalid_argument): COLOR_0, unsigned bytes
   // normalised, RGBA with alpha 255. Not owned.
   const VertexColours* colours = nullptr;
+  // A texture (both or neither, else std::invalid_argument): the level's atlas (one corner UV per
+  // face of mesh) and its image as JPEG bytes. Not owned. It takes the place of colours.
+  const UvAtlas* atlas = nullptr;
+  const std::vector<std::uint8_t>* base_colour_jpeg = nullptr;
 };
 
 // A skinned file (issue 16): the skeleton as a tree of joint nodes named as its joints (each at
@@ -66,7 +79,8 @@ struct GltfRig {
 
 // Reads back mesh `mesh_index` of .glb bytes (a level file holds one mesh; in lods.glb mesh i is
 // level i): its first TRIANGLES primitive's POSITION and indices (uint8/16/32), for viewers and
-// contact sheets. Not a general glTF importer: no node transforms, no other primitives. Throws
+// contact sheets (a textured level's copies of a vertex, by _BOOTH_VERTEX, are one vertex
+// again). Not a general glTF importer: no node transforms, no other primitives. Throws
 // MeshIoError "glTF: <reason>" for bytes that are not a valid .glb, a missing mesh, or an accessor
 // that is out of its buffer or of the wrong type.
 [[nodiscard]] TriMesh decode_glb(std::string_view bytes, std::size_t mesh_index = 0);
@@ -85,8 +99,10 @@ struct GlbSkin {
 
 // The vertex colours of mesh `mesh_index` of .glb bytes: its first triangle primitive's COLOR_0
 // (VEC3 or VEC4; float, or normalised unsigned byte or short; alpha dropped), one per vertex of
-// decode_glb's mesh, rounded to 8 bits; empty for a mesh without COLOR_0. Throws MeshIoError as
-// decode_glb does, and for a COLOR_0 that does not fit the mesh.
+// decode_glb's mesh, rounded to 8 bits; without COLOR_0, its material's JPEG baseColorTexture
+// sampled at each vertex's TEXCOORD_0 (the mean over a vertex's copies); empty for a mesh with
+// neither. Throws MeshIoError as decode_glb does, and for a COLOR_0, texture coordinates or an
+// image that do not fit the mesh.
 [[nodiscard]] VertexColours decode_glb_colours(std::string_view bytes, std::size_t mesh_index = 0);
 
 // The per-vertex unit normals that the files carry (see above), one per position; a vertex no

@@ -42,6 +42,7 @@
 #include "booth/core/simplify.hpp"
 #include "booth/core/skin.hpp"
 #include "booth/core/surface_distance.hpp"
+#include "booth/core/texture_bake.hpp"
 
 namespace booth::core {
 
@@ -59,6 +60,11 @@ struct LodParams {
   // simplify.hpp) so that the colour edges of the face hold.
   std::span<const Rgb8> colours;
   double colour_weight = SimplifyParams{}.colour_weight;
+  // With colours: each level gets a texture atlas and the input's colour baked into it
+  // (texture_bake.hpp), max_texture_size texels a side at screen coverage 1 and, further down,
+  // in proportion to its screen coverage (a power of two, at least kMinLevelTexture; larger when
+  // its charts need it). 0: no textures.
+  int max_texture_size = 1024;
   double curvature_weight = SimplifyParams{}.curvature_weight;
   double max_normal_change_deg = SimplifyParams{}.max_normal_change_deg;
   std::uint64_t seed = SimplifyParams{}.seed;
@@ -76,6 +82,7 @@ struct LodParams {
 };
 
 inline constexpr int kMaxSwitchRaises = 6;
+inline constexpr int kMinLevelTexture = 256;
 
 // Error in metres and as a share of a diagonal (in percent).
 struct LodError {
@@ -95,6 +102,9 @@ struct LodLevel {
   TriMesh mesh;
   SkinWeights skin;         // one per vertex of mesh when LodParams::skin was given
   VertexColours colours;    // one per vertex of mesh when LodParams::colours was given
+  UvAtlas atlas;            // with colours and LodParams::max_texture_size > 0: the level's
+  Texture texture;          // atlas and its baked texture; else empty
+  double texture_ms = 0.0;  // atlas and bake
   bool simplified = false;  // false: a copy of the level before (or of the input)
   SimplifyReport simplify;  // the step that made it (zeros when not simplified)
   std::optional<double> switch_similarity;  // against the level before, when it was checked
@@ -122,7 +132,8 @@ struct LodSet {
 // Builds the set. The input must be a 2-manifold triangle mesh without duplicate or degenerate
 // faces (what simplify() requires; core::repair makes one), in metres. Throws
 // std::invalid_argument naming the reason for an empty ladder, an input without faces, a
-// non-manifold input or preserve/locked/skin spans of the wrong size, and MemoryBudgetError
+// non-manifold input or preserve/locked/skin spans of the wrong size, a max_texture_size out of
+// its range, and MemoryBudgetError
 // (simplify.hpp) when a step's working set exceeds the budget.
 [[nodiscard]] LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
                                    const LodParams& params = {});
