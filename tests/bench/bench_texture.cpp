@@ -88,33 +88,15 @@ std::vector<Sample> surface_samples(const core::TriMesh& mesh, std::size_t n, do
   return out;
 }
 
-core::Rgb8 interpolate(const core::Rgb8 (&c)[3], const core::Vec3d& w) {
-  const auto channel = [&](auto member) {
-    const double v = w[0] * (c[0].*member) + w[1] * (c[1].*member) + w[2] * (c[2].*member);
-    return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
-  };
-  return {channel(&core::Rgb8::r), channel(&core::Rgb8::g), channel(&core::Rgb8::b)};
-}
-
 // The input's colour at the point closest to p.
 core::Rgb8 truth_at(const core::AttributedMesh& input, const core::TriangleBvh& bvh,
                     const core::Vec3d& p) {
   const core::TriangleBvh::Hit hit = bvh.closest(p);
   const core::Face& f = input.mesh.faces[hit.face];
-  const core::Vec3d a = input.mesh.positions[f[0]].cast<double>();
-  const core::Vec3d b = input.mesh.positions[f[1]].cast<double>();
-  const core::Vec3d c = input.mesh.positions[f[2]].cast<double>();
-  const double area = (b - a).cross(c - a).norm();
-  core::Vec3d w(1.0, 0.0, 0.0);
-  if (area > 0.0) {
-    w = core::Vec3d((b - hit.point).cross(c - hit.point).norm(),
-                    (c - hit.point).cross(a - hit.point).norm(),
-                    (a - hit.point).cross(b - hit.point).norm()) /
-        area;
-    w /= w.sum();
-  }
-  const core::Rgb8 corners[3] = {input.colours[f[0]], input.colours[f[1]], input.colours[f[2]]};
-  return interpolate(corners, w);
+  const core::Vec3d w = core::barycentric(hit.point, input.mesh.positions[f[0]].cast<double>(),
+                                          input.mesh.positions[f[1]].cast<double>(),
+                                          input.mesh.positions[f[2]].cast<double>());
+  return core::interpolate(input.colours[f[0]], input.colours[f[1]], input.colours[f[2]], w);
 }
 
 struct Errors {
@@ -160,9 +142,9 @@ Measured measure(const core::AttributedMesh& input, const core::TriangleBvh& bvh
       uv += static_cast<float>(s.bary[k]) * atlas.corner_uv[s.face][k];
     }
     const core::Rgb8 truth = truth_at(input, bvh, p);
-    const core::Rgb8 corners[3] = {l.colours[f[0]], l.colours[f[1]], l.colours[f[2]]};
     textured.push_back(core::delta_e76(core::sample_gltf_texture(texture, uv), truth));
-    per_vertex.push_back(core::delta_e76(interpolate(corners, s.bary), truth));
+    per_vertex.push_back(core::delta_e76(
+        core::interpolate(l.colours[f[0]], l.colours[f[1]], l.colours[f[2]], s.bary), truth));
   }
   return {summarise(textured), summarise(per_vertex)};
 }

@@ -71,13 +71,15 @@ VertexColours transfer_colours(const TriMesh& source, const VertexColours& colou
       continue;
     }
     const Face& f = source.faces[place.face];
-    const Vec3d& w = place.bary;
-    const Rgb8 &a = colours[f[0]], &b = colours[f[1]], &c = colours[f[2]];
-    out.push_back({channel(w[0] * a.r + w[1] * b.r + w[2] * c.r),
-                   channel(w[0] * a.g + w[1] * b.g + w[2] * c.g),
-                   channel(w[0] * a.b + w[1] * b.b + w[2] * c.b)});
+    out.push_back(interpolate(colours[f[0]], colours[f[1]], colours[f[2]], place.bary));
   }
   return out;
+}
+
+Rgb8 interpolate(Rgb8 a, Rgb8 b, Rgb8 c, const Vec3d& w) {
+  return {channel(w[0] * a.r + w[1] * b.r + w[2] * c.r),
+          channel(w[0] * a.g + w[1] * b.g + w[2] * c.g),
+          channel(w[0] * a.b + w[1] * b.b + w[2] * c.b)};
 }
 
 Lab to_lab(Rgb8 c) {

@@ -478,20 +478,6 @@ UvAtlas make_uv_atlas(const TriMesh& mesh, const AtlasParams& params) {
 
 namespace {
 
-// The barycentric coordinates of p (in the triangle's plane) in triangle abc, clamped into it.
-Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-  const Vec3d v0 = b - a, v1 = c - a, v2 = p - a;
-  const double d00 = v0.dot(v0), d01 = v0.dot(v1), d11 = v1.dot(v1);
-  const double d20 = v2.dot(v0), d21 = v2.dot(v1);
-  const double det = d00 * d11 - d01 * d01;
-  if (!(det > 0.0)) return Vec3d(1.0, 0.0, 0.0);
-  const double v = (d11 * d20 - d01 * d21) / det;
-  const double w = (d00 * d21 - d01 * d20) / det;
-  Vec3d bary(1.0 - v - w, v, w);
-  bary = bary.cwiseMax(0.0);
-  return bary / bary.sum();
-}
-
 // The colour of `source` at the point closest to p.
 Rgb8 source_colour(const Vec3d& p, const TriMesh& source, const TriangleBvh& bvh,
                    std::span<const Rgb8> colours) {
@@ -500,17 +486,7 @@ Rgb8 source_colour(const Vec3d& p, const TriMesh& source, const TriangleBvh& bvh
   const Vec3d bary =
       barycentric(hit.point, source.positions[f[0]].cast<double>(),
                   source.positions[f[1]].cast<double>(), source.positions[f[2]].cast<double>());
-  double rgb[3] = {0.0, 0.0, 0.0};
-  for (int k = 0; k < 3; ++k) {
-    const Rgb8 c = colours[f[k]];
-    rgb[0] += bary[k] * c.r;
-    rgb[1] += bary[k] * c.g;
-    rgb[2] += bary[k] * c.b;
-  }
-  const auto channel = [](double v) {
-    return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
-  };
-  return {channel(rgb[0]), channel(rgb[1]), channel(rgb[2])};
+  return interpolate(colours[f[0]], colours[f[1]], colours[f[2]], bary);
 }
 
 // The closest point of triangle t to c (2D), as barycentric weights.

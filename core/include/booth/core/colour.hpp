@@ -33,6 +33,10 @@ struct Lab {
 // The colour `weight` of the way from `a` to `b` (0: a, 1: b; clamped), each channel rounded.
 [[nodiscard]] Rgb8 mix(Rgb8 a, Rgb8 b, double weight);
 
+// The colour at barycentric weights w (summing to 1) between a face's corner colours a, b, c, each
+// channel rounded: what a mesh's vertex colours show inside a face.
+[[nodiscard]] Rgb8 interpolate(Rgb8 a, Rgb8 b, Rgb8 c, const Vec3d& w);
+
 struct ColouredMesh {
   TriMesh mesh;
   VertexColours colours;  // empty when the file has none
