@@ -5,6 +5,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -144,9 +145,8 @@ int level_texture_size(double screen_coverage, int max_size) {
 }
 
 // Each level's atlas and its texture, baked from the input's colours (the finest there are).
-void bake_level_textures(const TriMesh& input, std::span<const Rgb8> colours, int max_size,
-                         LodSet& set) {
-  const TriangleBvh input_bvh(input);
+void bake_level_textures(const TriMesh& input, const TriangleBvh& input_bvh,
+                         std::span<const Rgb8> colours, int max_size, LodSet& set) {
   for (LodLevel& level : set.levels) {
     const auto t0 = Clock::now();
     const std::vector<float> weights = colour_detail_weights(level.mesh, input, input_bvh, colours);
@@ -272,10 +272,14 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
         measure_lod_error(set.levels[i].mesh, lod0, lod0_bvh, set.lod0_diagonal_m, params.error);
     set.levels[i].error_ms = ms_since(t0);
   }
-  if (params.measure_lod0_against_input && set.levels[0].simplified) {
-    const TriangleBvh input_bvh(input);
+  // The input's hierarchy, built once for the two that need it.
+  const bool textured = !params.colours.empty() && params.max_texture_size > 0;
+  const bool measured = params.measure_lod0_against_input && set.levels[0].simplified;
+  std::optional<TriangleBvh> input_bvh;
+  if (textured || measured) input_bvh.emplace(input);
+  if (measured) {
     set.lod0_vs_input =
-        measure_lod_error(lod0, input, input_bvh, set.lod0_diagonal_m, params.error);
+        measure_lod_error(lod0, input, *input_bvh, set.lod0_diagonal_m, params.error);
   }
 
   // The order a crowd engine relies on: fewer faces and more error at every step down.
@@ -299,9 +303,8 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
   }
   set.order_problems = problems;
   note_switches(ladder, set);
-  if (!params.colours.empty() && params.max_texture_size > 0) {
-    bake_level_textures(input, params.colours, params.max_texture_size, set);
-  }
+  if (textured)
+    bake_level_textures(input, *input_bvh, params.colours, params.max_texture_size, set);
   set.total_ms = ms_since(t_start);
   return set;
 }
