@@ -11,12 +11,20 @@
 // Prints one line per method: the colour error (CIELAB dE76 at each vertex of the method's mesh
 // against the truth's colour at its closest point; median and 90th percentile) and the seconds
 // of integration.
-// Usage: bench_colour_open3d RECORDING.oni TRUTH.ply
+// With EVERY and ITERATIONS, also Zhou and Koltun's colour map optimisation (rigid and non-rigid)
+// on the booth's mesh from every EVERY-th frame (see open3d_colour_map).
+// Usage: bench_colour_open3d RECORDING.oni TRUTH.ply [EVERY ITERATIONS]
 
 #include <omp.h>
 
+#include <open3d/camera/PinholeCameraTrajectory.h>
 #include <open3d/core/Tensor.h>
 #include <open3d/core/hashmap/HashMap.h>
+#include <open3d/geometry/Image.h>
+#include <open3d/geometry/RGBDImage.h>
+#include <open3d/geometry/TriangleMesh.h>
+#include <open3d/pipelines/color_map/NonRigidOptimizer.h>
+#include <open3d/pipelines/color_map/RigidOptimizer.h>
 #include <open3d/t/geometry/Image.h>
 #include <open3d/t/geometry/TriangleMesh.h>
 #include <open3d/t/geometry/VoxelBlockGrid.h>
@@ -24,6 +32,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -121,7 +130,69 @@ Method open3d_coloured(const std::vector<core::DepthImage>& frames,
   return m;
 }
 
-int run(const std::string& recording, const std::string& truth_path) {
+// Zhou and Koltun's colour map optimisation (2014; Open3D's implementation of the paper) on the
+// booth's own mesh: every `every`-th frame (its colour registered into its depth image) from the
+// booth's poses, the poses (rigid) or also each image's warping field (non-rigid) optimised for
+// photo-consistency, then each vertex coloured from the images that see it. The sharpening the
+// issue names, as a peer: what it would buy over the booth's per-voxel colour.
+Method open3d_colour_map(const Method& booth_method, const std::vector<core::DepthImage>& frames,
+                         const std::vector<Eigen::Isometry3d>& poses, const core::ReconSettings& s,
+                         bool non_rigid, int every, int iterations) {
+  namespace color_map = open3d::pipelines::color_map;
+  Method m;
+  m.name = std::string("Zhou-Koltun ") + (non_rigid ? "non-rigid" : "rigid") + ", booth mesh";
+  omp_set_num_threads(s.threads > 0 ? s.threads : 2);
+  open3d::geometry::TriangleMesh mesh;
+  for (const core::Vec3f& p : booth_method.mesh.positions)
+    mesh.vertices_.push_back(p.cast<double>());
+  for (const core::Face& f : booth_method.mesh.faces) {
+    mesh.triangles_.emplace_back(static_cast<int>(f[0]), static_cast<int>(f[1]),
+                                 static_cast<int>(f[2]));
+  }
+  std::vector<open3d::geometry::RGBDImage> images;
+  open3d::camera::PinholeCameraTrajectory trajectory;
+  for (std::size_t k = 0; k < std::min(frames.size(), poses.size()); k += every) {
+    const core::DepthImage& f = frames[k];
+    if (f.colour.width == 0) continue;
+    open3d::geometry::Image colour, depth;
+    colour.Prepare(f.width, f.height, 3, 1);
+    const std::vector<std::uint8_t> rgb = registered_colour(f);
+    std::copy(rgb.begin(), rgb.end(), colour.data_.begin());
+    depth.Prepare(f.width, f.height, 1, 2);
+    std::memcpy(depth.data_.data(), f.depth_mm.data(), depth.data_.size());
+    images.push_back(*open3d::geometry::RGBDImage::CreateFromColorAndDepth(colour, depth, 1000.0,
+                                                                           s.max_depth_m, false));
+    open3d::camera::PinholeCameraParameters camera;
+    camera.intrinsic_.SetIntrinsics(f.width, f.height, f.fx, f.fy, f.cx, f.cy);
+    camera.extrinsic_ = poses[k].inverse().matrix();
+    trajectory.parameters_.push_back(camera);
+  }
+  const auto t0 = Clock::now();
+  open3d::geometry::TriangleMesh out;
+  if (non_rigid) {
+    color_map::NonRigidOptimizerOption option;
+    option.maximum_iteration_ = iterations;
+    option.maximum_allowable_depth_ = s.max_depth_m;
+    out = color_map::RunNonRigidOptimizer(mesh, images, trajectory, option).first;
+  } else {
+    color_map::RigidOptimizerOption option;
+    option.maximum_iteration_ = iterations;
+    option.maximum_allowable_depth_ = s.max_depth_m;
+    out = color_map::RunRigidOptimizer(mesh, images, trajectory, option).first;
+  }
+  m.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  m.mesh = booth_method.mesh;
+  for (const Eigen::Vector3d& c : out.vertex_colors_) {
+    const auto channel = [](double x) {
+      return static_cast<std::uint8_t>(std::clamp(std::lround(x * 255.0), 0L, 255L));
+    };
+    m.colours.push_back({channel(c.x()), channel(c.y()), channel(c.z())});
+  }
+  return m;
+}
+
+int run(const std::string& recording, const std::string& truth_path, int colour_map_every,
+        int colour_map_iterations) {
   const core::ColouredMesh truth = core::read_coloured_mesh(truth_path);
   if (truth.colours.empty()) {
     std::fprintf(stderr, "bench_colour_open3d: %s has no colours\n", truth_path.c_str());
@@ -154,7 +225,17 @@ int run(const std::string& recording, const std::string& truth_path) {
   booth_method.mesh = recon.extract_mesh();
   booth_method.colours = recon.extract_colours(booth_method.mesh);
   const Method peer = open3d_coloured(frames, recon.poses(), s);
-  for (const Method* m : {static_cast<const Method*>(&booth_method), &peer}) {
+  std::vector<const Method*> methods = {&booth_method, &peer};
+  Method rigid, non_rigid;
+  if (colour_map_every > 0) {
+    rigid = open3d_colour_map(booth_method, frames, recon.poses(), s, false, colour_map_every,
+                              colour_map_iterations);
+    non_rigid = open3d_colour_map(booth_method, frames, recon.poses(), s, true, colour_map_every,
+                                  colour_map_iterations);
+    methods.push_back(&rigid);
+    methods.push_back(&non_rigid);
+  }
+  for (const Method* m : methods) {
     const core::ColourError e = core::colour_error(m->mesh, m->colours, truth.mesh, truth.colours);
     std::printf("%-34s %8.2f %8.2f %8zu %8.1f\n", m->name.c_str(), e.median, e.p90,
                 m->mesh.positions.size(), m->seconds);
@@ -165,12 +246,16 @@ int run(const std::string& recording, const std::string& truth_path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: bench_colour_open3d RECORDING.oni TRUTH.ply\n");
+  if (argc != 3 && argc != 5) {
+    std::fprintf(
+        stderr,
+        "usage: bench_colour_open3d RECORDING.oni TRUTH.ply [EVERY ITERATIONS]\n"
+        "  EVERY > 0: also Zhou-Koltun's colour map optimisation on every EVERY-th frame\n");
     return 2;
   }
   try {
-    return run(argv[1], argv[2]);
+    return run(argv[1], argv[2], argc == 5 ? std::stoi(argv[3]) : 0,
+               argc == 5 ? std::stoi(argv[4]) : 0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_colour_open3d: %s\n", e.what());
     return 1;
