@@ -155,7 +155,7 @@ endforeach()
 # whole normal suite: 1,009 s of tests in 566 s on two CPUs without them (the last four alone
 # took the end).
 set(booth_test_costs soak.ci 100 fault.stick 90 cli.fault_kill 60 cli.replay_fat 60 cli.replay 60
-  cli.regress 60 cli.fault_camera 42 cli.fault_spool 28 cli.colour 27 cli.fault_inputs 16 cli.fuse 15)
+  cli.regress 60 cli.fault_camera 42 cli.fault_spool 28 cli.colour 35 cli.fault_inputs 16 cli.fuse 22)
 while(booth_test_costs)
   list(POP_FRONT booth_test_costs base cost)
   booth_test_name(${base} test)

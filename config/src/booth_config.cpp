@@ -416,6 +416,11 @@ const std::vector<Field>& fields() {
       bool_field(
           "pipeline", "require_rig", [](BoothConfig& c) -> bool& { return c.pipeline.require_rig; },
           "refuse a body template without a rig (else: a static avatar)"),
+      choice_int_field(
+          "pipeline", "texture_size",
+          [](BoothConfig& c) -> int& { return c.pipeline.texture_size; },
+          {0, 256, 512, 1024, 2048, 4096},
+          "a coloured avatar's baked textures, texels a side at the fine level; 0: vertex colours"),
       // memory
       int_field(
           "memory", "budget_mb", [](BoothConfig& c) -> int& { return c.memory.budget_mb; }, 16,

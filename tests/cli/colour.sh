@@ -32,6 +32,29 @@ assert e["median_de76"] <= 6 and e["p90_de76"] <= 15, e
 header = open(f"{tmp}/recon.ply", "rb").read(600).split(b"end_header")[0].decode()
 assert "property uchar red" in header and "property uchar blue" in header, header
 PY
+# boothd end to end on the coloured recording: every level of the set on the stick carries its
+# baked texture, pipeline.texture_size (512 here) texels a side at the fine level; a size that is
+# not one of the choices is refused at start.
+boothd="$(dirname "$booth")/boothd"
+mkdir -p "$tmp/stick"
+expect_exit 0 "$boothd" --replay "$tmp/scan.oni" --gpio-sim "start@0.5s" --media "$tmp/stick" \
+  --spool "$tmp/spool" --exit-when-idle --set camera.width=320 --set camera.height=240 \
+  --set pipeline.texture_size=512 >/dev/null
+set_dir=$(find "$tmp/stick/booth-avatars" -mindepth 1 -maxdepth 1 -type d -name 'scan-*')
+python3 - "$set_dir" <<'PY' || fail "the replayed set's textures"
+import json, struct, sys
+m = json.load(open(sys.argv[1] + "/manifest.json"))
+sizes = [level["texture"]["size"] for level in m["levels"]]
+assert sizes[0] == 512 and all(256 <= s <= 512 for s in sizes), sizes
+data = open(sys.argv[1] + "/lods.glb", "rb").read()
+n = struct.unpack_from("<I", data, 12)[0]
+g = json.loads(data[20:20 + n])
+assert len(g["images"]) == len(m["levels"]), g["images"]
+assert all(i["mimeType"] == "image/jpeg" for i in g["images"]), g["images"]
+PY
+out=$(expect_exit 3 "$boothd" --set pipeline.texture_size=300 --print-config)
+grep -q "pipeline.texture_size = 300: must be one of 0, 256, 512, 1024, 2048, 4096" <<<"$out" ||
+  fail "texture_size 300: $out"
 # --no-colour, and a recording without a colour stream: grey, and the line says why.
 out=$(expect_exit 0 "$booth" reconstruct "$tmp/scan.oni" "$tmp/grey.ply" --no-colour)
 grep -q "colour: not fused (--no-colour)" <<<"$out" || fail "--no-colour: $out"

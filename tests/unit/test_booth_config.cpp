@@ -52,6 +52,9 @@ TEST(BoothConfig, FileOverridesOnlyWhatItSets) {
 TEST(BoothConfig, ErrorsNamePlaceKeyValueAndReason) {
   EXPECT_EQ(error_of("[camera]\nwidth = 500\n"),
             "booth.toml:2:9: camera.width = 500: must be one of 320, 640");
+  EXPECT_EQ(error_of("[pipeline]\ntexture_size = 300\n"),
+            "booth.toml:2:16: pipeline.texture_size = 300: must be one of 0, 256, 512, 1024, "
+            "2048, 4096");
   EXPECT_EQ(error_of("[camera]\nwidht = 320\n"),
             "booth.toml:2:1: camera.widht = 320: unknown key (accepted in [camera]: backend, uri, "
             "width, height, capture_seconds, frame_timeout_ms, restarts)");

@@ -394,6 +394,7 @@ void build_set(const fs::path& dir, const std::string& job_id, const config::Boo
   params.preserve = preserve;
   if (rig) params.skin = skinned.skin;
   params.colours = skinned.colours;
+  params.max_texture_size = cfg.pipeline.texture_size;
   params.memory_budget_bytes = budget_bytes(cfg);
   if (renderer != nullptr) params.switch_similarity = ui::ladder_switch_check(*renderer, ladder);
   if (cancel) throw Cancelled();

@@ -12,7 +12,7 @@
 //   [storage]  spool, media_root, library, min_spool_free_mb, formats
 //   [recon]    voxel_mm, volume_m, crop_radius_m, crop_near_m, crop_far_m, threads, colour
 //   [pipeline] mask_preset, body, body_template, bodies, ladder, head_height_m, head_faces,
-//              done_timeout_s, fusion, require_rig
+//              done_timeout_s, fusion, require_rig, texture_size
 //   [memory]   budget_mb
 //   [display]  enabled, device
 //
@@ -115,6 +115,9 @@ struct PipelineSettings {
   // True: a body template without a [rig] is refused at start (every avatar must be animatable);
   // false: such a body gives a static avatar, which the log and the report say.
   bool require_rig = false;
+  // A coloured avatar's LOD levels each get a baked baseColorTexture this many texels a side at
+  // screen coverage 1, smaller down the ladder (core::LodParams::max_texture_size); 0: COLOR_0.
+  int texture_size = 1024;
   bool operator==(const PipelineSettings&) const = default;
 };
 
