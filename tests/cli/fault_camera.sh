@@ -81,17 +81,22 @@ lost=$(spool_jobs "$tmp/s2/spool")
 [[ -s $tmp/s2/spool/$lost/capture.partial.oni ]] || fail "2: the frames were not kept"
 grep -q '"failed": true' "$tmp/s2/spool/$lost/state.json" || fail "2: the lost capture was not given up"
 
-# 3. The stream stops after 45 frames: waited for again, the USB reset, then camera lost.
+# 3. The stream stops after 45 frames: waited for again, the USB reset, then camera lost. The
+# wait is 400 ms, 3 s under a sanitizer (under AddressSanitizer on a loaded machine the virtual
+# Kinect's first frame took longer than three waits of 400 ms: "camera lost" after 0 frames).
+wait_ms=400
+[[ -z ${BOOTH_SANITIZER:-} ]] || wait_ms=3000
 mkdir -p "$tmp/s3/stick"
 log=$(expect_exit 1 "$boothd" --set camera.backend=openni2 \
   --set "camera.uri=booth-virtual-kinect:$tmp/vk45.cfg" --set camera.capture_seconds=3 \
-  --set camera.frame_timeout_ms=400 --set camera.restarts=1 --camera-sim "present@0s" \
+  --set camera.frame_timeout_ms=$wait_ms --set camera.restarts=1 --camera-sim "present@0s" \
   --gpio-sim "start@0.5s" --media "$tmp/s3/stick" --spool "$tmp/s3/spool" --exit-when-idle \
   "${small[@]}")
-grep -q "capture: no frame for 400 ms after 45 frames; waiting again" <<<"$log" || fail "3: no wait: $log"
+grep -q "capture: no frame for $wait_ms ms after 45 frames; waiting again" <<<"$log" ||
+  fail "3: no wait: $log"
 grep -q "resetting the camera's USB device" <<<"$log" || fail "3: no USB reset: $log"
 grep -q "capture: USB reset done; waiting once more" <<<"$log" || fail "3: reset result: $log"
-grep -q "no camera: capture: camera lost: no frame after 45 frames in 3 waits of 400 ms, the last after a USB reset (frames kept in" <<<"$log" ||
+grep -q "no camera: capture: camera lost: no frame after 45 frames in 3 waits of $wait_ms ms, the last after a USB reset (frames kept in" <<<"$log" ||
   fail "3: no 'camera lost': $log"
 [[ -s $(echo "$tmp"/s3/spool/scan-*/capture.partial.oni) ]] || fail "3: the 45 frames were not kept"
 

@@ -116,7 +116,11 @@ EOF
 
 # kill_boothd_at LOG CONDITION [--after-ms N] -- BOOTHD ARGS...: runs boothd with its output in LOG
 # and SIGKILLs it when CONDITION holds (tests/support/kill_when.py). Prints kill_when's line; the
-# status is kill_when's: 0 killed, 2 boothd ended first.
+# status is kill_when's: 0 killed, 2 boothd ended first, 3 CONDITION not reached in 300 s (1,200 s
+# under a sanitizer: a ThreadSanitizer scan on a loaded 2-core machine took over 300 s to its
+# fusion).
 kill_boothd_at() {
-  python3 "$booth_support_dir/kill_when.py" "$1" "$2" --timeout 300 "${@:3}"
+  local timeout=300
+  [[ -z ${BOOTH_SANITIZER:-} ]] || timeout=1200
+  python3 "$booth_support_dir/kill_when.py" "$1" "$2" --timeout "$timeout" "${@:3}"
 }
