@@ -5,6 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -328,6 +334,96 @@ TEST(TextureBake, ACorruptTextureIsAnErrorNamingIt) {
   } catch (const booth::core::MeshIoError& e) {
     EXPECT_NE(std::string(e.what()).find("base colour texture"), std::string::npos) << e.what();
   }
+}
+
+// A .glb with its JSON changed by `edit` (the chunks' lengths and padding made again).
+std::string edited_glb(const std::string& glb, const std::function<void(nlohmann::json&)>& edit) {
+  std::uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  nlohmann::json j = nlohmann::json::parse(glb.substr(20, json_length));
+  edit(j);
+  std::string text = j.dump();
+  while (text.size() % 4 != 0) text += ' ';
+  const std::string binary = glb.substr(20 + json_length);  // the BIN chunk, header and all
+  const auto u32 = [](std::uint32_t v) {
+    return std::string(reinterpret_cast<const char*>(&v), 4);
+  };
+  const auto total = static_cast<std::uint32_t>(12 + 8 + text.size() + binary.size());
+  return glb.substr(0, 8) + u32(total) + u32(static_cast<std::uint32_t>(text.size())) +
+         glb.substr(16, 4) + text + binary;
+}
+
+// A hostile file's offsets and lengths (a stick's set is read back for the contact sheet) are
+// errors naming the reason, never reads past the buffer.
+TEST(TextureBake, AHostileFilesOffsetsAreErrorsNotReadsPastTheBuffer) {
+  const TriMesh coarse = booth::test::icosphere(1);
+  const UvAtlas atlas = booth::core::make_uv_atlas(coarse, params_of(64, 2, 45.0));
+  const std::vector<std::uint8_t> jpeg =
+      booth::core::encode_jpeg(std::vector<std::uint8_t>(64 * 64 * 3, 128), 64, 64);
+  booth::core::GltfLevel level{"ball", &coarse};
+  level.atlas = &atlas;
+  level.base_colour_jpeg = &jpeg;
+  const std::string glb = booth::core::encode_glb(level, nullptr);
+  const auto message = [](const std::string& bytes, bool colours) {
+    try {
+      if (colours) {
+        (void)booth::core::decode_glb_colours(bytes);
+      } else {
+        (void)booth::core::decode_glb(bytes);
+      }
+    } catch (const booth::core::MeshIoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // The image's view 4 GB long, or starting 4 GB in.
+  for (const auto& change :
+       {std::pair{"byteLength", 4000000000ULL}, std::pair{"byteOffset", 4000000000ULL}}) {
+    const std::string bad = edited_glb(glb, [&](nlohmann::json& j) {
+      nlohmann::json view = {{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 16}};
+      view[change.first] = change.second;
+      j["bufferViews"].push_back(view);
+      j["images"][0]["bufferView"] = j["bufferViews"].size() - 1;
+    });
+    EXPECT_NE(message(bad, true).find("runs past its buffer"), std::string::npos)
+        << change.first << ": " << message(bad, true);
+  }
+  // An accessor's view whose offset wraps a 64-bit sum.
+  const std::string wrapped = edited_glb(
+      glb, [](nlohmann::json& j) { j["bufferViews"][0]["byteOffset"] = 18446744073709551612ULL; });
+  EXPECT_NE(message(wrapped, false).find("runs past its buffer"), std::string::npos)
+      << message(wrapped, false);
+}
+
+// Degenerate inputs finish: a long sliver, a face of zero area; charts that cannot each have two
+// texels are refused, not baked black.
+TEST(TextureAtlas, SliversFinishAndTooManyChartsAreRefused) {
+  TriMesh sliver;
+  sliver.positions = {Vec3f(0, 0, 0), Vec3f(1e-7f, 0, 0), Vec3f(1, 1, 0)};
+  sliver.faces = {{0, 1, 2}, {0, 0, 2}};
+  EXPECT_EQ(booth::core::make_uv_atlas(sliver, params_of(64, 2, 45.0)).corner_uv.size(), 2u);
+  TriMesh soup;  // separate triangles: a chart each
+  for (std::uint32_t i = 0; i < 12; ++i) {
+    const auto x = static_cast<float>(i);
+    soup.positions.insert(soup.positions.end(),
+                          {Vec3f(x, 0, 0), Vec3f(x + 0.5f, 0, 0), Vec3f(x, 0.5f, 0)});
+    soup.faces.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  EXPECT_THROW((void)booth::core::make_uv_atlas(soup, params_of(16, 2, 45.0)),
+               std::invalid_argument);
+  soup.faces.resize(9);
+  const UvAtlas atlas = booth::core::make_uv_atlas(soup, params_of(16, 2, 45.0));
+  const std::vector<Rgb8> colours(soup.positions.size(), Rgb8{10, 200, 30});
+  const booth::core::TriangleBvh bvh(soup);
+  const booth::core::Texture texture =
+      booth::core::bake_colour_texture(soup, atlas, soup, bvh, colours);
+  for (std::size_t i = 0; i < texture.rgb.size(); i += 3) {
+    ASSERT_EQ(texture.rgb[i + 1], 200) << "texel " << i / 3;
+  }
+  TriMesh nan = soup;
+  nan.positions[0].x() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW((void)booth::core::make_uv_atlas(nan, params_of(64, 2, 45.0)),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -534,6 +534,11 @@ namespace {
   throw MeshIoError("glTF: " + why);
 }
 
+// Whether a buffer view lies within a buffer of `size` bytes (no sum that could wrap).
+bool view_within(const tinygltf::BufferView& v, std::size_t size) {
+  return v.byteOffset <= size && v.byteLength <= size - v.byteOffset;
+}
+
 // The bytes of an accessor's elements, checked against its view and buffer.
 const unsigned char* accessor_data(const tinygltf::Model& model, int index, int type,
                                    std::size_t& count, std::size_t& stride, int& component) {
@@ -561,13 +566,17 @@ const unsigned char* accessor_data(const tinygltf::Model& model, int index, int 
   stride = v.byteStride != 0 ? v.byteStride : element;
   count = a.count;
   component = a.componentType;
-  const std::size_t begin = v.byteOffset + a.byteOffset;
-  const std::size_t need = count == 0 ? 0 : (count - 1) * stride + element;
-  if (stride < element || v.byteOffset + v.byteLength > data.size() ||
-      a.byteOffset + need > v.byteLength) {
+  // Every sum checked by subtraction: a hostile file's offsets are any 64-bit values.
+  const bool view_fits = view_within(v, data.size());
+  const std::size_t room =
+      view_fits && a.byteOffset <= v.byteLength ? v.byteLength - a.byteOffset : 0;
+  const bool elements_fit =
+      count == 0 ||
+      (room >= element && (count - 1) <= (room - element) / std::max(stride, std::size_t{1}));
+  if (stride < element || !view_fits || a.byteOffset > v.byteLength || !elements_fit) {
     bad_glb("accessor " + std::to_string(index) + " runs past its buffer");
   }
-  return data.data() + begin;
+  return data.data() + v.byteOffset + a.byteOffset;
 }
 
 }  // namespace
@@ -812,7 +821,14 @@ Texture base_colour_texture(const tinygltf::Model& model, const tinygltf::Primit
     bad_glb("an image that does not exist");
   const tinygltf::Image& image = model.images[static_cast<std::size_t>(i)];
   if (image.mimeType != "image/jpeg" || image.bufferView < 0) return {};  // not the booth's kind
+  if (static_cast<std::size_t>(image.bufferView) >= model.bufferViews.size()) {
+    bad_glb("the base colour texture's buffer view does not exist");
+  }
   const tinygltf::BufferView& view = model.bufferViews[static_cast<std::size_t>(image.bufferView)];
+  if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model.buffers.size() ||
+      !view_within(view, model.buffers[static_cast<std::size_t>(view.buffer)].data.size())) {
+    bad_glb("the base colour texture's buffer view runs past its buffer");
+  }
   const std::vector<unsigned char>& data =
       model.buffers[static_cast<std::size_t>(view.buffer)].data;
   const std::span<const std::uint8_t> jpeg(data.data() + view.byteOffset, view.byteLength);

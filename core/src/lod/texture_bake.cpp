@@ -45,6 +45,11 @@ void check_params(const AtlasParams& p) {
 
 void check_mesh(const TriMesh& mesh) {
   if (mesh.faces.empty()) throw std::invalid_argument("atlas: the mesh has no faces");
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (!mesh.positions[v].allFinite()) {
+      throw std::invalid_argument("atlas: vertex " + std::to_string(v) + " is not finite");
+    }
+  }
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     for (const std::uint32_t v : mesh.faces[f]) {
       if (v >= mesh.positions.size()) {
@@ -108,6 +113,11 @@ class ChartGrid {
 
   [[nodiscard]] bool overlaps_any(const Triangle2& t, double eps) const {
     bool hit = false;
+    for (const std::uint32_t i : large_) hit = hit || overlaps(t, triangles_[i], eps);
+    if (spans_too_many_cells(t)) {  // a long sliver: against every triangle, not cell by cell
+      for (const Triangle2& other : triangles_) hit = hit || overlaps(t, other, eps);
+      return hit;
+    }
     for_cells(t, [&](std::uint64_t key) {
       const auto it = cells_.find(key);
       if (it == cells_.end()) return;
@@ -119,10 +129,22 @@ class ChartGrid {
   void add(const Triangle2& t) {
     const auto index = static_cast<std::uint32_t>(triangles_.size());
     triangles_.push_back(t);
+    if (spans_too_many_cells(t)) {
+      large_.push_back(index);
+      return;
+    }
     for_cells(t, [&](std::uint64_t key) { cells_[key].push_back(index); });
   }
 
  private:
+  // A triangle across more than kMaxCellsAcross cells either way is kept out of the cells (a
+  // sliver a metre long in a grid of millimetres would fill a million of them).
+  static constexpr double kMaxCellsAcross = 16.0;
+  [[nodiscard]] bool spans_too_many_cells(const Triangle2& t) const {
+    const Vec2d extent = (t[0].cwiseMax(t[1]).cwiseMax(t[2]) - t[0].cwiseMin(t[1]).cwiseMin(t[2]));
+    return extent.maxCoeff() / cell_ > kMaxCellsAcross;
+  }
+
   template <class F>
   void for_cells(const Triangle2& t, F&& visit) const {
     const Vec2d lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]) / cell_;
@@ -138,6 +160,7 @@ class ChartGrid {
 
   double cell_;
   std::vector<Triangle2> triangles_;
+  std::vector<std::uint32_t> large_;  // the triangles not in the cells
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
 };
 
@@ -337,7 +360,9 @@ std::vector<Vec2d> pack_shelves(const std::vector<Chart>& charts,
   const double limit = size - gutter;
   double x = gutter, y = gutter, shelf = 0.0;
   for (const std::size_t c : tallest_first) {
-    const Vec2d box = ((charts[c].hi - charts[c].lo) * texels_per_m).array().ceil() + 1.0;
+    // At least a texel, and one more for the texel centres the chart's edges may fall between:
+    // so the smallest box is the same at any density, and "fits at none" means "fits at some".
+    const Vec2d box = ((charts[c].hi - charts[c].lo) * texels_per_m).array().ceil().max(1.0) + 1.0;
     if (x + box.x() > limit) {
       x = gutter;
       y += shelf + gutter;
@@ -380,7 +405,11 @@ UvAtlas make_uv_atlas(const TriMesh& mesh, const AtlasParams& params) {
     const Vec3d cross = face_cross(mesh, f);
     areas[f] = 0.5 * cross.norm();
     normals[f] = areas[f] > 0.0 ? Vec3d(cross.normalized()) : Vec3d::Zero();
-    edge_sum += (mesh.positions[mesh.faces[f][1]] - mesh.positions[mesh.faces[f][0]]).norm();
+    for (int k = 0; k < 3; ++k) {
+      edge_sum +=
+          (mesh.positions[mesh.faces[f][(k + 1) % 3]] - mesh.positions[mesh.faces[f][k]]).norm() /
+          3.0;
+    }
   }
   const double mean_edge = std::max(edge_sum / static_cast<double>(n), 1e-9);
   const double min_cos = std::cos(params.max_chart_angle_deg * std::numbers::pi / 180.0);
@@ -623,7 +652,15 @@ Texture bake_colour_texture(const TriMesh& mesh, const UvAtlas& atlas, const Tri
     for (int c = 0; c < 3; ++c) mean[c] += out.rgb[3 * i + c];
     ++count;
   }
-  for (std::size_t i = 0; i < texels && count > 0; ++i) {
+  if (count == 0) {  // no face covers a texel (all of zero area in the atlas): the source's mean
+    for (const Rgb8& c : source_colours) {
+      mean[0] += c.r;
+      mean[1] += c.g;
+      mean[2] += c.b;
+    }
+    count = std::max<std::size_t>(source_colours.size(), 1);
+  }
+  for (std::size_t i = 0; i < texels; ++i) {
     if (filled[i] != 0) continue;
     for (int c = 0; c < 3; ++c) {
       out.rgb[3 * i + c] =

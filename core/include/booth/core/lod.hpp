@@ -62,8 +62,8 @@ struct LodParams {
   double colour_weight = SimplifyParams{}.colour_weight;
   // With colours: each level gets a texture atlas and the input's colour baked into it
   // (texture_bake.hpp), max_texture_size texels a side at screen coverage 1 and, further down,
-  // in proportion to its screen coverage (a power of two, at least kMinLevelTexture; larger when
-  // its charts need it). 0: no textures.
+  // in proportion to its screen coverage (a power of two, at least kMinLevelTexture, at most
+  // max_texture_size; larger when its charts need it). 0: no textures.
   int max_texture_size = 1024;
   double curvature_weight = SimplifyParams{}.curvature_weight;
   double max_normal_change_deg = SimplifyParams{}.max_normal_change_deg;

@@ -11,8 +11,9 @@
 // the mesh's diagonal of the seed (or three times the seed's size, if larger); so every chart is
 // one-to-one and stretches no direction by more than 1 / cos(max_chart_angle_deg). The faces of
 // charts of fewer than six faces then join a neighbouring chart within 20 degrees more, where they
-// overlap nothing. The charts, turned to their smallest bounding boxes, are packed in shelves at
-// one texel density for the whole level (the largest that fits), `gutter` texels apart.
+// overlap nothing (those faces stretch up to 1 / cos(max_chart_angle_deg + 20)). The charts, turned
+// to their smallest bounding boxes, are packed in shelves at one texel density for the whole level
+// (the largest that fits), `gutter` texels apart.
 
 #include <array>
 #include <cstdint>
@@ -48,18 +49,20 @@ struct UvAtlas {
   double fill = 0.0;          // share of the texture's texels inside a face
 };
 
-// The atlas of `mesh`. Faces of zero area get a chart of their own (a point). Throws
-// std::invalid_argument naming the parameter for parameters out of their ranges, for a mesh
-// without faces or with a face naming a vertex it does not have, and for charts (each at least a
-// texel and its gutter) that do not fit the texture.
+// The atlas of `mesh`. Faces of zero area get a chart of their own. Throws std::invalid_argument
+// naming the parameter for parameters out of their ranges, for a mesh without faces, with a face
+// naming a vertex it does not have or a vertex that is not finite, and for charts (each at least
+// two texels a side and its gutter) that do not fit the texture.
 [[nodiscard]] UvAtlas make_uv_atlas(const TriMesh& mesh, const AtlasParams& params = {});
 
 // The texture of `mesh` through `atlas` (made for it): each texel inside a face takes the colour
 // of `source` (whose hierarchy is source_bvh, one colour a vertex in source_colours) at the point
 // of source closest to the texel's point on mesh, interpolated between the corners of source's
 // face; the texels around each chart, out to the gutter, repeat the chart's edge (so that
-// filtering and mipmaps do not bleed across charts); the rest is the mean colour. Rows from the
-// top, as glTF's images. Throws std::invalid_argument when the atlas or the colours do not fit.
+// bilinear filtering and the first mipmap do not reach another chart; coarser mipmaps and JPEG's
+// 16-texel blocks still mix neighbours a little); the rest is the mean colour (the source's when
+// no face covers a texel). Rows from the top, as glTF's images. Throws std::invalid_argument when
+// the atlas or the colours do not fit.
 [[nodiscard]] Texture bake_colour_texture(const TriMesh& mesh, const UvAtlas& atlas,
                                           const TriMesh& source, const TriangleBvh& source_bvh,
                                           std::span<const Rgb8> source_colours);
