@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "booth/config/names.hpp"
 #include "toml_check.hpp"
@@ -283,8 +285,9 @@ Field lines_field(std::string section, std::string key, Ref<std::vector<std::str
           std::move(comment)};
 }
 
-const std::vector<Field>& fields() {
-  static const std::vector<Field> table = {
+// The table in three parts, each a section group, in the order a printed configuration reads.
+std::vector<Field> device_fields() {
+  return {
       string_field(
           "", "log_level", [](BoothConfig& c) -> std::string& { return c.log_level; },
           {"trace", "debug", "info", "warn", "error"}, false, "trace, debug, info, warn or error"),
@@ -342,7 +345,11 @@ const std::vector<Field>& fields() {
       int_field(
           "gpio", "long_press_ms", [](BoothConfig& c) -> int& { return c.gpio.long_press_ms; }, 500,
           10000, "held this long: eject"),
-      // storage
+  };
+}
+
+std::vector<Field> storage_and_recon_fields() {
+  return {
       path_field(
           "storage", "spool",
           [](BoothConfig& c) -> std::filesystem::path& { return c.storage.spool; },
@@ -386,7 +393,11 @@ const std::vector<Field>& fields() {
       bool_field(
           "recon", "colour", [](BoothConfig& c) -> bool& { return c.recon.colour; },
           "fuse the camera's colour stream into the avatar (13 MiB more at 240^3)"),
-      // pipeline
+  };
+}
+
+std::vector<Field> pipeline_and_display_fields() {
+  return {
       path_field(
           "pipeline", "mask_preset",
           [](BoothConfig& c) -> std::filesystem::path& { return c.pipeline.mask_preset; },
@@ -434,6 +445,18 @@ const std::vector<Field>& fields() {
           "display", "device", [](BoothConfig& c) -> std::string& { return c.display.device; }, {},
           true, "DRM card, e.g. /dev/dri/card0; empty: the first with a connected screen"),
   };
+}
+
+std::vector<Field> all_fields() {
+  std::vector<Field> all = device_fields();
+  for (std::vector<Field> part : {storage_and_recon_fields(), pipeline_and_display_fields()}) {
+    std::move(part.begin(), part.end(), std::back_inserter(all));
+  }
+  return all;
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> table = all_fields();
   return table;
 }
 
