@@ -27,6 +27,7 @@ add_library(booth_core
   src/preprocess/holes.cpp
   src/preprocess/untangle.cpp
   src/simplify/simplify.cpp
+  src/simplify/params.cpp
   src/simplify/masks.cpp
   src/avatar/head_frame.cpp
   src/avatar/frame.cpp

@@ -165,18 +165,23 @@ endwhile()
 # The repository's own promises (tests/repo/): every program the tests and scripts call comes from
 # a package that firmware/scripts/debian-packages.txt declares or a minimal Debian root has, so
 # that a fresh machine's `dev test` runs what CI runs; and the checker itself finds what it should.
+# No source file is over 1,000 lines.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME repo.declared_tools
     COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" "${PROJECT_SOURCE_DIR}")
   add_test(NAME repo.declared_tools_self_test
     COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/declared_tools.py" --self-test)
+  # No source file over 1,000 lines (issue 18).
+  add_test(NAME repo.file_lengths
+    COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/repo/file_lengths.py" "${PROJECT_SOURCE_DIR}")
   # The shell tests' Python checks are asserts: tests/support/cli.sh keeps PYTHONOPTIMIZE from
   # voiding them. With it set, an assert that fails must still fail.
   add_test(NAME repo.python_asserts_hold COMMAND bash -c
     "source '${CMAKE_CURRENT_SOURCE_DIR}/support/cli.sh' && ! python3 -c 'assert False' 2>/dev/null")
   set_tests_properties(repo.python_asserts_hold PROPERTIES ENVIRONMENT "PYTHONOPTIMIZE=1")
-  set_tests_properties(repo.declared_tools repo.declared_tools_self_test repo.python_asserts_hold
+  set_tests_properties(repo.declared_tools repo.declared_tools_self_test repo.file_lengths
+    repo.python_asserts_hold
     PROPERTIES LABELS repo)
 endif()
 

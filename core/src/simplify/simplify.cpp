@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "booth/core/simplify.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +9,9 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "params.hpp"
+#include "quadric.hpp"
 
 // A lean halfedge collapse on flat arrays. Why not OpenMesh's own collapse: its property system,
 // status flags and garbage collection cost about 40x the budget the booth has for a scan (the team
@@ -60,43 +62,7 @@ struct FaceGeom {
   double a2;
 };
 
-// Symmetric 4x4 quadric (Garland-Heckbert), stored as its 10 distinct entries.
-struct Quadric {
-  double a[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // xx xy xz xw yy yz yw zz zw ww
-  void add_plane(const Vec3d& n, double d, double w) {
-    const double p[4] = {n.x(), n.y(), n.z(), d};
-    int k = 0;
-    for (int i = 0; i < 4; ++i) {
-      for (int j = i; j < 4; ++j) a[k++] += w * p[i] * p[j];
-    }
-  }
-  void add(const Quadric& o) {
-    for (int i = 0; i < 10; ++i) a[i] += o.a[i];
-  }
-  // The minimiser nearest p: the quadric's minimum along the directions it constrains, p's own
-  // coordinate along those it does not (eigenvalues below kRank times the largest count as zero;
-  // Lindstrom's truncated pseudo-inverse). On a flat or a cylindrical patch the plain inverse does
-  // not exist, so the vertex would stay where it is; this way it still moves onto the planes'
-  // common line or surface, and never slides along the surface.
-  [[nodiscard]] bool minimiser_near(const Vec3d& p, Vec3d& out) const {
-    constexpr double kRank = 1e-3;
-    Eigen::Matrix3d m;
-    m << a[0], a[1], a[2], a[1], a[4], a[5], a[2], a[5], a[7];
-    const Vec3d b(-a[3], -a[6], -a[8]);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-    eig.computeDirect(m);
-    const Vec3d lambda = eig.eigenvalues();  // ascending
-    if (!(lambda(2) > 0.0) || !std::isfinite(lambda(2))) return false;
-    const Vec3d r = b - m * p;
-    out = p;
-    for (int i = 0; i < 3; ++i) {
-      if (lambda(i) <= kRank * lambda(2)) continue;
-      const Vec3d e = eig.eigenvectors().col(i);
-      out += (e.dot(r) / lambda(i)) * e;
-    }
-    return std::isfinite(out.x()) && std::isfinite(out.y()) && std::isfinite(out.z());
-  }
-};
+using simplify_parts::Quadric;
 
 class Simplifier {
  public:
@@ -230,6 +196,9 @@ class Simplifier {
   void mark_changed(std::uint32_t w);
   void run_greedy(std::size_t target_count, SimplifyReport& r);
   void run_batched(std::size_t target_count, SimplifyReport& r);
+  // The mesh made of the surviving vertices in their original order and the surviving faces in
+  // theirs; the report's output counts and preserved vertices kept.
+  void write_back(SimplifyReport& r);
   // Order::kBatched: a pass goes on up to this many times the cost of the candidate as far down
   // the sorted list as faces are still to be removed (bench_simplify chose it, see simplify.hpp).
   static constexpr float kPassSlack = 1.5f;
@@ -899,6 +868,30 @@ void Simplifier::mark_changed(std::uint32_t w) {
   }
 }
 
+void Simplifier::write_back(SimplifyReport& r) {
+  const std::size_t nv = mesh_.positions.size();
+  const std::size_t nf = mesh_.faces.size();
+  std::vector<std::uint32_t> remap(nv, kNone);
+  std::vector<Vec3f> positions;
+  positions.reserve(nv);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!vertex_alive_[v]) continue;
+    remap[v] = static_cast<std::uint32_t>(positions.size());
+    positions.push_back(p_[v].cast<float>());
+    if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
+  }
+  std::vector<Face> faces;
+  faces.reserve(alive_faces_);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    if (!face_alive_[f]) continue;
+    faces.push_back({remap[f_[3 * f]], remap[f_[3 * f + 1]], remap[f_[3 * f + 2]]});
+  }
+  mesh_.positions = std::move(positions);
+  mesh_.faces = std::move(faces);
+  r.output_faces = mesh_.faces.size();
+  r.output_vertices = mesh_.positions.size();
+}
+
 SimplifyReport Simplifier::run() {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -908,41 +901,8 @@ SimplifyReport Simplifier::run() {
   r.input_faces = nf;
   r.input_vertices = nv;
 
-  if (params_.target_faces.has_value() == params_.rate.has_value()) {
-    throw std::invalid_argument("simplify: give exactly one of a target face count and a rate");
-  }
-  if (params_.rate && !(*params_.rate >= 0.0 && *params_.rate < 1.0)) {
-    throw std::invalid_argument("simplify: rate " + std::to_string(*params_.rate) +
-                                " is out of range: must be in [0, 1)");
-  }
-  if (!(params_.max_normal_change_deg > 0.0 && params_.max_normal_change_deg <= 180.0)) {
-    throw std::invalid_argument("simplify: max_normal_change_deg " +
-                                std::to_string(params_.max_normal_change_deg) +
-                                " is out of range: must be in (0, 180]");
-  }
-  if (!(params_.curvature_weight >= 0.0) || !std::isfinite(params_.curvature_weight)) {
-    throw std::invalid_argument("simplify: curvature_weight must be a finite number >= 0");
-  }
-  if (!params_.preserve.empty() && params_.preserve.size() != nv) {
-    throw std::invalid_argument("simplify: " + std::to_string(params_.preserve.size()) +
-                                " preserve weights for " + std::to_string(nv) + " vertices");
-  }
-  if (!params_.locked.empty() && params_.locked.size() != nv) {
-    throw std::invalid_argument("simplify: " + std::to_string(params_.locked.size()) +
-                                " lock flags for " + std::to_string(nv) + " vertices");
-  }
-  if (!params_.colours.empty() && params_.colours.size() != nv) {
-    throw std::invalid_argument("simplify: " + std::to_string(params_.colours.size()) +
-                                " colours for " + std::to_string(nv) + " vertices");
-  }
-  if (!(params_.colour_weight >= 0.0) || !std::isfinite(params_.colour_weight)) {
-    throw std::invalid_argument("simplify: colour_weight must be a finite number >= 0");
-  }
-  if (nf == 0) throw std::invalid_argument("simplify: the mesh has no faces");
-  const std::size_t target_count =
-      params_.target_faces
-          ? *params_.target_faces
-          : static_cast<std::size_t>(std::llround(static_cast<double>(nf) * (1.0 - *params_.rate)));
+  simplify_parts::validate(params_, nv, nf);
+  const std::size_t target_count = simplify_parts::target_face_count(params_, nf);
   r.target_faces = target_count;
   r.working_set_bytes = working_set_bytes(nv, nf);
   if (params_.memory_budget_bytes != 0 && r.working_set_bytes > params_.memory_budget_bytes) {
@@ -1002,26 +962,7 @@ SimplifyReport Simplifier::run() {
   r.stopped_early = alive_faces_ > target_count;
   const auto t2 = Clock::now();
 
-  // Output: surviving vertices in their original order, surviving faces in theirs.
-  std::vector<std::uint32_t> remap(nv, kNone);
-  std::vector<Vec3f> positions;
-  positions.reserve(nv);
-  for (std::uint32_t v = 0; v < nv; ++v) {
-    if (!vertex_alive_[v]) continue;
-    remap[v] = static_cast<std::uint32_t>(positions.size());
-    positions.push_back(p_[v].cast<float>());
-    if (use_mask_ && params_.preserve[v] >= 0.0f) ++r.preserved_vertices_kept;
-  }
-  std::vector<Face> faces;
-  faces.reserve(alive_faces_);
-  for (std::uint32_t f = 0; f < nf; ++f) {
-    if (!face_alive_[f]) continue;
-    faces.push_back({remap[f_[3 * f]], remap[f_[3 * f + 1]], remap[f_[3 * f + 2]]});
-  }
-  mesh_.positions = std::move(positions);
-  mesh_.faces = std::move(faces);
-  r.output_faces = mesh_.faces.size();
-  r.output_vertices = mesh_.positions.size();
+  write_back(r);
   r.setup_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   r.simplify_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
   return r;
