@@ -19,6 +19,7 @@
 #include "booth/ui/crowd.hpp"
 #include "booth/ui/renderer.hpp"
 #include "commands.hpp"
+#include "outputs.hpp"
 #include "report.hpp"
 
 namespace booth::firmware {
@@ -37,7 +38,23 @@ struct CrowdCommandOptions {
   std::uint64_t seed = 1;
 };
 
+// The report and the frames' folders, checked before any set is read: never inside a set.
+void check_crowd_outputs(const CrowdCommandOptions& o) {
+  const std::vector<OutputFile> report{{"--report", o.report, kJsonExtension}};
+  check_outputs({}, report);
+  const std::vector<std::filesystem::path> inputs(o.sets.begin(), o.sets.end());
+  for (const std::string& dir : o.sets) {
+    check_outside(dir, "SET", report);
+    check_outside(dir, "SET", {{"--out", o.out, {}}});
+  }
+  if (o.out.empty()) return;
+  for (const char* run : {"lod", "fine"}) {
+    check_output_folder(inputs, "--out", std::filesystem::path(o.out) / run);
+  }
+}
+
 int run_crowd_command(const CrowdCommandOptions& o) {
+  check_crowd_outputs(o);
   std::vector<ui::CrowdSet> sets;
   for (const std::string& dir : o.sets) sets.push_back(ui::crowd_set(ui::load_set(dir)));
   ui::Renderer renderer;

@@ -200,16 +200,21 @@ void write_avatar(const std::filesystem::path& out, const core::Avatar& avatar) 
   core::write_mesh(out, avatar.mesh);
 }
 
-void run_fuse(const FuseOptions& o) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  check_outputs({o.head, o.tpl, o.mask}, {{"OUT", o.output, mesh_extensions()},
-                                          {"--mask-out", o.mask_out, kTomlExtension},
-                                          {"--report", o.report, kJsonExtension}});
-  const double neck_fraction = o.neck_fraction.value_or(0.2);
-  if (!(neck_fraction > 0.0 && neck_fraction < 1.0)) {
+// The flags as run_fuse uses them, each checked (a CLI::ValidationError naming it) before any
+// file is read.
+struct FuseFlags {
+  double neck_fraction = 0.2;
+  std::optional<core::Plane> given;  // --cut-plane as a plane; none for "head-frame" or none given
+  config::LengthUnit units = config::LengthUnit::kMetre;
+  config::Axis up = config::kPlusY, front = config::kPlusZ;
+};
+
+FuseFlags check_fuse_flags(const FuseOptions& o) {
+  FuseFlags f;
+  f.neck_fraction = o.neck_fraction.value_or(0.2);
+  if (!(f.neck_fraction > 0.0 && f.neck_fraction < 1.0)) {
     throw CLI::ValidationError("--neck-fraction",
-                               fmt::format("{}: must be in (0, 1)", neck_fraction));
+                               fmt::format("{}: must be in (0, 1)", f.neck_fraction));
   }
   if (o.neck_fraction && !o.cut_plane.empty()) {
     throw CLI::ValidationError("--neck-fraction, --cut-plane", "give one: where to cut the head");
@@ -217,9 +222,9 @@ void run_fuse(const FuseOptions& o) {
   if (o.mask.empty() != o.mask_out.empty()) {
     throw CLI::ValidationError("--mask, --mask-out", "give both or neither");
   }
-  const bool head_frame_cut = o.cut_plane == "head-frame";
-  std::optional<core::Plane> given;
-  if (!o.cut_plane.empty() && !head_frame_cut) given = parse_plane("--cut-plane", o.cut_plane);
+  if (!o.cut_plane.empty() && o.cut_plane != "head-frame") {
+    f.given = parse_plane("--cut-plane", o.cut_plane);
+  }
   if (o.band_width == 0.0 && o.band_rings < 1) {
     throw CLI::ValidationError("--band-rings", "must be at least 1");
   }
@@ -229,14 +234,28 @@ void run_fuse(const FuseOptions& o) {
                                                    std::to_string(kMaxBandRings));
   }
   if (!(o.band_width >= 0.0)) throw CLI::ValidationError("--band-width", "must be at least 0");
-  const config::LengthUnit units = *config::parse_length_unit(o.units);
-  const config::Axis up = *config::parse_axis(o.up);
-  const config::Axis front = *config::parse_axis(o.front);
-  if (up.index == front.index) {
+  f.units = *config::parse_length_unit(o.units);
+  f.up = *config::parse_axis(o.up);
+  f.front = *config::parse_axis(o.front);
+  if (f.up.index == f.front.index) {
     throw CLI::ValidationError(
         "--front", "\"" + o.front + "\": must be on another axis than --up \"" + o.up + "\"");
   }
-  const core::LoadedTemplate body = core::load_template(config::load_body_template(o.tpl));
+  return f;
+}
+
+void run_fuse(const FuseOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const std::vector<OutputFile> outputs = {{"OUT", o.output, mesh_extensions()},
+                                           {"--mask-out", o.mask_out, kTomlExtension},
+                                           {"--report", o.report, kJsonExtension}};
+  check_outputs({o.head, o.tpl, o.mask}, outputs);
+  const FuseFlags flags = check_fuse_flags(o);
+  // The template's own files (its body mesh, its rig's head) are inputs too.
+  const config::BodyTemplate tpl = config::load_body_template(o.tpl);
+  check_outputs({tpl.mesh_path, tpl.rig ? tpl.rig->head_path : std::filesystem::path()}, outputs);
+  const core::LoadedTemplate body = core::load_template(tpl);
   core::AttributedMesh read = core::read_attributed_mesh(o.head);  // a head's skin is not used
   core::TriMesh head = std::move(read.mesh);
   // The mask's regions as per-vertex weights of HEAD as read, before anything moves it.
@@ -255,7 +274,7 @@ void run_fuse(const FuseOptions& o) {
     }
     in_flags = region_flags(head, mask, false);
   }
-  Eigen::Affine3d to_out = core::to_booth_frame(head, up, front, units);
+  Eigen::Affine3d to_out = core::to_booth_frame(head, flags.up, flags.front, flags.units);
   if (o.height > 0.0) {
     // Scale to a chin-to-crown height along +Y (as booth synth --height), for heads that are
     // not in real units, such as a sculpture's scan.
@@ -268,7 +287,7 @@ void run_fuse(const FuseOptions& o) {
   }
 
   const core::TriMesh converted = o.mask.empty() ? core::TriMesh{} : head;
-  core::AvatarParams params = avatar_params(o, head, given, to_out, neck_fraction);
+  core::AvatarParams params = avatar_params(o, head, flags.given, to_out, flags.neck_fraction);
   if (!o.mask.empty()) {
     // Before the alignment moves the head: the flags are found by position.
     params.head_flags = [&](const core::TriMesh& prepared) {
@@ -320,7 +339,8 @@ void run_fuse(const FuseOptions& o) {
         {"fallback", r.fallback},
         {"rim_angle_deg", r.rim_angle_deg},
         {"input_rim_angle_deg", r.input_rim_angle_deg},
-        {"cut", o.cut_plane.empty() ? fmt::format("neck-fraction {}", neck_fraction) : o.cut_plane},
+        {"cut",
+         o.cut_plane.empty() ? fmt::format("neck-fraction {}", flags.neck_fraction) : o.cut_plane},
         {"mask", o.mask.string()},
         {"mask_out", o.mask_out.string()},
         {"masked_vertices", masked},

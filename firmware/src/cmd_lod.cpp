@@ -154,14 +154,25 @@ std::optional<core::TemplateRigging> load_rig(const std::string& rig_path) {
   return std::move(tpl.rig);
 }
 
-// The mesh and, with a rig, the skin from the mesh's PLY, checked against the rig's skeleton.
-// The mesh with its colours when it has them and, with --rig, its skin (a MeshIoError naming what
-// is missing when it has none).
+// The mesh with its colours when it has them and, with --rig, its skin, checked against the
+// rig's skeleton (a MeshIoError naming what is missing when it has none). A PLY that carries a
+// skin without --rig is refused: its levels would silently lose the skeleton.
 core::AttributedMesh read_lod_mesh(const std::string& path,
                                    const std::optional<core::TemplateRigging>& rig) {
-  if (!rig) {
+  if (!rig && core::format_from_path(path) != core::MeshFormat::kPly) {
     core::ColouredMesh coloured = core::read_coloured_mesh(path);
     return {std::move(coloured.mesh), {}, std::move(coloured.colours)};
+  }
+  if (!rig) {
+    core::AttributedMesh a = core::read_attributed_mesh(path);
+    if (!a.skin.empty()) {
+      throw booth::InputError(path +
+                              ": carries skin weights (joint0..3, weight0..3) but no --rig was "
+                              "given: pass --rig with the body template it was fused onto (e.g. "
+                              "config/bodies/female/female.toml), or the set would have no "
+                              "skeleton");
+    }
+    return {std::move(a.mesh), {}, std::move(a.colours)};
   }
   core::AttributedMesh a = core::read_attributed_mesh(path);
   if (a.skin.empty()) (void)core::read_skinned_mesh(path);  // throws, naming the property missing
@@ -331,6 +342,10 @@ int run_lod(const LodOptions& o) {
   LodTimes t;
   t.start = Clock::now();
   check_outputs({o.in, o.ladder, o.mask, o.rig}, {{"--report", o.report, kJsonExtension}});
+  check_output_folder({o.in, o.ladder, o.mask, o.rig}, "OUTDIR", o.out);
+  if (!o.library.empty()) {
+    check_output_folder({o.in, o.ladder, o.mask, o.rig, o.out}, "--library", o.library);
+  }
   // Everything is validated before any work: ladder, mask, formats, id.
   const LodInputs in = load_lod_inputs(o);
   if (!check_set_id(o.out, in.set_id)) return kExitUsage;

@@ -67,7 +67,58 @@ void check_destination(const OutputFile& out) {
   }
 }
 
+// The absolute path with symbolic links and dot components resolved as far as it exists.
+fs::path resolved(const fs::path& p) {
+  std::error_code ec;
+  fs::path r = fs::weakly_canonical(fs::absolute(p), ec);
+  return ec ? fs::absolute(p).lexically_normal() : r;
+}
+
+// `path` is `folder` or lies below it.
+bool within(const fs::path& path, const fs::path& folder) {
+  const fs::path p = resolved(path), f = resolved(folder);
+  auto pi = p.begin();
+  for (auto fi = f.begin(); fi != f.end(); ++fi, ++pi) {
+    if (fi->empty()) continue;  // a trailing separator's empty last component
+    if (pi == p.end() || *pi != *fi) return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+void check_output_folder(const std::vector<fs::path>& inputs, const std::string& flag,
+                         const fs::path& folder) {
+  const OutputFile out{flag, folder, {}};
+  std::error_code ec;
+  const fs::file_status st = fs::status(folder, ec);
+  if (!ec && st.type() != fs::file_type::not_found && st.type() != fs::file_type::directory) {
+    refuse(out, "exists and is not a folder");
+  }
+  fs::path existing = fs::absolute(folder).lexically_normal();
+  while (!fs::exists(existing, ec) && existing.has_relative_path())
+    existing = existing.parent_path();
+  if (!fs::is_directory(existing, ec)) refuse(out, existing.string() + " is not a folder");
+  if (::access(existing.c_str(), W_OK) != 0) {
+    refuse(out, "cannot write in " + existing.string() + ": " + std::strerror(errno));
+  }
+  for (const fs::path& in : inputs) {
+    if (!in.empty() && within(in, folder)) {
+      refuse(out, "holds " + in.string() +
+                      ", an input of the command, which its files could replace: write into "
+                      "another folder");
+    }
+  }
+}
+
+void check_outside(const fs::path& folder, const std::string& what,
+                   const std::vector<OutputFile>& outputs) {
+  for (const OutputFile& out : outputs) {
+    if (!out.path.empty() && within(out.path, folder)) {
+      refuse(out, "lies inside " + what + " " + folder.string() + ", which the command reads");
+    }
+  }
+}
 
 std::vector<std::string> mesh_extensions() {
   return {".ply", ".obj"};

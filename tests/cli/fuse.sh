@@ -115,6 +115,14 @@ grep -q "rig: rig.game_engine, 53 joints, four weights on every vertex" "$tmp/ri
 grep -q "rig: none (the body template has no \[rig\]): a static avatar" "$tmp/static.txt" ||
   fail "the static fusion does not say it is static: $(cat "$tmp/static.txt")"
 "$booth" lod "$tmp/rigged.ply" "$tmp/rigset" --rig "$female" > /dev/null
+# Without --rig a skinned PLY is refused: its set would have no skeleton (it was written static).
+set +e
+"$booth" lod "$tmp/rigged.ply" "$tmp/norig-set" > /dev/null 2> "$tmp/err.txt"
+rc=$?
+set -e
+[ "$rc" -eq 3 ] && grep -q "rigged.ply: carries skin weights (joint0..3, weight0..3) but no --rig" "$tmp/err.txt" ||
+  fail "lod of a skinned mesh without --rig: exit $rc: $(cat "$tmp/err.txt")"
+[ ! -e "$tmp/norig-set" ] || fail "the refused lod wrote its set"
 # booth clean and booth simplify keep a skinned PLY's skin: the result still makes a rigged set.
 "$booth" clean "$tmp/rigged.ply" "$tmp/rigged-clean.ply" > /dev/null
 "$booth" simplify "$tmp/rigged-clean.ply" "$tmp/rigged-small.ply" --faces 8000 \

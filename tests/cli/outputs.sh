@@ -7,6 +7,7 @@
 set -euo pipefail
 booth=$1
 data=$2
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 source "$(dirname "${BASH_SOURCE[0]}")/../support/cli.sh"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -16,6 +17,13 @@ cp "$head_mesh" "$tmp/head.ply"
 sum=$(sha256sum "$tmp/head.ply")
 mkfifo "$tmp/fifo.oni"
 mkdir "$tmp/folder.ply"
+# Fixtures with the bundled head's time, older than head.ply: the last check below finds every
+# file a refused command wrote as newer than head.ply.
+mkdir "$tmp/set" "$tmp/body" "$tmp/lib"
+cp "$head_mesh" "$tmp/set/lod0.ply"
+cp "$root/config/bodies/makehuman/makehuman.toml" "$root/config/bodies/makehuman/makehuman.ply" \
+  "$tmp/body/"
+touch -r "$head_mesh" "$tmp/set/lod0.ply" "$tmp/body/makehuman.toml" "$tmp/body/makehuman.ply"
 
 # refused CMD... -- REASON: exit 3 and the message names the reason; the input is untouched.
 refused() {
@@ -55,5 +63,19 @@ refused "$booth" reconstruct "$tmp/fifo.oni" "$tmp/head.ply" --ground-truth-mesh
   "OUT $tmp/head.ply: is an input of the command"
 refused "$booth" fuse "$tmp/head.ply" "$data/makehuman-body.obj" "$tmp/f.ply" --report "$tmp/f.ply" \
   "--report $tmp/f.ply: the extension '.ply': must be .json"
+# Folders written into: lod's OUTDIR holding its input (--formats ply wrote lod0.ply over it),
+# a library holding the set, an OUTDIR that is a file; fuse over its template's own body mesh;
+# crowd's report inside the set it reads, not .json, and frames into a file.
+refused "$booth" lod "$tmp/set/lod0.ply" "$tmp/set" --formats ply \
+  "OUTDIR $tmp/set: holds $tmp/set/lod0.ply, an input of the command"
+refused "$booth" lod "$tmp/head.ply" "$tmp/lib/s" --library "$tmp/lib" "--library $tmp/lib: holds $tmp/lib/s"
+refused "$booth" lod "$tmp/head.ply" "$tmp/head.ply" "OUTDIR $tmp/head.ply: exists and is not a folder"
+refused "$booth" fuse "$tmp/head.ply" "$tmp/body/makehuman.toml" "$tmp/body/makehuman.ply" \
+  "OUT $tmp/body/makehuman.ply: is an input of the command"
+refused "$booth" crowd "$tmp/set" --report "$tmp/set/manifest.json" \
+  "--report $tmp/set/manifest.json: lies inside SET $tmp/set"
+refused "$booth" crowd "$tmp/set" --report "$tmp/r.txt" "--report $tmp/r.txt: the extension '.txt'"
+refused "$booth" crowd "$tmp/set" --out "$tmp/head.ply" "--out $tmp/head.ply/lod: $tmp/head.ply is not a folder"
+refused "$booth" crowd "$tmp/set" --out "$tmp/set/frames" "--out $tmp/set/frames: lies inside SET"
 [[ -z $(find "$tmp" -newer "$tmp/head.ply" -type f) ]] || fail "a refused command wrote a file"
 echo "outputs: every refused output named, nothing written"
