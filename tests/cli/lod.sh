@@ -115,6 +115,27 @@ set -e
 grep -q "badlib/index.json: read index: not JSON" "$tmp/err.txt" \
   || fail "garbage index: $(cat "$tmp/err.txt")"
 
+# A mesh the simplifier would refuse (an edge of three faces) is refused before any level: it
+# made a set of out-of-order levels, exit 5.
+cat > "$tmp/fin.off" <<'MESH'
+OFF
+5 3 0
+0 0 0
+1 0 0
+0.5 1 0
+0.5 -1 0
+0.5 0 1
+3 0 1 2
+3 1 0 3
+3 0 1 4
+MESH
+set +e
+"$booth" lod "$tmp/fin.off" "$tmp/fin" 2> "$tmp/err.txt"; rc=$?
+set -e
+[ "$rc" -eq 3 ] && grep -q "lod: the mesh is not a clean surface (.*non-manifold" "$tmp/err.txt" ||
+  fail "a non-manifold mesh: exit $rc: $(cat "$tmp/err.txt")"
+[ ! -e "$tmp/fin" ] || fail "a set was written for a non-manifold mesh"
+
 # Last, the Khronos glTF-Validator over every .glb written: zero errors.
 gltf_validate_or_skip "$npm_dir" 7 "$set"/*.glb "$tmp/a/small"/*.glb
 echo "ok"

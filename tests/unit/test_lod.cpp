@@ -516,6 +516,34 @@ TEST(Lod, RefusesBadInput) {
   }
 }
 
+// A mesh the simplifier refuses is refused before the first level, even where no level needs a
+// collapse (it made a set whose levels were out of order).
+TEST(Lod, RefusesAMeshTheSimplifierWouldRefuse) {
+  core::TriMesh fin;  // three faces on one edge
+  fin.positions = {{0, 0, 0}, {1, 0, 0}, {0.5f, 1, 0}, {0.5f, -1, 0}, {0.5f, 0, 1}};
+  fin.faces = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  try {
+    (void)core::build_lod_set(fin, config::default_ladder());
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("lod: the mesh is not a clean surface"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("1 non-manifold edge"), std::string::npos) << e.what();
+  }
+  core::TriMesh flat;  // a face of no area
+  flat.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  flat.faces = {{0, 1, 2}};
+  EXPECT_THROW((void)core::build_lod_set(flat, config::default_ladder()), std::invalid_argument);
+  core::TriMesh dangling = test::icosphere(1);
+  dangling.faces[0][0] = 999;
+  try {
+    (void)core::build_lod_set(dangling, config::default_ladder());
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "lod: face 0 references vertex 999, but the mesh has 42 vertices");
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The library.
 

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "booth/core/masks.hpp"
+#include "booth/core/topology.hpp"
 
 namespace booth::core {
 namespace {
@@ -160,6 +161,34 @@ void bake_level_textures(const TriMesh& input, const TriangleBvh& input_bvh,
   }
 }
 
+// The input as the simplifier takes it (simplify.hpp), checked before the first level: a level
+// that needs no collapse would otherwise carry a mesh that no coarser level can be made from.
+void check_input_surface(const TriMesh& input) {
+  const std::size_t nv = input.positions.size();
+  for (std::size_t f = 0; f < input.faces.size(); ++f) {
+    for (const std::uint32_t v : input.faces[f]) {
+      if (v >= nv) {
+        throw std::invalid_argument("lod: face " + std::to_string(f) + " references vertex " +
+                                    std::to_string(v) + ", but the mesh has " + std::to_string(nv) +
+                                    " vertices");
+      }
+    }
+  }
+  const TopologyReport t = check_topology(input);
+  const bool repeats_vertex =
+      std::any_of(input.faces.begin(), input.faces.end(),
+                  [](const Face& f) { return f[0] == f[1] || f[1] == f[2] || f[0] == f[2]; });
+  if (t.non_manifold_edges > 0 || t.non_manifold_vertices > 0 || t.duplicate_faces > 0 ||
+      t.inconsistent_edges > 0 || repeats_vertex) {
+    throw std::invalid_argument("lod: the mesh is not a clean surface (" + t.summary() +
+                                "): repair it first (`booth clean`)");
+  }
+  const double area = surface_area(input);
+  if (!(area > 0.0) || !std::isfinite(area)) {
+    throw std::invalid_argument("lod: the mesh has zero or non-finite surface area");
+  }
+}
+
 }  // namespace
 
 LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
@@ -167,6 +196,7 @@ LodSet build_lod_set(const TriMesh& input, const config::LodLadder& ladder,
   const auto t_start = Clock::now();
   if (ladder.levels.empty()) throw std::invalid_argument("lod: the ladder has no levels");
   if (input.faces.empty()) throw std::invalid_argument("lod: the mesh has no faces");
+  check_input_surface(input);
   const std::size_t nv = input.positions.size();
   if (!params.preserve.empty() && params.preserve.size() != nv) {
     throw std::invalid_argument("lod: " + std::to_string(params.preserve.size()) +
