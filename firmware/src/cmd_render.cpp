@@ -34,15 +34,18 @@ struct RenderCommandOptions {
   std::size_t level = 0;
 };
 
-// "640x480" -> (640, 480); nullopt for anything else.
-std::optional<std::pair<int, int>> parse_size(const std::string& s) {
+// "640x480" -> (640, 480); a CLI::ValidationError naming --size for anything else, or for a
+// size the renderer does not take.
+std::pair<int, int> parse_size(const std::string& s) {
   int w = 0, h = 0;
   char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 ||
-      w > ui::kMaxImageSide || h > ui::kMaxImageSide) {
-    return std::nullopt;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x') {
+    throw CLI::ValidationError("--size " + s, "expected WxH, e.g. 640x480");
   }
-  return std::pair{w, h};
+  if (const std::string why = ui::render_size_problem(w, h); !why.empty()) {
+    throw CLI::ValidationError("--size " + s, why);
+  }
+  return {w, h};
 }
 
 core::TriMesh read_any_mesh(const fs::path& path) {
@@ -62,14 +65,7 @@ int run_render(const RenderCommandOptions& o) {
   const bool is_set = fs::is_directory(o.input);
   const std::string view = !o.view.empty() ? o.view : is_set ? "sheet" : "three-quarter";
   std::optional<std::pair<int, int>> size;
-  if (!o.size.empty()) {
-    size = parse_size(o.size);
-    if (!size) {
-      spdlog::error("--size {}: expected WxH, each 1..{} pixels, e.g. 640x480", o.size,
-                    ui::kMaxImageSide);
-      return kExitUsage;
-    }
-  }
+  if (!o.size.empty()) size = parse_size(o.size);
   // Inputs first, then the display: a bad file is reported as such even without EGL.
   std::optional<ui::LoadedSet> set;
   core::TriMesh mesh;

@@ -68,6 +68,11 @@ grep -q "sheet of $tmp/body-1 (3 levels)" "$tmp/out.txt" || fail "the sheet is n
 set +e
 "$booth" render "$data/makehuman-body.obj" "$tmp/x.png" --size 0x10 2> "$tmp/err.txt"
 [ $? -eq 2 ] && grep -q -- "--size 0x10" "$tmp/err.txt" || fail "--size 0x10 was not refused"
+# A size every side of which is allowed, but whose framebuffers the driver would refuse (it was
+# exit 6, "the multisampled framebuffer is incomplete", after the mesh was read).
+"$booth" render "$data/makehuman-body.obj" "$tmp/x.png" --size 16384x16384 2> "$tmp/err.txt"
+[ $? -eq 2 ] && grep -q -- "--size 16384x16384: 268435456 pixels, more than the 33554432" "$tmp/err.txt" ||
+  fail "--size 16384x16384 was not refused: $(cat "$tmp/err.txt")"
 "$booth" render "$data/makehuman-body.obj" "$tmp/x.png" --view top 2> /dev/null
 [ $? -eq 2 ] || fail "--view top was not refused"
 "$booth" render "$tmp/body-1" "$tmp/x.png" --level 7 --view front 2> "$tmp/err.txt"

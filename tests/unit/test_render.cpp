@@ -222,6 +222,19 @@ TEST_F(Render, RejectsBadInput) {
   EXPECT_THROW((void)renderer().render(flat, small(View::kFront)), std::invalid_argument);
 }
 
+// The sizes a render target may have: each side 1..16384 and 2^25 pixels in all (16384x16384
+// passed the side check and failed in the driver as "framebuffer incomplete").
+TEST(RenderSize, SidesAndPixelsAreBounded) {
+  EXPECT_EQ(booth::ui::render_size_problem(640, 480), "");
+  EXPECT_EQ(booth::ui::render_size_problem(8192, 4096), "");
+  EXPECT_EQ(booth::ui::render_size_problem(1, 16384), "");
+  EXPECT_EQ(booth::ui::render_size_problem(0, 10), "each side must be 1..16384");
+  EXPECT_EQ(booth::ui::render_size_problem(16385, 1), "each side must be 1..16384");
+  EXPECT_EQ(booth::ui::render_size_problem(16384, 16384),
+            "268435456 pixels, more than the 33554432 a render target may have (its 4x "
+            "multisampled buffers take 32 bytes a pixel)");
+}
+
 // A three-level set with round numbers, so the sheet's captions are known: icospheres of 1,280,
 // 320 and 80 faces (radius 0.15 m, on a 1.2 m tall box so the cells are portrait).
 struct SmallSet {

@@ -313,12 +313,15 @@ Target make_target(int width, int height) {
                             t.ms_colour.get());
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t.ms_depth.get());
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    throw RenderError("render: the multisampled framebuffer is incomplete");
+    throw RenderError("the driver refused a " + std::to_string(width) + "x" +
+                      std::to_string(height) + " framebuffer with " + std::to_string(kSamples) +
+                      "x multisampling (too little memory for it?): render a smaller image");
   }
   glBindFramebuffer(GL_FRAMEBUFFER, t.fbo.get());
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t.colour.get());
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    throw RenderError("render: the resolve framebuffer is incomplete");
+    throw RenderError("the driver refused a " + std::to_string(width) + "x" +
+                      std::to_string(height) + " resolve framebuffer: render a smaller image");
   }
   gl::check("render: make the framebuffers");
   return t;
@@ -700,11 +703,22 @@ void Renderer::release_mesh(MeshId id) {
   });
 }
 
-SceneStats Renderer::draw_scene(const Scene& scene, int width, int height, Image* out) {
+std::string render_size_problem(int width, int height) {
   if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide) {
+    return "each side must be 1.." + std::to_string(kMaxImageSide);
+  }
+  const long long pixels = static_cast<long long>(width) * height;
+  if (pixels > kMaxRenderPixels) {
+    return std::to_string(pixels) + " pixels, more than the " + std::to_string(kMaxRenderPixels) +
+           " a render target may have (its 4x multisampled buffers take 32 bytes a pixel)";
+  }
+  return {};
+}
+
+SceneStats Renderer::draw_scene(const Scene& scene, int width, int height, Image* out) {
+  if (const std::string why = render_size_problem(width, height); !why.empty()) {
     throw std::invalid_argument("draw scene: size " + std::to_string(width) + "x" +
-                                std::to_string(height) + ": each side must be 1.." +
-                                std::to_string(kMaxImageSide));
+                                std::to_string(height) + ": " + why);
   }
   return impl_->thread.run([&] { return impl_->state->draw_scene(scene, width, height, out); });
 }
@@ -715,11 +729,9 @@ const std::string& Renderer::description() const {
 
 Image Renderer::render(const core::TriMesh& mesh, const RenderOptions& options) {
   if (mesh.faces.empty()) throw std::invalid_argument("render: the mesh has no faces");
-  if (options.width < 1 || options.height < 1 || options.width > kMaxImageSide ||
-      options.height > kMaxImageSide) {
+  if (const std::string why = render_size_problem(options.width, options.height); !why.empty()) {
     throw std::invalid_argument("render: size " + std::to_string(options.width) + "x" +
-                                std::to_string(options.height) + ": each side must be 1.." +
-                                std::to_string(kMaxImageSide));
+                                std::to_string(options.height) + ": " + why);
   }
   for (const core::Face& f : mesh.faces) {
     for (const std::uint32_t v : f) {

@@ -58,8 +58,17 @@ inline constexpr View kAllViews[] = {View::kFront, View::kThreeQuarter, View::kS
 [[nodiscard]] std::string_view view_name(View view);  // "front", "three-quarter", "side"
 [[nodiscard]] std::optional<View> parse_view(std::string_view name);
 
+// The most pixels (width x height) one render target may have: its 4x multisampled colour and
+// depth take 32 bytes a pixel, so 2^25 pixels (8192x4096) are 1 GiB of framebuffers. A side is
+// also at most kMaxImageSide.
+inline constexpr long long kMaxRenderPixels = 1LL << 25;
+
+// The reason a width x height render target is refused ("each side must be 1..16384", "...
+// pixels, more than ..."), or empty when it is one the renderer takes.
+[[nodiscard]] std::string render_size_problem(int width, int height);
+
 struct RenderOptions {
-  int width = 320;  // pixels, 1..kMaxImageSide
+  int width = 320;  // pixels, 1..kMaxImageSide, at most kMaxRenderPixels in all
   int height = 240;
   View view = View::kThreeQuarter;
   std::optional<core::Aabb> frame;  // the box the camera fits; default: the mesh's bounding box
