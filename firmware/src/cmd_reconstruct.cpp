@@ -396,7 +396,7 @@ void add_reconstruct_command(CLI::App& app) {
       "frame, metres (the frame of `booth synth --ground-truth`). Settings: boothd's [recon]\n"
       "section (--config, --set), then the flags.");
   cmd->add_option("IN", o->in, "depth recording (.oni)")->required();
-  cmd->add_option("OUT", o->out, "mesh to write (.ply, .obj, .off)")->required();
+  cmd->add_option("OUT", o->out, "mesh to write (.ply, .obj)")->required();
   cmd->add_option("--report", o->report, "write a JSON report here");
   cmd->add_flag("--no-colour", o->no_colour,
                 "do not fuse the recording's colour stream (the mesh is grey)");

@@ -98,8 +98,8 @@ TEST(BoundaryLoops, PinchIsAnError) {
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(),
-                 "boundary_loops: vertex 0 starts two boundary edges (a pinch: a non-manifold "
-                 "vertex; repair() splits it)");
+                 "the mesh's boundary: vertex 0 starts two boundary edges (a pinch: a "
+                 "non-manifold vertex; `booth clean` splits it)");
   }
 }
 

@@ -688,17 +688,18 @@ std::vector<BoundaryLoop> boundary_loops(const TriMesh& mesh) {
       const std::uint32_t b = to[i];
       for (std::size_t j = start[a]; j < i; ++j) {
         if (to[j] == b) {
-          throw std::invalid_argument("boundary_loops: edge " + std::to_string(a) + " -> " +
+          throw std::invalid_argument("the mesh's boundary: edge " + std::to_string(a) + " -> " +
                                       std::to_string(b) +
                                       " is used by two faces in the same direction (a "
-                                      "non-manifold or inconsistently oriented edge)");
+                                      "non-manifold or inconsistently oriented edge; "
+                                      "`booth clean` repairs it)");
         }
       }
       if (has(b, a)) continue;
       if (rim_next[a] != kNone) {
-        throw std::invalid_argument("boundary_loops: vertex " + std::to_string(a) +
+        throw std::invalid_argument("the mesh's boundary: vertex " + std::to_string(a) +
                                     " starts two boundary edges (a pinch: a non-manifold vertex; "
-                                    "repair() splits it)");
+                                    "`booth clean` splits it)");
       }
       rim_next[a] = b;
     }

@@ -280,7 +280,7 @@ void Simplifier::build() {
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
       throw std::invalid_argument(
           "simplify: face " + std::to_string(f) +
-          " is degenerate (repeats a vertex); repair it first (`booth clean`, core::repair)");
+          " is degenerate (repeats a vertex); repair it first (`booth clean`)");
     }
     refresh_face(static_cast<std::uint32_t>(f));
     area_sum += 0.5 * fg_[f].a2;
@@ -318,7 +318,7 @@ void Simplifier::build() {
       throw std::invalid_argument("simplify: edge (" + std::to_string(a) + ", " +
                                   std::to_string(b) +
                                   ") has more than two faces or inconsistently oriented faces; "
-                                  "repair it first (`booth clean`, core::repair)");
+                                  "repair it first (`booth clean`)");
     }
     twin_[h] = found;
   }
@@ -327,7 +327,7 @@ void Simplifier::build() {
     if (t0 != kNone && t1 != kNone && t0 / 3 == t1 / 3) {
       throw std::invalid_argument("simplify: face " + std::to_string(f) +
                                   " has a duplicate (the same three vertices); repair it first "
-                                  "(`booth clean`, core::repair)");
+                                  "(`booth clean`)");
     }
   }
 
@@ -349,7 +349,7 @@ void Simplifier::build() {
     if (borders > 1 || walked != start[v + 1] - start[v]) {
       throw std::invalid_argument("simplify: vertex " + std::to_string(v) +
                                   " is non-manifold (its faces form more than one fan); repair "
-                                  "it first (`booth clean`, core::repair)");
+                                  "it first (`booth clean`)");
     }
   }
   changed_.assign(nv, 0);
