@@ -44,10 +44,12 @@ void check_crowd_outputs(const CrowdCommandOptions& o) {
   check_outputs({}, report);
   const std::vector<std::filesystem::path> inputs(o.sets.begin(), o.sets.end());
   for (const std::string& dir : o.sets) {
-    check_outside(dir, "SET", report);
-    check_outside(dir, "SET", {{"--out", o.out, {}}});
+    check_outside(dir, "SET", "which the command reads", report);
+    check_outside(dir, "SET", "which the command reads", {{"--out", o.out, {}}});
   }
   if (o.out.empty()) return;
+  check_output_folder({}, "--out", o.out);
+  // The frames go into DIR/lod/ and DIR/fine/: a set there would be written over.
   for (const char* run : {"lod", "fine"}) {
     check_output_folder(inputs, "--out", std::filesystem::path(o.out) / run);
   }

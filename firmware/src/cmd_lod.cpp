@@ -134,6 +134,18 @@ LodInputs load_lod_inputs(const LodOptions& o) {
   return in;
 }
 
+// --library: a folder (or none yet) where the set's copy, <library>/<set id>/, holds no input and
+// is not OUTDIR's own folder, and the report is not the library's index.
+void check_library_target(const LodOptions& o, const std::string& set_id,
+                          const std::vector<OutputFile>& report) {
+  check_output_folder({}, "--library", o.library);
+  const fs::path place = fs::path(o.library) / set_id;
+  check_outside(place, "the set's place in --library", "where the set is copied",
+                {{"OUTDIR", o.out, {}}});
+  check_output_folder({o.in, o.ladder, o.mask, o.rig}, "--library", place);
+  check_outputs({fs::path(o.library) / "index.json"}, report);
+}
+
 // False, said, when the set id is not one a library takes.
 bool check_set_id(const std::string& out, const std::string& set_id) {
   if (core::valid_set_id(set_id)) return true;
@@ -341,14 +353,14 @@ int lod_verdict(const std::string& input, const core::LodSet& set, bool stopped_
 int run_lod(const LodOptions& o) {
   LodTimes t;
   t.start = Clock::now();
-  check_outputs({o.in, o.ladder, o.mask, o.rig}, {{"--report", o.report, kJsonExtension}});
+  const std::vector<OutputFile> report{{"--report", o.report, kJsonExtension}};
+  check_outputs({o.in, o.ladder, o.mask, o.rig}, report);
   check_output_folder({o.in, o.ladder, o.mask, o.rig}, "OUTDIR", o.out);
-  if (!o.library.empty()) {
-    check_output_folder({o.in, o.ladder, o.mask, o.rig, o.out}, "--library", o.library);
-  }
+  check_outside(o.out, "OUTDIR", "where the set's own files go", report);
   // Everything is validated before any work: ladder, mask, formats, id.
   const LodInputs in = load_lod_inputs(o);
   if (!check_set_id(o.out, in.set_id)) return kExitUsage;
+  if (!o.library.empty()) check_library_target(o, in.set_id, report);
 
   // --rig: the skeleton of the template the mesh was fused onto, the skin from the mesh's PLY.
   const std::optional<core::TemplateRigging> rig = load_rig(o.rig);

@@ -67,22 +67,21 @@ void check_destination(const OutputFile& out) {
   }
 }
 
-// The absolute path with symbolic links and dot components resolved as far as it exists.
+// The absolute path with symbolic links and dot components resolved as far as it exists, without
+// a trailing separator.
 fs::path resolved(const fs::path& p) {
   std::error_code ec;
   fs::path r = fs::weakly_canonical(fs::absolute(p), ec);
-  return ec ? fs::absolute(p).lexically_normal() : r;
+  if (ec) r = fs::absolute(p).lexically_normal();
+  while (!r.has_filename() && r.has_relative_path()) r = r.parent_path();
+  return r;
 }
 
 // `path` is `folder` or lies below it.
 bool within(const fs::path& path, const fs::path& folder) {
   const fs::path p = resolved(path), f = resolved(folder);
-  auto pi = p.begin();
-  for (auto fi = f.begin(); fi != f.end(); ++fi, ++pi) {
-    if (fi->empty()) continue;  // a trailing separator's empty last component
-    if (pi == p.end() || *pi != *fi) return false;
-  }
-  return true;
+  const auto [fi, pi] = std::mismatch(f.begin(), f.end(), p.begin(), p.end());
+  return fi == f.end();
 }
 
 }  // namespace
@@ -90,14 +89,20 @@ bool within(const fs::path& path, const fs::path& folder) {
 void check_output_folder(const std::vector<fs::path>& inputs, const std::string& flag,
                          const fs::path& folder) {
   const OutputFile out{flag, folder, {}};
+  if (folder.empty()) throw OutputError(flag + ": empty: name a folder");
   std::error_code ec;
+  const fs::file_status link = fs::symlink_status(folder, ec);
   const fs::file_status st = fs::status(folder, ec);
-  if (!ec && st.type() != fs::file_type::not_found && st.type() != fs::file_type::directory) {
+  if (link.type() == fs::file_type::symlink && st.type() == fs::file_type::not_found) {
+    refuse(out, "is a link to nothing");
+  }
+  if (st.type() != fs::file_type::not_found && st.type() != fs::file_type::directory) {
     refuse(out, "exists and is not a folder");
   }
   fs::path existing = fs::absolute(folder).lexically_normal();
-  while (!fs::exists(existing, ec) && existing.has_relative_path())
+  while (!fs::exists(existing, ec) && existing.has_relative_path()) {
     existing = existing.parent_path();
+  }
   if (!fs::is_directory(existing, ec)) refuse(out, existing.string() + " is not a folder");
   if (::access(existing.c_str(), W_OK) != 0) {
     refuse(out, "cannot write in " + existing.string() + ": " + std::strerror(errno));
@@ -105,17 +110,16 @@ void check_output_folder(const std::vector<fs::path>& inputs, const std::string&
   for (const fs::path& in : inputs) {
     if (!in.empty() && within(in, folder)) {
       refuse(out, "holds " + in.string() +
-                      ", an input of the command, which its files could replace: write into "
-                      "another folder");
+                      ", an input of the command: its files go into a folder of their own");
     }
   }
 }
 
-void check_outside(const fs::path& folder, const std::string& what,
+void check_outside(const fs::path& folder, const std::string& what, const std::string& why,
                    const std::vector<OutputFile>& outputs) {
   for (const OutputFile& out : outputs) {
     if (!out.path.empty() && within(out.path, folder)) {
-      refuse(out, "lies inside " + what + " " + folder.string() + ", which the command reads");
+      refuse(out, "lies inside " + what + " " + folder.string() + ", " + why);
     }
   }
 }

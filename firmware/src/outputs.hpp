@@ -38,18 +38,18 @@ inline const std::vector<std::string> kTomlExtension{".toml"};
 void check_outputs(const std::vector<std::filesystem::path>& inputs,
                    const std::vector<OutputFile>& outputs);
 
-// A folder the command writes its files into (`booth lod`'s OUTDIR, `--library`, `booth crowd
-// --out`): refused, as "<flag> <folder>: <reason>", when it exists and is not a folder, when the
-// nearest folder of its path that exists is not one or cannot be written in, or when one of
-// `inputs` (empty paths ignored) is the folder or lies inside it, where the command's files
-// would replace it.
+// A folder the command writes its files into (`booth lod`'s OUTDIR, `booth crowd --out`):
+// refused, as "<flag> <folder>: <reason>", when it is empty, a link to nothing, exists and is not
+// a folder, when the nearest folder of its path that exists is not one or cannot be written in,
+// or when one of `inputs` (empty paths ignored) is the folder or lies inside it.
 void check_output_folder(const std::vector<std::filesystem::path>& inputs, const std::string& flag,
                          const std::filesystem::path& folder);
 
-// Throws OutputError for the first of `outputs` that lies inside `folder` (one the command reads,
-// such as a LOD set; `what` names it, e.g. "SET"), where writing it would change the input.
+// Throws OutputError, "<flag> <path>: lies inside <what> <folder>, <why>", for the first of
+// `outputs` that lies inside `folder`: a set the command reads ("SET", "which the command
+// reads"), or one it writes whole ("OUTDIR", "where the set's own files go").
 void check_outside(const std::filesystem::path& folder, const std::string& what,
-                   const std::vector<OutputFile>& outputs);
+                   const std::string& why, const std::vector<OutputFile>& outputs);
 
 // Warns (as `tool`) when `source` carried a skin or colours that `kept` says `output` does not
 // hold (it is not a PLY).

@@ -68,14 +68,22 @@ refused "$booth" fuse "$tmp/head.ply" "$data/makehuman-body.obj" "$tmp/f.ply" --
 # crowd's report inside the set it reads, not .json, and frames into a file.
 refused "$booth" lod "$tmp/set/lod0.ply" "$tmp/set" --formats ply \
   "OUTDIR $tmp/set: holds $tmp/set/lod0.ply, an input of the command"
-refused "$booth" lod "$tmp/head.ply" "$tmp/lib/s" --library "$tmp/lib" "--library $tmp/lib: holds $tmp/lib/s"
+refused "$booth" lod "$tmp/head.ply" "$tmp/lib/s" --library "$tmp/lib" \
+  "OUTDIR $tmp/lib/s: lies inside the set's place in --library $tmp/lib/s"
+refused "$booth" lod "$tmp/head.ply" "$tmp/s" --library "$tmp/lib" --report "$tmp/lib/index.json" \
+  "--report $tmp/lib/index.json: is an input of the command"
+refused "$booth" lod "$tmp/head.ply" "$tmp/set" --report "$tmp/set/manifest.json" \
+  "--report $tmp/set/manifest.json: lies inside OUTDIR $tmp/set"
 refused "$booth" lod "$tmp/head.ply" "$tmp/head.ply" "OUTDIR $tmp/head.ply: exists and is not a folder"
+refused "$booth" lod "$tmp/head.ply" "" "OUTDIR: empty: name a folder"
+ln -s "$tmp/nowhere" "$tmp/dangling"
+refused "$booth" lod "$tmp/head.ply" "$tmp/dangling" "OUTDIR $tmp/dangling: is a link to nothing"
 refused "$booth" fuse "$tmp/head.ply" "$tmp/body/makehuman.toml" "$tmp/body/makehuman.ply" \
   "OUT $tmp/body/makehuman.ply: is an input of the command"
 refused "$booth" crowd "$tmp/set" --report "$tmp/set/manifest.json" \
   "--report $tmp/set/manifest.json: lies inside SET $tmp/set"
 refused "$booth" crowd "$tmp/set" --report "$tmp/r.txt" "--report $tmp/r.txt: the extension '.txt'"
-refused "$booth" crowd "$tmp/set" --out "$tmp/head.ply" "--out $tmp/head.ply/lod: $tmp/head.ply is not a folder"
+refused "$booth" crowd "$tmp/set" --out "$tmp/head.ply" "--out $tmp/head.ply: exists and is not a folder"
 refused "$booth" crowd "$tmp/set" --out "$tmp/set/frames" "--out $tmp/set/frames: lies inside SET"
 [[ -z $(find "$tmp" -newer "$tmp/head.ply" -type f) ]] || fail "a refused command wrote a file"
 echo "outputs: every refused output named, nothing written"
