@@ -310,13 +310,13 @@ TEST(ColourCapture, ALiveCameraGivesItsColourPairedAndRecordsIt) {
       }
     }
   }
-  // How many pair is the machine's load, not the code's (a colour frame that comes later than
+  // How many pair is the machine's speed, not the code's (a colour frame that comes later than
   // the depth frame waits for it, 24 ms, is left out: 20 of 20 paired on an idle machine, 10 under
-  // two other test programs and a build, none under AddressSanitizer beside a loaded machine,
-  // whose virtual Kinect renders each colour frame too late): every pair must be right (above),
-  // and outside a sanitizer some must pair.
+  // two other test programs and a build, none under AddressSanitizer beside a loaded machine or
+  // under qemu-user, whose virtual Kinect renders each colour frame too late): every pair must
+  // be right (above), and natively, outside a sanitizer, some must pair.
   std::printf("%d of %d depth frames paired with their colour frame\n", paired, kFrames);
-  if (std::getenv("BOOTH_SANITIZER") == nullptr) {
+  if (std::getenv("BOOTH_SANITIZER") == nullptr && std::getenv("BOOTH_EMULATOR") == nullptr) {
     EXPECT_GE(paired, 1);
   }
   const oni::Recording rec = oni::scan(recorded);
