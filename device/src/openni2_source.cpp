@@ -19,7 +19,9 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <utility>
 
 #include "backends.hpp"
 #include "booth/device/virtual_kinect.hpp"
@@ -499,6 +501,10 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
       throw fail("start the virtual Kinect's colour camera", openni2::extended_error());
     }
     openni::Recorder recorder;
+    // The Recorder creates target twice: a probe here, then again on its own thread. A signal
+    // between the two would remove the probe and leave the second: it waits until the thread has
+    // begun writing (at most the 10 s below).
+    std::optional<storage::DeferredTermination> hold_signals(std::in_place);
     if (recorder.create(target.c_str()) != openni::STATUS_OK ||
         recorder.attach(stream, false) != openni::STATUS_OK ||
         (s.colour && recorder.attach(colour, true) != openni::STATUS_OK) ||
@@ -514,6 +520,7 @@ RecordingReport record_virtual_kinect(const VirtualKinectSettings& settings,
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
+    hold_signals.reset();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     for (std::int64_t k = 0; k < frames; ++k) {
       if (stream.invoke(kVirtualKinectCommandNextFrame, nullptr, 0) != openni::STATUS_OK) {

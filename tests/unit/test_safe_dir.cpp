@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -382,6 +384,35 @@ TEST_F(HostileStick, ALibraryFolderNameOutsideTheStickIsRefused) {
     EXPECT_TRUE(contains(what, "is not a relative path of plain names")) << what;
   }
   EXPECT_TRUE(outside_untouched());
+}
+
+// A temporary registered for removal on a signal, and a signal while termination is deferred
+// (storage::DeferredTermination): the process lives on until the guard goes, then the temporary is
+// removed and the process ends by the signal. In a child, which the signal ends.
+TEST(DeferredTermination, ASignalWaitsForTheGuardThenRemovesTheTemporary) {
+  const booth::test::ScratchDir scratch("deferred-termination-");
+  const fs::path& dir = scratch.path;
+  const fs::path temp = dir / "partial.tmp";
+  const fs::path reached = dir / "reached";
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const storage::TemporaryFile remove_temp(temp);
+    std::ofstream(temp) << "partial";
+    {
+      const storage::DeferredTermination hold;
+      ::raise(SIGTERM);
+      // Still alive, and the temporary still there: the guard holds the signal.
+      if (fs::exists(temp)) std::ofstream(reached) << "held";
+    }
+    ::_exit(0);  // not reached: the guard's end acts on the signal
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the child exited " << WEXITSTATUS(status);
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_TRUE(fs::exists(reached)) << "the signal was not held";
+  EXPECT_FALSE(fs::exists(temp)) << "the temporary outlived the signal";
 }
 
 }  // namespace

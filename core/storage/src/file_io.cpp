@@ -139,15 +139,32 @@ std::array<std::array<char, kSignalPathMax>, kSignalSlots> g_signal_paths{};
 std::array<std::atomic<bool>, kSignalSlots> g_signal_used{};
 std::atomic<bool> g_signal_handlers{false};
 std::mutex g_signal_m;  // registration only: the handler takes no lock
+// DeferredTermination: how many live, and the signal that came meanwhile (0: none).
+std::atomic<int> g_defer_depth{0};
+std::atomic<int> g_deferred_signal{0};
 
-extern "C" void remove_registered_and_die(int sig) {
-  const int saved_errno = errno;  // a handler leaves errno as it found it
+void remove_registered_and_raise(int sig) {
   for (std::size_t i = 0; i < kSignalSlots; ++i) {
     if (g_signal_used[i].load()) ::unlink(g_signal_paths[i].data());
   }
   std::signal(sig, SIG_DFL);
-  errno = saved_errno;
   std::raise(sig);
+}
+
+// Whether the handler leaves `sig` to the last DeferredTermination. The signal is stored, then the
+// depth read again: if the last guard went meanwhile, whichever of the two takes the stored signal
+// back (exchange) acts on it, so that it is acted on once and never lost.
+bool deferred(int sig) {
+  if (g_defer_depth.load() == 0) return false;
+  g_deferred_signal.store(sig);
+  if (g_defer_depth.load() > 0) return true;
+  return g_deferred_signal.exchange(0) == 0;
+}
+
+extern "C" void remove_registered_and_die(int sig) {
+  const int saved_errno = errno;  // a handler leaves errno as it found it
+  if (!deferred(sig)) remove_registered_and_raise(sig);
+  errno = saved_errno;
 }
 
 void install_signal_handlers_once() {
@@ -182,6 +199,16 @@ void forget_on_signal(const fs::path& path) {
   for (std::size_t i = 0; i < kSignalSlots; ++i) {
     if (g_signal_used[i].load() && s == g_signal_paths[i].data()) g_signal_used[i].store(false);
   }
+}
+
+DeferredTermination::DeferredTermination() {
+  g_defer_depth.fetch_add(1);
+}
+
+DeferredTermination::~DeferredTermination() {
+  if (g_defer_depth.fetch_sub(1) != 1) return;
+  const int sig = g_deferred_signal.exchange(0);
+  if (sig != 0) remove_registered_and_raise(sig);
 }
 
 TemporaryFile::TemporaryFile(fs::path path) : path_(std::move(path)) {

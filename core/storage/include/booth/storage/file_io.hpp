@@ -52,6 +52,19 @@ void sync_directory(const std::filesystem::path& dir);
 bool remove_on_signal(const std::filesystem::path& path);
 void forget_on_signal(const std::filesystem::path& path);
 
+// Termination by SIGTERM, SIGINT or SIGHUP put off while the object lives, where remove_on_signal's
+// handler is installed: a signal that comes meanwhile is acted on (the registered temporaries
+// removed, the process ended by that signal) when the last such object goes. For a step in which
+// another thread creates a registered temporary (a library's worker opening it by name), so that
+// it cannot be created again after the handler removed it. Keep the step short and bounded.
+class DeferredTermination {
+ public:
+  DeferredTermination();
+  DeferredTermination(const DeferredTermination&) = delete;
+  DeferredTermination& operator=(const DeferredTermination&) = delete;
+  ~DeferredTermination();
+};
+
 // A temporary file of the caller's: removed when the object goes, or by a signal that ends the
 // process first (remove_on_signal). keep() hands the file over (renamed into place, say): then
 // nothing is removed.
