@@ -3,6 +3,7 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <functional>
 #include <iterator>
@@ -222,22 +223,38 @@ Field stick_folder_field(std::string section, std::string key, Ref<std::string> 
           [ref](const BoothConfig& c) { return echo_string(cref(ref, c)); }, std::move(comment)};
 }
 
-// A GPIO line: a name or an offset (written as an integer, kept as its decimal string).
+bool all_digits(const std::string& text) {
+  return !text.empty() &&
+         std::all_of(text.begin(), text.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+}
+
+constexpr long long kMaxLineOffset = 1023;
+
+// A GPIO line: a name or an offset (written as an integer, kept as its decimal string). A string
+// of digits is an offset too (boothd reads it as one), so it gets the same range and is kept in
+// its plain decimal form ("007" -> "7"): written back, it reads as the same line.
 std::string line_value(const toml::node& n, const std::string& name, const Context& ctx) {
   if (const auto* i = n.as_integer()) {
-    if (i->get() < 0 || i->get() > 1023) ctx.check.fail(n, name, "an offset must be 0 to 1023");
+    if (i->get() < 0 || i->get() > kMaxLineOffset) {
+      ctx.check.fail(n, name, "an offset must be 0 to 1023");
+    }
     return std::to_string(i->get());
   }
   const auto* s = n.as_string();
   if (s == nullptr) ctx.check.fail(n, name, "must be a line name (string) or an offset (integer)");
-  if (s->get().empty()) ctx.check.fail(n, name, "must not be empty");
-  return s->get();
+  const std::string& text = s->get();
+  if (text.empty()) ctx.check.fail(n, name, "must not be empty");
+  if (!all_digits(text)) return text;
+  long long offset = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), offset);
+  if (ec != std::errc() || end != text.data() + text.size() || offset > kMaxLineOffset) {
+    ctx.check.fail(n, name, "an offset must be 0 to 1023");
+  }
+  return std::to_string(offset);
 }
 
 std::string echo_line(const std::string& line) {
-  const bool digits = !line.empty() && std::all_of(line.begin(), line.end(),
-                                                   [](char ch) { return ch >= '0' && ch <= '9'; });
-  return digits ? line : echo_string(line);
+  return all_digits(line) ? line : echo_string(line);
 }
 
 Field line_field(std::string section, std::string key, Ref<std::string> ref, std::string comment) {

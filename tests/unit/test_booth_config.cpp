@@ -70,6 +70,25 @@ TEST(BoothConfig, ErrorsNamePlaceKeyValueAndReason) {
   EXPECT_NE(error_of("camera = 3\n").find("camera = 3: must be a table"), std::string::npos);
 }
 
+// A line given as a string of digits is an offset, as boothd reads it: the same range as an integer
+// (the fuzzer's "11111105" was accepted, then written back as an integer the file refuses, and
+// boothd's std::stoi would have thrown on a longer one), and "007" is kept as "7".
+TEST(BoothConfig, ALineOfDigitsIsAnOffsetInRange) {
+  EXPECT_EQ(error_of("[gpio]\nbutton = \"11111105\"\n"),
+            "booth.toml:2:10: gpio.button = \"11111105\": an offset must be 0 to 1023");
+  EXPECT_EQ(error_of("[gpio]\nbutton = \"99999999999999999999999\"\n"),
+            "booth.toml:2:10: gpio.button = \"99999999999999999999999\": an offset must be 0 to "
+            "1023");
+  BoothConfig c = default_booth_config(kData);
+  apply_booth_config_text(c, "[gpio]\nbutton = \"007\"\nleds = [\"5\", 6, \"GPIO13\"]\n", "b.toml",
+                          "/");
+  EXPECT_EQ(c.gpio.button, "7");
+  EXPECT_EQ(c.gpio.leds, (std::vector<std::string>{"5", "6", "GPIO13"}));
+  BoothConfig back = default_booth_config(kData);
+  apply_booth_config_text(back, to_toml(c), "again.toml", "/");
+  EXPECT_TRUE(back == c);
+}
+
 // storage.library is a folder below the stick's root, refused at start with its place in the file
 // (it was accepted and failed only after a whole scan, on every stick).
 TEST(BoothConfig, TheLibraryFolderStaysOnTheStick) {
