@@ -481,6 +481,36 @@ TEST_F(MeshIo, NoFaces) {
   expect_read_error(file("cloud.off", "OFF\n1 0 0\n0 0 0\n"), {"no faces"});
 }
 
+// Found by fuzz_mesh_ply: instances of an element without properties take no bytes, so a binary
+// body read 44444444444444 of them, one loop turn each, for hours.
+TEST_F(MeshIo, AnElementWithoutPropertiesIsRefused) {
+  std::string body;
+  for (float v : {0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}) {
+    body += le_float(v);
+  }
+  body += std::string{'\x03'} + le_int(0) + le_int(1) + le_int(2);
+  const std::string faces =
+      "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  expect_read_error(file("empty-element.ply",
+                         "ply\nformat binary_little_endian 1.0\n"
+                         "element junk 3\nelement vertex 3\n" +
+                             faces + body),
+                    {"declares 3 'junk' elements but no properties"});
+  expect_read_error(file("many.ply",
+                         "ply\nformat binary_little_endian 1.0\n"
+                         "element rtex 44444444444444\nelement vertex 3\n" +
+                             faces + body),
+                    {"declares 44444444444444 'rtex' elements but no properties"});
+  // Without instances it holds nothing to read, and the file reads as before.
+  EXPECT_EQ(read_mesh(file("none.ply",
+                           "ply\nformat binary_little_endian 1.0\n"
+                           "element junk 0\nelement vertex 3\n" +
+                               faces + body))
+                .faces.size(),
+            1u);
+}
+
 TEST_F(MeshIo, UnsupportedVariants) {
   expect_read_error(file("b.off", "OFF BINARY\n"), {"binary OFF is not supported"});
   expect_read_error(file("4.off", "4OFF\n1 1 0\n0 0 0 1\n"), {"'4OFF'", "not supported"});

@@ -122,6 +122,17 @@ std::string plural(const PlyElement& e) {
   return cat("'", e.name, "' elements");
 }
 
+// An element with instances but no properties holds no data: its instances take no bytes, so a
+// binary body could declare trillions of them and the reader would loop over nothing. Refused.
+void check_elements_hold_data(const PlyHeader& h) {
+  for (const PlyElement& e : h.elements) {
+    if (e.count > 0 && e.props.empty()) {
+      fail("the header declares ", e.count, " ", plural(e),
+           " but no properties for them: an element without properties holds no data");
+    }
+  }
+}
+
 PlyHeader parse_ply_header(std::string_view text) {
   if (!(text.starts_with("ply\n") || text.starts_with("ply\r\n"))) {
     fail("not a PLY file: it does not start with a 'ply' line");
@@ -208,6 +219,7 @@ PlyHeader parse_ply_header(std::string_view text) {
   if (!have_format) {
     fail("the header has no 'format' line");
   }
+  check_elements_hold_data(h);
   h.body = lines.offset();
   h.body_line = lines.number();
   return h;
